@@ -1,0 +1,124 @@
+cmake_minimum_required(VERSION 3.24)
+# C is enabled because FindHDF5 needs it.
+project(topocoll VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Tests, examples and benchmarks are on only when topocoll is the top project
+# (and never in a pip build).
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR AND NOT SKBUILD)
+  set(topocoll_is_top ON)
+else()
+  set(topocoll_is_top OFF)
+endif()
+option(TOPOCOLL_BUILD_TESTS "Build the Catch2 tests" ${topocoll_is_top})
+option(TOPOCOLL_BUILD_EXAMPLES "Build the examples and the CLI" ${topocoll_is_top})
+option(TOPOCOLL_BUILD_BENCH "Build the benchmark programs (target: benchmarks)" ${topocoll_is_top})
+option(TOPOCOLL_BUILD_PYTHON "Build the Python extension module" ${SKBUILD})
+option(TOPOCOLL_USE_CCACHE "Compile through ccache when it is installed" ON)
+
+if(TOPOCOLL_USE_CCACHE)
+  find_program(TOPOCOLL_CCACHE ccache)
+  if(TOPOCOLL_CCACHE)
+    set(CMAKE_C_COMPILER_LAUNCHER ${TOPOCOLL_CCACHE})
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${TOPOCOLL_CCACHE})
+  endif()
+endif()
+
+find_package(CGAL 5.5 REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+
+# -fno-math-errno lets g++ vectorize loops that call sqrt; -ffp-contract=off keeps
+# results identical between the built-in kernels and the same arithmetic written elsewhere.
+set(topocoll_cxx_flags -Wall -Wextra -Wno-unused-parameter -fno-math-errno -ffp-contract=off)
+
+set(topocoll_sources
+  src/core/error.cpp
+  src/values/field_type.cpp
+  src/values/column.cpp
+  src/values/field_table.cpp
+  src/values/symbols.cpp
+  src/values/record.cpp
+  src/values/values.cpp
+  src/view/csr.cpp
+  src/view/view.cpp
+  src/complex/complex.cpp
+  src/complex/dart_plan.cpp
+  src/complex/graph_backend.cpp
+  src/complex/map_backend_2.cpp
+  src/complex/map_backend_3.cpp
+  src/complex/topology.cpp
+  src/complex/builders.cpp
+  src/complex/fibers.cpp
+  src/io/hdf5_file.cpp
+  src/io/state.cpp
+  src/io/time_series.cpp
+)
+
+add_library(topocoll_objects OBJECT ${topocoll_sources})
+target_include_directories(topocoll_objects
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_compile_options(topocoll_objects PRIVATE ${topocoll_cxx_flags})
+target_link_libraries(topocoll_objects PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5)
+target_compile_definitions(topocoll_objects PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
+
+# The installed library is shared so that users link topocoll alone: CGAL and
+# HDF5 stay private (no CGAL header is part of the public API).
+add_library(topocoll SHARED $<TARGET_OBJECTS:topocoll_objects>)
+add_library(topocoll::topocoll ALIAS topocoll)
+target_include_directories(topocoll PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_link_libraries(topocoll PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5)
+target_compile_definitions(topocoll PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
+set_target_properties(topocoll PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+
+if(NOT SKBUILD)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  install(TARGETS topocoll EXPORT topocollTargets
+    LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+    RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(DIRECTORY include/topocoll DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(EXPORT topocollTargets NAMESPACE topocoll::
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/topocoll)
+  configure_package_config_file(cmake/topocollConfig.cmake.in
+    ${PROJECT_BINARY_DIR}/topocollConfig.cmake
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/topocoll)
+  write_basic_package_version_file(${PROJECT_BINARY_DIR}/topocollConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion)
+  install(FILES ${PROJECT_BINARY_DIR}/topocollConfig.cmake ${PROJECT_BINARY_DIR}/topocollConfigVersion.cmake
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/topocoll)
+endif()
+
+if(TOPOCOLL_BUILD_EXAMPLES)
+  add_executable(topocoll_cli src/cli/main.cpp)
+  set_target_properties(topocoll_cli PROPERTIES OUTPUT_NAME topocoll)
+  target_link_libraries(topocoll_cli PRIVATE topocoll)
+  target_compile_options(topocoll_cli PRIVATE ${topocoll_cxx_flags})
+  if(NOT SKBUILD)
+    install(TARGETS topocoll_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  endif()
+endif()
+
+if(TOPOCOLL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
+
+if(TOPOCOLL_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+if(TOPOCOLL_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

@@ -1,0 +1,137 @@
+#pragma once
+// topocoll::Complex — a topological collection: a cellular complex (a CGAL Linear
+// Cell Complex over a combinatorial map, dimension 2 or 3; a plain graph for
+// dimension 1) whose cells carry values (typed structure-of-arrays fields).
+//
+// Cell ids are dense per dimension (0..count(d)-1) and stay valid until the next
+// topology change; every topology change renumbers the survivors in their previous
+// order and appends the new cells. Queries read a flat View that is rebuilt only
+// when the topology changes. No CGAL header is part of this interface.
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "topocoll/complex/incidence.hpp"
+#include "topocoll/core/error.hpp"
+#include "topocoll/core/types.hpp"
+#include "topocoll/values/values.hpp"
+#include "topocoll/view/view.hpp"
+
+namespace topocoll {
+
+namespace detail {
+class Backend;
+class EditTracker;
+}  // namespace detail
+
+/// Two boundary (D-1)-cells to identify, vertex_a of a with vertex_b of b.
+struct SewPair {
+  CellId a = 0, b = 0, vertex_a = 0, vertex_b = 0;
+};
+
+/// Connected components: a label per vertex (0..count-1, numbered by smallest vertex).
+struct Components {
+  CellId count = 0;
+  std::vector<Index> vertex_label;
+};
+
+class Complex {
+ public:
+  /// Builds a complex from its incidence (see IncidenceData) and vertex positions:
+  /// `positions` is vertices x embedding_dim, row-major, stored as the float64
+  /// fields px, py (, pz) of dimension 0. embedding_dim may be 0 (no positions).
+  /// Throws ValueError/TopologyError naming the offending cell.
+  static Complex from_incidence(const IncidenceData& incidence, std::span<const double> positions,
+                                int embedding_dim);
+
+  Complex(Complex&&) noexcept;
+  Complex& operator=(Complex&&) noexcept;
+  ~Complex();
+  /// Copies are explicit: a complex can hold gigabytes.
+  Complex(const Complex&) = delete;
+  Complex& operator=(const Complex&) = delete;
+  Complex copy() const;
+
+  int dimension() const;
+  /// Number of position fields (px, py, pz) the builders gave the vertices.
+  int embedding_dimension() const { return embedding_dim_; }
+  CellId count(int d) const;
+  Counts counts() const;
+
+  // -- Incidence queries (ids are checked; IndexError when out of range) --------
+  /// The (d-1)-cells on the boundary of cell (d, c), in the View's canonical order.
+  std::span<const Index> faces(int d, CellId c) const;
+  /// The (d+1)-cells that have (d, c) as a face.
+  std::span<const Index> cofaces(int d, CellId c) const;
+  /// The cells of dimension `target` incident to (d, c), sorted.
+  std::span<const Index> incident(int d, CellId c, int target) const;
+  /// The p-neighbours of the n-cell c (see View::neighbors).
+  std::span<const Index> neighbors(int n, CellId c, int p) const;
+  /// The d-cells on the boundary of the complex: the (D-1)-cells with a single
+  /// D-cell side, the cells on their boundary, and (d = D) the D-cells that have one.
+  std::vector<CellId> boundary(int d) const;
+  Components components() const;
+  CellId euler_characteristic() const;
+  /// Betti numbers over GF(2), b_0..b_D, from the ranks of the boundary matrices.
+  std::vector<CellId> betti() const;
+
+  /// Checks the map (CGAL's is_valid), the attributes of every dart and the
+  /// density of the ids.
+  bool is_valid() const;
+  /// Why the complex is invalid, or an empty string.
+  std::string validation_report() const;
+
+  /// The current snapshot; shared so that readers keep it alive across edits.
+  std::shared_ptr<const View> view() const;
+  /// Incremented by every topology change.
+  std::uint64_t topology_version() const { return topology_version_; }
+
+  Values& values() { return values_; }
+  const Values& values() const { return values_; }
+  FieldTable& fields(int d) { return values_.table(d); }
+  const FieldTable& fields(int d) const { return values_.table(d); }
+  Column& field(int d, std::string_view name) { return values_.table(d).get(name); }
+  const Column& field(int d, std::string_view name) const { return values_.table(d).get(name); }
+
+  // -- Topology edits ------------------------------------------------------------
+  /// Identifies two boundary (D-1)-cells (faces in 3D, edges in 2D, vertices in 1D),
+  /// pairing vertex_a of a with vertex_b of b; the other vertices follow around the
+  /// two cells in opposite turning directions, as the orientation requires. Merged
+  /// cells combine their values by the merge policies; ids are renumbered after.
+  /// Throws TopologyError, with the complex unchanged, if a cell is not on the
+  /// boundary, the two differ in size, the pairing would fold an edge onto another
+  /// edge of the same cells, or it would make the complex non-orientable.
+  void sew(CellId a, CellId b, CellId vertex_a, CellId vertex_b);
+  /// Several sews as one edit: all ids refer to the complex before the batch, and
+  /// the whole batch is checked before anything changes.
+  void sew(std::span<const SewPair> pairs);
+
+  /// Writes the position fields into the map's vertex points (the map embedding),
+  /// for code that uses CGAL geometry on the map directly.
+  void sync_map_points();
+
+  /// Bytes held by the map and the values (not counting the view cache).
+  std::size_t memory_bytes() const;
+
+  /// The backend, for the library's own modules (io, bench).
+  const detail::Backend& backend() const { return *backend_; }
+
+ private:
+  Complex(std::unique_ptr<detail::Backend> backend, Values values, int embedding_dim);
+  void check_cell(int d, CellId c, const char* where) const;
+  void topology_changed();
+  void finish_edit(const detail::EditTracker& tracker);
+
+  std::unique_ptr<detail::Backend> backend_;
+  Values values_;
+  int embedding_dim_ = 0;
+  std::uint64_t topology_version_ = 0;
+  mutable std::shared_ptr<const View> view_;
+  mutable std::mutex view_mutex_;
+};
+
+}  // namespace topocoll

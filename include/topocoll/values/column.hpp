@@ -1,0 +1,112 @@
+#pragma once
+// One field of one dimension: a structure-of-arrays column of `rows` values, plus
+// the presence mask that says on which cells the field exists.
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <typeinfo>
+#include <string>
+#include <vector>
+
+#include "topocoll/core/types.hpp"
+#include "topocoll/values/field_type.hpp"
+
+namespace topocoll {
+
+/// A zero-initialised, 64-byte-aligned byte buffer. Columns hold theirs through a
+/// shared_ptr: a numpy view keeps the buffer it was made from alive, so a column
+/// that moves to a new buffer (a topology change) never leaves a dangling view.
+class Buffer {
+ public:
+  explicit Buffer(std::size_t bytes);
+  ~Buffer();
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+
+  std::byte* data() { return data_; }
+  const std::byte* data() const { return data_; }
+  std::size_t size() const { return size_; }
+
+ private:
+  std::byte* data_;
+  std::size_t size_;
+};
+
+class Column {
+ public:
+  /// A column of `rows` rows; all present (value zero) or all absent.
+  Column(std::string name, FieldType type, std::size_t rows, bool present);
+
+  const std::string& name() const { return name_; }
+  FieldType type() const { return type_; }
+  std::size_t rows() const { return rows_; }
+
+  std::byte* bytes() { return data_->data(); }
+  const std::byte* bytes() const { return data_->data(); }
+  std::byte* row_bytes(std::size_t row) { return bytes() + row * type_.row_size(); }
+  const std::byte* row_bytes(std::size_t row) const { return bytes() + row * type_.row_size(); }
+
+  /// Typed access; throws TypeError if T is not this column's storage type.
+  template <class T> std::span<T> values();
+  template <class T> std::span<const T> values() const;
+
+  /// The buffers, for zero-copy export (numpy, HDF5).
+  const std::shared_ptr<Buffer>& data_buffer() const { return data_; }
+  /// The presence buffer (one byte per row, 0 or 1); created on first request.
+  const std::shared_ptr<Buffer>& mask_buffer();
+
+  /// True when the field is present on every row (the mask is then not stored).
+  bool all_present() const { return !mask_; }
+  bool present(std::size_t row) const {
+    return !mask_ || std::to_integer<std::uint8_t>(mask_->data()[row]) != 0;
+  }
+  void set_present(std::size_t row, bool present);
+  void set_all_present();
+  std::size_t count_present() const;
+
+  /// Grows or shrinks to `rows`; new rows are absent and zero.
+  void resize(std::size_t rows);
+  /// Rebuilds the column so that new row i holds old row source[i]
+  /// (source[i] < 0 makes an absent row). Moves to a fresh buffer.
+  void gather(std::span<const Index> source);
+  /// Copies row `from` (value and presence) onto row `to`.
+  void copy_row(std::size_t from, std::size_t to);
+  /// A deep copy with fresh buffers.
+  std::unique_ptr<Column> clone() const;
+
+ private:
+  void check_storage(FieldKind a, FieldKind b, std::size_t size) const;
+  void materialise_mask();
+
+  std::string name_;
+  FieldType type_;
+  std::size_t rows_;
+  std::shared_ptr<Buffer> data_;
+  std::shared_ptr<Buffer> mask_;  // null = present on every row
+};
+
+namespace detail {
+template <class T> struct StorageKinds;
+template <> struct StorageKinds<double> { static bool accepts(FieldKind k) { return k == FieldKind::float64 || k == FieldKind::vector; } };
+template <> struct StorageKinds<std::int64_t> { static bool accepts(FieldKind k) { return k == FieldKind::int64 || k == FieldKind::cell; } };
+template <> struct StorageKinds<std::uint8_t> { static bool accepts(FieldKind k) { return k == FieldKind::boolean; } };
+template <> struct StorageKinds<std::int32_t> { static bool accepts(FieldKind k) { return k == FieldKind::symbol; } };
+[[noreturn]] void throw_storage_mismatch(const std::string& column, const FieldType& type, const char* requested);
+}  // namespace detail
+
+template <class T> std::span<T> Column::values() {
+  using U = std::remove_const_t<T>;
+  if (!detail::StorageKinds<U>::accepts(type_.kind()))
+    detail::throw_storage_mismatch(name_, type_, typeid(U).name());
+  return {reinterpret_cast<T*>(bytes()), rows_ * static_cast<std::size_t>(type_.width())};
+}
+
+template <class T> std::span<const T> Column::values() const {
+  using U = std::remove_const_t<T>;
+  if (!detail::StorageKinds<U>::accepts(type_.kind()))
+    detail::throw_storage_mismatch(name_, type_, typeid(U).name());
+  return {reinterpret_cast<const T*>(bytes()), rows_ * static_cast<std::size_t>(type_.width())};
+}
+
+}  // namespace topocoll

@@ -1,0 +1,124 @@
+#pragma once
+// The values of a topological collection (its topological chains): one FieldTable
+// per dimension, the symbol table, the declared record types, and the policies
+// that say what happens to values when cells merge or split.
+#include <array>
+#include <functional>
+#include <map>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "topocoll/core/types.hpp"
+#include "topocoll/values/field_table.hpp"
+#include "topocoll/values/record.hpp"
+#include "topocoll/values/symbols.hpp"
+
+namespace topocoll {
+
+/// What a field becomes when two cells merge into one (survivor s, absorbed a).
+/// Where only one of the two has the field, the merged cell takes that value.
+enum class MergeRule : std::uint8_t {
+  average,  ///< weighted mean: a cell that already absorbed k cells weighs k+1 (float, vec)
+  sum,      ///< s + a (float, vec, int64)
+  min,      ///< componentwise min (float, vec, int64, bool = and)
+  max,      ///< componentwise max (float, vec, int64, bool = or)
+  keep,     ///< the survivor's value (any type)
+};
+
+/// What a field becomes when a cell splits into two (source, created).
+enum class SplitRule : std::uint8_t {
+  copy,    ///< both cells hold the source value (any type)
+  divide,  ///< both hold half of it: extensive quantities such as mass (float, vec)
+  absent,  ///< the created cell does not have the field
+};
+
+struct FieldPolicy {
+  MergeRule merge = MergeRule::keep;
+  SplitRule split = SplitRule::copy;
+};
+
+/// The default policy: float64 and vec fields merge by average, every other type
+/// keeps the survivor's value; all fields split by copy.
+FieldPolicy default_policy(FieldType type);
+
+class Values {
+ public:
+  explicit Values(int dimension = 3, const Counts& rows = {});
+
+  int dimension() const { return dimension_; }
+  /// The fields of dimension d; IndexError outside 0..dimension().
+  FieldTable& table(int d);
+  const FieldTable& table(int d) const;
+
+  SymbolTable& symbols() { return symbols_; }
+  const SymbolTable& symbols() const { return symbols_; }
+  RecordTypes& record_types() { return record_types_; }
+  const RecordTypes& record_types() const { return record_types_; }
+
+  /// The value of cell (d, c): its present fields.
+  Record record(int d, CellId c) const;
+  /// Fusion into the cell: value(d,c) <- value(d,c) + r. Fields of r that the
+  /// dimension lacks are added, absent on the other cells.
+  void fuse(int d, CellId c, const Record& r);
+  /// value(d,c) <- r: fields not in r become absent on this cell.
+  void replace(int d, CellId c, const Record& r);
+  /// Writes one field of one cell; TypeError if the value does not fit the column.
+  void set(int d, CellId c, std::string_view field, const Value& value);
+  /// Reads one field of one cell; KeyError if the field is absent there.
+  Value get(int d, CellId c, std::string_view field) const;
+
+  /// True if cell (d, c) holds every field of the record type with its type.
+  bool is_a(int d, CellId c, const RecordType& type) const;
+  bool is_a(int d, CellId c, std::string_view type_name) const;
+
+  /// Merge and split policies, per dimension and field.
+  void set_policy(int d, const std::string& field, FieldPolicy policy);
+  FieldPolicy policy(int d, const Column& column) const;
+
+  /// A hook called after the field policies on every merge (s absorbs a) or split
+  /// (source -> created) of a d-cell, with the rows of the fields table.
+  using MergeHook = std::function<void(FieldTable&, Index survivor, Index absorbed)>;
+  using SplitHook = std::function<void(FieldTable&, Index source, Index created)>;
+  void add_merge_hook(int d, MergeHook hook);
+  void add_split_hook(int d, SplitHook hook);
+
+  // -- The edit protocol, driven by Complex during a topology change ------------
+  // Between begin_edit and finish_edit rows may be appended (provisional ids) and
+  // merged; finish_edit renumbers densely and remaps cell-reference fields.
+  void begin_edit();
+  /// A new row for a cell split off `source`, filled by the split policies.
+  Index on_split(int d, Index source);
+  /// A new row for a cell created from nothing: every field absent.
+  Index on_create(int d);
+  void on_merge(int d, Index survivor, Index absorbed);
+  /// new_to_old[d][i]: the old row of new cell i (-1: a new cell with no row, absent);
+  /// old_to_new[d][r]: the new id of old row r, or of the cell it merged into; -1 if gone.
+  void finish_edit(const std::array<std::vector<Index>, 4>& new_to_old,
+                   const std::array<std::vector<Index>, 4>& old_to_new);
+  /// Ends an edit that changed no cell (its preconditions failed).
+  void abort_edit();
+  bool editing() const { return editing_; }
+
+  /// Row counts per dimension (used by builders and loaders).
+  void set_rows(const Counts& rows);
+
+  Values clone() const;
+
+ private:
+  void check_cell(int d, CellId c, const char* where) const;
+  void write_value(Column& column, std::size_t row, const Value& value);
+  Value read_value(const Column& column, std::size_t row) const;
+
+  int dimension_;
+  std::array<FieldTable, max_dimension + 1> tables_;
+  SymbolTable symbols_;
+  RecordTypes record_types_;
+  std::array<std::map<std::string, FieldPolicy, std::less<>>, max_dimension + 1> policies_;
+  std::array<std::vector<MergeHook>, max_dimension + 1> merge_hooks_;
+  std::array<std::vector<SplitHook>, max_dimension + 1> split_hooks_;
+  bool editing_ = false;
+  std::array<std::vector<double>, max_dimension + 1> merge_weights_;  // during an edit
+};
+
+}  // namespace topocoll

@@ -1,0 +1,39 @@
+#pragma once
+// Compressed sparse rows: the flat form of every relation in a view
+// (faces, cofaces, p-neighbours). Row i is indices[offsets[i] .. offsets[i+1]).
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "topocoll/core/types.hpp"
+
+namespace topocoll {
+
+struct Csr {
+  std::vector<std::int64_t> offsets{0};
+  std::vector<Index> indices;
+
+  std::size_t rows() const { return offsets.size() - 1; }
+  std::size_t nnz() const { return indices.size(); }
+  std::span<const Index> row(std::size_t i) const {
+    return {indices.data() + offsets[i], static_cast<std::size_t>(offsets[i + 1] - offsets[i])};
+  }
+  std::size_t row_size(std::size_t i) const { return static_cast<std::size_t>(offsets[i + 1] - offsets[i]); }
+
+  /// Appends a row (for incremental construction).
+  void push_row(std::span<const Index> row);
+  /// The transpose: row j lists the rows i whose row contains j, ascending,
+  /// each once per occurrence. `columns` is the number of rows of the result.
+  Csr transpose(std::size_t columns) const;
+  /// Memory held, in bytes.
+  std::size_t bytes() const { return offsets.capacity() * 8 + indices.capacity() * sizeof(Index); }
+
+  friend bool operator==(const Csr&, const Csr&) = default;
+};
+
+/// Composition: row i of the result lists the distinct j reachable as a -> b
+/// (sorted), optionally without i itself (for neighbourhoods of a relation onto
+/// the same set).
+Csr compose_distinct(const Csr& a, const Csr& b, std::size_t b_columns, bool exclude_self);
+
+}  // namespace topocoll

@@ -1,0 +1,85 @@
+#pragma once
+// A flat, immutable snapshot of a complex's incidence: the arrays that parallel
+// matchers and kernels read. A view is built from the combinatorial map once per
+// topology version and never touches the map again, so any number of threads may
+// read it at once.
+//
+// Canonical orders (the same after a save/load round trip):
+//  - faces of an edge: its two vertices, smaller id first;
+//  - faces of a 2-cell: its edges in cyclic order, starting at its smallest edge id,
+//    turning as the 2-cell's own orientation (D = 2) or as seen from its lowest-id
+//    coface (D = 3);
+//  - faces of a 3-cell: its 2-cells in increasing id order;
+//  - cofaces, incident cells and neighbours: increasing id order.
+// A cell incident twice to another (a degenerate gluing) is listed twice in faces.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <utility>
+#include <vector>
+
+#include "topocoll/core/types.hpp"
+#include "topocoll/view/csr.hpp"
+
+namespace topocoll {
+
+class View {
+ public:
+  View(int dimension, std::uint64_t topology_version);
+
+  int dimension() const { return dimension_; }
+  std::uint64_t topology_version() const { return topology_version_; }
+  CellId count(int d) const { return counts_[static_cast<std::size_t>(d)]; }
+  const Counts& counts() const { return counts_; }
+
+  /// (d-1)-cells on the boundary of each d-cell, d in 1..D.
+  const Csr& faces(int d) const;
+  /// (d+1)-cells having each d-cell as a face, d in 0..D-1.
+  const Csr& cofaces(int d) const;
+  /// The vertices of each 2-cell in loop order: entry i is where edge i of
+  /// faces(2) starts (same offsets as faces(2)).
+  const Csr& loops() const;
+  /// The incidence signs of the top cells, one per entry of faces(D): for D = 3,
+  /// +1 when the 3-cell sees the 2-cell's canonical loop turning its own way, -1
+  /// when reversed; for D = 2, +1 when the 2-cell runs the edge from its first
+  /// (smaller) vertex to its second. These are the signs of the boundary operator.
+  std::span<const std::int8_t> top_orientation() const { return top_orientation_; }
+
+  /// All `to`-cells incident to each `from`-cell (to < from: on its boundary;
+  /// to > from: having it on theirs), distinct and sorted. Built on first use.
+  const Csr& incident(int from, int to) const;
+  /// The p-neighbours of the n-cells (MGS): for p > n, n-cells on the boundary of a
+  /// common p-cell; for p < n, n-cells sharing a p-cell on their boundary. Never
+  /// the cell itself. Built on first use and cached; safe to call from any thread.
+  const Csr& neighbors(int n, int p) const;
+
+  /// Memory held by the arrays built so far, in bytes.
+  std::size_t bytes() const;
+
+  // Filled by the backends that build the view.
+  void set_counts(const Counts& counts) { counts_ = counts; }
+  Csr& mutable_faces(int d) { return faces_[static_cast<std::size_t>(d)]; }
+  Csr& mutable_loops() { return loops_; }
+  std::vector<std::int8_t>& mutable_top_orientation() { return top_orientation_; }
+  /// Derives cofaces from faces; called once the faces are filled.
+  void finish();
+
+ private:
+  void check_dim(int d, int lo, int hi, const char* what) const;
+
+  int dimension_;
+  std::uint64_t topology_version_;
+  Counts counts_{};
+  std::array<Csr, max_dimension + 1> faces_;
+  std::array<Csr, max_dimension + 1> cofaces_;
+  Csr loops_;
+  std::vector<std::int8_t> top_orientation_;
+
+  mutable std::mutex cache_mutex_;
+  mutable std::map<std::pair<int, int>, std::unique_ptr<Csr>> incident_cache_;
+  mutable std::map<std::pair<int, int>, std::unique_ptr<Csr>> neighbor_cache_;
+};
+
+}  // namespace topocoll

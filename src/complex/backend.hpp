@@ -1,0 +1,62 @@
+#pragma once
+// The topology store behind a Complex. Two kinds: a CGAL combinatorial map
+// (dimension 2 or 3) and a plain graph (dimension 1, which a CGAL 1-map cannot hold:
+// it has no dart for the last vertex of an open sequence).
+//
+// Every cell carries its dense id. During a topology edit the backend reports what
+// happens to cells (splits, merges) to an EditSink, which keeps the values in step;
+// afterwards Complex renumbers (renumber) so that ids are dense again.
+#include <array>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "topocoll/complex/incidence.hpp"
+#include "topocoll/view/view.hpp"
+
+namespace topocoll {
+struct SewPair;
+}
+
+namespace topocoll::detail {
+
+class EditSink {
+ public:
+  virtual ~EditSink() = default;
+  /// A cell was split off `source`; returns the provisional id of the new cell.
+  virtual Index split(int d, Index source) = 0;
+  /// A cell was created from nothing; returns its provisional id.
+  virtual Index create(int d) = 0;
+  /// Cell `absorbed` was merged into `survivor` (and will disappear).
+  virtual void merge(int d, Index survivor, Index absorbed) = 0;
+};
+
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  virtual int dimension() const = 0;
+  virtual Counts counts() const = 0;
+  /// A flat snapshot of the incidence in canonical order (see View).
+  virtual std::unique_ptr<View> snapshot(std::uint64_t version) const = 0;
+  /// Empty if valid, else why not.
+  virtual std::string validate() const = 0;
+  virtual std::unique_ptr<Backend> clone() const = 0;
+  virtual std::size_t memory_bytes() const = 0;
+  /// Sets the embedding of vertex v to (x, y, z) for every v (xyz has 3 per vertex).
+  virtual void set_points(std::span<const double> xyz) = 0;
+
+  /// See Complex::sew. Ids refer to the complex before the batch. Checks every
+  /// precondition of the whole batch before changing anything.
+  virtual void sew(std::span<const SewPair> pairs, EditSink& sink) = 0;
+  /// After an edit: for each dimension, how many live cells carry each provisional id.
+  virtual std::array<std::vector<std::uint32_t>, 4> id_use(const Counts& rows) const = 0;
+  /// Rewrites every cell id as old_to_new[d][id].
+  virtual void renumber(const std::array<std::vector<Index>, 4>& old_to_new) = 0;
+};
+
+std::unique_ptr<Backend> make_graph_backend(const IncidenceData& incidence);
+std::unique_ptr<Backend> make_map_backend_2(const IncidenceData& incidence, std::span<const double> xyz);
+std::unique_ptr<Backend> make_map_backend_3(const IncidenceData& incidence, std::span<const double> xyz);
+
+}  // namespace topocoll::detail

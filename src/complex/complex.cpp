@@ -1,0 +1,272 @@
+#include "topocoll/complex/complex.hpp"
+
+#include <cmath>
+
+#include "complex/backend.hpp"
+#include "core/check.hpp"
+#include "topocoll/complex/topology.hpp"
+
+namespace topocoll {
+
+namespace {
+constexpr const char* position_names[3] = {"px", "py", "pz"};
+}  // namespace
+
+namespace detail {
+/// Keeps the values in step with a topology edit and records which cell each
+/// merged cell went into, so that ids can be remapped afterwards.
+class EditTracker final : public EditSink {
+ public:
+  explicit EditTracker(Values& values) : values_(values) {
+    for (int d = 0; d <= values.dimension(); ++d)
+      merged_into_[d].assign(values.table(d).rows(), -1);
+  }
+  Index split(int d, Index source) override {
+    merged_into_[d].push_back(-1);
+    return values_.on_split(d, source);
+  }
+  Index create(int d) override {
+    merged_into_[d].push_back(-1);
+    return values_.on_create(d);
+  }
+  void merge(int d, Index survivor, Index absorbed) override {
+    values_.on_merge(d, survivor, absorbed);
+    merged_into_[d][static_cast<std::size_t>(absorbed)] = survivor;
+  }
+  Index merged_into(int d, Index row) const { return merged_into_[d][static_cast<std::size_t>(row)]; }
+
+ private:
+  Values& values_;
+  std::array<std::vector<Index>, 4> merged_into_;
+};
+}  // namespace detail
+
+Complex::Complex(std::unique_ptr<detail::Backend> backend, Values values, int embedding_dim)
+    : backend_(std::move(backend)), values_(std::move(values)), embedding_dim_(embedding_dim) {}
+
+Complex::Complex(Complex&& other) noexcept
+    : backend_(std::move(other.backend_)),
+      values_(std::move(other.values_)),
+      embedding_dim_(other.embedding_dim_),
+      topology_version_(other.topology_version_),
+      view_(std::move(other.view_)) {}
+
+Complex& Complex::operator=(Complex&& other) noexcept {
+  backend_ = std::move(other.backend_);
+  values_ = std::move(other.values_);
+  embedding_dim_ = other.embedding_dim_;
+  topology_version_ = other.topology_version_;
+  view_ = std::move(other.view_);
+  return *this;
+}
+
+Complex::~Complex() = default;
+
+Complex Complex::from_incidence(const IncidenceData& incidence, std::span<const double> positions,
+                                int embedding_dim) {
+  const int D = incidence.dimension;
+  TC_REQUIRE(D >= 1 && D <= max_dimension, ValueError, "from_incidence: dimension " << D << " is not 1, 2 or 3");
+  TC_REQUIRE(embedding_dim >= 0 && embedding_dim <= 3, ValueError,
+             "from_incidence: embedding dimension " << embedding_dim << " is not in 0..3");
+  TC_REQUIRE(incidence.vertices >= 0, ValueError, "from_incidence: negative vertex count " << incidence.vertices);
+  const auto n0 = static_cast<std::size_t>(incidence.vertices);
+  TC_REQUIRE(positions.size() == n0 * static_cast<std::size_t>(embedding_dim), ValueError,
+             "from_incidence: " << positions.size() << " position values for " << n0 << " vertices in dimension "
+                                << embedding_dim << " (expected " << n0 * static_cast<std::size_t>(embedding_dim)
+                                << ")");
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    TC_REQUIRE(std::isfinite(positions[i]), ValueError,
+               "from_incidence: position " << position_names[i % static_cast<std::size_t>(embedding_dim)]
+                                           << " of vertex " << i / static_cast<std::size_t>(embedding_dim)
+                                           << " is not finite (" << positions[i] << ")");
+  for (int d = D + 1; d <= max_dimension; ++d)
+    TC_REQUIRE(incidence.faces[d].indices.empty(), ValueError,
+               "from_incidence: a " << D << "-complex has no " << d << "-cells, but faces[" << d << "] lists some");
+
+  std::unique_ptr<detail::Backend> backend;
+  if (D == 1) {
+    backend = detail::make_graph_backend(incidence);
+  } else {
+    std::vector<double> xyz(3 * n0, 0.0);
+    for (std::size_t v = 0; v < n0; ++v)
+      for (int k = 0; k < embedding_dim; ++k)
+        xyz[3 * v + static_cast<std::size_t>(k)] = positions[v * static_cast<std::size_t>(embedding_dim) + static_cast<std::size_t>(k)];
+    backend = D == 2 ? detail::make_map_backend_2(incidence, xyz) : detail::make_map_backend_3(incidence, xyz);
+  }
+  Values values(D, backend->counts());
+  for (int k = 0; k < embedding_dim; ++k) {
+    auto column = values.table(0).add(position_names[k], FieldType::float64(), true).values<double>();
+    for (std::size_t v = 0; v < n0; ++v)
+      column[v] = positions[v * static_cast<std::size_t>(embedding_dim) + static_cast<std::size_t>(k)];
+  }
+  return Complex(std::move(backend), std::move(values), embedding_dim);
+}
+
+Complex Complex::copy() const {
+  Complex out(backend_->clone(), values_.clone(), embedding_dim_);
+  out.topology_version_ = topology_version_;
+  return out;
+}
+
+int Complex::dimension() const { return backend_->dimension(); }
+
+CellId Complex::count(int d) const {
+  TC_REQUIRE(d >= 0 && d <= dimension(), IndexError,
+             "Complex::count: dimension " << d << " is not in 0.." << dimension());
+  return backend_->counts()[static_cast<std::size_t>(d)];
+}
+
+Counts Complex::counts() const { return backend_->counts(); }
+
+std::shared_ptr<const View> Complex::view() const {
+  std::lock_guard lock(view_mutex_);
+  if (!view_) view_ = backend_->snapshot(topology_version_);
+  return view_;
+}
+
+void Complex::check_cell(int d, CellId c, const char* where) const {
+  const int D = dimension();
+  TC_REQUIRE(d >= 0 && d <= D, IndexError, where << ": dimension " << d << " is not in 0.." << D);
+  const CellId n = count(d);
+  TC_REQUIRE(c >= 0 && c < n, IndexError,
+             where << ": " << d << "-cell id " << c << " is out of range (0.." << n
+                   << "; ids change when the topology does)");
+}
+
+std::span<const Index> Complex::faces(int d, CellId c) const {
+  check_cell(d, c, "Complex::faces");
+  TC_REQUIRE(d >= 1, ValueError, "Complex::faces: a vertex has no faces");
+  return view()->faces(d).row(static_cast<std::size_t>(c));
+}
+
+std::span<const Index> Complex::cofaces(int d, CellId c) const {
+  check_cell(d, c, "Complex::cofaces");
+  TC_REQUIRE(d < dimension(), ValueError,
+             "Complex::cofaces: a " << d << "-cell of a " << dimension() << "-complex has no cofaces");
+  return view()->cofaces(d).row(static_cast<std::size_t>(c));
+}
+
+std::span<const Index> Complex::incident(int d, CellId c, int target) const {
+  check_cell(d, c, "Complex::incident");
+  TC_REQUIRE(target >= 0 && target <= dimension() && target != d, ValueError,
+             "Complex::incident: target dimension " << target << " must be in 0.." << dimension()
+                                                    << " and differ from " << d);
+  return view()->incident(d, target).row(static_cast<std::size_t>(c));
+}
+
+std::span<const Index> Complex::neighbors(int n, CellId c, int p) const {
+  check_cell(n, c, "Complex::neighbors");
+  TC_REQUIRE(p >= 0 && p <= dimension() && p != n, ValueError,
+             "Complex::neighbors: neighbourhood p = " << p << " is invalid for n = " << n << " in a " << dimension()
+                                                      << "-complex (p must be in 0.." << dimension()
+                                                      << " and differ from n)");
+  return view()->neighbors(n, p).row(static_cast<std::size_t>(c));
+}
+
+std::vector<CellId> Complex::boundary(int d) const { return boundary_cells(*view(), d); }
+Components Complex::components() const { return connected_components(*view()); }
+CellId Complex::euler_characteristic() const { return topocoll::euler_characteristic(*view()); }
+std::vector<CellId> Complex::betti() const { return betti_numbers(*view()); }
+
+std::string Complex::validation_report() const {
+  std::string problem = backend_->validate();
+  if (!problem.empty()) return problem;
+  const Counts n = backend_->counts();
+  for (int d = 0; d <= dimension(); ++d)
+    if (values_.table(d).rows() != static_cast<std::size_t>(n[d]))
+      return "the values of dimension " + std::to_string(d) + " have " + std::to_string(values_.table(d).rows()) +
+             " rows for " + std::to_string(n[d]) + " cells";
+  return {};
+}
+
+bool Complex::is_valid() const { return validation_report().empty(); }
+
+void Complex::topology_changed() {
+  ++topology_version_;
+  std::lock_guard lock(view_mutex_);
+  view_.reset();
+}
+
+void Complex::sew(CellId a, CellId b, CellId vertex_a, CellId vertex_b) {
+  const SewPair pair{a, b, vertex_a, vertex_b};
+  sew(std::span<const SewPair>(&pair, 1));
+}
+
+void Complex::sew(std::span<const SewPair> pairs) {
+  const int D = dimension();
+  const CellId n = count(D - 1), nv = count(0);
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    const SewPair& p = pairs[i];
+    TC_REQUIRE(p.a >= 0 && p.a < n && p.b >= 0 && p.b < n, IndexError,
+               "Complex::sew: pair " << i << ": " << D - 1 << "-cell ids " << p.a << ", " << p.b
+                                     << " are not both in 0.." << n);
+    TC_REQUIRE(p.vertex_a >= 0 && p.vertex_a < nv && p.vertex_b >= 0 && p.vertex_b < nv, IndexError,
+               "Complex::sew: pair " << i << ": vertex ids " << p.vertex_a << ", " << p.vertex_b
+                                     << " are not both in 0.." << nv);
+  }
+  if (pairs.empty()) return;
+  values_.begin_edit();
+  detail::EditTracker tracker(values_);
+  try {
+    backend_->sew(pairs, tracker);
+  } catch (...) {
+    // The backend checks the whole batch before it changes anything.
+    values_.abort_edit();
+    throw;
+  }
+  finish_edit(tracker);
+}
+
+void Complex::finish_edit(const detail::EditTracker& tracker) {
+  const int D = dimension();
+  // Renumber: live cells keep their order, merged ones point to their survivor.
+  Counts rows{};
+  for (int d = 0; d <= D; ++d) rows[d] = static_cast<CellId>(values_.table(d).rows());
+  const auto use = backend_->id_use(rows);
+  std::array<std::vector<Index>, 4> new_to_old, old_to_new;
+  for (int d = 0; d <= D; ++d) {
+    old_to_new[d].assign(static_cast<std::size_t>(rows[d]), -1);
+    for (std::size_t r = 0; r < use[d].size(); ++r) {
+      if (use[d][r] > 1) TC_FAIL(std::logic_error, "internal error: id " << r << " of dimension " << d << " is used twice after an edit");
+      if (use[d][r] == 1) {
+        old_to_new[d][r] = static_cast<Index>(new_to_old[d].size());
+        new_to_old[d].push_back(static_cast<Index>(r));
+      }
+    }
+    for (std::size_t r = 0; r < use[d].size(); ++r) {
+      if (use[d][r] == 1) continue;
+      Index x = static_cast<Index>(r);
+      while (x >= 0 && use[d][static_cast<std::size_t>(x)] == 0) x = tracker.merged_into(d, x);
+      old_to_new[d][r] = x >= 0 ? old_to_new[d][static_cast<std::size_t>(x)] : -1;
+    }
+  }
+  values_.finish_edit(new_to_old, old_to_new);
+  backend_->renumber(old_to_new);
+  topology_changed();
+  sync_map_points();
+}
+
+void Complex::sync_map_points() {
+  if (dimension() == 1) return;
+  const auto n0 = values_.table(0).rows();
+  std::vector<double> xyz(3 * n0, 0.0);
+  for (int k = 0; k < embedding_dim_; ++k) {
+    const Column* column = values_.table(0).find(position_names[k]);
+    if (!column || column->type() != FieldType::float64()) continue;
+    auto p = column->values<double>();
+    for (std::size_t v = 0; v < n0; ++v) xyz[3 * v + static_cast<std::size_t>(k)] = p[v];
+  }
+  backend_->set_points(xyz);
+}
+
+std::size_t Complex::memory_bytes() const {
+  std::size_t total = backend_->memory_bytes();
+  for (int d = 0; d <= dimension(); ++d)
+    for (const auto& column : values_.table(d).columns()) {
+      total += column->data_buffer()->size();
+      if (!column->all_present()) total += column->rows();
+    }
+  return total;
+}
+
+}  // namespace topocoll

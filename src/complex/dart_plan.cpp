@@ -1,0 +1,326 @@
+#include "complex/dart_plan.hpp"
+
+#include <algorithm>
+#include <numeric>
+
+#include "core/check.hpp"
+
+namespace topocoll::detail {
+
+namespace {
+
+/// Union-find whose links carry a parity: parity(a) xor parity(b) is the relative
+/// flip of sides a and b. Orienting the top cells is solving these parities.
+class ParityUnionFind {
+ public:
+  explicit ParityUnionFind(std::size_t n) : parent_(n), parity_(n, 0) {
+    std::iota(parent_.begin(), parent_.end(), Index{0});
+  }
+  /// Root of a, and the parity of a relative to it.
+  std::pair<Index, std::uint8_t> find(Index a) {
+    std::uint8_t p = 0;
+    Index r = a;
+    while (parent_[static_cast<std::size_t>(r)] != r) {
+      p ^= parity_[static_cast<std::size_t>(r)];
+      r = parent_[static_cast<std::size_t>(r)];
+    }
+    // Path compression, keeping each node's parity relative to the root.
+    std::uint8_t q = p;
+    Index x = a;
+    while (parent_[static_cast<std::size_t>(x)] != r) {
+      const Index next = parent_[static_cast<std::size_t>(x)];
+      const std::uint8_t px = parity_[static_cast<std::size_t>(x)];
+      parent_[static_cast<std::size_t>(x)] = r;
+      parity_[static_cast<std::size_t>(x)] = q;
+      q ^= px;
+      x = next;
+    }
+    return {r, p};
+  }
+  /// Requires parity(a) xor parity(b) == p; false on a contradiction.
+  bool unite(Index a, Index b, std::uint8_t p) {
+    auto [ra, pa] = find(a);
+    auto [rb, pb] = find(b);
+    if (ra == rb) return (pa ^ pb) == p;
+    if (ra > rb) std::swap(ra, rb);
+    parent_[static_cast<std::size_t>(rb)] = ra;
+    parity_[static_cast<std::size_t>(rb)] = pa ^ pb ^ p;
+    return true;
+  }
+
+ private:
+  std::vector<Index> parent_;
+  std::vector<std::uint8_t> parity_;
+};
+
+struct EdgeUse {
+  Index edge;
+  Index local;  // local dart index
+};
+
+}  // namespace
+
+DartPlan::DartPlan(const IncidenceData& incidence) : in_(incidence), dim_(incidence.dimension) {
+  TC_REQUIRE(dim_ == 2 || dim_ == 3, ValueError,
+             "from_incidence: a combinatorial map backend holds dimension 2 or 3, not " << dim_);
+  check_ranges();
+  check_purity();
+  orient();
+}
+
+void DartPlan::check_ranges() const {
+  TC_REQUIRE(in_.vertices >= 0 && in_.vertices < std::numeric_limits<Index>::max(), ValueError,
+             "from_incidence: vertex count " << in_.vertices << " is out of range");
+  for (int d = 1; d <= dim_; ++d) {
+    const Csr& f = in_.faces[d];
+    TC_REQUIRE(!f.offsets.empty() && f.offsets.front() == 0 &&
+                   f.offsets.back() == static_cast<std::int64_t>(f.indices.size()),
+               ValueError, "from_incidence: faces[" << d << "] is not a valid CSR (offsets do not frame the indices)");
+    TC_REQUIRE(f.rows() < static_cast<std::size_t>(std::numeric_limits<Index>::max()), ValueError,
+               "from_incidence: too many " << d << "-cells (" << f.rows() << ")");
+    const std::int64_t lower = in_.count(d - 1);
+    for (std::size_t c = 0; c < f.rows(); ++c) {
+      TC_REQUIRE(f.offsets[c + 1] >= f.offsets[c], ValueError,
+                 "from_incidence: faces[" << d << "] offsets decrease at " << d << "-cell " << c);
+      for (Index x : f.row(c))
+        TC_REQUIRE(x >= 0 && x < lower, IndexError,
+                   "from_incidence: " << d << "-cell " << c << " lists " << d - 1 << "-cell " << x
+                                      << ", out of range 0.." << lower);
+    }
+  }
+  for (std::size_t e = 0; e < in_.faces[1].rows(); ++e)
+    TC_REQUIRE(in_.faces[1].row_size(e) == 2, ValueError,
+               "from_incidence: edge " << e << " lists " << in_.faces[1].row_size(e) << " vertices, not 2");
+  for (std::size_t f = 0; f < in_.faces[2].rows(); ++f)
+    TC_REQUIRE(in_.faces[2].row_size(f) >= 1, ValueError, "from_incidence: 2-cell " << f << " has no edge");
+  if (dim_ == 3)
+    for (std::size_t c = 0; c < in_.faces[3].rows(); ++c)
+      TC_REQUIRE(in_.faces[3].row_size(c) >= 1, ValueError, "from_incidence: 3-cell " << c << " has no 2-cell");
+}
+
+void DartPlan::check_purity() const {
+  // A map has no dart for a cell that lies on no top cell.
+  for (int d = 0; d < dim_; ++d) {
+    std::vector<std::uint8_t> used(static_cast<std::size_t>(in_.count(d)), 0);
+    for (Index x : in_.faces[d + 1].indices) used[static_cast<std::size_t>(x)] = 1;
+    for (std::size_t i = 0; i < used.size(); ++i)
+      TC_REQUIRE(used[i], TopologyError,
+                 "from_incidence: " << d << "-cell " << i << " is on no " << d + 1
+                                    << "-cell; a combinatorial map holds only pure complexes (every cell on the "
+                                       "boundary of a "
+                                    << dim_ << "-cell)");
+  }
+}
+
+void DartPlan::loop_vertices(Index f, std::vector<Index>& out) const {
+  const auto edges = in_.faces[2].row(static_cast<std::size_t>(f));
+  const auto ends = [&](Index e) { return in_.faces[1].row(static_cast<std::size_t>(e)); };
+  const std::size_t k = edges.size();
+  out.resize(k);
+  auto e0 = ends(edges[0]);
+  if (k == 1) {
+    TC_REQUIRE(e0[0] == e0[1], TopologyError,
+               "from_incidence: 2-cell " << f << " has one edge, " << edges[0] << ", which is not a loop");
+    out[0] = e0[0];
+    return;
+  }
+  auto has = [&](std::span<const Index> e, Index v) { return e[0] == v || e[1] == v; };
+  auto e1 = ends(edges[1]);
+  Index start;
+  if (!has(e1, e0[0]))
+    start = e0[0];
+  else if (!has(e1, e0[1]))
+    start = e0[1];
+  else
+    start = e0[0];  // e0 and e1 join the same two vertices (a 2-gon or a fold)
+  Index at = start;
+  for (std::size_t i = 0; i < k; ++i) {
+    auto e = ends(edges[i]);
+    TC_REQUIRE(has(e, at), TopologyError,
+               "from_incidence: 2-cell " << f << " is not a cycle: edge " << edges[i] << " (position " << i
+                                         << ") does not meet vertex " << at
+                                         << "; list the edges of a 2-cell in cyclic order");
+    out[i] = at;
+    at = (e[0] == at) ? e[1] : e[0];
+  }
+  TC_REQUIRE(at == start, TopologyError,
+             "from_incidence: 2-cell " << f << " is not closed: its loop ends at vertex " << at
+                                       << " instead of " << start);
+}
+
+void DartPlan::orient() {
+  const Csr& loops = in_.faces[2];
+  const std::size_t sides = dim_ == 3 ? in_.faces[3].nnz() : loops.rows();
+  ParityUnionFind uf(sides);
+  std::vector<Index> sv, tv;
+  const char* conflict =
+      "; a combinatorial map holds only orientable complexes (check the cell lists or the gluing)";
+
+  // Parity constraint between two uses of one edge: they must run opposite ways.
+  auto constrain = [&](Index s, Index fs, std::size_t is, Index t, Index ft, std::size_t it, Index edge,
+                       const char* where, Index where_id) {
+    loop_vertices(fs, sv);
+    loop_vertices(ft, tv);
+    auto ends = in_.faces[1].row(static_cast<std::size_t>(edge));
+    if (ends[0] == ends[1]) return;  // a loop edge runs both ways at once
+    const std::uint8_t same_direction = sv[is] == tv[it] ? 1 : 0;
+    TC_REQUIRE(uf.unite(s, t, same_direction), TopologyError,
+               "from_incidence: " << where << " " << where_id << " cannot be oriented consistently at edge "
+                                  << edge << conflict);
+  };
+
+  if (dim_ == 2) {
+    // Each edge bounds at most two 2-cells; those two must run it in opposite ways.
+    const Csr uses = loops.transpose(static_cast<std::size_t>(in_.count(1)));
+    for (std::size_t e = 0; e < uses.rows(); ++e) {
+      auto fs = uses.row(e);
+      TC_REQUIRE(fs.size() <= 2, TopologyError,
+                 "from_incidence: edge " << e << " bounds " << fs.size()
+                                         << " 2-cells; a 2-map holds at most two per edge (non-manifold)");
+      if (fs.size() < 2) continue;
+      auto position = [&](Index f, std::size_t skip) {
+        auto row = loops.row(static_cast<std::size_t>(f));
+        std::size_t found = 0;
+        for (std::size_t i = 0; i < row.size(); ++i)
+          if (row[i] == static_cast<Index>(e) && found++ == skip) return i;
+        return std::size_t{0};
+      };
+      const std::size_t i = position(fs[0], 0), j = position(fs[1], fs[0] == fs[1] ? 1 : 0);
+      constrain(fs[0], fs[0], i, fs[1], fs[1], j, static_cast<Index>(e), "2-cell", fs[0]);
+    }
+  } else {
+    const Csr& vols = in_.faces[3];
+    // Two sides of one 2-cell run its loop in opposite ways.
+    const Csr side_of_face = [&] {
+      Csr t;
+      t.offsets.assign(loops.rows() + 1, 0);
+      for (Index f : vols.indices) ++t.offsets[static_cast<std::size_t>(f) + 1];
+      for (std::size_t f = 0; f < loops.rows(); ++f) t.offsets[f + 1] += t.offsets[f];
+      t.indices.resize(vols.nnz());
+      std::vector<std::int64_t> cursor(t.offsets.begin(), t.offsets.end() - 1);
+      for (std::size_t s = 0; s < vols.nnz(); ++s)
+        t.indices[static_cast<std::size_t>(cursor[static_cast<std::size_t>(vols.indices[s])]++)] =
+            static_cast<Index>(s);
+      return t;
+    }();
+    for (std::size_t f = 0; f < side_of_face.rows(); ++f) {
+      auto ss = side_of_face.row(f);
+      TC_REQUIRE(ss.size() <= 2, TopologyError,
+                 "from_incidence: 2-cell " << f << " bounds " << ss.size()
+                                           << " 3-cells; a 3-map holds at most two per 2-cell (non-manifold)");
+      if (ss.size() == 2)
+        TC_REQUIRE(uf.unite(ss[0], ss[1], 1), TopologyError,
+                   "from_incidence: 2-cell " << f << " cannot be oriented consistently" << conflict);
+    }
+    // Inside a 3-cell, each edge of its 2-cells bounds exactly two of them.
+    std::vector<EdgeUse> uses;
+    std::vector<std::pair<Index, std::size_t>> local_side;  // (side, position) of each local use
+    for (std::size_t c = 0; c < vols.rows(); ++c) {
+      uses.clear();
+      local_side.clear();
+      for (std::int64_t s = vols.offsets[c]; s < vols.offsets[c + 1]; ++s) {
+        auto edges = loops.row(static_cast<std::size_t>(vols.indices[static_cast<std::size_t>(s)]));
+        for (std::size_t i = 0; i < edges.size(); ++i) {
+          uses.push_back({edges[i], static_cast<Index>(local_side.size())});
+          local_side.emplace_back(static_cast<Index>(s), i);
+        }
+      }
+      std::sort(uses.begin(), uses.end(),
+                [](const EdgeUse& a, const EdgeUse& b) { return a.edge < b.edge || (a.edge == b.edge && a.local < b.local); });
+      for (std::size_t u = 0; u < uses.size();) {
+        std::size_t v = u;
+        while (v < uses.size() && uses[v].edge == uses[u].edge) ++v;
+        TC_REQUIRE(v - u == 2, TopologyError,
+                   "from_incidence: 3-cell " << c << " is not closed: edge " << uses[u].edge << " bounds " << v - u
+                                             << " of its 2-cells instead of 2");
+        const auto [s, i] = local_side[static_cast<std::size_t>(uses[u].local)];
+        const auto [t, j] = local_side[static_cast<std::size_t>(uses[u + 1].local)];
+        constrain(s, vols.indices[static_cast<std::size_t>(s)], i, t, vols.indices[static_cast<std::size_t>(t)], j,
+                  uses[u].edge, "3-cell", static_cast<Index>(c));
+        u = v;
+      }
+    }
+  }
+
+  // The lowest side of each component keeps its stored direction.
+  flip_.assign(sides, 0);
+  std::vector<std::int8_t> base(sides, -1);
+  for (std::size_t s = 0; s < sides; ++s) {
+    auto [r, p] = uf.find(static_cast<Index>(s));
+    if (base[static_cast<std::size_t>(r)] < 0) base[static_cast<std::size_t>(r)] = static_cast<std::int8_t>(p);
+    flip_[s] = p ^ static_cast<std::uint8_t>(base[static_cast<std::size_t>(r)]);
+  }
+  total_darts_ = 0;
+  if (dim_ == 2) {
+    total_darts_ = static_cast<std::int64_t>(loops.nnz());
+  } else {
+    for (Index f : in_.faces[3].indices) total_darts_ += static_cast<std::int64_t>(loops.row_size(static_cast<std::size_t>(f)));
+  }
+}
+
+void DartPlan::for_each_top_cell(const std::function<void(const TopCellDarts&)>& emit) const {
+  const Csr& loops = in_.faces[2];
+  TopCellDarts out;
+  std::vector<Index> sv;
+  std::vector<EdgeUse> uses;
+
+  auto add_side = [&](Index side, Index f) {
+    loop_vertices(f, sv);
+    auto edges = loops.row(static_cast<std::size_t>(f));
+    const std::size_t k = edges.size();
+    const bool flip = flip_[static_cast<std::size_t>(side)] != 0;
+    const Index first = static_cast<Index>(out.vertex.size());
+    out.sides.push_back(first);
+    for (std::size_t step = 0; step < k; ++step) {
+      const std::size_t pos = flip ? k - 1 - step : step;
+      // Against the stored loop, the dart on edge pos starts where that edge ends.
+      out.vertex.push_back(flip ? sv[(pos + 1) % k] : sv[pos]);
+      out.edge.push_back(edges[pos]);
+      out.face.push_back(f);
+      out.stored_position.push_back(static_cast<Index>(pos));
+      out.flipped.push_back(flip ? 1 : 0);
+      out.beta1.push_back(first + static_cast<Index>((step + 1) % k));
+      out.beta2.push_back(-1);
+    }
+  };
+  auto clear = [&] {
+    out.vertex.clear();
+    out.edge.clear();
+    out.face.clear();
+    out.stored_position.clear();
+    out.flipped.clear();
+    out.beta1.clear();
+    out.beta2.clear();
+    out.sides.clear();
+  };
+
+  if (dim_ == 2) {
+    for (std::size_t f = 0; f < loops.rows(); ++f) {
+      clear();
+      out.top = static_cast<Index>(f);
+      add_side(static_cast<Index>(f), static_cast<Index>(f));
+      out.sides.push_back(static_cast<Index>(out.vertex.size()));
+      emit(out);
+    }
+    return;
+  }
+  const Csr& vols = in_.faces[3];
+  for (std::size_t c = 0; c < vols.rows(); ++c) {
+    clear();
+    out.top = static_cast<Index>(c);
+    for (std::int64_t s = vols.offsets[c]; s < vols.offsets[c + 1]; ++s)
+      add_side(static_cast<Index>(s), vols.indices[static_cast<std::size_t>(s)]);
+    out.sides.push_back(static_cast<Index>(out.vertex.size()));
+    uses.clear();
+    for (std::size_t i = 0; i < out.edge.size(); ++i) uses.push_back({out.edge[i], static_cast<Index>(i)});
+    std::sort(uses.begin(), uses.end(),
+              [](const EdgeUse& a, const EdgeUse& b) { return a.edge < b.edge || (a.edge == b.edge && a.local < b.local); });
+    for (std::size_t u = 0; u + 1 < uses.size(); u += 2) {
+      out.beta2[static_cast<std::size_t>(uses[u].local)] = uses[u + 1].local;
+      out.beta2[static_cast<std::size_t>(uses[u + 1].local)] = uses[u].local;
+    }
+    emit(out);
+  }
+}
+
+}  // namespace topocoll::detail

@@ -1,0 +1,141 @@
+// Dimension 1: vertices and edges, each edge with its two vertices. A CGAL 1-map
+// gives every dart (edge) only its origin vertex, so the last vertex of an open
+// sequence would have no dart; a graph holds sequences, rings and trees directly.
+#include <algorithm>
+
+#include "complex/backend.hpp"
+#include "core/check.hpp"
+#include "topocoll/complex/complex.hpp"
+
+namespace topocoll::detail {
+
+namespace {
+
+class GraphBackend final : public Backend {
+ public:
+  explicit GraphBackend(const IncidenceData& in) {
+    TC_REQUIRE(in.dimension == 1, ValueError, "graph backend: dimension must be 1, not " << in.dimension);
+    TC_REQUIRE(in.vertices >= 0 && in.vertices < std::numeric_limits<Index>::max(), ValueError,
+               "from_incidence: vertex count " << in.vertices << " is out of range");
+    const Csr& e = in.faces[1];
+    TC_REQUIRE(!e.offsets.empty() && e.offsets.back() == static_cast<std::int64_t>(e.indices.size()), ValueError,
+               "from_incidence: faces[1] is not a valid CSR");
+    vertex_count_ = static_cast<Index>(in.vertices);
+    for (std::size_t i = 0; i < e.rows(); ++i) {
+      TC_REQUIRE(e.row_size(i) == 2, ValueError, "from_incidence: edge " << i << " lists " << e.row_size(i) << " vertices, not 2");
+      auto r = e.row(i);
+      for (Index v : r)
+        TC_REQUIRE(v >= 0 && v < in.vertices, IndexError,
+                   "from_incidence: edge " << i << " lists vertex " << v << ", out of range 0.." << in.vertices);
+      edges_.push_back({r[0], r[1], static_cast<Index>(i)});
+    }
+  }
+
+  int dimension() const override { return 1; }
+  Counts counts() const override { return {vertex_count_, static_cast<CellId>(edges_.size()), 0, 0}; }
+
+  std::unique_ptr<View> snapshot(std::uint64_t version) const override {
+    auto view = std::make_unique<View>(1, version);
+    view->set_counts(counts());
+    Csr& f = view->mutable_faces(1);
+    f.offsets.resize(edges_.size() + 1);
+    f.indices.resize(2 * edges_.size());
+    for (const Edge& e : edges_) {
+      const auto i = static_cast<std::size_t>(e.id);
+      f.indices[2 * i] = std::min(e.a, e.b);
+      f.indices[2 * i + 1] = std::max(e.a, e.b);
+      f.offsets[i + 1] = static_cast<std::int64_t>(2 * (i + 1));
+    }
+    view->finish();
+    return view;
+  }
+
+  std::string validate() const override {
+    for (const Edge& e : edges_)
+      if (e.a < 0 || e.a >= vertex_count_ || e.b < 0 || e.b >= vertex_count_)
+        return "edge " + std::to_string(e.id) + " has a vertex out of range";
+    std::vector<std::uint8_t> seen(edges_.size(), 0);
+    for (const Edge& e : edges_)
+      if (e.id < 0 || static_cast<std::size_t>(e.id) >= edges_.size() || seen[static_cast<std::size_t>(e.id)]++)
+        return "edge ids are not dense and unique";
+    return {};
+  }
+
+  std::unique_ptr<Backend> clone() const override { return std::make_unique<GraphBackend>(*this); }
+  std::size_t memory_bytes() const override { return edges_.capacity() * sizeof(Edge); }
+  void set_points(std::span<const double>) override {}
+
+  void sew(std::span<const SewPair> pairs, EditSink& sink) override {
+    const Index n = vertex_count_;
+    std::vector<std::size_t> degree(static_cast<std::size_t>(n), 0);
+    for (const Edge& e : edges_) {
+      ++degree[static_cast<std::size_t>(e.a)];
+      ++degree[static_cast<std::size_t>(e.b)];
+    }
+    std::vector<std::uint8_t> used(static_cast<std::size_t>(n), 0);
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      const auto a = static_cast<Index>(pairs[p].a), b = static_cast<Index>(pairs[p].b);
+      TC_REQUIRE(pairs[p].vertex_a == a && pairs[p].vertex_b == b, ValueError,
+                 "Complex::sew: pair " << p << ": in a 1-complex the sewn cells are vertices; pass vertex_a = a "
+                                              "and vertex_b = b");
+      TC_REQUIRE(a != b, TopologyError, "Complex::sew: pair " << p << ": cannot sew vertex " << a << " onto itself");
+      for (Index v : {a, b}) {
+        TC_REQUIRE(degree[static_cast<std::size_t>(v)] == 1, TopologyError,
+                   "Complex::sew: pair " << p << ": vertex " << v << " is not on the boundary (it has "
+                                         << degree[static_cast<std::size_t>(v)] << " edges, not 1)");
+        TC_REQUIRE(!used[static_cast<std::size_t>(v)]++, TopologyError,
+                   "Complex::sew: pair " << p << ": vertex " << v << " is sewn twice in one batch");
+      }
+    }
+    for (const SewPair& pair : pairs) {
+      const auto a = static_cast<Index>(pair.a), b = static_cast<Index>(pair.b);
+      sink.merge(0, a, b);
+      for (Edge& e : edges_) {
+        if (e.a == b) e.a = a;
+        if (e.b == b) e.b = a;
+      }
+      merged_.push_back(b);
+    }
+  }
+
+  std::array<std::vector<std::uint32_t>, 4> id_use(const Counts& rows) const override {
+    std::array<std::vector<std::uint32_t>, 4> use;
+    use[0].assign(static_cast<std::size_t>(rows[0]), 0);
+    for (Index v = 0; v < vertex_count_; ++v) ++use[0][static_cast<std::size_t>(v)];
+    for (Index v : merged_) use[0][static_cast<std::size_t>(v)] = 0;
+    use[1].assign(static_cast<std::size_t>(rows[1]), 0);
+    for (const Edge& e : edges_) ++use[1][static_cast<std::size_t>(e.id)];
+    return use;
+  }
+
+  void renumber(const std::array<std::vector<Index>, 4>& old_to_new) override {
+    const auto& v_map = old_to_new[0];
+    Index live = 0;
+    for (Index v : v_map) live = std::max<Index>(live, v + 1);
+    for (Edge& e : edges_) {
+      e.a = v_map[static_cast<std::size_t>(e.a)];
+      e.b = v_map[static_cast<std::size_t>(e.b)];
+      e.id = old_to_new[1][static_cast<std::size_t>(e.id)];
+    }
+    std::sort(edges_.begin(), edges_.end(), [](const Edge& x, const Edge& y) { return x.id < y.id; });
+    vertex_count_ = live;
+    merged_.clear();
+  }
+
+ private:
+  struct Edge {
+    Index a, b, id;
+  };
+
+  Index vertex_count_ = 0;
+  std::vector<Edge> edges_;
+  std::vector<Index> merged_;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> make_graph_backend(const IncidenceData& incidence) {
+  return std::make_unique<GraphBackend>(incidence);
+}
+
+}  // namespace topocoll::detail

@@ -1,0 +1,520 @@
+#pragma once
+// The CGAL backend: a Linear_cell_complex_for_combinatorial_map<D, 3> whose cells
+// of every dimension carry an attribute holding the cell's dense id. Included by
+// exactly one translation unit per dimension (map_backend_2.cpp, map_backend_3.cpp):
+// instantiating the map is what makes CGAL code slow to compile.
+//
+// Worker threads never touch the map: CGAL iterators and marks are map-wide state.
+// Everything here runs on the calling thread, and the parallel layers read Views.
+#include <CGAL/Linear_cell_complex_for_combinatorial_map.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <tuple>
+#include <vector>
+
+#include "complex/backend.hpp"
+#include "complex/dart_plan.hpp"
+#include "core/check.hpp"
+#include "topocoll/complex/complex.hpp"
+
+namespace topocoll::detail {
+
+/// A union-find used to simulate identifications before making them.
+class Identification {
+ public:
+  explicit Identification(std::size_t n) : parent_(n) {
+    for (std::size_t i = 0; i < n; ++i) parent_[i] = static_cast<Index>(i);
+  }
+  Index find(Index a) {
+    while (parent_[static_cast<std::size_t>(a)] != a) a = parent_[static_cast<std::size_t>(a)] = parent_[static_cast<std::size_t>(parent_[static_cast<std::size_t>(a)])];
+    return a;
+  }
+  void unite(Index a, Index b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent_[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+  }
+
+ private:
+  std::vector<Index> parent_;
+};
+
+template <int D> struct MapItems {
+  template <class Refs> struct Dart_wrapper {
+    using Vertex = CGAL::Cell_attribute_with_point<Refs, Index>;
+    using Cell = CGAL::Cell_attribute<Refs, Index>;
+    using Attributes = std::conditional_t<D == 3, std::tuple<Vertex, Cell, Cell, Cell>,
+                                          std::tuple<Vertex, Cell, Cell>>;
+  };
+};
+
+template <int D>
+using Lcc = CGAL::Linear_cell_complex_for_combinatorial_map<D, 3, CGAL::Linear_cell_complex_traits<3>, MapItems<D>>;
+
+template <int D> class MapBackend final : public Backend {
+ public:
+  using Map = Lcc<D>;
+  using Dart = typename Map::Dart_handle;
+  using Point = typename Map::Point;
+  template <int i> using Handle = typename Map::template Attribute_handle<i>::type;
+
+  MapBackend() = default;
+  MapBackend(const MapBackend& other) : map_(other.map_) {}
+
+  void build(const IncidenceData& in, std::span<const double> xyz) {
+    const DartPlan plan(in);
+    map_.darts().reserve(static_cast<std::size_t>(plan.total_darts()));
+    std::vector<Handle<0>> vertices(static_cast<std::size_t>(in.vertices));
+    map_.template attributes<0>().reserve(vertices.size());
+    for (std::size_t v = 0; v < vertices.size(); ++v) {
+      vertices[v] = map_.create_vertex_attribute(Point(xyz[3 * v], xyz[3 * v + 1], xyz[3 * v + 2]));
+      vertices[v]->info() = static_cast<Index>(v);
+    }
+    std::vector<Handle<1>> edges = create_cells<1>(in.count(1));
+    std::vector<Handle<2>> faces = create_cells<2>(in.count(2));
+    std::vector<Handle<D>> volumes;  // D = 3 only
+    if constexpr (D == 3) volumes = create_cells<D>(in.count(3));
+
+    // Where the second use of a 2-cell (D = 3) or an edge (D = 2) finds its partner.
+    std::vector<Dart> first_use(static_cast<std::size_t>(in.count(D - 1)), Map::null_handle);
+    std::vector<std::uint8_t> first_flipped(D == 3 ? first_use.size() : 0, 0);
+    std::vector<Dart> local;
+    plan.for_each_top_cell([&](const TopCellDarts& t) {
+      const std::size_t n = t.vertex.size();
+      local.resize(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        Dart d = map_.create_dart();
+        local[i] = d;
+        map_.template set_dart_attribute<0>(d, vertices[static_cast<std::size_t>(t.vertex[i])]);
+        map_.template set_dart_attribute<1>(d, edges[static_cast<std::size_t>(t.edge[i])]);
+        map_.template set_dart_attribute<2>(d, faces[static_cast<std::size_t>(t.face[i])]);
+        if constexpr (D == 3) map_.template set_dart_attribute<3>(d, volumes[static_cast<std::size_t>(t.top)]);
+      }
+      for (std::size_t i = 0; i < n; ++i) map_.basic_link_beta_1(local[i], local[static_cast<std::size_t>(t.beta1[i])]);
+      if constexpr (D == 3) {
+        for (std::size_t i = 0; i < n; ++i)
+          if (static_cast<std::size_t>(t.beta2[i]) > i)
+            map_.template basic_link_beta_for_involution<2>(local[i], local[static_cast<std::size_t>(t.beta2[i])]);
+        // The first side of each 2-cell is remembered by its dart at stored
+        // position 0; the second side is sewn onto it position by position.
+        for (std::size_t s = 0; s + 1 < t.sides.size(); ++s) {
+          const auto begin = static_cast<std::size_t>(t.sides[s]), end = static_cast<std::size_t>(t.sides[s + 1]);
+          const auto f = static_cast<std::size_t>(t.face[begin]);
+          if (first_use[f] == Map::null_handle) {
+            for (std::size_t i = begin; i < end; ++i)
+              if (t.stored_position[i] == 0) first_use[f] = local[i];
+            first_flipped[f] = t.flipped[begin];
+            continue;
+          }
+          for (std::size_t i = begin; i < end; ++i) {
+            Dart partner = first_use[f];
+            for (Index step = 0; step < t.stored_position[i]; ++step)
+              partner = first_flipped[f] ? map_.template beta<0>(partner) : map_.template beta<1>(partner);
+            map_.template basic_link_beta_for_involution<3>(local[i], partner);
+          }
+        }
+      } else {
+        for (std::size_t i = 0; i < n; ++i) {
+          Dart& first = first_use[static_cast<std::size_t>(t.edge[i])];
+          if (first == Map::null_handle)
+            first = local[i];
+          else
+            map_.template basic_link_beta_for_involution<2>(first, local[i]);
+        }
+      }
+    });
+  }
+
+  int dimension() const override { return D; }
+
+  Counts counts() const override {
+    Counts c{};
+    c[0] = static_cast<CellId>(map_.template number_of_attributes<0>());
+    c[1] = static_cast<CellId>(map_.template number_of_attributes<1>());
+    c[2] = static_cast<CellId>(map_.template number_of_attributes<2>());
+    if constexpr (D == 3) c[3] = static_cast<CellId>(map_.template number_of_attributes<3>());
+    return c;
+  }
+
+  std::unique_ptr<View> snapshot(std::uint64_t version) const override {
+    auto view = std::make_unique<View>(D, version);
+    const Counts n = counts();
+    view->set_counts(n);
+    const auto edge_darts = darts_by_id<1>(n[1]);
+    const auto face_darts = darts_by_id<2>(n[2]);
+
+    Csr& edges = view->mutable_faces(1);
+    edges.offsets.resize(static_cast<std::size_t>(n[1]) + 1);
+    edges.indices.resize(2 * static_cast<std::size_t>(n[1]));
+    for (std::size_t e = 0; e < edge_darts.size(); ++e) {
+      const Index a = vertex_id(edge_darts[e]);
+      const Index b = vertex_id(m().template beta<1>(edge_darts[e]));
+      edges.offsets[e + 1] = static_cast<std::int64_t>(2 * (e + 1));
+      edges.indices[2 * e] = std::min(a, b);
+      edges.indices[2 * e + 1] = std::max(a, b);
+    }
+
+    // 2-cells: the loop as seen from the lowest-id side, from the smallest edge id.
+    Csr& loops = view->mutable_faces(2);
+    Csr& loop_vertices = view->mutable_loops();
+    std::vector<Dart> start(face_darts.size());
+    loops.offsets.assign(face_darts.size() + 1, 0);
+    for (std::size_t f = 0; f < face_darts.size(); ++f) {
+      const Dart d = canonical_side(face_darts[f]);
+      Dart best = d, x = d;
+      std::int64_t size = 0;
+      do {
+        if (edge_id(x) < edge_id(best)) best = x;
+        ++size;
+        x = m().template beta<1>(x);
+      } while (x != d);
+      start[f] = best;
+      loops.offsets[f + 1] = loops.offsets[f] + size;
+    }
+    loops.indices.resize(static_cast<std::size_t>(loops.offsets.back()));
+    loop_vertices.offsets = loops.offsets;
+    loop_vertices.indices.resize(loops.indices.size());
+    for (std::size_t f = 0; f < face_darts.size(); ++f) {
+      auto k = static_cast<std::size_t>(loops.offsets[f]);
+      Dart x = start[f];
+      do {
+        loops.indices[k] = edge_id(x);
+        loop_vertices.indices[k] = vertex_id(x);
+        ++k;
+        x = m().template beta<1>(x);
+      } while (x != start[f]);
+    }
+
+    auto& sign = view->mutable_top_orientation();
+    if constexpr (D == 3) {
+      Csr& vols = view->mutable_faces(3);
+      vols.offsets.assign(static_cast<std::size_t>(n[3]) + 1, 0);
+      for (std::size_t f = 0; f < face_darts.size(); ++f) {
+        ++vols.offsets[static_cast<std::size_t>(volume_id(face_darts[f])) + 1];
+        if (!m().template is_free<3>(face_darts[f]))
+          ++vols.offsets[static_cast<std::size_t>(volume_id(m().template beta<3>(face_darts[f]))) + 1];
+      }
+      for (std::size_t c = 0; c < static_cast<std::size_t>(n[3]); ++c) vols.offsets[c + 1] += vols.offsets[c];
+      vols.indices.resize(static_cast<std::size_t>(vols.offsets.back()));
+      sign.resize(vols.indices.size());
+      std::vector<std::int64_t> cursor(vols.offsets.begin(), vols.offsets.end() - 1);
+      // 2-cells are visited by increasing id, so every row comes out sorted; a
+      // 2-cell with both sides on one 3-cell is listed twice, canonical side first.
+      for (std::size_t f = 0; f < face_darts.size(); ++f) {
+        const Dart canonical = canonical_side(face_darts[f]);
+        auto put = [&](Dart side, std::int8_t s) {
+          const auto k = static_cast<std::size_t>(cursor[static_cast<std::size_t>(volume_id(side))]++);
+          vols.indices[k] = static_cast<Index>(f);
+          sign[k] = s;
+        };
+        put(canonical, 1);
+        if (!m().template is_free<3>(canonical)) put(m().template beta<3>(canonical), -1);
+      }
+    } else {
+      // The incidence sign of (2-cell, edge): +1 when the loop runs the edge from
+      // its first (smaller) vertex to its second.
+      sign.resize(loops.indices.size());
+      for (std::size_t k = 0; k < loops.indices.size(); ++k)
+        sign[k] = edges.indices[2 * static_cast<std::size_t>(loops.indices[k])] == loop_vertices.indices[k] ? 1 : -1;
+    }
+    view->finish();
+    return view;
+  }
+
+  std::string validate() const override {
+    // The combinatorial map's own check, without the messages LCC's prints to stderr
+    // (the per-dart vertex check follows below).
+    if (!static_cast<const typename Map::Base::Base&>(map_).is_valid(false))
+      return "CGAL's is_valid() fails on the combinatorial map";
+    for (auto it = m().darts().begin(); it != m().darts().end(); ++it) {
+      const Dart d = it;
+      if (m().template attribute<0>(d) == Map::null_handle || m().template attribute<1>(d) == Map::null_handle ||
+          m().template attribute<2>(d) == Map::null_handle)
+        return "a dart has no vertex, edge or 2-cell attribute";
+      if constexpr (D == 3)
+        if (m().template attribute<3>(d) == Map::null_handle) return "a dart has no 3-cell attribute";
+      if (m().template is_free<1>(d)) return "a dart has no successor around its 2-cell (an open 2-cell)";
+    }
+    const Counts n = counts();
+    std::string problem;
+    check_ids<0>(n[0], problem);
+    check_ids<1>(n[1], problem);
+    check_ids<2>(n[2], problem);
+    if constexpr (D == 3) check_ids<3>(n[3], problem);
+    return problem;
+  }
+
+  std::unique_ptr<Backend> clone() const override { return std::make_unique<MapBackend>(*this); }
+
+  std::size_t memory_bytes() const override {
+    std::size_t total = map_.darts().capacity() * sizeof(typename Map::Dart);
+    total += map_.template attributes<0>().capacity() * sizeof(typename Map::template Attribute_type<0>::type);
+    total += map_.template attributes<1>().capacity() * sizeof(typename Map::template Attribute_type<1>::type);
+    total += map_.template attributes<2>().capacity() * sizeof(typename Map::template Attribute_type<2>::type);
+    if constexpr (D == 3)
+      total += map_.template attributes<3>().capacity() * sizeof(typename Map::template Attribute_type<3>::type);
+    return total;
+  }
+
+  void set_points(std::span<const double> xyz) override {
+    auto& vs = map_.template attributes<0>();
+    for (auto it = vs.begin(); it != vs.end(); ++it) {
+      const auto v = static_cast<std::size_t>(it->info());
+      it->point() = Point(xyz[3 * v], xyz[3 * v + 1], xyz[3 * v + 2]);
+    }
+  }
+
+  void sew(std::span<const SewPair> pairs, EditSink& sink) override {
+    constexpr int k = D - 1;
+    const Counts n = counts();
+    const char* what = D == 3 ? "2-cell" : "edge";
+    // A dry run over union-finds of the vertices and edges finds every problem of
+    // the batch before the map changes; it also fixes the darts to sew.
+    Identification vertices(static_cast<std::size_t>(n[0])), edges(static_cast<std::size_t>(n[1]));
+    std::vector<std::uint8_t> used(static_cast<std::size_t>(n[k]), 0);
+    std::vector<std::pair<Dart, Dart>> plan;
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      const auto a = static_cast<Index>(pairs[p].a), b = static_cast<Index>(pairs[p].b);
+      const auto vertex_a = static_cast<Index>(pairs[p].vertex_a), vertex_b = static_cast<Index>(pairs[p].vertex_b);
+      TC_REQUIRE(a != b, TopologyError, "Complex::sew: pair " << p << ": cannot sew " << what << " " << a << " onto itself");
+      for (Index c : {a, b}) {
+        TC_REQUIRE(!used[static_cast<std::size_t>(c)]++, TopologyError,
+                   "Complex::sew: pair " << p << ": " << what << " " << c << " is sewn twice in one batch");
+      }
+      Dart da = find_dart<k>(a), db = find_dart<k>(b);
+      for (auto [id, d] : {std::pair{a, da}, std::pair{b, db}})
+        TC_REQUIRE(map_.template is_free<D>(d), TopologyError,
+                   "Complex::sew: pair " << p << ": " << what << " " << id
+                                         << " is not on the boundary (it already bounds two " << D << "-cells)");
+      Dart d1 = Map::null_handle, d2 = Map::null_handle;
+      std::vector<Dart> xs, ys;  // the darts that sew<D> pairs, in order
+      if constexpr (D == 3) {
+        const std::vector<Dart> loop_a = loop(da), loop_b = loop(db);
+        TC_REQUIRE(loop_a.size() == loop_b.size(), TopologyError,
+                   "Complex::sew: pair " << p << ": 2-cells " << a << " and " << b << " have " << loop_a.size()
+                                         << " and " << loop_b.size() << " edges");
+        // sew<3>(d1, d2) identifies the origin of d1 with the end of d2 and runs the
+        // two loops in opposite directions.
+        for (Dart x : loop_a)
+          if (vertex_id(x) == vertex_a) d1 = x;
+        for (Dart y : loop_b)
+          if (vertex_id(map_.template beta<1>(y)) == vertex_b) d2 = y;
+        TC_REQUIRE(d1 != Map::null_handle, ValueError,
+                   "Complex::sew: pair " << p << ": vertex " << vertex_a << " is not on 2-cell " << a);
+        TC_REQUIRE(d2 != Map::null_handle, ValueError,
+                   "Complex::sew: pair " << p << ": vertex " << vertex_b << " is not on 2-cell " << b);
+        for (Dart x = d1, y = d2; xs.size() < loop_a.size(); x = map_.template beta<1>(x), y = map_.template beta<0>(y)) {
+          xs.push_back(x);
+          ys.push_back(y);
+        }
+      } else {
+        // A boundary edge has one dart, whose direction its 2-cell fixes:
+        // sew<2>(da, db) pairs the origin of da with the end of db.
+        const Index a0 = vertex_id(da), a1 = vertex_id(map_.template beta<1>(da));
+        const Index b0 = vertex_id(db), b1 = vertex_id(map_.template beta<1>(db));
+        TC_REQUIRE(vertex_a == a0 || vertex_a == a1, ValueError,
+                   "Complex::sew: pair " << p << ": vertex " << vertex_a << " is not on edge " << a);
+        TC_REQUIRE(vertex_b == b0 || vertex_b == b1, ValueError,
+                   "Complex::sew: pair " << p << ": vertex " << vertex_b << " is not on edge " << b);
+        const bool fits = (vertex_a == a0 && vertex_b == b1) || (vertex_a == a1 && vertex_b == b0);
+        if (!fits) {
+          TC_REQUIRE(pairs.size() == 1 && !connected(da, db), TopologyError,
+                     "Complex::sew: pair " << p << ": pairing vertex " << vertex_a << " with " << vertex_b
+                                           << " glues edges " << a << " and " << b
+                                           << " against the orientation of their component; the result would be "
+                                              "non-orientable, which a combinatorial map cannot hold"
+                                           << (pairs.size() > 1 ? " (a pair that needs its component turned over "
+                                                                  "must be sewn alone)"
+                                                                : ""));
+          map_.reverse_orientation_connected_component(db);
+          dart_cache_valid_ = false;
+          db = find_dart<k>(b);
+        }
+        d1 = da;
+        d2 = db;
+        xs = {da};
+        ys = {db};
+      }
+      // Fold check: an edge pair already identified is fine; an edge identified
+      // with another edge of the other cell would fold the gluing onto itself.
+      for (std::size_t i = 0; i < xs.size(); ++i) {
+        const Index ex = edges.find(edge_id(xs[i])), ey = edges.find(edge_id(ys[i]));
+        if (ex == ey) continue;
+        for (std::size_t j = 0; j < xs.size(); ++j)
+          TC_REQUIRE(j == i || (edges.find(edge_id(ys[j])) != ex && edges.find(edge_id(xs[j])) != ey), TopologyError,
+                     "Complex::sew: pair " << p << ": the pairing of " << what << "s " << a << " and " << b
+                                           << " folds edge " << edge_id(xs[i]) << " onto another edge of the same cells");
+      }
+      for (std::size_t i = 0; i < xs.size(); ++i) {
+        edges.unite(edge_id(xs[i]), edge_id(ys[i]));
+        vertices.unite(vertex_id(xs[i]), vertex_id(map_.template beta<1>(ys[i])));
+        vertices.unite(vertex_id(map_.template beta<1>(xs[i])), vertex_id(ys[i]));
+      }
+      TC_REQUIRE(map_.template is_sewable<D>(d1, d2), TopologyError,
+                 "Complex::sew: pair " << p << ": CGAL reports " << what << "s " << a << " and " << b
+                                       << " as not sewable");
+      plan.emplace_back(d1, d2);
+    }
+    install_merge_hooks(sink);
+    for (auto [d1, d2] : plan) map_.template sew<D>(d1, d2);
+    remove_merge_hooks();
+    dart_cache_valid_ = false;
+  }
+
+  std::array<std::vector<std::uint32_t>, 4> id_use(const Counts& rows) const override {
+    std::array<std::vector<std::uint32_t>, 4> use;
+    count_ids<0>(rows[0], use[0]);
+    count_ids<1>(rows[1], use[1]);
+    count_ids<2>(rows[2], use[2]);
+    if constexpr (D == 3) count_ids<3>(rows[3], use[3]);
+    return use;
+  }
+
+  void renumber(const std::array<std::vector<Index>, 4>& old_to_new) override {
+    renumber_ids<0>(old_to_new[0]);
+    renumber_ids<1>(old_to_new[1]);
+    renumber_ids<2>(old_to_new[2]);
+    if constexpr (D == 3) renumber_ids<3>(old_to_new[3]);
+    dart_cache_valid_ = false;
+  }
+
+  Map& map() { return map_; }
+  const Map& map() const { return map_; }
+
+ private:
+  // CGAL's const overloads hand out const handles that its own non-const calls do
+  // not take; reading through a non-const reference keeps one handle type.
+  Map& m() const { return const_cast<Map&>(map_); }
+
+  template <int i> std::vector<Handle<i>> create_cells(CellId count) {
+    std::vector<Handle<i>> cells(static_cast<std::size_t>(count));
+    map_.template attributes<i>().reserve(cells.size());
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      cells[c] = map_.template create_attribute<i>();
+      cells[c]->info() = static_cast<Index>(c);
+    }
+    return cells;
+  }
+
+  Index vertex_id(Dart d) const { return m().template attribute<0>(d)->info(); }
+  Index edge_id(Dart d) const { return m().template attribute<1>(d)->info(); }
+  Index volume_id(Dart d) const { return m().template attribute<D>(d)->info(); }
+
+  Dart canonical_side(Dart d) const {
+    if constexpr (D == 3) {
+      if (!m().template is_free<3>(d)) {
+        const Dart o = m().template beta<3>(d);
+        if (volume_id(o) < volume_id(d)) return o;
+      }
+    }
+    return d;
+  }
+
+  std::vector<Dart> loop(Dart d) const {
+    std::vector<Dart> out;
+    Dart x = d;
+    do {
+      out.push_back(x);
+      x = m().template beta<1>(x);
+    } while (x != d);
+    return out;
+  }
+
+  template <int i> std::vector<Dart> darts_by_id(CellId count) const {
+    std::vector<Dart> out(static_cast<std::size_t>(count), Map::null_handle);
+    auto& cells = m().template attributes<i>();
+    for (auto it = cells.begin(); it != cells.end(); ++it) out[static_cast<std::size_t>(it->info())] = it->dart();
+    return out;
+  }
+
+  template <int i> Dart find_dart(Index id) {
+    if (!dart_cache_valid_) {
+      const Counts n = counts();
+      dart_cache_[0] = darts_by_id<0>(n[0]);
+      dart_cache_[1] = darts_by_id<1>(n[1]);
+      dart_cache_[2] = darts_by_id<2>(n[2]);
+      if constexpr (D == 3) dart_cache_[3] = darts_by_id<3>(n[3]);
+      dart_cache_valid_ = true;
+    }
+    return dart_cache_[i][static_cast<std::size_t>(id)];
+  }
+
+  bool connected(Dart from, Dart to) const {
+    // A search over darts with a mark: this runs on the calling thread only.
+    Map& map = m();
+    const auto mark = map.get_new_mark();
+    std::vector<Dart> todo{from};
+    map.mark(from, mark);
+    bool found = false;
+    for (std::size_t i = 0; i < todo.size() && !found; ++i) {
+      const Dart x = todo[i];
+      if (x == to) found = true;
+      for (unsigned j = 0; j <= static_cast<unsigned>(D); ++j) {
+        if (map.is_free(x, j)) continue;
+        const Dart y = map.beta(x, j);
+        if (!map.is_marked(y, mark)) {
+          map.mark(y, mark);
+          todo.push_back(y);
+        }
+      }
+    }
+    for (Dart x : todo) map.unmark(x, mark);
+    map.free_mark(mark);
+    return found;
+  }
+
+  void install_merge_hooks(EditSink& sink) {
+    map_.template onmerge_functor<0>() = [&sink](auto& s, auto& a) { sink.merge(0, s.info(), a.info()); };
+    map_.template onmerge_functor<1>() = [&sink](auto& s, auto& a) { sink.merge(1, s.info(), a.info()); };
+    map_.template onmerge_functor<2>() = [&sink](auto& s, auto& a) { sink.merge(2, s.info(), a.info()); };
+    if constexpr (D == 3)
+      map_.template onmerge_functor<3>() = [&sink](auto& s, auto& a) { sink.merge(3, s.info(), a.info()); };
+  }
+
+  void remove_merge_hooks() {
+    map_.template onmerge_functor<0>().clear();
+    map_.template onmerge_functor<1>().clear();
+    map_.template onmerge_functor<2>().clear();
+    if constexpr (D == 3) map_.template onmerge_functor<3>().clear();
+  }
+
+  template <int i> void count_ids(CellId rows, std::vector<std::uint32_t>& use) const {
+    use.assign(static_cast<std::size_t>(rows), 0);
+    auto& cells = m().template attributes<i>();
+    for (auto it = cells.begin(); it != cells.end(); ++it) {
+      const Index id = it->info();
+      if (id >= 0 && static_cast<CellId>(id) < rows) ++use[static_cast<std::size_t>(id)];
+    }
+  }
+
+  template <int i> void check_ids(CellId count, std::string& problem) const {
+    if (!problem.empty()) return;
+    std::vector<std::uint8_t> seen(static_cast<std::size_t>(count), 0);
+    auto& cells = m().template attributes<i>();
+    for (auto it = cells.begin(); it != cells.end(); ++it) {
+      const Index id = it->info();
+      if (id < 0 || static_cast<CellId>(id) >= count || seen[static_cast<std::size_t>(id)]++) {
+        problem = "the ids of the " + std::to_string(i) + "-cells are not dense and unique (id " +
+                  std::to_string(id) + ")";
+        return;
+      }
+      if (it->dart() == Map::null_handle || m().template attribute<i>(it->dart()) != it) {
+        problem = "the " + std::to_string(i) + "-cell " + std::to_string(id) + " has an inconsistent dart";
+        return;
+      }
+    }
+  }
+
+  template <int i> void renumber_ids(const std::vector<Index>& old_to_new) {
+    auto& cells = map_.template attributes<i>();
+    for (auto it = cells.begin(); it != cells.end(); ++it)
+      it->info() = old_to_new[static_cast<std::size_t>(it->info())];
+  }
+
+  Map map_;
+  std::array<std::vector<Dart>, 4> dart_cache_;
+  bool dart_cache_valid_ = false;
+};
+
+}  // namespace topocoll::detail

@@ -1,0 +1,117 @@
+#include "topocoll/values/column.hpp"
+
+#include <algorithm>
+#include <cstring>
+#include <new>
+
+#include "core/check.hpp"
+
+namespace topocoll {
+
+namespace {
+constexpr std::size_t buffer_alignment = 64;
+}
+
+Buffer::Buffer(std::size_t bytes) : size_(bytes) {
+  // Never a zero-size allocation: a valid pointer keeps numpy and HDF5 happy.
+  std::size_t allocated = std::max<std::size_t>(bytes, 1);
+  data_ = static_cast<std::byte*>(::operator new(allocated, std::align_val_t(buffer_alignment)));
+  std::memset(data_, 0, allocated);
+}
+
+Buffer::~Buffer() { ::operator delete(data_, std::align_val_t(buffer_alignment)); }
+
+Column::Column(std::string name, FieldType type, std::size_t rows, bool present)
+    : name_(std::move(name)),
+      type_(type),
+      rows_(rows),
+      data_(std::make_shared<Buffer>(rows * type.row_size())) {
+  if (!present) mask_ = std::make_shared<Buffer>(rows);
+}
+
+const std::shared_ptr<Buffer>& Column::mask_buffer() {
+  materialise_mask();
+  return mask_;
+}
+
+void Column::materialise_mask() {
+  if (mask_) return;
+  mask_ = std::make_shared<Buffer>(rows_);
+  std::memset(mask_->data(), 1, rows_);
+}
+
+void Column::set_present(std::size_t row, bool present) {
+  if (!mask_) {
+    if (present) return;
+    materialise_mask();
+  }
+  mask_->data()[row] = std::byte(present ? 1 : 0);
+}
+
+void Column::set_all_present() { mask_.reset(); }
+
+std::size_t Column::count_present() const {
+  if (!mask_) return rows_;
+  return static_cast<std::size_t>(std::count_if(mask_->data(), mask_->data() + rows_,
+                                                [](std::byte b) { return b != std::byte(0); }));
+}
+
+void Column::resize(std::size_t rows) {
+  if (rows == rows_) return;
+  const std::size_t row_size = type_.row_size();
+  auto data = std::make_shared<Buffer>(rows * row_size);
+  std::memcpy(data->data(), data_->data(), std::min(rows, rows_) * row_size);
+  if (rows > rows_) materialise_mask();
+  if (mask_) {
+    auto mask = std::make_shared<Buffer>(rows);
+    std::memcpy(mask->data(), mask_->data(), std::min(rows, rows_));
+    mask_ = std::move(mask);
+  }
+  data_ = std::move(data);
+  rows_ = rows;
+}
+
+void Column::gather(std::span<const Index> source) {
+  const std::size_t row_size = type_.row_size();
+  const std::size_t rows = source.size();
+  auto data = std::make_shared<Buffer>(rows * row_size);
+  bool any_absent = false;
+  for (std::size_t i = 0; i < rows; ++i) {
+    if (source[i] < 0 || !present(static_cast<std::size_t>(source[i]))) any_absent = true;
+  }
+  std::shared_ptr<Buffer> mask = any_absent ? std::make_shared<Buffer>(rows) : nullptr;
+  for (std::size_t i = 0; i < rows; ++i) {
+    const Index s = source[i];
+    if (s < 0) continue;
+    std::memcpy(data->data() + i * row_size, data_->data() + static_cast<std::size_t>(s) * row_size, row_size);
+    if (mask) mask->data()[i] = std::byte(present(static_cast<std::size_t>(s)) ? 1 : 0);
+  }
+  data_ = std::move(data);
+  mask_ = std::move(mask);
+  rows_ = rows;
+}
+
+void Column::copy_row(std::size_t from, std::size_t to) {
+  const std::size_t row_size = type_.row_size();
+  std::memmove(data_->data() + to * row_size, data_->data() + from * row_size, row_size);
+  set_present(to, present(from));
+}
+
+std::unique_ptr<Column> Column::clone() const {
+  auto copy = std::make_unique<Column>(name_, type_, rows_, true);
+  std::memcpy(copy->data_->data(), data_->data(), rows_ * type_.row_size());
+  if (mask_) {
+    copy->mask_ = std::make_shared<Buffer>(rows_);
+    std::memcpy(copy->mask_->data(), mask_->data(), rows_);
+  }
+  return copy;
+}
+
+namespace detail {
+void throw_storage_mismatch(const std::string& column, const FieldType& type, const char* requested) {
+  TC_FAIL(TypeError, "field '" << column << "' has type " << type.name()
+                               << ", which is not stored as the requested C++ type " << requested);
+}
+}  // namespace detail
+
+}  // namespace topocoll

@@ -1,0 +1,324 @@
+#include "topocoll/values/values.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+#include "core/check.hpp"
+
+namespace topocoll {
+
+FieldPolicy default_policy(FieldType type) {
+  const bool numeric = type.kind() == FieldKind::float64 || type.kind() == FieldKind::vector;
+  return FieldPolicy{numeric ? MergeRule::average : MergeRule::keep, SplitRule::copy};
+}
+
+Values::Values(int dimension, const Counts& rows) : dimension_(dimension) {
+  TC_REQUIRE(dimension >= 1 && dimension <= max_dimension, ValueError,
+             "Values: dimension " << dimension << " is not in 1.." << max_dimension);
+  for (int d = 0; d <= max_dimension; ++d)
+    tables_[d] = FieldTable(d, d <= dimension ? static_cast<std::size_t>(rows[d]) : 0);
+}
+
+FieldTable& Values::table(int d) {
+  TC_REQUIRE(d >= 0 && d <= dimension_, IndexError,
+             "dimension " << d << " is not in 0.." << dimension_ << " for this " << dimension_ << "-complex");
+  return tables_[d];
+}
+
+const FieldTable& Values::table(int d) const { return const_cast<Values*>(this)->table(d); }
+
+void Values::check_cell(int d, CellId c, const char* where) const {
+  const FieldTable& t = table(d);
+  TC_REQUIRE(c >= 0 && static_cast<std::size_t>(c) < t.rows(), IndexError,
+             where << ": cell id " << c << " is out of range for dimension " << d << " (0.." << t.rows()
+                   << ")");
+}
+
+Value Values::read_value(const Column& column, std::size_t row) const {
+  const std::byte* p = column.row_bytes(row);
+  switch (column.type().kind()) {
+    case FieldKind::float64: {
+      double v;
+      std::memcpy(&v, p, sizeof v);
+      return v;
+    }
+    case FieldKind::int64: {
+      std::int64_t v;
+      std::memcpy(&v, p, sizeof v);
+      return v;
+    }
+    case FieldKind::boolean: return std::to_integer<std::uint8_t>(*p) != 0;
+    case FieldKind::symbol: {
+      std::int32_t v;
+      std::memcpy(&v, p, sizeof v);
+      return Symbol{v};
+    }
+    case FieldKind::cell: {
+      std::int64_t v;
+      std::memcpy(&v, p, sizeof v);
+      return CellRef{column.type().cell_dim(), v};
+    }
+    case FieldKind::vector: {
+      std::vector<double> v(static_cast<std::size_t>(column.type().width()));
+      std::memcpy(v.data(), p, column.type().row_size());
+      return v;
+    }
+  }
+  return 0.0;
+}
+
+void Values::write_value(Column& column, std::size_t row, const Value& value) {
+  const FieldType type = column.type();
+  TC_REQUIRE(type_of(value) == type, TypeError,
+             "field '" << column.name() << "' has type " << type.name() << ", cannot store a "
+                       << type_of(value).name() << " value");
+  std::byte* p = column.row_bytes(row);
+  switch (type.kind()) {
+    case FieldKind::float64: std::memcpy(p, &std::get<double>(value), 8); break;
+    case FieldKind::int64: std::memcpy(p, &std::get<std::int64_t>(value), 8); break;
+    case FieldKind::boolean: *p = std::byte(std::get<bool>(value) ? 1 : 0); break;
+    case FieldKind::symbol: {
+      const Symbol s = std::get<Symbol>(value);
+      TC_REQUIRE(s.id >= 0 && static_cast<std::size_t>(s.id) < symbols_.size(), IndexError,
+                 "field '" << column.name() << "': symbol id " << s.id << " is not in the symbol table");
+      std::memcpy(p, &s.id, 4);
+      break;
+    }
+    case FieldKind::cell: {
+      const CellRef r = std::get<CellRef>(value);
+      TC_REQUIRE(r.id >= -1 && r.dim <= dimension_ &&
+                     (r.id == -1 || static_cast<std::size_t>(r.id) < tables_[r.dim].rows()),
+                 IndexError,
+                 "field '" << column.name() << "': cell reference " << r.id << " is out of range for dimension "
+                           << r.dim);
+      std::memcpy(p, &r.id, 8);
+      break;
+    }
+    case FieldKind::vector: std::memcpy(p, std::get<std::vector<double>>(value).data(), type.row_size()); break;
+  }
+  column.set_present(row, true);
+}
+
+Record Values::record(int d, CellId c) const {
+  check_cell(d, c, "Values::record");
+  Record out;
+  for (const auto& column : tables_[d].columns())
+    if (column->present(static_cast<std::size_t>(c))) out.set(column->name(), read_value(*column, c));
+  return out;
+}
+
+void Values::fuse(int d, CellId c, const Record& r) {
+  check_cell(d, c, "Values::fuse");
+  // Check every type before writing anything, so that a bad record changes nothing.
+  for (const auto& [name, value] : r) {
+    if (const Column* column = tables_[d].find(name))
+      TC_REQUIRE(column->type() == type_of(value), TypeError,
+                 "Values::fuse: field '" << name << "' of dimension " << d << " has type " << column->type().name()
+                                         << ", cannot store a " << type_of(value).name() << " value");
+  }
+  for (const auto& [name, value] : r) {
+    Column* column = tables_[d].find(name);
+    if (!column) column = &tables_[d].add(name, type_of(value), false);
+    write_value(*column, static_cast<std::size_t>(c), value);
+  }
+}
+
+void Values::replace(int d, CellId c, const Record& r) {
+  check_cell(d, c, "Values::replace");
+  for (const auto& [name, value] : r) {
+    if (const Column* column = tables_[d].find(name))
+      TC_REQUIRE(column->type() == type_of(value), TypeError,
+                 "Values::replace: field '" << name << "' has type " << column->type().name());
+  }
+  for (const auto& column : tables_[d].columns()) column->set_present(static_cast<std::size_t>(c), false);
+  fuse(d, c, r);
+}
+
+void Values::set(int d, CellId c, std::string_view field, const Value& value) {
+  check_cell(d, c, "Values::set");
+  write_value(tables_[d].get(field), static_cast<std::size_t>(c), value);
+}
+
+Value Values::get(int d, CellId c, std::string_view field) const {
+  check_cell(d, c, "Values::get");
+  const Column& column = tables_[d].get(field);
+  TC_REQUIRE(column.present(static_cast<std::size_t>(c)), KeyError,
+             "field '" << field << "' is absent on cell " << c << " of dimension " << d);
+  return read_value(column, static_cast<std::size_t>(c));
+}
+
+bool Values::is_a(int d, CellId c, const RecordType& type) const {
+  check_cell(d, c, "Values::is_a");
+  for (const auto& [field, field_type] : type.fields) {
+    const Column* column = tables_[d].find(field);
+    if (!column || !(column->type() == field_type) || !column->present(static_cast<std::size_t>(c))) return false;
+  }
+  return true;
+}
+
+bool Values::is_a(int d, CellId c, std::string_view type_name) const {
+  return is_a(d, c, record_types_.get(type_name));
+}
+
+void Values::set_policy(int d, const std::string& field, FieldPolicy policy) {
+  const Column& column = table(d).get(field);
+  const FieldKind k = column.type().kind();
+  const bool real = k == FieldKind::float64 || k == FieldKind::vector;
+  const bool ordered = real || k == FieldKind::int64 || k == FieldKind::boolean;
+  switch (policy.merge) {
+    case MergeRule::average:
+      TC_REQUIRE(real, ValueError, "merge rule 'average' needs a float64 or vec field, '" << field << "' is "
+                                                                                        << column.type().name());
+      break;
+    case MergeRule::sum:
+      TC_REQUIRE(real || k == FieldKind::int64, ValueError,
+                 "merge rule 'sum' needs a numeric field, '" << field << "' is " << column.type().name());
+      break;
+    case MergeRule::min:
+    case MergeRule::max:
+      TC_REQUIRE(ordered, ValueError,
+                 "merge rules 'min'/'max' need a numeric or bool field, '" << field << "' is "
+                                                                           << column.type().name());
+      break;
+    case MergeRule::keep: break;
+  }
+  TC_REQUIRE(policy.split != SplitRule::divide || real, ValueError,
+             "split rule 'divide' needs a float64 or vec field, '" << field << "' is " << column.type().name());
+  policies_[d][field] = policy;
+}
+
+FieldPolicy Values::policy(int d, const Column& column) const {
+  auto it = policies_[d].find(column.name());
+  return it != policies_[d].end() ? it->second : default_policy(column.type());
+}
+
+void Values::add_merge_hook(int d, MergeHook hook) { merge_hooks_[table(d).dim()].push_back(std::move(hook)); }
+void Values::add_split_hook(int d, SplitHook hook) { split_hooks_[table(d).dim()].push_back(std::move(hook)); }
+
+void Values::begin_edit() {
+  editing_ = true;
+  for (auto& w : merge_weights_) w.clear();
+}
+
+Index Values::on_split(int d, Index source) {
+  FieldTable& t = table(d);
+  const Index created = static_cast<Index>(t.rows());
+  t.resize(t.rows() + 1);
+  if (!merge_weights_[d].empty()) merge_weights_[d].resize(t.rows(), 1.0);
+  for (const auto& column : t.columns()) {
+    const FieldPolicy p = policy(d, *column);
+    if (p.split == SplitRule::absent) continue;
+    column->copy_row(static_cast<std::size_t>(source), static_cast<std::size_t>(created));
+    if (p.split == SplitRule::divide && column->present(static_cast<std::size_t>(source))) {
+      auto v = column->values<double>();
+      const std::size_t w = static_cast<std::size_t>(column->type().width());
+      for (std::size_t k = 0; k < w; ++k) {
+        v[static_cast<std::size_t>(source) * w + k] *= 0.5;
+        v[static_cast<std::size_t>(created) * w + k] *= 0.5;
+      }
+    }
+  }
+  for (auto& hook : split_hooks_[d]) hook(t, source, created);
+  return created;
+}
+
+Index Values::on_create(int d) {
+  FieldTable& t = table(d);
+  const Index created = static_cast<Index>(t.rows());
+  t.resize(t.rows() + 1);
+  if (!merge_weights_[d].empty()) merge_weights_[d].resize(t.rows(), 1.0);
+  return created;
+}
+
+namespace {
+template <class T> void combine(T* s, const T* a, std::size_t n, MergeRule rule, double ws, double wa) {
+  for (std::size_t k = 0; k < n; ++k) {
+    switch (rule) {
+      case MergeRule::average: s[k] = static_cast<T>((ws * s[k] + wa * a[k]) / (ws + wa)); break;
+      case MergeRule::sum: s[k] = static_cast<T>(s[k] + a[k]); break;
+      case MergeRule::min: s[k] = std::min(s[k], a[k]); break;
+      case MergeRule::max: s[k] = std::max(s[k], a[k]); break;
+      case MergeRule::keep: break;
+    }
+  }
+}
+}  // namespace
+
+void Values::on_merge(int d, Index survivor, Index absorbed) {
+  FieldTable& t = table(d);
+  const auto s = static_cast<std::size_t>(survivor), a = static_cast<std::size_t>(absorbed);
+  auto& weights = merge_weights_[d];
+  if (weights.empty()) weights.assign(t.rows(), 1.0);
+  const double ws = weights[s], wa = weights[a];
+  for (const auto& column : t.columns()) {
+    if (!column->present(a)) continue;
+    if (!column->present(s)) {
+      column->copy_row(a, s);
+      continue;
+    }
+    const FieldPolicy p = policy(d, *column);
+    const std::size_t w = static_cast<std::size_t>(column->type().width());
+    switch (column->type().kind()) {
+      case FieldKind::float64:
+      case FieldKind::vector: {
+        auto v = column->values<double>();
+        combine(&v[s * w], &v[a * w], w, p.merge, ws, wa);
+        break;
+      }
+      case FieldKind::int64: {
+        auto v = column->values<std::int64_t>();
+        combine(&v[s], &v[a], 1, p.merge, ws, wa);
+        break;
+      }
+      case FieldKind::boolean: {
+        auto v = column->values<std::uint8_t>();
+        combine(&v[s], &v[a], 1, p.merge, ws, wa);
+        break;
+      }
+      case FieldKind::symbol:
+      case FieldKind::cell: break;  // keep
+    }
+  }
+  weights[s] = ws + wa;
+  for (auto& hook : merge_hooks_[d]) hook(t, survivor, absorbed);
+}
+
+void Values::finish_edit(const std::array<std::vector<Index>, 4>& new_to_old,
+                         const std::array<std::vector<Index>, 4>& old_to_new) {
+  for (int d = 0; d <= dimension_; ++d) tables_[d].gather(new_to_old[d]);
+  for (int d = 0; d <= dimension_; ++d) {
+    for (const auto& column : tables_[d].columns()) {
+      if (column->type().kind() != FieldKind::cell) continue;
+      const auto& map = old_to_new[column->type().cell_dim()];
+      auto refs = column->values<std::int64_t>();
+      for (std::size_t i = 0; i < refs.size(); ++i) {
+        const std::int64_t r = refs[i];
+        refs[i] = (r >= 0 && static_cast<std::size_t>(r) < map.size()) ? map[static_cast<std::size_t>(r)] : -1;
+      }
+    }
+  }
+  for (auto& w : merge_weights_) w.clear();
+  editing_ = false;
+}
+
+void Values::abort_edit() {
+  for (auto& w : merge_weights_) w.clear();
+  editing_ = false;
+}
+
+void Values::set_rows(const Counts& rows) {
+  for (int d = 0; d <= dimension_; ++d) tables_[d].resize(static_cast<std::size_t>(rows[d]));
+}
+
+Values Values::clone() const {
+  Values copy(dimension_);
+  for (int d = 0; d <= max_dimension; ++d) copy.tables_[d] = tables_[d].clone();
+  copy.symbols_ = symbols_;
+  copy.record_types_ = record_types_;
+  copy.policies_ = policies_;
+  copy.merge_hooks_ = merge_hooks_;
+  copy.split_hooks_ = split_hooks_;
+  return copy;
+}
+
+}  // namespace topocoll

@@ -1,0 +1,28 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+# One test program per module, mirroring src/<module>.
+function(topocoll_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE topocoll Catch2::Catch2WithMain)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)
+  target_compile_options(${name} PRIVATE ${topocoll_cxx_flags})
+  catch_discover_tests(${name} TEST_PREFIX "${name}: ")
+endfunction()
+
+topocoll_test(test_values
+  values/test_field_table.cpp
+  values/test_record.cpp
+  values/test_values.cpp)
+topocoll_test(test_view
+  view/test_csr.cpp
+  view/test_neighbors.cpp)
+topocoll_test(test_complex
+  complex/test_builders.cpp
+  complex/test_queries.cpp
+  complex/test_topology.cpp
+  complex/test_sew.cpp
+  complex/test_from_arrays.cpp)
+topocoll_test(test_io
+  io/test_state.cpp
+  io/test_time_series.cpp)
