@@ -1,1 +1,86 @@
 #include <catch2/catch.hpp>
+
+#include "topocoll/core/error.hpp"
+#include "topocoll/values/values.hpp"
+
+using namespace topocoll;
+
+TEST_CASE("cells fuse records, read them back and test their type") {
+  Values values(3, {4, 0, 0, 2});
+  const Symbol token = values.symbols().intern("token");
+  const Symbol cell = values.symbols().intern("cell");
+  REQUIRE(values.symbols().intern("token") == token);
+  REQUIRE(values.symbols().name(cell) == "cell");
+  CHECK_THROWS_AS(values.symbols().name(Symbol{7}), IndexError);
+
+  values.fuse(0, 1, Record{{"px", 1.0}, {"py", 2.0}});
+  values.fuse(0, 1, Record{{"m", 1.0}, {"px", 3.0}});  // init_0-style fusion
+  REQUIRE(values.record(0, 1) == (Record{{"px", 3.0}, {"py", 2.0}, {"m", 1.0}}));
+  REQUIRE(values.record(0, 0).empty());  // the added fields are absent elsewhere
+  values.record_types().declare({"Vertex", {{"px", FieldType::float64()}, {"m", FieldType::float64()}}});
+  REQUIRE(values.is_a(0, 1, "Vertex"));
+  REQUIRE(!values.is_a(0, 0, "Vertex"));
+  CHECK_THROWS_AS(values.is_a(0, 1, "Edge"), KeyError);
+
+  values.fuse(3, 0, Record{{"value", token}});
+  values.fuse(3, 1, Record{{"value", cell}});
+  REQUIRE(std::get<Symbol>(values.get(3, 0, "value")) == token);
+  values.replace(0, 1, Record{{"m", 2.0}});
+  REQUIRE(values.record(0, 1) == Record{{"m", 2.0}});
+}
+
+TEST_CASE("values reject wrong types and bad ids without changing anything") {
+  Values values(2, {3, 0, 0, 0});
+  values.table(0).add("m", FieldType::float64());
+  CHECK_THROWS_AS(values.set(0, 0, "m", std::int64_t{1}), TypeError);
+  CHECK_THROWS_AS(values.fuse(0, 0, Record{{"n", 1.0}, {"m", true}}), TypeError);
+  REQUIRE(!values.table(0).contains("n"));  // the bad record added nothing
+  CHECK_THROWS_AS(values.set(0, 3, "m", 1.0), IndexError);
+  CHECK_THROWS_AS(values.set(0, -1, "m", 1.0), IndexError);
+  CHECK_THROWS_AS(values.set(0, 0, "mass", 1.0), KeyError);
+  CHECK_THROWS_AS(values.table(3), IndexError);
+  CHECK_THROWS_AS(values.set(0, 0, "m", Value{Symbol{0}}), TypeError);
+  values.table(0).add("s", FieldType::symbol());
+  CHECK_THROWS_AS(values.set(0, 0, "s", Symbol{5}), IndexError);  // not interned
+  values.table(0).add("ref", FieldType::cell(0));
+  CHECK_THROWS_AS(values.set(0, 0, "ref", CellRef{0, 3}), IndexError);
+  values.table(0).add("flag", FieldType::boolean(), false);
+  CHECK_THROWS_AS(values.get(0, 0, "flag"), KeyError);  // absent on that cell
+}
+
+TEST_CASE("merge and split policies") {
+  Values values(3, {3, 0, 0, 0});
+  auto& t = values.table(0);
+  t.add("p", FieldType::vector(2));
+  t.add("m", FieldType::float64());
+  t.add("count", FieldType::int64());
+  t.add("alive", FieldType::boolean());
+  for (CellId c = 0; c < 3; ++c) {
+    values.set(0, c, "p", std::vector<double>{double(c), 10.0 * double(c)});
+    values.set(0, c, "m", 1.0 + double(c));
+    values.set(0, c, "count", std::int64_t{c + 1});
+    values.set(0, c, "alive", c != 1);
+  }
+  values.set_policy(0, "m", {MergeRule::sum, SplitRule::divide});
+  values.set_policy(0, "count", {MergeRule::max, SplitRule::copy});
+  values.set_policy(0, "alive", {MergeRule::min, SplitRule::absent});
+  CHECK_THROWS_AS(values.set_policy(0, "count", {MergeRule::average, SplitRule::copy}), ValueError);
+  CHECK_THROWS_AS(values.set_policy(0, "count", {MergeRule::keep, SplitRule::divide}), ValueError);
+
+  values.begin_edit();
+  values.on_merge(0, 0, 1);
+  values.on_merge(0, 0, 2);  // a chain: the average weighs cell 0 twice now
+  REQUIRE(std::get<std::vector<double>>(values.get(0, 0, "p")) == std::vector<double>{1.0, 10.0});
+  REQUIRE(std::get<double>(values.get(0, 0, "m")) == 6.0);
+  REQUIRE(std::get<std::int64_t>(values.get(0, 0, "count")) == 3);
+  REQUIRE(std::get<bool>(values.get(0, 0, "alive")) == false);
+  const Index created = values.on_split(0, 0);
+  REQUIRE(created == 3);
+  REQUIRE(std::get<double>(values.get(0, 0, "m")) == 3.0);
+  REQUIRE(std::get<double>(values.get(0, 3, "m")) == 3.0);
+  REQUIRE(!t.get("alive").present(3));
+  // Renumber: keep 0 and the new cell; 1 and 2 merged into 0.
+  values.finish_edit({std::vector<Index>{0, 3}, {}, {}, {}}, {std::vector<Index>{0, 0, 0, 1}, {}, {}, {}});
+  REQUIRE(t.rows() == 2);
+  REQUIRE(std::get<std::int64_t>(values.get(0, 1, "count")) == 3);
+}
