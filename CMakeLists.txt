@@ -57,6 +57,7 @@ set(topocoll_sources
   src/complex/topology.cpp
   src/complex/builders.cpp
   src/complex/fibers.cpp
+  src/io/atomic_path.cpp
   src/io/hdf5_file.cpp
   src/io/state.cpp
   src/io/time_series.cpp
@@ -80,6 +81,13 @@ target_include_directories(topocoll PUBLIC
 target_link_libraries(topocoll PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5)
 target_compile_definitions(topocoll PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
 set_target_properties(topocoll PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+
+# The same objects as a static library, for the tests and the Python module
+# (which must not depend on a shared library at run time).
+add_library(topocoll_static STATIC $<TARGET_OBJECTS:topocoll_objects>)
+target_include_directories(topocoll_static PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(topocoll_static PUBLIC Eigen3::Eigen CGAL::CGAL hdf5::hdf5)
+target_compile_definitions(topocoll_static PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
 
 if(NOT SKBUILD)
   include(GNUInstallDirs)

@@ -1,0 +1,302 @@
+#include "io/hdf5_file.hpp"
+
+#include <sstream>
+
+#include "core/check.hpp"
+
+namespace topocoll::io {
+
+Handle& Handle::operator=(Handle&& o) noexcept {
+  if (this != &o) {
+    if (id_ >= 0 && close_) close_(id_);
+    id_ = o.id_;
+    close_ = o.close_;
+    o.id_ = H5I_INVALID_HID;
+  }
+  return *this;
+}
+
+Handle::~Handle() {
+  if (id_ >= 0 && close_) close_(id_);
+}
+
+QuietErrors::QuietErrors() {
+  H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+}
+
+QuietErrors::~QuietErrors() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+
+void File::fail(const std::string& where, const std::string& what) const {
+  TC_FAIL(IoError, "'" << label_ << "'" << (where.empty() ? "" : ": " + where) << ": " << what);
+}
+
+File File::create(const std::filesystem::path& path, const std::string& label) {
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  // The oldest format that supports everything used here; readable by h5py.
+  H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get());
+  TC_REQUIRE(id >= 0, IoError,
+             "cannot create '" << label << "' (is the directory writable and the disk not full?)");
+  return File(Handle(id, H5Fclose), label);
+}
+
+File File::open(const std::filesystem::path& path, const std::string& label) {
+  std::error_code ec;
+  TC_REQUIRE(std::filesystem::exists(path, ec), IoError, "cannot open '" << label << "': no such file");
+  TC_REQUIRE(H5Fis_hdf5(path.c_str()) > 0, IoError,
+             "cannot open '" << label << "': not an HDF5 file (or truncated or unreadable)");
+  hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  TC_REQUIRE(id >= 0, IoError, "cannot open '" << label << "' as an HDF5 file (truncated or corrupt?)");
+  return File(Handle(id, H5Fclose), label);
+}
+
+void File::close() {
+  if (handle_.valid()) {
+    H5Fflush(handle_.get(), H5F_SCOPE_GLOBAL);
+    handle_ = Handle();
+  }
+}
+
+void File::ensure_group(const std::string& path) {
+  std::string sofar;
+  std::stringstream parts(path);
+  std::string part;
+  while (std::getline(parts, part, '/')) {
+    if (part.empty()) continue;
+    sofar += "/" + part;
+    if (H5Lexists(id(), sofar.c_str(), H5P_DEFAULT) > 0) continue;
+    Handle gcpl(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
+    H5Pset_link_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+    Handle g(H5Gcreate2(id(), sofar.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose);
+    if (!g.valid()) fail(sofar, "cannot create the group");
+  }
+}
+
+namespace {
+std::string parent_of(const std::string& path) {
+  const auto slash = path.rfind('/');
+  return slash == 0 || slash == std::string::npos ? std::string() : path.substr(0, slash);
+}
+}  // namespace
+
+void File::write_raw(const std::string& path, hid_t mem_type, hid_t file_type, const void* data,
+                     std::vector<hsize_t> dims) {
+  ensure_group(parent_of(path));
+  Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
+  Handle set(H5Dcreate2(id(), path.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (!set.valid()) fail(path, "cannot create the dataset");
+  hsize_t total = 1;
+  for (hsize_t d : dims) total *= d;
+  if (total > 0 && H5Dwrite(set.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0)
+    fail(path, "cannot write the dataset (disk full?)");
+}
+
+void File::write(const std::string& path, const std::vector<double>& data, std::vector<hsize_t> dims) {
+  write_raw(path, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, data.data(), std::move(dims));
+}
+void File::write(const std::string& path, const std::vector<std::int64_t>& data, std::vector<hsize_t> dims) {
+  write_raw(path, H5T_NATIVE_INT64, H5T_STD_I64LE, data.data(), std::move(dims));
+}
+void File::write(const std::string& path, const std::vector<std::int32_t>& data, std::vector<hsize_t> dims) {
+  write_raw(path, H5T_NATIVE_INT32, H5T_STD_I32LE, data.data(), std::move(dims));
+}
+void File::write(const std::string& path, const std::vector<std::uint8_t>& data, std::vector<hsize_t> dims) {
+  write_raw(path, H5T_NATIVE_UINT8, H5T_STD_U8LE, data.data(), std::move(dims));
+}
+
+void File::write_scalar(const std::string& path, std::int64_t value) {
+  ensure_group(parent_of(path));
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle set(H5Dcreate2(id(), path.c_str(), H5T_STD_I64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (!set.valid() || H5Dwrite(set.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &value) < 0)
+    fail(path, "cannot write the dataset");
+}
+
+namespace {
+Handle utf8_string_type() {
+  Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(t.get(), H5T_VARIABLE);
+  H5Tset_cset(t.get(), H5T_CSET_UTF8);
+  return t;
+}
+}  // namespace
+
+void File::write_strings(const std::string& path, const std::vector<std::string>& strings) {
+  std::vector<const char*> ptrs;
+  for (const auto& s : strings) ptrs.push_back(s.c_str());
+  Handle t = utf8_string_type();
+  write_raw(path, t.get(), t.get(), ptrs.data(), {strings.size()});
+}
+
+void File::set_attribute(const std::string& object, const std::string& name, const std::string& value) {
+  Handle t = utf8_string_type();
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle a(H5Acreate_by_name(id(), object.c_str(), name.c_str(), t.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT,
+                             H5P_DEFAULT),
+           H5Aclose);
+  const char* p = value.c_str();
+  if (!a.valid() || H5Awrite(a.get(), t.get(), &p) < 0) fail(object, "cannot write attribute '" + name + "'");
+}
+
+void File::set_attribute(const std::string& object, const std::string& name, std::int64_t value) {
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle a(H5Acreate_by_name(id(), object.c_str(), name.c_str(), H5T_STD_I64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT,
+                             H5P_DEFAULT),
+           H5Aclose);
+  if (!a.valid() || H5Awrite(a.get(), H5T_NATIVE_INT64, &value) < 0) fail(object, "cannot write attribute '" + name + "'");
+}
+
+void File::set_attribute(const std::string& object, const std::string& name, double value) {
+  Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+  Handle a(H5Acreate_by_name(id(), object.c_str(), name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT,
+                             H5P_DEFAULT),
+           H5Aclose);
+  if (!a.valid() || H5Awrite(a.get(), H5T_NATIVE_DOUBLE, &value) < 0) fail(object, "cannot write attribute '" + name + "'");
+}
+
+bool File::exists(const std::string& path) const {
+  std::string sofar;
+  std::stringstream parts(path);
+  std::string part;
+  while (std::getline(parts, part, '/')) {
+    if (part.empty()) continue;
+    sofar += "/" + part;
+    if (H5Lexists(id(), sofar.c_str(), H5P_DEFAULT) <= 0) return false;
+  }
+  return true;
+}
+
+Handle File::open_dataset(const std::string& path) const {
+  if (!exists(path)) fail(path, "missing dataset");
+  Handle set(H5Dopen2(id(), path.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!set.valid()) fail(path, "not a dataset, or unreadable");
+  return set;
+}
+
+template <class T>
+std::vector<T> File::read_numeric(const std::string& path, std::vector<hsize_t>& dims, H5T_class_t cls, bool is_signed,
+                                  hid_t mem_type) const {
+  Handle set = open_dataset(path);
+  Handle type(H5Dget_type(set.get()), H5Tclose);
+  const bool sign_ok = cls != H5T_INTEGER || (H5Tget_sign(type.get()) == H5T_SGN_2) == is_signed;
+  if (H5Tget_class(type.get()) != cls || H5Tget_size(type.get()) != sizeof(T) || !sign_ok) {
+    const char* expected = cls == H5T_FLOAT ? "float64" : (is_signed ? (sizeof(T) == 8 ? "int64" : "int32") : "uint8");
+    fail(path, std::string("wrong element type (expected ") + expected + ")");
+  }
+  Handle space(H5Dget_space(set.get()), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 0) fail(path, "unreadable shape");
+  dims.assign(static_cast<std::size_t>(rank), 0);
+  H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+  hsize_t total = 1;
+  for (hsize_t d : dims) total *= d;
+  std::vector<T> out(static_cast<std::size_t>(total));
+  if (total > 0 && H5Dread(set.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+    fail(path, "cannot read the data (truncated or corrupt file?)");
+  return out;
+}
+
+std::vector<double> File::read_f64(const std::string& path, std::vector<hsize_t>& dims) const {
+  return read_numeric<double>(path, dims, H5T_FLOAT, true, H5T_NATIVE_DOUBLE);
+}
+std::vector<std::int64_t> File::read_i64(const std::string& path, std::vector<hsize_t>& dims) const {
+  return read_numeric<std::int64_t>(path, dims, H5T_INTEGER, true, H5T_NATIVE_INT64);
+}
+std::vector<std::int32_t> File::read_i32(const std::string& path, std::vector<hsize_t>& dims) const {
+  return read_numeric<std::int32_t>(path, dims, H5T_INTEGER, true, H5T_NATIVE_INT32);
+}
+std::vector<std::uint8_t> File::read_u8(const std::string& path, std::vector<hsize_t>& dims) const {
+  return read_numeric<std::uint8_t>(path, dims, H5T_INTEGER, false, H5T_NATIVE_UINT8);
+}
+
+std::int64_t File::read_scalar_i64(const std::string& path) const {
+  std::vector<hsize_t> dims;
+  auto v = read_i64(path, dims);
+  if (!dims.empty() || v.size() != 1) fail(path, "expected a scalar");
+  return v[0];
+}
+
+std::vector<std::string> File::read_strings(const std::string& path) const {
+  Handle set = open_dataset(path);
+  Handle type(H5Dget_type(set.get()), H5Tclose);
+  if (H5Tget_class(type.get()) != H5T_STRING || !H5Tis_variable_str(type.get()))
+    fail(path, "wrong element type (expected variable-length strings)");
+  Handle space(H5Dget_space(set.get()), H5Sclose);
+  if (H5Sget_simple_extent_ndims(space.get()) != 1) fail(path, "expected a one-dimensional dataset");
+  hsize_t n = 0;
+  H5Sget_simple_extent_dims(space.get(), &n, nullptr);
+  std::vector<char*> ptrs(static_cast<std::size_t>(n), nullptr);
+  Handle mem = utf8_string_type();
+  if (n > 0 && H5Dread(set.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
+    fail(path, "cannot read the strings");
+  std::vector<std::string> out;
+  for (char* p : ptrs) out.emplace_back(p ? p : "");
+  if (n > 0) H5Dvlen_reclaim(mem.get(), space.get(), H5P_DEFAULT, ptrs.data());
+  return out;
+}
+
+bool File::has_attribute(const std::string& object, const std::string& name) const {
+  return H5Aexists_by_name(id(), object.c_str(), name.c_str(), H5P_DEFAULT) > 0;
+}
+
+std::string File::attribute_string(const std::string& object, const std::string& name) const {
+  if (!has_attribute(object, name)) fail(object, "missing attribute '" + name + "'");
+  Handle a(H5Aopen_by_name(id(), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  Handle type(H5Aget_type(a.get()), H5Tclose);
+  if (H5Tget_class(type.get()) != H5T_STRING) fail(object, "attribute '" + name + "' is not a string");
+  if (H5Tis_variable_str(type.get())) {
+    char* p = nullptr;
+    Handle mem = utf8_string_type();
+    if (H5Aread(a.get(), mem.get(), &p) < 0) fail(object, "cannot read attribute '" + name + "'");
+    std::string out = p ? p : "";
+    H5free_memory(p);
+    return out;
+  }
+  const std::size_t size = H5Tget_size(type.get());
+  std::string out(size, '\0');
+  if (H5Aread(a.get(), type.get(), out.data()) < 0) fail(object, "cannot read attribute '" + name + "'");
+  out.resize(out.find('\0') == std::string::npos ? size : out.find('\0'));
+  return out;
+}
+
+std::int64_t File::attribute_i64(const std::string& object, const std::string& name) const {
+  if (!has_attribute(object, name)) fail(object, "missing attribute '" + name + "'");
+  Handle a(H5Aopen_by_name(id(), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  Handle type(H5Aget_type(a.get()), H5Tclose);
+  if (H5Tget_class(type.get()) != H5T_INTEGER) fail(object, "attribute '" + name + "' is not an integer");
+  std::int64_t v = 0;
+  if (H5Aread(a.get(), H5T_NATIVE_INT64, &v) < 0) fail(object, "cannot read attribute '" + name + "'");
+  return v;
+}
+
+double File::attribute_f64(const std::string& object, const std::string& name) const {
+  if (!has_attribute(object, name)) fail(object, "missing attribute '" + name + "'");
+  Handle a(H5Aopen_by_name(id(), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  double v = 0;
+  if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) fail(object, "cannot read attribute '" + name + "'");
+  return v;
+}
+
+namespace {
+herr_t collect_name(hid_t, const char* name, const H5L_info_t*, void* out) {
+  static_cast<std::vector<std::string>*>(out)->emplace_back(name);
+  return 0;
+}
+}  // namespace
+
+std::vector<std::string> File::members(const std::string& group) const {
+  std::vector<std::string> out;
+  if (!exists(group)) return out;
+  Handle g(H5Gopen2(id(), group.c_str(), H5P_DEFAULT), H5Gclose);
+  if (!g.valid()) fail(group, "not a group");
+  hsize_t idx = 0;
+  if (H5Literate(g.get(), H5_INDEX_CRT_ORDER, H5_ITER_INC, &idx, collect_name, &out) < 0) {
+    out.clear();
+    idx = 0;
+    if (H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_INC, &idx, collect_name, &out) < 0) fail(group, "cannot list the group");
+  }
+  return out;
+}
+
+}  // namespace topocoll::io

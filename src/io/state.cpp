@@ -1,0 +1,269 @@
+#include "topocoll/io/state.hpp"
+
+#include <cstring>
+
+#include "core/check.hpp"
+#include "io/atomic_path.hpp"
+#include "io/hdf5_file.hpp"
+
+namespace topocoll {
+
+namespace {
+
+constexpr const char* position_names[3] = {"px", "py", "pz"};
+
+std::string cells_path(int d) { return "/cells/" + std::to_string(d); }
+std::string field_path(int d, const std::string& name) { return "/fields/" + std::to_string(d) + "/" + name; }
+std::string presence_path(int d, const std::string& name) { return "/presence/" + std::to_string(d) + "/" + name; }
+
+template <class T> std::vector<T> column_copy(const Column& column) {
+  auto v = column.values<T>();
+  return std::vector<T>(v.begin(), v.end());
+}
+
+void write_column(io::File& file, int d, const Column& column) {
+  const std::string path = field_path(d, column.name());
+  const hsize_t rows = column.rows();
+  const FieldType type = column.type();
+  switch (type.kind()) {
+    case FieldKind::float64: file.write(path, column_copy<double>(column), {rows}); break;
+    case FieldKind::vector:
+      file.write(path, column_copy<double>(column), {rows, static_cast<hsize_t>(type.width())});
+      break;
+    case FieldKind::int64:
+    case FieldKind::cell: file.write(path, column_copy<std::int64_t>(column), {rows}); break;
+    case FieldKind::boolean: file.write(path, column_copy<std::uint8_t>(column), {rows}); break;
+    case FieldKind::symbol: file.write(path, column_copy<std::int32_t>(column), {rows}); break;
+  }
+  file.set_attribute(path, "type", type.name());
+  if (!column.all_present()) {
+    std::vector<std::uint8_t> mask(rows);
+    for (std::size_t r = 0; r < rows; ++r) mask[r] = column.present(r) ? 1 : 0;
+    file.write(presence_path(d, column.name()), mask, {rows});
+  }
+}
+
+void write_state(io::File& file, const Complex& complex) {
+  const int D = complex.dimension();
+  file.set_attribute("/", "format", std::string("topocoll"));
+  file.set_attribute("/", "format_version", state_format_version);
+  file.set_attribute("/", "dimension", static_cast<std::int64_t>(D));
+  file.set_attribute("/", "embedding_dimension", static_cast<std::int64_t>(complex.embedding_dimension()));
+  auto view = complex.view();
+  file.write_scalar(cells_path(0) + "/count", view->count(0));
+  for (int d = 1; d <= D; ++d) {
+    const Csr& f = view->faces(d);
+    file.write(cells_path(d) + "/faces_offsets", f.offsets, {f.offsets.size()});
+    file.write(cells_path(d) + "/faces", std::vector<std::int64_t>(f.indices.begin(), f.indices.end()), {f.indices.size()});
+  }
+  const Values& values = complex.values();
+  file.write_strings("/symbols", values.symbols().names());
+  file.ensure_group("/records");
+  for (const RecordType& t : values.record_types().all()) {
+    std::vector<std::string> names, types;
+    for (const auto& [n, ft] : t.fields) {
+      names.push_back(n);
+      types.push_back(ft.name());
+    }
+    file.write_strings("/records/" + t.name + "/fields", names);
+    file.write_strings("/records/" + t.name + "/types", types);
+  }
+  for (int d = 0; d <= D; ++d) {
+    file.ensure_group("/fields/" + std::to_string(d));
+    for (const auto& column : values.table(d).columns()) {
+      write_column(file, d, *column);
+      const FieldPolicy policy = values.policy(d, *column);
+      const std::string path = field_path(d, column->name());
+      file.set_attribute(path, "merge", std::string(name(policy.merge)));
+      file.set_attribute(path, "split", std::string(name(policy.split)));
+    }
+  }
+}
+
+Csr read_csr(const io::File& file, int d, std::int64_t rows_below) {
+  std::vector<hsize_t> dims;
+  Csr csr;
+  const std::string base = cells_path(d);
+  csr.offsets = file.read_i64(base + "/faces_offsets", dims);
+  if (dims.size() != 1 || dims[0] < 1) file.fail(base + "/faces_offsets", "expected a one-dimensional array of n+1 offsets");
+  const auto faces = file.read_i64(base + "/faces", dims);
+  if (dims.size() != 1) file.fail(base + "/faces", "expected a one-dimensional array");
+  if (csr.offsets.front() != 0 || csr.offsets.back() != static_cast<std::int64_t>(faces.size()))
+    file.fail(base + "/faces_offsets", "the offsets do not frame /faces (first must be 0, last " +
+                                           std::to_string(faces.size()) + ")");
+  for (std::size_t i = 0; i + 1 < csr.offsets.size(); ++i)
+    if (csr.offsets[i + 1] < csr.offsets[i]) file.fail(base + "/faces_offsets", "offsets decrease at row " + std::to_string(i));
+  csr.indices.reserve(faces.size());
+  for (std::int64_t x : faces) {
+    if (x < 0 || x >= rows_below)
+      file.fail(base + "/faces", "lists cell " + std::to_string(x) + ", out of range 0.." + std::to_string(rows_below));
+    csr.indices.push_back(static_cast<Index>(x));
+  }
+  return csr;
+}
+
+void read_field(const io::File& file, Values& values, int d, const std::string& name, const Counts& counts) {
+  const std::string path = field_path(d, name);
+  FieldType type = FieldType::float64();
+  try {
+    type = FieldType::parse(file.attribute_string(path, "type"));
+  } catch (const ValueError& e) {
+    file.fail(path, e.what());
+  }
+  const auto rows = static_cast<hsize_t>(counts[d]);
+  std::vector<hsize_t> dims;
+  std::vector<std::uint8_t> mask;  // empty: present everywhere
+  const std::string mask_path = presence_path(d, name);
+  if (file.exists(mask_path)) {
+    mask = file.read_u8(mask_path, dims);
+    if (dims != std::vector<hsize_t>{rows}) file.fail(mask_path, "has the wrong shape");
+  }
+  auto present = [&](std::size_t r) { return mask.empty() || mask[r] != 0; };
+  auto check_shape = [&](std::vector<hsize_t> expected) {
+    if (dims != expected)
+      file.fail(path, "has the wrong shape for " + std::to_string(rows) + " " + std::to_string(d) + "-cells of type " +
+                          type.name());
+  };
+  Column& column = values.table(d).add(name, type, true);
+  auto copy_in = [&](const auto& data) { std::memcpy(column.bytes(), data.data(), data.size() * sizeof(data[0])); };
+  switch (type.kind()) {
+    case FieldKind::float64: {
+      auto data = file.read_f64(path, dims);
+      check_shape({rows});
+      copy_in(data);
+      break;
+    }
+    case FieldKind::vector: {
+      auto data = file.read_f64(path, dims);
+      check_shape({rows, static_cast<hsize_t>(type.width())});
+      copy_in(data);
+      break;
+    }
+    case FieldKind::int64:
+    case FieldKind::cell: {
+      auto data = file.read_i64(path, dims);
+      check_shape({rows});
+      if (type.kind() == FieldKind::cell)
+        for (std::size_t r = 0; r < data.size(); ++r)
+          if (present(r) && (data[r] < -1 || data[r] >= counts[type.cell_dim()]))
+            file.fail(path, "holds cell reference " + std::to_string(data[r]) + ", out of range for dimension " +
+                                std::to_string(type.cell_dim()));
+      copy_in(data);
+      break;
+    }
+    case FieldKind::boolean: {
+      auto data = file.read_u8(path, dims);
+      check_shape({rows});
+      for (std::uint8_t b : data)
+        if (b > 1) file.fail(path, "holds a bool that is neither 0 nor 1");
+      copy_in(data);
+      break;
+    }
+    case FieldKind::symbol: {
+      auto data = file.read_i32(path, dims);
+      check_shape({rows});
+      for (std::size_t r = 0; r < data.size(); ++r)
+        if (present(r) && (data[r] < 0 || static_cast<std::size_t>(data[r]) >= values.symbols().size()))
+          file.fail(path, "holds symbol id " + std::to_string(data[r]) + ", which is not in /symbols");
+      copy_in(data);
+      break;
+    }
+  }
+  for (std::size_t r = 0; r < mask.size(); ++r) column.set_present(r, mask[r] != 0);
+  try {
+    FieldPolicy policy = default_policy(type);
+    if (file.has_attribute(path, "merge")) policy.merge = parse_merge_rule(file.attribute_string(path, "merge"));
+    if (file.has_attribute(path, "split")) policy.split = parse_split_rule(file.attribute_string(path, "split"));
+    values.set_policy(d, name, policy);
+  } catch (const ValueError& e) {
+    file.fail(path, e.what());
+  }
+}
+
+Complex read_state(const io::File& file) {
+  if (!file.has_attribute("/", "format") || file.attribute_string("/", "format") != "topocoll")
+    file.fail("/", "not a topocoll state file (root attribute 'format' is not \"topocoll\")");
+  const std::int64_t version = file.attribute_i64("/", "format_version");
+  if (version != state_format_version)
+    file.fail("/", "format_version " + std::to_string(version) + " is not supported (this build reads version " +
+                       std::to_string(state_format_version) + ")");
+  const std::int64_t D = file.attribute_i64("/", "dimension");
+  if (D < 1 || D > 3) file.fail("/", "dimension " + std::to_string(D) + " is not 1, 2 or 3");
+  const std::int64_t E = file.attribute_i64("/", "embedding_dimension");
+  if (E < 0 || E > 3) file.fail("/", "embedding_dimension " + std::to_string(E) + " is not in 0..3");
+
+  IncidenceData in;
+  in.dimension = static_cast<int>(D);
+  in.vertices = file.read_scalar_i64(cells_path(0) + "/count");
+  if (in.vertices < 0) file.fail(cells_path(0) + "/count", "negative vertex count");
+  for (int d = 1; d <= D; ++d) in.faces[d] = read_csr(file, d, in.count(d - 1));
+  const auto n0 = static_cast<std::size_t>(in.vertices);
+  std::vector<double> positions(n0 * static_cast<std::size_t>(E));
+  for (int k = 0; k < E; ++k) {
+    std::vector<hsize_t> dims;
+    const std::string path = field_path(0, position_names[k]);
+    auto p = file.read_f64(path, dims);
+    if (dims != std::vector<hsize_t>{n0}) file.fail(path, "expected " + std::to_string(n0) + " vertex positions");
+    for (std::size_t v = 0; v < n0; ++v) positions[v * static_cast<std::size_t>(E) + static_cast<std::size_t>(k)] = p[v];
+  }
+  Complex complex = [&] {
+    try {
+      return Complex::from_incidence(in, positions, static_cast<int>(E));
+    } catch (const ValueError& e) {
+      file.fail("/cells", e.what());
+    } catch (const IndexError& e) {
+      file.fail("/cells", e.what());
+    }
+  }();
+  const Counts counts = complex.counts();
+  for (int d = 0; d <= D; ++d)
+    if (counts[d] != in.count(d)) file.fail(cells_path(d), "the cells do not form the complex they describe");
+
+  Values& values = complex.values();
+  for (const std::string& s : file.read_strings("/symbols")) {
+    if (values.symbols().find(s)) file.fail("/symbols", "symbol '" + s + "' appears twice");
+    values.symbols().intern(s);
+  }
+  for (const std::string& name : file.members("/records")) {
+    const auto names = file.read_strings("/records/" + name + "/fields");
+    const auto types = file.read_strings("/records/" + name + "/types");
+    if (names.size() != types.size()) file.fail("/records/" + name, "fields and types differ in length");
+    RecordType t{name, {}};
+    try {
+      for (std::size_t i = 0; i < names.size(); ++i) t.fields.emplace_back(names[i], FieldType::parse(types[i]));
+      values.record_types().declare(std::move(t));
+    } catch (const ValueError& e) {
+      file.fail("/records/" + name, e.what());
+    }
+  }
+  for (int d = 0; d <= D; ++d)
+    for (const std::string& name : file.members("/fields/" + std::to_string(d))) {
+      try {
+        read_field(file, values, d, name, counts);
+      } catch (const ValueError& e) {
+        file.fail(field_path(d, name), e.what());
+      }
+    }
+  return complex;
+}
+
+}  // namespace
+
+void save(const Complex& complex, const std::filesystem::path& path) {
+  io::QuietErrors quiet;
+  io::AtomicPath target(path);
+  {
+    io::File file = io::File::create(target.temporary(), path.string());
+    write_state(file, complex);
+    file.close();
+  }
+  target.commit();
+}
+
+Complex load(const std::filesystem::path& path) {
+  io::QuietErrors quiet;
+  const io::File file = io::File::open(path, path.string());
+  return read_state(file);
+}
+
+}  // namespace topocoll

@@ -1,0 +1,362 @@
+#include "topocoll/io/time_series.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "core/check.hpp"
+#include "io/atomic_path.hpp"
+#include "io/hdf5_file.hpp"
+
+namespace topocoll {
+
+namespace {
+
+constexpr const char* position_names[3] = {"px", "py", "pz"};
+
+/// How one topology is shown in XDMF.
+struct XdmfTopology {
+  std::string type;          // Hexahedron, Quadrilateral, Triangle, Mixed, Polyline
+  int grid_dim = 0;          // the dimension whose cells the grid shows
+  std::int64_t elements = 0;
+  std::vector<std::int64_t> connectivity;
+  std::vector<hsize_t> dims;  // of the connectivity dataset
+};
+
+std::vector<double> points_of(const Complex& c) {
+  const auto n = static_cast<std::size_t>(c.count(0));
+  std::vector<double> xyz(3 * n, 0.0);
+  for (int k = 0; k < 3; ++k) {
+    const Column* column = c.fields(0).find(position_names[k]);
+    if (!column || column->type() != FieldType::float64()) continue;
+    auto p = column->values<double>();
+    for (std::size_t v = 0; v < n; ++v) xyz[3 * v + static_cast<std::size_t>(k)] = p[v];
+  }
+  return xyz;
+}
+
+using Vec3 = std::array<double, 3>;
+Vec3 sub(Vec3 a, Vec3 b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+double dot(Vec3 a, Vec3 b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/// The 8 vertices of a hexahedral 3-cell in VTK order, or false if the cell is not
+/// a hexahedron (6 quads, 8 vertices, 12 edges). The bottom quad is the cell's
+/// lowest 2-cell; it turns so that its normal points to the top, as VTK wants.
+bool vtk_hexahedron(const View& view, const std::vector<double>& xyz, std::size_t c, std::array<std::int64_t, 8>& out) {
+  auto faces = view.faces(3).row(c);
+  if (faces.size() != 6 || view.incident(3, 0).row_size(c) != 8 || view.incident(3, 1).row_size(c) != 12) return false;
+  for (Index f : faces)
+    if (view.loops().row_size(static_cast<std::size_t>(f)) != 4) return false;
+  auto bottom = view.loops().row(static_cast<std::size_t>(faces[0]));
+  auto bottom_edges = view.faces(2).row(static_cast<std::size_t>(faces[0]));
+  std::array<Index, 4> b{bottom[0], bottom[1], bottom[2], bottom[3]}, t{-1, -1, -1, -1};
+  for (Index e : view.incident(3, 1).row(c)) {
+    if (std::find(bottom_edges.begin(), bottom_edges.end(), e) != bottom_edges.end()) continue;
+    auto ends = view.faces(1).row(static_cast<std::size_t>(e));
+    for (int i = 0; i < 4; ++i) {
+      if (ends[0] == b[static_cast<std::size_t>(i)]) t[static_cast<std::size_t>(i)] = ends[1];
+      if (ends[1] == b[static_cast<std::size_t>(i)]) t[static_cast<std::size_t>(i)] = ends[0];
+    }
+  }
+  if (std::find(t.begin(), t.end(), -1) != t.end()) return false;
+  auto p = [&](Index v) { return Vec3{xyz[3 * static_cast<std::size_t>(v)], xyz[3 * static_cast<std::size_t>(v) + 1], xyz[3 * static_cast<std::size_t>(v) + 2]}; };
+  // Newell's normal of the bottom quad against the direction to the top.
+  Vec3 normal{0, 0, 0}, up{0, 0, 0};
+  for (int i = 0; i < 4; ++i) {
+    const Vec3 u = p(b[static_cast<std::size_t>(i)]), w = p(b[static_cast<std::size_t>((i + 1) % 4)]);
+    normal[0] += (u[1] - w[1]) * (u[2] + w[2]);
+    normal[1] += (u[2] - w[2]) * (u[0] + w[0]);
+    normal[2] += (u[0] - w[0]) * (u[1] + w[1]);
+    const Vec3 rise = sub(p(t[static_cast<std::size_t>(i)]), p(b[static_cast<std::size_t>(i)]));
+    for (int k = 0; k < 3; ++k) up[static_cast<std::size_t>(k)] += rise[static_cast<std::size_t>(k)];
+  }
+  if (dot(normal, up) < 0) {
+    std::swap(b[1], b[3]);
+    std::swap(t[1], t[3]);
+  }
+  for (int i = 0; i < 4; ++i) {
+    out[static_cast<std::size_t>(i)] = b[static_cast<std::size_t>(i)];
+    out[static_cast<std::size_t>(i + 4)] = t[static_cast<std::size_t>(i)];
+  }
+  return true;
+}
+
+XdmfTopology polygons(const View& view) {
+  XdmfTopology topo;
+  topo.grid_dim = 2;
+  const Csr& loops = view.loops();
+  topo.elements = static_cast<std::int64_t>(loops.rows());
+  std::set<std::size_t> sizes;
+  for (std::size_t f = 0; f < loops.rows(); ++f) sizes.insert(loops.row_size(f));
+  if (sizes.size() == 1 && (*sizes.begin() == 3 || *sizes.begin() == 4)) {
+    const std::size_t k = *sizes.begin();
+    topo.type = k == 3 ? "Triangle" : "Quadrilateral";
+    topo.connectivity.assign(loops.indices.begin(), loops.indices.end());
+    topo.dims = {loops.rows(), k};
+    return topo;
+  }
+  // XDMF mixed topology: a polygon is written as 3, its vertex count, its vertices.
+  topo.type = "Mixed";
+  for (std::size_t f = 0; f < loops.rows(); ++f) {
+    topo.connectivity.push_back(3);
+    topo.connectivity.push_back(static_cast<std::int64_t>(loops.row_size(f)));
+    for (Index v : loops.row(f)) topo.connectivity.push_back(v);
+  }
+  topo.dims = {topo.connectivity.size()};
+  return topo;
+}
+
+XdmfTopology xdmf_topology(const View& view, const std::vector<double>& xyz) {
+  const int D = view.dimension();
+  if (D == 1) {
+    XdmfTopology topo;
+    topo.type = "Polyline";
+    topo.grid_dim = 1;
+    topo.elements = view.count(1);
+    topo.connectivity.assign(view.faces(1).indices.begin(), view.faces(1).indices.end());
+    topo.dims = {static_cast<hsize_t>(view.count(1)), 2};
+    return topo;
+  }
+  if (D == 2) return polygons(view);
+  XdmfTopology topo;
+  topo.type = "Hexahedron";
+  topo.grid_dim = 3;
+  topo.elements = view.count(3);
+  std::array<std::int64_t, 8> hex;
+  for (std::size_t c = 0; c < static_cast<std::size_t>(view.count(3)); ++c) {
+    if (!vtk_hexahedron(view, xyz, c, hex)) return polygons(view);  // not all hexahedra: show the 2-cells
+    topo.connectivity.insert(topo.connectivity.end(), hex.begin(), hex.end());
+  }
+  topo.dims = {static_cast<hsize_t>(view.count(3)), 8};
+  return topo;
+}
+
+struct Frame {
+  double time;
+  std::size_t topology;
+  std::vector<std::pair<int, std::string>> fields;  // (dimension, name) written
+};
+
+struct TopologyRecord {
+  std::string type;
+  int grid_dim;
+  std::int64_t elements;
+  std::vector<hsize_t> dims;
+  std::int64_t vertices;
+};
+
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  for (char ch : s) {
+    switch (ch) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += ch;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+struct TimeSeriesWriter::State {
+  std::filesystem::path path;
+  TimeSeriesOptions options;
+  io::AtomicPath h5;
+  std::unique_ptr<io::QuietErrors> quiet;
+  std::unique_ptr<io::File> file;
+  std::weak_ptr<const View> last_view;
+  std::vector<TopologyRecord> topologies;
+  std::vector<Frame> frames;
+  std::vector<std::vector<std::tuple<std::string, std::string, std::string, std::vector<hsize_t>>>> frame_items;
+  bool failed = false;
+  bool closed = false;
+  int dimension = -1;
+
+  State(const std::filesystem::path& p, TimeSeriesOptions o) : path(p), options(std::move(o)), h5(p) {}
+};
+
+TimeSeriesWriter::TimeSeriesWriter(const std::filesystem::path& path, TimeSeriesOptions options)
+    : state_(std::make_unique<State>(path, std::move(options))) {
+  state_->quiet = std::make_unique<io::QuietErrors>();
+  state_->file = std::make_unique<io::File>(io::File::create(state_->h5.temporary(), path.string()));
+  state_->file->set_attribute("/", "format", std::string("topocoll-series"));
+  state_->file->set_attribute("/", "format_version", std::int64_t{1});
+}
+
+TimeSeriesWriter::~TimeSeriesWriter() {
+  if (state_ && !state_->closed && !state_->failed) {
+    try {
+      close();
+    } catch (...) {
+      // A destructor must not throw; the temporary file is removed below.
+    }
+  }
+}
+
+std::size_t TimeSeriesWriter::frames() const { return state_->frames.size(); }
+std::size_t TimeSeriesWriter::topologies() const { return state_->topologies.size(); }
+const std::filesystem::path& TimeSeriesWriter::path() const { return state_->path; }
+std::filesystem::path TimeSeriesWriter::xdmf_path() const {
+  std::filesystem::path x = state_->path;
+  x.replace_extension(".xdmf");
+  return x;
+}
+
+void TimeSeriesWriter::write(const Complex& complex, double time) {
+  State& s = *state_;
+  TC_REQUIRE(!s.closed, IoError, "TimeSeriesWriter::write: the series '" << s.path.string() << "' is closed");
+  TC_REQUIRE(std::isfinite(time), ValueError, "TimeSeriesWriter::write: time " << time << " is not finite");
+  TC_REQUIRE(s.frames.empty() || time >= s.frames.back().time, ValueError,
+             "TimeSeriesWriter::write: time " << time << " is before the previous frame's " << s.frames.back().time);
+  TC_REQUIRE(s.dimension < 0 || s.dimension == complex.dimension(), ValueError,
+             "TimeSeriesWriter::write: a series holds complexes of one dimension (" << s.dimension << ")");
+  try {
+    io::File& f = *s.file;
+    s.dimension = complex.dimension();
+    if (s.frames.empty()) f.set_attribute("/", "dimension", static_cast<std::int64_t>(s.dimension));
+    auto view = complex.view();
+    const std::vector<double> xyz = points_of(complex);
+    if (s.last_view.lock() != view) {
+      const std::string base = "/topologies/" + std::to_string(s.topologies.size());
+      for (int d = 1; d <= s.dimension; ++d) {
+        const Csr& faces = view->faces(d);
+        f.write(base + "/cells/" + std::to_string(d) + "/faces_offsets", faces.offsets, {faces.offsets.size()});
+        f.write(base + "/cells/" + std::to_string(d) + "/faces",
+                std::vector<std::int64_t>(faces.indices.begin(), faces.indices.end()), {faces.indices.size()});
+      }
+      const XdmfTopology topo = xdmf_topology(*view, xyz);
+      f.write(base + "/connectivity", topo.connectivity, topo.dims);
+      f.set_attribute(base, "xdmf_type", topo.type);
+      s.topologies.push_back({topo.type, topo.grid_dim, topo.elements, topo.dims, view->count(0)});
+      s.last_view = view;
+    }
+    const TopologyRecord& topo = s.topologies.back();
+    Frame frame{time, s.topologies.size() - 1, {}};
+    const std::string base = "/frames/" + std::to_string(s.frames.size());
+    f.write(base + "/points", xyz, {static_cast<hsize_t>(view->count(0)), 3});
+    f.set_attribute(base, "time", time);
+    f.set_attribute(base, "topology", static_cast<std::int64_t>(frame.topology));
+    std::vector<std::pair<int, std::string>> wanted = s.options.fields;
+    if (wanted.empty())
+      for (int d : {0, topo.grid_dim})
+        for (const auto& c : complex.fields(d).columns())
+          if (!(d == 0 && (c->name() == "px" || c->name() == "py" || c->name() == "pz"))) wanted.emplace_back(d, c->name());
+    for (const auto& [d, name] : wanted) {
+      TC_REQUIRE(d == 0 || d == topo.grid_dim, ValueError,
+                 "TimeSeriesWriter: field '" << name << "' of dimension " << d
+                                             << " cannot be shown on the XDMF grid (dimensions 0 and " << topo.grid_dim
+                                             << ")");
+      const Column& c = complex.field(d, name);
+      const std::string path = base + "/fields/" + std::to_string(d) + "/" + name;
+      const hsize_t rows = c.rows();
+      const hsize_t width = static_cast<hsize_t>(c.type().width());
+      switch (c.type().kind()) {
+        case FieldKind::float64:
+        case FieldKind::vector: {
+          auto v = c.values<double>();
+          f.write(path, std::vector<double>(v.begin(), v.end()), width > 1 ? std::vector<hsize_t>{rows, width} : std::vector<hsize_t>{rows});
+          break;
+        }
+        case FieldKind::int64:
+        case FieldKind::cell: {
+          auto v = c.values<std::int64_t>();
+          f.write(path, std::vector<std::int64_t>(v.begin(), v.end()), {rows});
+          break;
+        }
+        case FieldKind::symbol: {
+          auto v = c.values<std::int32_t>();
+          f.write(path, std::vector<std::int32_t>(v.begin(), v.end()), {rows});
+          break;
+        }
+        case FieldKind::boolean: {
+          auto v = c.values<std::uint8_t>();
+          f.write(path, std::vector<std::uint8_t>(v.begin(), v.end()), {rows});
+          break;
+        }
+      }
+      f.set_attribute(path, "type", c.type().name());
+      frame.fields.emplace_back(d, name);
+    }
+    s.frame_items.emplace_back();
+    for (const auto& [d, name] : frame.fields) {
+      const Column& c = complex.field(d, name);
+      std::string number_type = "Float", precision = "8";
+      switch (c.type().kind()) {
+        case FieldKind::int64:
+        case FieldKind::cell: number_type = "Int"; break;
+        case FieldKind::symbol: number_type = "Int", precision = "4"; break;
+        case FieldKind::boolean: number_type = "UChar", precision = "1"; break;
+        default: break;
+      }
+      std::vector<hsize_t> dims{c.rows()};
+      if (c.type().width() > 1) dims.push_back(static_cast<hsize_t>(c.type().width()));
+      s.frame_items.back().emplace_back(std::to_string(d) + "/" + name, number_type, precision, dims);
+    }
+    s.frames.push_back(std::move(frame));
+  } catch (...) {
+    s.failed = true;
+    throw;
+  }
+}
+
+void TimeSeriesWriter::close() {
+  State& s = *state_;
+  if (s.closed) return;
+  s.file->close();
+  s.h5.commit();
+  s.closed = true;
+  const std::string h5_name = s.path.filename().string();
+  std::ostringstream x;
+  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n";
+  x << "  <Grid Name=\"series\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  auto item = [&](const std::string& path, const std::vector<hsize_t>& dims, const std::string& number_type,
+                  const std::string& precision) {
+    std::ostringstream o;
+    o << "<DataItem Dimensions=\"";
+    for (std::size_t i = 0; i < dims.size(); ++i) o << (i ? " " : "") << dims[i];
+    o << "\" NumberType=\"" << number_type << "\" Precision=\"" << precision << "\" Format=\"HDF\">"
+      << xml_escape(h5_name) << ":" << xml_escape(path) << "</DataItem>";
+    return o.str();
+  };
+  for (std::size_t n = 0; n < s.frames.size(); ++n) {
+    const Frame& frame = s.frames[n];
+    const TopologyRecord& topo = s.topologies[frame.topology];
+    const std::string base = "/frames/" + std::to_string(n);
+    x << "   <Grid Name=\"frame_" << n << "\" GridType=\"Uniform\">\n";
+    x.precision(17);
+    x << "    <Time Value=\"" << frame.time << "\"/>\n";
+    x << "    <Topology TopologyType=\"" << topo.type << "\" NumberOfElements=\"" << topo.elements << "\"";
+    if (topo.type == "Polyline") x << " NodesPerElement=\"2\"";
+    x << ">\n     " << item("/topologies/" + std::to_string(frame.topology) + "/connectivity", topo.dims, "Int", "8")
+      << "\n    </Topology>\n";
+    x << "    <Geometry GeometryType=\"XYZ\">\n     "
+      << item(base + "/points", {static_cast<hsize_t>(topo.vertices), 3}, "Float", "8") << "\n    </Geometry>\n";
+    for (const auto& [key, number_type, precision, dims] : s.frame_items[n]) {
+      const std::string name = key.substr(key.find('/') + 1);
+      const bool node = key.front() == '0';
+      const char* kind = dims.size() == 1 ? "Scalar" : (dims[1] == 3 ? "Vector" : "Matrix");
+      x << "    <Attribute Name=\"" << xml_escape(name) << "\" AttributeType=\"" << kind << "\" Center=\""
+        << (node ? "Node" : "Cell") << "\">\n     " << item(base + "/fields/" + key, dims, number_type, precision)
+        << "\n    </Attribute>\n";
+    }
+    x << "   </Grid>\n";
+  }
+  x << "  </Grid>\n </Domain>\n</Xdmf>\n";
+  io::AtomicPath xdmf(xdmf_path());
+  {
+    std::ofstream out(xdmf.temporary());
+    out << x.str();
+    out.flush();
+    TC_REQUIRE(out.good(), IoError, "cannot write '" << xdmf_path().string() << "'");
+  }
+  xdmf.commit();
+  s.quiet.reset();
+}
+
+}  // namespace topocoll

@@ -7,6 +7,38 @@
 
 namespace topocoll {
 
+std::string_view name(MergeRule rule) {
+  switch (rule) {
+    case MergeRule::average: return "average";
+    case MergeRule::sum: return "sum";
+    case MergeRule::min: return "min";
+    case MergeRule::max: return "max";
+    case MergeRule::keep: return "keep";
+  }
+  return "?";
+}
+
+std::string_view name(SplitRule rule) {
+  switch (rule) {
+    case SplitRule::copy: return "copy";
+    case SplitRule::divide: return "divide";
+    case SplitRule::absent: return "absent";
+  }
+  return "?";
+}
+
+MergeRule parse_merge_rule(std::string_view text) {
+  for (MergeRule r : {MergeRule::average, MergeRule::sum, MergeRule::min, MergeRule::max, MergeRule::keep})
+    if (name(r) == text) return r;
+  TC_FAIL(ValueError, "unknown merge rule '" << text << "' (expected average, sum, min, max or keep)");
+}
+
+SplitRule parse_split_rule(std::string_view text) {
+  for (SplitRule r : {SplitRule::copy, SplitRule::divide, SplitRule::absent})
+    if (name(r) == text) return r;
+  TC_FAIL(ValueError, "unknown split rule '" << text << "' (expected copy, divide or absent)");
+}
+
 FieldPolicy default_policy(FieldType type) {
   const bool numeric = type.kind() == FieldKind::float64 || type.kind() == FieldKind::vector;
   return FieldPolicy{numeric ? MergeRule::average : MergeRule::keep, SplitRule::copy};

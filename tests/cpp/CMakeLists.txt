@@ -4,8 +4,9 @@ include(Catch)
 # One test program per module, mirroring src/<module>.
 function(topocoll_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE topocoll Catch2::Catch2WithMain)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp)
+  # White-box tests may use the private headers of src/.
+  target_link_libraries(${name} PRIVATE topocoll_static Catch2::Catch2WithMain)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/cpp ${PROJECT_SOURCE_DIR}/src)
   target_compile_options(${name} PRIVATE ${topocoll_cxx_flags})
   catch_discover_tests(${name} TEST_PREFIX "${name}: ")
 endfunction()
@@ -26,3 +27,9 @@ topocoll_test(test_complex
 topocoll_test(test_io
   io/test_state.cpp
   io/test_time_series.cpp)
+
+
+# The installed package works for a project of one's own (find_package + link).
+add_test(NAME "install: find_package(topocoll) from examples/consumer"
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK=${PROJECT_BINARY_DIR}/consumer_test -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.cmake)

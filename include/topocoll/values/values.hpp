@@ -38,6 +38,13 @@ struct FieldPolicy {
   SplitRule split = SplitRule::copy;
 };
 
+std::string_view name(MergeRule rule);
+std::string_view name(SplitRule rule);
+/// Parse the names above ("average", "sum", "min", "max", "keep"; "copy", "divide",
+/// "absent"); ValueError otherwise.
+MergeRule parse_merge_rule(std::string_view text);
+SplitRule parse_split_rule(std::string_view text);
+
 /// The default policy: float64 and vec fields merge by average, every other type
 /// keeps the survivor's value; all fields split by copy.
 FieldPolicy default_policy(FieldType type);

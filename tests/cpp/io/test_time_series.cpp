@@ -1,1 +1,116 @@
 #include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "io/hdf5_file.hpp"
+#include "topocoll/complex/builders.hpp"
+#include "topocoll/io/time_series.hpp"
+
+using namespace topocoll;
+namespace fs = std::filesystem;
+
+namespace {
+struct TempDir {
+  fs::path path;
+  TempDir() : path(fs::temp_directory_path() / ("topocoll-ts-" + std::to_string(::getpid()) + "-" + std::to_string(rand()))) {
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+};
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::size_t count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+}  // namespace
+
+TEST_CASE("a series of frames across a topology change") {
+  TempDir dir;
+  const fs::path path = dir.path / "run.h5";
+  Complex s = sheet(6, 2);
+  s.fields(0).add("speed", FieldType::float64());
+  {
+    TimeSeriesWriter series(path);
+    for (int n = 0; n < 3; ++n) {
+      s.field(0, "speed").values<double>()[0] = n;
+      series.write(s, 0.5 * n);
+    }
+    REQUIRE(!fs::exists(path));  // under a temporary name until closed
+    std::vector<SewPair> pairs;
+    for (CellId j = 0; j < 2; ++j) pairs.push_back({j, 6 * 9 + j, 2 * j, (6 * 3 + j) * 2});
+    s.sew(pairs);
+    series.write(s, 1.5);
+    series.write(s, 2.0);
+    REQUIRE(series.frames() == 5);
+    REQUIRE(series.topologies() == 2);
+    CHECK_THROWS_AS(series.write(s, 1.0), ValueError);  // time goes backwards
+    series.close();
+  }
+  REQUIRE(fs::exists(path));
+  const std::string xdmf = read_text(dir.path / "run.xdmf");
+  REQUIRE(count(xdmf, "<Grid Name=\"frame_") == 5);
+  REQUIRE(count(xdmf, "TopologyType=\"Hexahedron\" NumberOfElements=\"12\"") == 5);
+  REQUIRE(count(xdmf, "run.h5:/topologies/1/connectivity") == 2);
+  REQUIRE(count(xdmf, "Name=\"speed\"") == 5);
+
+  io::QuietErrors quiet;
+  const io::File f = io::File::open(path, path.string());
+  std::vector<hsize_t> dims;
+  auto conn = f.read_i64("/topologies/0/connectivity", dims);
+  REQUIRE(dims == std::vector<hsize_t>{12, 8});
+  auto points = f.read_f64("/frames/0/points", dims);
+  REQUIRE(dims == std::vector<hsize_t>{42, 3});
+  // VTK order: the bottom quad turns so that its normal points to the top.
+  for (std::size_t c = 0; c < 12; ++c) {
+    auto p = [&](int i) {
+      const auto v = static_cast<std::size_t>(conn[8 * c + static_cast<std::size_t>(i)]);
+      return std::array<double, 3>{points[3 * v], points[3 * v + 1], points[3 * v + 2]};
+    };
+    auto a = p(0), b = p(1), d = p(3), t = p(4);
+    const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+    const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
+    REQUIRE(n[0] * (t[0] - a[0]) + n[1] * (t[1] - a[1]) + n[2] * (t[2] - a[2]) == Approx(1.0));
+  }
+  REQUIRE(f.read_f64("/frames/2/fields/0/speed", dims)[0] == 2.0);
+  REQUIRE(f.attribute_f64("/frames/3", "time") == 1.5);
+  REQUIRE(f.attribute_i64("/frames/3", "topology") == 1);
+}
+
+TEST_CASE("2D and 1D series, and a failed series leaves no file") {
+  TempDir dir;
+  {
+    TimeSeriesWriter series(dir.path / "ring.h5");
+    series.write(ring(8), 0.0);
+  }  // closed by the destructor
+  REQUIRE(count(read_text(dir.path / "ring.xdmf"), "TopologyType=\"Quadrilateral\" NumberOfElements=\"8\"") == 1);
+  {
+    TimeSeriesWriter series(dir.path / "line.h5");
+    series.write(line(4), 0.0);
+    series.close();
+  }
+  REQUIRE(count(read_text(dir.path / "line.xdmf"), "Polyline") == 1);
+  {
+    TimeSeriesOptions options;
+    options.fields = {{0, "nope"}};
+    TimeSeriesWriter series(dir.path / "failed.h5", options);
+    CHECK_THROWS_AS(series.write(grid(2, 2), 0.0), KeyError);
+  }
+  REQUIRE(!fs::exists(dir.path / "failed.h5"));
+  REQUIRE(!fs::exists(dir.path / "failed.xdmf"));
+  std::size_t entries = 0;
+  for (auto& e : fs::directory_iterator(dir.path)) {
+    (void)e;
+    ++entries;
+  }
+  REQUIRE(entries == 4);  // ring.h5, ring.xdmf, line.h5, line.xdmf
+}
