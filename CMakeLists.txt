@@ -20,7 +20,12 @@ endif()
 option(TOPOCOLL_BUILD_TESTS "Build the Catch2 tests" ${topocoll_is_top})
 option(TOPOCOLL_BUILD_EXAMPLES "Build the examples and the CLI" ${topocoll_is_top})
 option(TOPOCOLL_BUILD_BENCH "Build the benchmark programs (target: benchmarks)" ${topocoll_is_top})
-option(TOPOCOLL_BUILD_PYTHON "Build the Python extension module" ${SKBUILD})
+if(SKBUILD)
+  set(topocoll_python_default ON)
+else()
+  set(topocoll_python_default OFF)
+endif()
+option(TOPOCOLL_BUILD_PYTHON "Build the Python extension module" ${topocoll_python_default})
 option(TOPOCOLL_USE_CCACHE "Compile through ccache when it is installed" ON)
 
 if(TOPOCOLL_USE_CCACHE)
@@ -73,7 +78,11 @@ target_compile_definitions(topocoll_objects PUBLIC TOPOCOLL_VERSION="${PROJECT_V
 
 # The installed library is shared so that users link topocoll alone: CGAL and
 # HDF5 stay private (no CGAL header is part of the public API).
-add_library(topocoll SHARED $<TARGET_OBJECTS:topocoll_objects>)
+# (A pip build needs only the static library inside the extension module.)
+if(SKBUILD)
+  set(topocoll_shared_exclude EXCLUDE_FROM_ALL)
+endif()
+add_library(topocoll SHARED ${topocoll_shared_exclude} $<TARGET_OBJECTS:topocoll_objects>)
 add_library(topocoll::topocoll ALIAS topocoll)
 target_include_directories(topocoll PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

@@ -266,7 +266,7 @@ Complex from_polygons(std::span<const double> points, int point_dim, std::span<c
     std::vector<Index> loop;
     for (std::int64_t i = b; i < e; ++i) {
       const CellId v = vertices[static_cast<std::size_t>(i)];
-      TC_REQUIRE(v >= 0 && v < n, IndexError, "from_polygons: polygon " << p << " uses vertex " << v << ", out of range 0.." << n);
+      TC_REQUIRE(v >= 0 && v < n, IndexError, "from_polygons: polygon " << p << " uses vertex " << v << ", out of range (there are " << n << " points)");
       loop.push_back(static_cast<Index>(v));
     }
     for (std::size_t i = 0; i < loop.size(); ++i)
@@ -300,7 +300,7 @@ Complex from_arrays(std::span<const double> points, int point_dim, std::span<con
   for (std::size_t c = 0; c < cells.size() / 8; ++c) {
     const CellId* h = cells.data() + 8 * c;
     for (int i = 0; i < 8; ++i) {
-      TC_REQUIRE(h[i] >= 0 && h[i] < n, IndexError, "from_arrays: hexahedron " << c << " uses vertex " << h[i] << ", out of range 0.." << n);
+      TC_REQUIRE(h[i] >= 0 && h[i] < n, IndexError, "from_arrays: hexahedron " << c << " uses vertex " << h[i] << ", out of range (there are " << n << " points)");
       for (int j = 0; j < i; ++j)
         TC_REQUIRE(h[i] != h[j], ValueError, "from_arrays: hexahedron " << c << " repeats vertex " << h[i]);
     }

@@ -129,8 +129,8 @@ void Complex::check_cell(int d, CellId c, const char* where) const {
   TC_REQUIRE(d >= 0 && d <= D, IndexError, where << ": dimension " << d << " is not in 0.." << D);
   const CellId n = count(d);
   TC_REQUIRE(c >= 0 && c < n, IndexError,
-             where << ": " << d << "-cell id " << c << " is out of range (0.." << n
-                   << "; ids change when the topology does)");
+             where << ": " << d << "-cell id " << c << " is out of range (the complex has " << n << " " << d
+                   << "-cells; ids change when the topology does)");
 }
 
 std::span<const Index> Complex::faces(int d, CellId c) const {

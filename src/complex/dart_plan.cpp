@@ -85,7 +85,7 @@ void DartPlan::check_ranges() const {
       for (Index x : f.row(c))
         TC_REQUIRE(x >= 0 && x < lower, IndexError,
                    "from_incidence: " << d << "-cell " << c << " lists " << d - 1 << "-cell " << x
-                                      << ", out of range 0.." << lower);
+                                      << ", out of range (there are " << lower << ")");
     }
   }
   for (std::size_t e = 0; e < in_.faces[1].rows(); ++e)

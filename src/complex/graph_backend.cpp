@@ -26,7 +26,7 @@ class GraphBackend final : public Backend {
       auto r = e.row(i);
       for (Index v : r)
         TC_REQUIRE(v >= 0 && v < in.vertices, IndexError,
-                   "from_incidence: edge " << i << " lists vertex " << v << ", out of range 0.." << in.vertices);
+                   "from_incidence: edge " << i << " lists vertex " << v << ", out of range (there are " << in.vertices << ")");
       edges_.push_back({r[0], r[1], static_cast<Index>(i)});
     }
   }

@@ -24,10 +24,12 @@ AtomicPath::AtomicPath(const std::filesystem::path& target) : target_(target) {
 }
 
 AtomicPath::~AtomicPath() {
-  if (!committed_) {
-    std::error_code ec;
-    std::filesystem::remove(temporary_, ec);
-  }
+  if (!committed_) discard();
+}
+
+void AtomicPath::discard() {
+  std::error_code ec;
+  std::filesystem::remove(temporary_, ec);
 }
 
 void AtomicPath::commit() {

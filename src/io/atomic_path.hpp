@@ -17,6 +17,8 @@ class AtomicPath {
   const std::filesystem::path& target() const { return target_; }
   /// Renames the temporary file onto the target; throws IoError on failure.
   void commit();
+  /// Removes the temporary file now.
+  void discard();
 
  private:
   std::filesystem::path target_;

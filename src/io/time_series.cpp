@@ -308,6 +308,12 @@ void TimeSeriesWriter::write(const Complex& complex, double time) {
 void TimeSeriesWriter::close() {
   State& s = *state_;
   if (s.closed) return;
+  if (s.failed) {
+    s.closed = true;
+    s.file->close();
+    s.h5.discard();
+    TC_FAIL(IoError, "the series '" << s.path.string() << "' had a failed write and is discarded");
+  }
   s.file->close();
   s.h5.commit();
   s.closed = true;

@@ -62,7 +62,7 @@ const FieldTable& Values::table(int d) const { return const_cast<Values*>(this)-
 void Values::check_cell(int d, CellId c, const char* where) const {
   const FieldTable& t = table(d);
   TC_REQUIRE(c >= 0 && static_cast<std::size_t>(c) < t.rows(), IndexError,
-             where << ": cell id " << c << " is out of range for dimension " << d << " (0.." << t.rows()
+             where << ": cell id " << c << " is out of range for dimension " << d << " (there are " << t.rows()
                    << ")");
 }
 

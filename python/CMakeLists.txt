@@ -1,0 +1,14 @@
+find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 2.12 CONFIG REQUIRED)
+
+# The mechanical binding: one bind_<module>.cpp per C++ module. The Python
+# package in python/topocoll/ is the real API.
+pybind11_add_module(_core MODULE
+  src/module.cpp
+  src/bind_errors.cpp
+  src/bind_values.cpp
+  src/bind_complex.cpp
+  src/bind_io.cpp)
+target_link_libraries(_core PRIVATE topocoll_static)
+target_compile_options(_core PRIVATE ${topocoll_cxx_flags})
+install(TARGETS _core LIBRARY DESTINATION topocoll)

@@ -1,0 +1,36 @@
+#include "binding.hpp"
+
+namespace topocoll::python {
+
+void bind_errors(py::module_& m) {
+  // FieldTypeError is a TypeError and a ValueError; TopologyError a ValueError.
+  static py::object field_type_error = py::reinterpret_steal<py::object>(
+      PyErr_NewExceptionWithDoc("topocoll.FieldTypeError", "A value of the wrong type for a field.",
+                                py::make_tuple(py::handle(PyExc_TypeError), py::handle(PyExc_ValueError)).release().ptr(), nullptr));
+  static py::object topology_error = py::reinterpret_steal<py::object>(PyErr_NewExceptionWithDoc(
+      "topocoll.TopologyError", "An edit or input the combinatorial map cannot hold (non-manifold, non-orientable).",
+      PyExc_ValueError, nullptr));
+  m.attr("FieldTypeError") = field_type_error;
+  m.attr("TopologyError") = topology_error;
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const TypeError& e) {
+      PyErr_SetString(field_type_error.ptr(), e.what());
+    } catch (const TopologyError& e) {
+      PyErr_SetString(topology_error.ptr(), e.what());
+    } catch (const ValueError& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    } catch (const KeyError& e) {
+      PyErr_SetString(PyExc_KeyError, e.what());
+    } catch (const IndexError& e) {
+      PyErr_SetString(PyExc_IndexError, e.what());
+    } catch (const IoError& e) {
+      PyErr_SetString(PyExc_OSError, e.what());
+    } catch (const NumericalError& e) {
+      PyErr_SetString(PyExc_FloatingPointError, e.what());
+    }
+  });
+}
+
+}  // namespace topocoll::python

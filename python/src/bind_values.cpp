@@ -1,0 +1,67 @@
+#include "binding.hpp"
+
+namespace topocoll::python {
+
+py::dtype dtype_of(FieldType type) {
+  switch (type.kind()) {
+    case FieldKind::float64:
+    case FieldKind::vector: return py::dtype::of<double>();
+    case FieldKind::int64:
+    case FieldKind::cell: return py::dtype::of<std::int64_t>();
+    case FieldKind::boolean: return py::dtype::of<bool>();
+    case FieldKind::symbol: return py::dtype::of<std::int32_t>();
+  }
+  return py::dtype::of<double>();
+}
+
+py::array column_view(Column& column) {
+  std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(column.rows())};
+  if (column.type().kind() == FieldKind::vector) shape.push_back(column.type().width());
+  return share(dtype_of(column.type()), shape, column.bytes(), column.data_buffer());
+}
+
+Value to_value(Values& values, py::handle o, const std::string& field) {
+  if (py::isinstance<py::bool_>(o)) return o.cast<bool>();
+  if (py::isinstance<SymbolName>(o)) return values.symbols().intern(o.cast<const SymbolName&>().name);
+  if (py::isinstance<CellRef>(o)) return o.cast<CellRef>();
+  if (py::isinstance<py::int_>(o) || py::isinstance(o, py::module_::import("numpy").attr("integer")))
+    return o.cast<std::int64_t>();
+  if (py::isinstance<py::float_>(o) || py::isinstance(o, py::module_::import("numpy").attr("floating")))
+    return o.cast<double>();
+  if (py::isinstance<py::sequence>(o) && !py::isinstance<py::str>(o)) return o.cast<std::vector<double>>();
+  throw TypeError("field '" + field + "': cannot store a Python " +
+                  py::str(py::type::of(o).attr("__name__")).cast<std::string>() +
+                  " (use float, int, bool, topocoll.Symbol, topocoll.CellRef or a sequence of floats)");
+}
+
+py::object from_value(const Values& values, const Value& value) {
+  struct Visitor {
+    const Values& values;
+    py::object operator()(double v) const { return py::float_(v); }
+    py::object operator()(std::int64_t v) const { return py::int_(v); }
+    py::object operator()(bool v) const { return py::bool_(v); }
+    py::object operator()(Symbol s) const { return py::cast(SymbolName{values.symbols().name(s)}); }
+    py::object operator()(const CellRef& r) const { return py::cast(r); }
+    py::object operator()(const std::vector<double>& v) const { return py::tuple(py::cast(v)); }
+  };
+  return std::visit(Visitor{values}, value);
+}
+
+void bind_values(py::module_& m) {
+  py::class_<SymbolName>(m, "Symbol", "An interned symbol, MGS's 'name.")
+      .def(py::init<std::string>(), py::arg("name"))
+      .def_readonly("name", &SymbolName::name)
+      .def("__eq__", [](const SymbolName& a, const SymbolName& b) { return a.name == b.name; })
+      .def("__hash__", [](const SymbolName& s) { return py::hash(py::str(s.name)); })
+      .def("__repr__", [](const SymbolName& s) { return "Symbol('" + s.name + "')"; });
+  py::class_<CellRef>(m, "CellRef", "A reference to a cell: its dimension and id (-1: none).")
+      .def(py::init<int, CellId>(), py::arg("dim"), py::arg("id"))
+      .def_readonly("dim", &CellRef::dim)
+      .def_readonly("id", &CellRef::id)
+      .def("__eq__", [](const CellRef& a, const CellRef& b) { return a == b; })
+      .def("__hash__", [](const CellRef& r) { return py::hash(py::make_tuple(r.dim, r.id)); })
+      .def("__repr__", [](const CellRef& r) { return "CellRef(" + std::to_string(r.dim) + ", " + std::to_string(r.id) + ")"; });
+  m.def("parse_field_type", [](const std::string& s) { return FieldType::parse(s).name(); }, py::arg("name"));
+}
+
+}  // namespace topocoll::python

@@ -1,0 +1,50 @@
+#pragma once
+// Shared declarations of the binding files, and the numpy <-> engine contract:
+// how each field type appears in numpy (dtype, shape) and how arrays share the
+// engine's buffers without copies.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <span>
+
+#include "topocoll/topocoll.hpp"
+
+namespace topocoll::python {
+
+namespace py = pybind11;
+
+void bind_errors(py::module_& m);
+void bind_values(py::module_& m);
+void bind_complex(py::module_& m);
+void bind_io(py::module_& m);
+
+/// The numpy dtype of a field's storage: float64 (float64, vec<n>), int64
+/// (int64, cell<k>), bool (bool), int32 (symbol ids).
+py::dtype dtype_of(FieldType type);
+
+/// A numpy array over `bytes`, kept alive by `owner` (any shared_ptr).
+template <class Owner>
+py::array share(py::dtype dtype, std::vector<py::ssize_t> shape, const void* bytes, std::shared_ptr<Owner> owner,
+                bool writable = true) {
+  auto* holder = new std::shared_ptr<Owner>(std::move(owner));
+  py::capsule base(holder, [](void* p) { delete static_cast<std::shared_ptr<Owner>*>(p); });
+  py::array a(dtype, shape, {}, bytes, base);
+  if (!writable) a.attr("setflags")(py::arg("write") = false);
+  return a;
+}
+
+/// A column as a numpy view: shape (rows,) or (rows, n) for vec<n>.
+py::array column_view(Column& column);
+
+/// A name standing for an interned symbol in Python records (MGS's 'token).
+struct SymbolName {
+  std::string name;
+};
+
+/// Conversions between Python objects and record values.
+Value to_value(Values& values, py::handle object, const std::string& field);
+py::object from_value(const Values& values, const Value& value);
+
+}  // namespace topocoll::python

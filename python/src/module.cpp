@@ -1,0 +1,10 @@
+#include "binding.hpp"
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "topocoll's C++ engine (private: use the topocoll package)";
+  m.attr("__version__") = TOPOCOLL_VERSION;
+  topocoll::python::bind_errors(m);
+  topocoll::python::bind_values(m);
+  topocoll::python::bind_complex(m);
+  topocoll::python::bind_io(m);
+}

@@ -1,0 +1,40 @@
+"""topocoll: topological collections and transformations.
+
+A *topological collection* is a cellular complex (vertices, edges, faces, volumes
+and their incidence, on CGAL's Linear Cell Complex) whose cells carry values, as in
+the MGS language. This package is the Python API of topocoll's C++ engine::
+
+    import topocoll as tc
+    s = tc.sheet(20, 2)                 # 20 x 2 cube cells
+    s.counts                            # (126, 267, 182, 40)
+    px = s.field(0, "px")               # numpy view of the vertex x positions
+    tube = tc.closed_ring_of_cubes(20, 2)
+    tube.betti()                        # (1, 1, 0, 0)
+    tc.save(tube, "tube.h5")
+"""
+
+from ._core import CellRef, FieldTypeError, Symbol, TopologyError, __version__
+from .builders import closed_ring_of_cubes, from_arrays, from_polygons, grid, line, ring, sheet
+from .complex import Complex
+from .io import TimeSeriesWriter, from_meshio, load, read_mesh, save
+
+__all__ = [
+    "CellRef",
+    "Complex",
+    "FieldTypeError",
+    "Symbol",
+    "TimeSeriesWriter",
+    "TopologyError",
+    "__version__",
+    "closed_ring_of_cubes",
+    "from_arrays",
+    "from_meshio",
+    "from_polygons",
+    "grid",
+    "line",
+    "load",
+    "read_mesh",
+    "ring",
+    "save",
+    "sheet",
+]

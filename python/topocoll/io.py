@@ -1,0 +1,157 @@
+"""Saving, loading, time series (HDF5 + XDMF) and mesh import (meshio)."""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Iterable
+
+import numpy as np
+
+from . import _core
+from .builders import from_arrays, from_polygons
+from .complex import Complex
+
+
+def save(complex: Complex, path: "str | os.PathLike[str]") -> None:
+    """Save a whole topological collection to HDF5 (layout: docs/format.md).
+
+    The file is written under a temporary name and renamed into place, so a
+    failure never leaves a partial file. Raises OSError.
+    """
+    _core.save(complex._c, os.fspath(path))
+
+
+def load(path: "str | os.PathLike[str]") -> Complex:
+    """Load a file written by :func:`save`. OSError names the file and dataset at fault."""
+    return Complex(_core.load(os.fspath(path)))
+
+
+class TimeSeriesWriter:
+    """A trajectory in HDF5 with an XDMF sidecar for ParaView; the topology may change between frames.
+
+    Use as a context manager::
+
+        with tc.TimeSeriesWriter("run.h5") as series:
+            series.write(c, time=0.0)
+
+    Both files appear under their final names when the series closes, also when
+    the ``with`` body raises; a series whose own write failed is discarded.
+    ``fields`` lists ``(dim, name)`` to write with each frame (default: all the
+    fields of the vertices and of the cells shown).
+    """
+
+    def __init__(self, path: "str | os.PathLike[str]", fields: Iterable[tuple[int, str]] = ()):
+        self._w = _core.TimeSeriesWriter(os.fspath(path), list(fields))
+
+    def write(self, complex: Complex, time: float) -> None:
+        """Append a frame at ``time`` (non-decreasing)."""
+        self._w.write(complex._c, float(time))
+
+    def close(self) -> None:
+        """Finish and move both files into place."""
+        self._w.close()
+
+    @property
+    def frames(self) -> int:
+        return self._w.frames
+
+    @property
+    def path(self) -> str:
+        return self._w.path
+
+    @property
+    def xdmf_path(self) -> str:
+        return self._w.xdmf_path
+
+    def __enter__(self) -> "TimeSeriesWriter":
+        return self
+
+    def __exit__(self, kind: Any, value: Any, traceback: Any) -> None:
+        # The frames written so far are complete, so they are published even when
+        # the body raised (a run stopped by a NaN keeps its trajectory); a series
+        # whose own write failed is discarded by close().
+        if kind is None:
+            self.close()
+        else:
+            try:
+                self.close()
+            except OSError:
+                pass
+
+
+_SURFACE = ("triangle", "quad", "polygon")
+
+
+def from_meshio(mesh: Any) -> Complex:
+    """A complex from a ``meshio.Mesh``.
+
+    The highest-dimensional cell blocks define the complex: hexahedra (3D), or
+    triangles, quads and polygons (2D, mixed sizes allowed); lower-dimensional
+    blocks (boundary faces, lines) are ignored. Points no cell uses are dropped;
+    the field ``source_point`` (int64) then maps each vertex to its meshio point.
+    ``point_data`` arrays become vertex fields (float64, int64, or vec<k>), and
+    ``cell_data`` of the used blocks top-cell fields.
+    """
+    points = np.asarray(mesh.points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] not in (1, 2, 3):
+        raise ValueError(f"mesh points must have shape (n, 1..3), not {points.shape}")
+    blocks = list(mesh.cells)
+    hexes = [i for i, b in enumerate(blocks) if b.type == "hexahedron"]
+    surface = [i for i, b in enumerate(blocks) if b.type in _SURFACE or b.type.startswith("polygon")]
+    if hexes:
+        used_blocks = hexes
+        cells = np.concatenate([np.asarray(blocks[i].data, dtype=np.int64) for i in hexes])
+    elif surface:
+        used_blocks = surface
+        polys = [np.asarray(row, dtype=np.int64) for i in surface for row in blocks[i].data]
+        cells = None
+    else:
+        kinds = sorted({b.type for b in blocks})
+        raise ValueError(f"the mesh has no hexahedron, triangle, quad or polygon cells (it has {kinds})")
+    used = np.unique(cells) if cells is not None else np.unique(np.concatenate(polys))
+    compact = used.size != points.shape[0] or not np.array_equal(used, np.arange(points.shape[0]))
+    renumber = np.full(points.shape[0], -1, dtype=np.int64)
+    renumber[used] = np.arange(used.size)
+    if cells is not None:
+        complex = from_arrays(points[used], renumber[cells])
+    else:
+        sizes = np.array([p.size for p in polys], dtype=np.int64)
+        offsets = np.concatenate([[0], np.cumsum(sizes)])
+        complex = from_polygons(points[used], offsets, renumber[np.concatenate(polys)])
+    if compact:
+        complex.add_field(0, "source_point", "int64")[:] = used
+    for name, data in getattr(mesh, "point_data", {}).items():
+        _add_array_field(complex, 0, _field_name(name), np.asarray(data)[used])
+    top = complex.dimension
+    for name, per_block in getattr(mesh, "cell_data", {}).items():
+        arrays = [np.asarray(per_block[i]) for i in used_blocks]
+        _add_array_field(complex, top, _field_name(name), np.concatenate(arrays))
+    return complex
+
+
+def read_mesh(path: "str | os.PathLike[str]") -> Complex:
+    """Read any mesh file meshio reads (VTU, MSH, OBJ, ...) into a complex (see :func:`from_meshio`)."""
+    try:
+        import meshio
+    except ImportError as e:  # pragma: no cover - meshio is a test dependency
+        raise ImportError("read_mesh needs meshio: pip install meshio") from e
+    return from_meshio(meshio.read(os.fspath(path)))
+
+
+def _field_name(name: str) -> str:
+    cleaned = "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in str(name))
+    return cleaned if cleaned and not cleaned[0].isdigit() else "f_" + cleaned
+
+
+def _add_array_field(complex: Complex, dim: int, name: str, data: np.ndarray) -> None:
+    if data.shape[0] != complex.count(dim):
+        raise ValueError(f"field {name!r}: {data.shape[0]} values for {complex.count(dim)} cells of dimension {dim}")
+    if data.ndim == 2 and data.shape[1] == 1:
+        data = data[:, 0]
+    if data.ndim == 1:
+        kind = "int64" if np.issubdtype(data.dtype, np.integer) else "float64"
+        complex.add_field(dim, name, kind)[:] = data
+    elif data.ndim == 2 and 2 <= data.shape[1] <= 16:
+        complex.add_field(dim, name, f"vec{data.shape[1]}")[:] = data
+    else:
+        raise ValueError(f"field {name!r}: arrays of shape {data.shape} have no field type")
