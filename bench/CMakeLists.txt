@@ -1,1 +1,12 @@
+# Benchmarks are opt-in: `cmake --build build/cpp --target benchmarks` (or `make bench`).
 add_custom_target(benchmarks)
+
+function(topocoll_bench name)
+  add_executable(${name} EXCLUDE_FROM_ALL ${ARGN})
+  target_link_libraries(${name} PRIVATE topocoll_static)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR}/bench)
+  target_compile_options(${name} PRIVATE ${topocoll_cxx_flags})
+  add_dependencies(benchmarks ${name})
+endfunction()
+
+topocoll_bench(bench_build bench_build.cpp)

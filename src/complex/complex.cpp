@@ -87,10 +87,16 @@ Complex Complex::from_incidence(const IncidenceData& incidence, std::span<const 
   if (D == 1) {
     backend = detail::make_graph_backend(incidence);
   } else {
-    std::vector<double> xyz(3 * n0, 0.0);
-    for (std::size_t v = 0; v < n0; ++v)
-      for (int k = 0; k < embedding_dim; ++k)
-        xyz[3 * v + static_cast<std::size_t>(k)] = positions[v * static_cast<std::size_t>(embedding_dim) + static_cast<std::size_t>(k)];
+    // The map's points are 3D; positions of fewer dimensions are padded with zeros.
+    std::vector<double> padded;
+    std::span<const double> xyz = positions;
+    if (embedding_dim != 3) {
+      padded.assign(3 * n0, 0.0);
+      for (std::size_t v = 0; v < n0; ++v)
+        for (int k = 0; k < embedding_dim; ++k)
+          padded[3 * v + static_cast<std::size_t>(k)] = positions[v * static_cast<std::size_t>(embedding_dim) + static_cast<std::size_t>(k)];
+      xyz = padded;
+    }
     backend = D == 2 ? detail::make_map_backend_2(incidence, xyz) : detail::make_map_backend_3(incidence, xyz);
   }
   Values values(D, backend->counts());

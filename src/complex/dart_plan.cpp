@@ -152,18 +152,26 @@ void DartPlan::orient() {
   const Csr& loops = in_.faces[2];
   const std::size_t sides = dim_ == 3 ? in_.faces[3].nnz() : loops.rows();
   ParityUnionFind uf(sides);
-  std::vector<Index> sv, tv;
   const char* conflict =
       "; a combinatorial map holds only orientable complexes (check the cell lists or the gluing)";
+  // The start vertex of every loop position, once (this runs before any dart
+  // exists, so the array does not add to the build's peak memory).
+  std::vector<Index> starts(loops.nnz());
+  {
+    std::vector<Index> sv;
+    for (std::size_t f = 0; f < loops.rows(); ++f) {
+      loop_vertices(static_cast<Index>(f), sv);
+      std::copy(sv.begin(), sv.end(), starts.begin() + loops.offsets[f]);
+    }
+  }
+  auto start_of = [&](Index f, std::size_t i) { return starts[static_cast<std::size_t>(loops.offsets[static_cast<std::size_t>(f)]) + i]; };
 
   // Parity constraint between two uses of one edge: they must run opposite ways.
   auto constrain = [&](Index s, Index fs, std::size_t is, Index t, Index ft, std::size_t it, Index edge,
                        const char* where, Index where_id) {
-    loop_vertices(fs, sv);
-    loop_vertices(ft, tv);
     auto ends = in_.faces[1].row(static_cast<std::size_t>(edge));
     if (ends[0] == ends[1]) return;  // a loop edge runs both ways at once
-    const std::uint8_t same_direction = sv[is] == tv[it] ? 1 : 0;
+    const std::uint8_t same_direction = start_of(fs, is) == start_of(ft, it) ? 1 : 0;
     TC_REQUIRE(uf.unite(s, t, same_direction), TopologyError,
                "from_incidence: " << where << " " << where_id << " cannot be oriented consistently at edge "
                                   << edge << conflict);

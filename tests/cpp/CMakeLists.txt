@@ -11,6 +11,8 @@ function(topocoll_test name)
   catch_discover_tests(${name} TEST_PREFIX "${name}: ")
 endfunction()
 
+topocoll_test(test_core
+  core/test_errors.cpp)
 topocoll_test(test_values
   values/test_field_table.cpp
   values/test_record.cpp
