@@ -27,6 +27,9 @@ else()
 endif()
 option(TOPOCOLL_BUILD_PYTHON "Build the Python extension module" ${topocoll_python_default})
 option(TOPOCOLL_USE_CCACHE "Compile through ccache when it is installed" ON)
+# Kernels use the host's vector units (AVX2 gathers for the spring kernels). Turn
+# off to build binaries for other machines (wheels for distribution).
+option(TOPOCOLL_NATIVE "Compile for the host CPU (-march=native)" ON)
 
 if(TOPOCOLL_USE_CCACHE)
   find_program(TOPOCOLL_CCACHE ccache)
@@ -39,10 +42,14 @@ endif()
 find_package(CGAL 5.5 REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 # -fno-math-errno lets g++ vectorize loops that call sqrt; -ffp-contract=off keeps
 # results identical between the built-in kernels and the same arithmetic written elsewhere.
 set(topocoll_cxx_flags -Wall -Wextra -Wno-unused-parameter -fno-math-errno -ffp-contract=off)
+if(TOPOCOLL_NATIVE)
+  list(APPEND topocoll_cxx_flags -march=native)
+endif()
 
 set(topocoll_sources
   src/core/error.cpp
@@ -57,8 +64,6 @@ set(topocoll_sources
   src/complex/complex.cpp
   src/complex/dart_plan.cpp
   src/complex/graph_backend.cpp
-  src/complex/map_backend_2.cpp
-  src/complex/map_backend_3.cpp
   src/complex/topology.cpp
   src/complex/builders.cpp
   src/complex/fibers.cpp
@@ -66,6 +71,13 @@ set(topocoll_sources
   src/io/hdf5_file.cpp
   src/io/state.cpp
   src/io/time_series.cpp
+  src/dynamics/integrators.cpp
+  src/dynamics/springs.cpp
+  src/dynamics/forces.cpp
+  src/dynamics/implicit_euler.cpp
+  src/dynamics/mechanics.cpp
+  src/dynamics/fold.cpp
+  src/dynamics/bandwidth.cpp
 )
 
 add_library(topocoll_objects OBJECT ${topocoll_sources})
@@ -73,8 +85,15 @@ target_include_directories(topocoll_objects
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(topocoll_objects PRIVATE ${topocoll_cxx_flags})
-target_link_libraries(topocoll_objects PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5)
+target_link_libraries(topocoll_objects PUBLIC Eigen3::Eigen PRIVATE hdf5::hdf5 OpenMP::OpenMP_CXX)
 target_compile_definitions(topocoll_objects PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
+
+# The two translation units that instantiate the CGAL map. CGAL's compile flags
+# (-frounding-math among them, which stops g++ vectorising the kernels) stay here.
+add_library(topocoll_cgal OBJECT src/complex/map_backend_2.cpp src/complex/map_backend_3.cpp)
+target_include_directories(topocoll_cgal PRIVATE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
+target_compile_options(topocoll_cgal PRIVATE ${topocoll_cxx_flags})
+target_link_libraries(topocoll_cgal PRIVATE CGAL::CGAL)
 
 # The installed library is shared so that users link topocoll alone: CGAL and
 # HDF5 stay private (no CGAL header is part of the public API).
@@ -82,20 +101,20 @@ target_compile_definitions(topocoll_objects PUBLIC TOPOCOLL_VERSION="${PROJECT_V
 if(SKBUILD)
   set(topocoll_shared_exclude EXCLUDE_FROM_ALL)
 endif()
-add_library(topocoll SHARED ${topocoll_shared_exclude} $<TARGET_OBJECTS:topocoll_objects>)
+add_library(topocoll SHARED ${topocoll_shared_exclude} $<TARGET_OBJECTS:topocoll_objects> $<TARGET_OBJECTS:topocoll_cgal>)
 add_library(topocoll::topocoll ALIAS topocoll)
 target_include_directories(topocoll PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(topocoll PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5)
+target_link_libraries(topocoll PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5 OpenMP::OpenMP_CXX)
 target_compile_definitions(topocoll PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
 set_target_properties(topocoll PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
 # The same objects as a static library, for the tests and the Python module
 # (which must not depend on a shared library at run time).
-add_library(topocoll_static STATIC $<TARGET_OBJECTS:topocoll_objects>)
+add_library(topocoll_static STATIC $<TARGET_OBJECTS:topocoll_objects> $<TARGET_OBJECTS:topocoll_cgal>)
 target_include_directories(topocoll_static PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(topocoll_static PUBLIC Eigen3::Eigen CGAL::CGAL hdf5::hdf5)
+target_link_libraries(topocoll_static PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5 OpenMP::OpenMP_CXX)
 target_compile_definitions(topocoll_static PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
 
 if(NOT SKBUILD)

@@ -10,3 +10,4 @@ function(topocoll_bench name)
 endfunction()
 
 topocoll_bench(bench_build bench_build.cpp)
+target_link_libraries(bench_build PRIVATE CGAL::CGAL)  # it builds raw CGAL maps

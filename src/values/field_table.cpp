@@ -62,6 +62,10 @@ Column& FieldTable::get(std::string_view name, FieldType expected) {
   return c;
 }
 
+const Column& FieldTable::get(std::string_view name, FieldType expected) const {
+  return const_cast<FieldTable*>(this)->get(name, expected);
+}
+
 void FieldTable::remove(std::string_view name) {
   auto it = std::find_if(columns_.begin(), columns_.end(), [&](const auto& c) { return c->name() == name; });
   TC_REQUIRE(it != columns_.end(), KeyError,

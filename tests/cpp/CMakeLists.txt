@@ -35,3 +35,8 @@ topocoll_test(test_io
 add_test(NAME "install: find_package(topocoll) from examples/consumer"
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -DWORK=${PROJECT_BINARY_DIR}/consumer_test -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.cmake)
+
+topocoll_test(test_dynamics
+  dynamics/test_forces.cpp
+  dynamics/test_integrators.cpp
+  dynamics/test_fold.cpp)

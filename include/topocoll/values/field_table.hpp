@@ -34,6 +34,7 @@ class FieldTable {
   const Column* find(std::string_view name) const;
   /// The column, checked against the expected type (TypeError otherwise).
   Column& get(std::string_view name, FieldType expected);
+  const Column& get(std::string_view name, FieldType expected) const;
   void remove(std::string_view name);
   bool contains(std::string_view name) const { return find(name) != nullptr; }
 

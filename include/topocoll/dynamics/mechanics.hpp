@@ -1,0 +1,97 @@
+#pragma once
+// Mass-spring mechanics on a complex: the positions (px, py[, pz]) and velocities
+// (vx, vy[, vz]) are the vertex fields themselves, so numpy views and saved files see
+// the state as it runs. The springs are compiled into flat arrays (SpringNetwork)
+// once per topology version; a topology change recompiles them before the next step.
+//
+// Fields a run needs and the complex lacks are added: the velocities (zero), and
+// for paper_euler and verlet the accelerations ax, ay[, az] they carry between steps
+// (zero at first, as the paper's init_0 sets them). Faces and volumes get nothing.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <memory>
+
+#include "topocoll/complex/complex.hpp"
+#include "topocoll/dynamics/integrators.hpp"
+#include "topocoll/dynamics/springs.hpp"
+
+namespace topocoll {
+
+struct MechanicsOptions {
+  SpringModel springs;
+  IntegratorOptions integrator;
+  int threads = 0;  ///< 0: every core; results do not depend on it
+  void validate() const;
+};
+
+struct Diagnostics {
+  std::int64_t step = 0;
+  double time = 0;
+  double kinetic = 0;    ///< sum m |v|^2 / 2
+  double potential = 0;  ///< sum over springs k (L - L0)^2 / 2
+  std::array<double, 3> momentum{};          ///< sum m v
+  std::array<double, 3> angular_momentum{};  ///< sum m p x v (about the origin)
+  double energy() const { return kinetic + potential; }
+};
+
+class Mechanics {
+ public:
+  /// Validates the options and the complex (positions present, masses > 0) and
+  /// compiles the springs. The complex must outlive the Mechanics.
+  Mechanics(Complex& complex, MechanicsOptions options);
+  ~Mechanics();
+  Mechanics(const Mechanics&) = delete;
+  Mechanics& operator=(const Mechanics&) = delete;
+
+  /// One step (for dopri5: one accepted step). On a non-finite value, throws
+  /// NumericalError naming the step, the vertex and the field, and leaves the state
+  /// of the last finite step wherever the integrator can (see docs/dynamics.md).
+  void step();
+
+  /// What a run does between steps.
+  struct Run {
+    std::int64_t max_steps = std::numeric_limits<std::int64_t>::max();
+    double until_time = std::numeric_limits<double>::infinity();  ///< stop once time() >= this
+    std::function<bool(const Mechanics&)> stop;                    ///< checked after every step
+    std::function<void(const Mechanics&)> progress;  ///< every `every` steps and at the end; may throw to abort
+    std::int64_t every = 100;
+  };
+  /// Steps until one of the run's conditions holds; returns the steps taken.
+  std::int64_t run(const Run& run);
+
+  std::int64_t steps() const { return steps_; }
+  double time() const { return time_; }
+  /// The size of the last step taken (dopri5: adaptive), or of the next for fixed steps.
+  double last_dt() const { return last_dt_; }
+  /// The number of rejected steps (dopri5) and CG iterations (implicit_euler) so far.
+  std::int64_t rejected_steps() const { return rejected_; }
+  std::int64_t solver_iterations() const { return solver_iterations_; }
+
+  Diagnostics diagnostics() const;
+  /// The spring rest length scale at time t: min(1, t / ramp_time).
+  double ramp(double t) const;
+
+  const MechanicsOptions& options() const { return options_; }
+  Complex& complex() { return complex_; }
+  const SpringNetwork& network() const;
+  int dimension() const { return dim_; }
+
+ private:
+  struct Workspace;
+  void refresh();
+
+  Complex& complex_;
+  MechanicsOptions options_;
+  int dim_ = 3;
+  std::int64_t steps_ = 0;
+  double time_ = 0;
+  double last_dt_ = 0;
+  std::int64_t rejected_ = 0;
+  std::int64_t solver_iterations_ = 0;
+  double horizon_ = std::numeric_limits<double>::infinity();  // dopri5 does not step past it
+  std::unique_ptr<Workspace> work_;
+};
+
+}  // namespace topocoll

@@ -1,0 +1,46 @@
+#pragma once
+// Deterministic data parallelism. Work is cut into fixed-size blocks whose layout
+// does not depend on the thread count, and every output element is written by one
+// block; reductions combine per-block partials in block order. Results are
+// therefore bit-identical for any number of threads.
+#include <omp.h>
+
+#include <algorithm>
+#include <cstddef>
+#include <vector>
+
+namespace topocoll::detail {
+
+/// Items per block: small enough to balance two cores, large enough that the
+/// scheduling cost (~1 us) disappears behind the work.
+inline constexpr std::size_t parallel_block = 4096;
+
+/// Threads to use: `requested` > 0, or every core for 0.
+inline int thread_count(int requested) { return requested > 0 ? requested : omp_get_num_procs(); }
+
+/// Calls body(begin, end) on blocks of [0, n); serial below one block or with 1 thread.
+template <class Body> void parallel_blocks(std::size_t n, int threads, Body&& body) {
+  const std::size_t blocks = (n + parallel_block - 1) / parallel_block;
+  if (threads <= 1 || blocks <= 1) {
+    if (n > 0) body(std::size_t{0}, n);
+    return;
+  }
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t b = 0; b < blocks; ++b) body(b * parallel_block, std::min(n, (b + 1) * parallel_block));
+}
+
+/// Sum over [0, n) of term(begin, end) per block, combined in block order.
+template <class T, class Term> T parallel_sum(std::size_t n, int threads, T zero, Term&& term) {
+  const std::size_t blocks = (n + parallel_block - 1) / parallel_block;
+  std::vector<T> partial(std::max<std::size_t>(blocks, 1), zero);
+  parallel_blocks(n, threads, [&](std::size_t b, std::size_t e) {
+    // Serial calls pass the whole range: split it into the same blocks.
+    for (std::size_t s = b; s < e; s += parallel_block)
+      partial[s / parallel_block] = term(s, std::min(e, s + parallel_block));
+  });
+  T total = zero;
+  for (const T& p : partial) total += p;
+  return total;
+}
+
+}  // namespace topocoll::detail

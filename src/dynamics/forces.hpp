@@ -1,0 +1,60 @@
+#pragma once
+// The spring force kernel and the sums over springs, on flat arrays. Each vertex
+// pulls its own forces from its incidence lists in a fixed order, so the result is
+// the same for any number of threads, bit for bit.
+#include <array>
+#include <cstddef>
+
+#include "topocoll/dynamics/springs.hpp"
+
+namespace topocoll::detail {
+
+/// Structure-of-arrays state: `dim` components of positions and velocities.
+struct StateRef {
+  int dim = 3;
+  std::size_t n = 0;
+  std::array<const double*, 3> p{}, v{};
+};
+
+struct MassRef {
+  double uniform = 1.0;
+  const double* per_vertex = nullptr;  // null: uniform
+  double of(std::size_t i) const { return per_vertex ? per_vertex[i] : uniform; }
+};
+
+/// Where a kernel writes: `dim` components.
+struct VectorRef {
+  std::array<double*, 3> x{};
+};
+
+/// The ramp of the rest lengths at time t: min(1, t / ramp_time) (0 without a ramp).
+double ramp_fraction(const SpringModel& model, double t);
+
+/// a = (F_springs(p, v; L0(t)) - drag v) / m at every vertex. Returns the first
+/// vertex whose acceleration is not finite, or -1.
+std::int64_t accelerations(const SpringNetwork& net, const SpringModel& model, const StateRef& state, double t,
+                           const MassRef& mass, VectorRef out, int threads);
+
+/// Sum over springs of k (L - L0(t))^2 / 2.
+double potential_energy(const SpringNetwork& net, const SpringModel& model, const StateRef& state, double t,
+                        int threads);
+
+/// The matrix-free operator of the backward-Euler system (Baraff & Witkin):
+/// y = M x + dt sum mu e e^T (x_i - x_j) + dt^2 sum H (x_i - x_j), with the spring
+/// stiffness H = k (e e^T + c (I - e e^T)), c = 1 - L0/L (clamped at 0 if asked).
+/// x and y are SoA vectors of dim x n. Also gives the diagonal of the operator.
+struct ImplicitOperator {
+  const SpringNetwork* net = nullptr;
+  const SpringModel* model = nullptr;
+  StateRef state;
+  MassRef mass;
+  double dt = 0, t = 0;
+  bool clamp = true;
+  int threads = 1;
+  void apply(const double* x, double* y) const;
+  void diagonal(double* d) const;
+  /// y = K x: the elastic stiffness (the Jacobian of the spring forces in the positions).
+  void stiffness_times(const double* x, double* y) const;
+};
+
+}  // namespace topocoll::detail

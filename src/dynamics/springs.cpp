@@ -1,0 +1,184 @@
+#include "topocoll/dynamics/springs.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/check.hpp"
+
+namespace topocoll {
+
+namespace {
+void non_negative(double value, const char* what) {
+  TC_REQUIRE(std::isfinite(value) && value >= 0, ValueError,
+             "spring model: " << what << " = " << value << " must be finite and >= 0");
+}
+
+/// The rest length of the diagonals of a quad whose sides rest at r[0..3] (side i
+/// joins loop vertices i and i+1): the diagonal of the isosceles trapezoid they span.
+double trapezoid_diagonal(const std::array<double, 4>& r) {
+  const double d02 = std::abs(r[0] - r[2]), d13 = std::abs(r[1] - r[3]);
+  // Legs: the pair of opposite sides closer to equal; bases: the other pair.
+  const double legs = d02 <= d13 ? 0.5 * (r[0] + r[2]) : 0.5 * (r[1] + r[3]);
+  const double base_product = d02 <= d13 ? r[1] * r[3] : r[0] * r[2];
+  return std::sqrt(legs * legs + base_product);
+}
+
+struct Incidence {
+  Index other;
+  double start, end;
+  bool operator<(const Incidence& o) const { return other < o.other; }
+};
+}  // namespace
+
+void SpringModel::validate() const {
+  non_negative(sides.k, "k of the sides");
+  non_negative(sides.mu, "mu of the sides");
+  non_negative(diagonals.k, "k of the diagonals");
+  non_negative(diagonals.mu, "mu of the diagonals");
+  non_negative(rest_start, "rest_start");
+  non_negative(rest_end, "rest_end");
+  non_negative(ramp_time, "ramp_time");
+  non_negative(drag, "drag");
+  TC_REQUIRE(std::isfinite(mass) && mass > 0, ValueError, "spring model: mass = " << mass << " must be finite and > 0");
+}
+
+std::size_t SpringNetwork::bytes() const {
+  std::size_t total = 0;
+  for (const Class& c : classes)
+    total += c.begin.capacity() * 8 + c.other.capacity() * sizeof(Index) + (c.start_of.capacity() + c.end_of.capacity()) * 8;
+  return total;
+}
+
+SpringNetwork compile_springs(const Complex& complex, const SpringModel& model) {
+  model.validate();
+  auto view = complex.view();
+  const auto n0 = static_cast<std::size_t>(view->count(0));
+  const auto n1 = static_cast<std::size_t>(view->count(1));
+  const Csr& edges = view->faces(1);
+
+  // Rest lengths of the edges: a field, or the uniform value.
+  auto edge_rest = [&](const std::string& field, double uniform) {
+    std::vector<double> r(n1, uniform);
+    if (field.empty()) return r;
+    const Column& column = complex.fields(1).get(field, FieldType::float64());
+    TC_REQUIRE(column.all_present() || column.count_present() == n1, ValueError,
+               "spring model: the rest-length field '" << field << "' is absent on some edges");
+    auto values = column.values<double>();
+    for (std::size_t e = 0; e < n1; ++e) {
+      TC_REQUIRE(std::isfinite(values[e]) && values[e] >= 0, ValueError,
+                 "spring model: edge " << e << " has rest length " << field << " = " << values[e]
+                                       << " (must be finite and >= 0)");
+      r[e] = values[e];
+    }
+    return r;
+  };
+  const std::vector<double> start = edge_rest(model.rest_start_field, model.rest_start);
+  const std::vector<double> end =
+      model.ramp_time > 0 ? edge_rest(model.rest_end_field, model.rest_end) : start;
+
+  // Every spring once: sides, then the two diagonals of each quad.
+  struct Spring {
+    Index a, b;
+    double start, end;
+  };
+  std::vector<Spring> springs[2];
+  springs[0].reserve(n1);
+  for (std::size_t e = 0; e < n1; ++e) {
+    const Index a = edges.row(e)[0], b = edges.row(e)[1];
+    if (a != b) springs[0].push_back({a, b, start[e], end[e]});  // a loop edge has no length to keep
+  }
+  if (model.with_diagonals && view->dimension() >= 2) {
+    const Csr& loops = view->loops();
+    const Csr& face_edges = view->faces(2);
+    springs[1].reserve(2 * loops.rows());
+    for (std::size_t f = 0; f < loops.rows(); ++f) {
+      if (loops.row_size(f) != 4) continue;
+      auto v = loops.row(f);
+      auto es = face_edges.row(f);
+      std::array<double, 4> rs, re;
+      for (std::size_t i = 0; i < 4; ++i) {
+        rs[i] = start[static_cast<std::size_t>(es[i])];
+        re[i] = end[static_cast<std::size_t>(es[i])];
+      }
+      const double ds = trapezoid_diagonal(rs), de = trapezoid_diagonal(re);
+      if (v[0] != v[2]) springs[1].push_back({v[0], v[2], ds, de});
+      if (v[1] != v[3]) springs[1].push_back({v[1], v[3], ds, de});
+    }
+  }
+
+  SpringNetwork net;
+  net.topology_version = view->topology_version();
+  net.vertices = static_cast<Index>(n0);
+  std::vector<Incidence> scratch;
+  for (int c = 0; c < 2; ++c) {
+    SpringNetwork::Class& cls = net.classes[static_cast<std::size_t>(c)];
+    const std::vector<Spring>& list = springs[c];
+    cls.springs = static_cast<std::int64_t>(list.size());
+    // What is equal over the class is stored once.
+    bool uniform_start = true, uniform_end = true;
+    if (!list.empty()) {
+      cls.start = list[0].start;
+      cls.end = list[0].end;
+    }
+    for (const Spring& sp : list) {
+      uniform_start = uniform_start && sp.start == cls.start;
+      uniform_end = uniform_end && sp.end == cls.end;
+    }
+    // Pull lists: count, place, then sort each vertex's list by the other end.
+    cls.begin.assign(n0 + 1, 0);
+    for (const Spring& sp : list) {
+      ++cls.begin[static_cast<std::size_t>(sp.a) + 1];
+      ++cls.begin[static_cast<std::size_t>(sp.b) + 1];
+    }
+    for (std::size_t v = 0; v < n0; ++v) cls.begin[v + 1] += cls.begin[v];
+    const auto total = static_cast<std::size_t>(cls.begin[n0]);
+    cls.other.resize(total);
+    if (!uniform_start) cls.start_of.resize(total);
+    if (!uniform_end) cls.end_of.resize(total);
+    std::vector<std::int64_t> cursor(cls.begin.begin(), cls.begin.end() - 1);
+    for (const Spring& sp : list)
+      for (auto [from, to] : {std::pair{sp.a, sp.b}, std::pair{sp.b, sp.a}}) {
+        const auto k = static_cast<std::size_t>(cursor[static_cast<std::size_t>(from)]++);
+        cls.other[k] = to;
+        if (!uniform_start) cls.start_of[k] = sp.start;
+        if (!uniform_end) cls.end_of[k] = sp.end;
+      }
+    std::vector<Spring>().swap(springs[c]);
+    for (std::size_t v = 0; v < n0; ++v) {
+      const auto b = static_cast<std::size_t>(cls.begin[v]), e = static_cast<std::size_t>(cls.begin[v + 1]);
+      scratch.clear();
+      for (std::size_t k = b; k < e; ++k)
+        scratch.push_back({cls.other[k], uniform_start ? 0.0 : cls.start_of[k], uniform_end ? 0.0 : cls.end_of[k]});
+      std::sort(scratch.begin(), scratch.end());
+      for (std::size_t k = b; k < e; ++k) {
+        cls.other[k] = scratch[k - b].other;
+        if (!uniform_start) cls.start_of[k] = scratch[k - b].start;
+        if (!uniform_end) cls.end_of[k] = scratch[k - b].end;
+      }
+    }
+  }
+  return net;
+}
+
+void set_rest_lengths_to_current(Complex& complex, const std::string& field) {
+  auto view = complex.view();
+  const int E = complex.embedding_dimension();
+  TC_REQUIRE(E >= 1, ValueError, "set_rest_lengths_to_current: the vertices have no positions");
+  static const char* names[3] = {"px", "py", "pz"};
+  std::array<std::span<const double>, 3> p;
+  for (int k = 0; k < E; ++k) p[static_cast<std::size_t>(k)] = complex.field(0, names[k]).values<double>();
+  auto r = complex.fields(1).add(field, FieldType::float64(), true).values<double>();
+  const Csr& edges = view->faces(1);
+  for (std::size_t e = 0; e < edges.rows(); ++e) {
+    const auto a = static_cast<std::size_t>(edges.row(e)[0]), b = static_cast<std::size_t>(edges.row(e)[1]);
+    double sum = 0;
+    for (int k = 0; k < E; ++k) {
+      const double d = p[static_cast<std::size_t>(k)][b] - p[static_cast<std::size_t>(k)][a];
+      sum += d * d;
+    }
+    r[e] = std::sqrt(sum);
+  }
+  complex.fields(1).get(field).set_all_present();
+}
+
+}  // namespace topocoll
