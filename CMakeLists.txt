@@ -27,9 +27,11 @@ else()
 endif()
 option(TOPOCOLL_BUILD_PYTHON "Build the Python extension module" ${topocoll_python_default})
 option(TOPOCOLL_USE_CCACHE "Compile through ccache when it is installed" ON)
-# Kernels use the host's vector units (AVX2 gathers for the spring kernels). Turn
-# off to build binaries for other machines (wheels for distribution).
-option(TOPOCOLL_NATIVE "Compile for the host CPU (-march=native)" ON)
+# Kernels use AVX2 and FMA units (x86-64-v3) when this machine runs them. Not
+# -march=native: g++ 12.2 (Debian 12) miscompiles constant vectors when it tunes for
+# AVX-512 CPUs (a std::vector{1, 1, 0, 0} came out {1, 1, 1, 1}); see docs/notes.md.
+# Turn off to build binaries for older x86-64 machines.
+option(TOPOCOLL_X86_64_V3 "Compile for x86-64-v3 (AVX2, FMA) when the host supports it" ON)
 
 if(TOPOCOLL_USE_CCACHE)
   find_program(TOPOCOLL_CCACHE ccache)
@@ -47,8 +49,17 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 # -fno-math-errno lets g++ vectorize loops that call sqrt; -ffp-contract=off keeps
 # results identical between the built-in kernels and the same arithmetic written elsewhere.
 set(topocoll_cxx_flags -Wall -Wextra -Wno-unused-parameter -fno-math-errno -ffp-contract=off)
-if(TOPOCOLL_NATIVE)
-  list(APPEND topocoll_cxx_flags -march=native)
+if(TOPOCOLL_X86_64_V3)
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS -march=x86-64-v3)
+  check_cxx_source_runs("
+    #include <immintrin.h>
+    int main() { __m256d a = _mm256_set1_pd(1.0); a = _mm256_fmadd_pd(a, a, a); return _mm256_cvtsd_f64(a) == 2.0 ? 0 : 1; }"
+    TOPOCOLL_HOST_RUNS_X86_64_V3)
+  unset(CMAKE_REQUIRED_FLAGS)
+  if(TOPOCOLL_HOST_RUNS_X86_64_V3)
+    list(APPEND topocoll_cxx_flags -march=x86-64-v3)
+  endif()
 endif()
 
 set(topocoll_sources

@@ -7,4 +7,5 @@ PYBIND11_MODULE(_core, m) {
   topocoll::python::bind_values(m);
   topocoll::python::bind_complex(m);
   topocoll::python::bind_io(m);
+  topocoll::python::bind_dynamics(m);
 }

@@ -16,11 +16,15 @@ the MGS language. This package is the Python API of topocoll's C++ engine::
 from ._core import CellRef, FieldTypeError, Symbol, TopologyError, __version__
 from .builders import closed_ring_of_cubes, from_arrays, from_polygons, grid, line, ring, sheet
 from .complex import Complex
+from .dynamics import INTEGRATORS, FoldScene, Mechanics
 from .io import TimeSeriesWriter, from_meshio, load, read_mesh, save
 
 __all__ = [
     "CellRef",
     "Complex",
+    "FoldScene",
+    "INTEGRATORS",
+    "Mechanics",
     "FieldTypeError",
     "Symbol",
     "TimeSeriesWriter",

@@ -2,6 +2,7 @@
 // `topocoll build KIND ARGS --out FILE`.
 #include <topocoll/topocoll.hpp>
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <cstdio>
@@ -18,7 +19,11 @@ namespace {
 
 const char* usage =
     "usage:\n"
-    "  topocoll demo [--out DIR]            build the flagship sheet and its tube, write them to DIR (out/)\n"
+    "  topocoll demo [--out DIR]            the flagship scene: fold the 20x2 sheet until it closes, write DIR (out/)\n"
+    "  topocoll fold [--nx 20] [--ny 2] [--dim 3] [--a 1] [--k 10] [--mu 2] [--m 1] [--dt 0.01] [--ramp 50]\n"
+    "                [--epsilon 0.05] [--drag 0] [--integrator paper_euler] [--steps N | --max-steps 1000000]\n"
+    "                [--threads 0] [--out run.h5 [--every 100]]\n"
+    "                                       fold until closed (or N steps); print the closure step and time\n"
     "  topocoll info FILE.h5                describe a saved topological collection\n"
     "  topocoll build sheet NX NY [--a A] --out FILE.h5\n"
     "  topocoll build ring N [--a A] --out FILE.h5\n"
@@ -78,30 +83,118 @@ void describe(const Complex& c, std::ostream& out) {
   }
 }
 
+struct FoldRun {
+  std::int64_t closure_step = -1;
+  double closure_time = 0;
+  double seconds = 0;
+  std::size_t frames = 0;
+};
+
+/// Folds, writing a frame every `every` steps to `out` (if not empty).
+FoldRun run_fold(FoldScene& scene, std::int64_t max_steps, bool until_closed, const fs::path& out, std::int64_t every) {
+  std::unique_ptr<TimeSeriesWriter> series;
+  if (!out.empty()) {
+    if (out.has_parent_path()) fs::create_directories(out.parent_path());
+    series = std::make_unique<TimeSeriesWriter>(out);
+    series->write(scene.complex(), 0.0);
+  }
+  Mechanics::Run run;
+  run.max_steps = max_steps;
+  if (until_closed) run.stop = [&](const Mechanics&) { return scene.closed(); };
+  run.every = every;
+  if (series) run.progress = [&](const Mechanics& m) { series->write(scene.complex(), m.time()); };
+  const auto t0 = std::chrono::steady_clock::now();
+  scene.mechanics().run(run);
+  FoldRun r;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (scene.closed()) {
+    r.closure_step = scene.mechanics().steps();
+    r.closure_time = scene.mechanics().time();
+  }
+  if (series) {
+    r.frames = series->frames();
+    series->close();
+  }
+  return r;
+}
+
+FoldOptions fold_options(const Args& a) {
+  FoldOptions o;
+  auto num = [&](const char* key, double& x) {
+    if (a.options.count(key)) x = real(a.options.at(key), (std::string("--") + key).c_str());
+  };
+  auto whole = [&](const char* key, CellId& x) {
+    if (a.options.count(key)) x = integer(a.options.at(key), (std::string("--") + key).c_str());
+  };
+  whole("nx", o.nx);
+  whole("ny", o.ny);
+  CellId dim = 3, threads = 0;
+  whole("dim", dim);
+  whole("threads", threads);
+  o.dimension = static_cast<int>(dim);
+  o.threads = static_cast<int>(threads);
+  num("a", o.a);
+  num("k", o.k);
+  num("mu", o.mu);
+  num("m", o.m);
+  num("ramp", o.ramp_time);
+  num("epsilon", o.epsilon);
+  num("drag", o.drag);
+  if (a.options.count("integrator")) o.integrator.integrator = parse_integrator(a.options.at("integrator"));
+  double dt = 0.01;
+  num("dt", dt);
+  o.integrator.set_dt(dt);
+  return o;
+}
+
+int fold(const Args& a) {
+  for (const auto& [key, value] : a.options) {
+    static const std::vector<std::string> known{"nx", "ny", "dim", "a", "k", "mu", "m", "dt", "ramp", "epsilon", "drag",
+                                                "integrator", "steps", "max-steps", "threads", "out", "every"};
+    if (std::find(known.begin(), known.end(), key) == known.end()) throw ValueError("fold: unknown option --" + key);
+  }
+  FoldScene scene(fold_options(a));
+  const bool fixed = a.options.count("steps") > 0;
+  const std::int64_t steps = fixed ? integer(a.options.at("steps"), "--steps")
+                                   : (a.options.count("max-steps") ? integer(a.options.at("max-steps"), "--max-steps") : 1000000);
+  const std::int64_t every = a.options.count("every") ? integer(a.options.at("every"), "--every") : 100;
+  if (steps < 0) throw ValueError("--steps must be >= 0");
+  if (every < 1) throw ValueError("--every must be >= 1");
+  const fs::path out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path();
+  const FoldRun r = run_fold(scene, steps, !fixed, out, every);
+  const FoldOptions& o = scene.options();
+  std::cout << "fold " << o.nx << "x" << (o.dimension == 3 ? o.ny : 1) << " (" << o.dimension << "D), "
+            << name(o.integrator.integrator) << " dt=" << o.integrator.dt() << ": " << scene.mechanics().steps()
+            << " steps in " << r.seconds << " s\n";
+  if (r.closure_step >= 0)
+    std::cout << "closed at step " << r.closure_step << " (t = " << r.closure_time << "), gap " << scene.gap() << "\n";
+  else
+    std::cout << "not closed: gap " << scene.gap() << " at t = " << scene.mechanics().time() << "\n";
+  if (!out.empty()) std::cout << "trajectory: " << r.frames << " frames in " << fs::absolute(out).string() << "\n";
+  return 0;
+}
+
 int demo(const Args& a) {
   const fs::path out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out");
   fs::create_directories(out);
-  const auto t0 = std::chrono::steady_clock::now();
-  Complex s = sheet(20, 2);
-  std::cout << "sheet 20x2:\n";
-  describe(s, std::cout);
-  Complex tube = closed_ring_of_cubes(20, 2);
-  std::cout << "the sheet closed into a tube (closed_ring_of_cubes 20x2):\n";
-  describe(tube, std::cout);
-  save(s, out / "sheet.h5");
-  save(tube, out / "tube.h5");
-  {
-    TimeSeriesWriter series(out / "series.h5");
-    series.write(s, 0.0);
-    series.write(tube, 1.0);
-    series.close();
-  }
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  std::cout << "wrote (in " << ms << " ms):\n"
-            << "  " << fs::absolute(out / "sheet.h5").string() << "\n"
-            << "  " << fs::absolute(out / "tube.h5").string() << "\n"
-            << "  " << fs::absolute(out / "series.xdmf").string() << "  (open in ParaView)\n";
-  return 0;
+  FoldScene scene{FoldOptions{}};
+  std::cout << "the flagship sheet, 20x2 cubes:\n";
+  describe(scene.complex(), std::cout);
+  const FoldRun r = run_fold(scene, 1000000, true, out / "fold.h5", 100);
+  std::cout << "folded with " << name(scene.options().integrator.integrator) << " (dt = " << scene.options().integrator.dt()
+            << ", k = " << scene.options().k << ", mu = " << scene.options().mu << ", T_ramp = " << scene.options().ramp_time
+            << ") in " << r.seconds << " s\n";
+  if (r.closure_step >= 0)
+    std::cout << "closed at step " << r.closure_step << " (t = " << r.closure_time << "): end-face gap " << scene.gap()
+              << " < " << scene.options().epsilon << " a\n";
+  else
+    std::cout << "did not close (gap " << scene.gap() << ")\n";
+  save(scene.complex(), out / "folded.h5");
+  std::cout << "wrote:\n"
+            << "  " << fs::absolute(out / "fold.xdmf").string() << "  (" << r.frames << " frames; open in ParaView)\n"
+            << "  " << fs::absolute(out / "fold.h5").string() << "\n"
+            << "  " << fs::absolute(out / "folded.h5").string() << "  (the closed sheet)\n";
+  return r.closure_step >= 0 ? 0 : 1;
 }
 
 int build(const Args& a) {
@@ -155,6 +248,7 @@ int main(int argc, char** argv) {
     }
     const Args a = parse(argc, argv, 2);
     if (command == "demo") return demo(a);
+    if (command == "fold") return fold(a);
     if (command == "build") return build(a);
     if (command == "info") {
       if (a.positional.size() != 1) throw ValueError("info takes one file");

@@ -80,13 +80,12 @@ Mechanics::Mechanics(Complex& complex, MechanicsOptions options)
   dim_ = complex_.embedding_dimension();
   TC_REQUIRE(dim_ >= 1, ValueError, "Mechanics: the vertices have no positions (px, py, pz)");
   FieldTable& vertices = complex_.fields(0);
-  for (int c = 0; c < dim_; ++c) {
-    vertices.get(position_names[c], FieldType::float64());
+  for (int c = 0; c < dim_; ++c) vertices.get(position_names[c], FieldType::float64());
+  for (int c = 0; c < dim_; ++c)
     if (!vertices.contains(velocity_names[c])) vertices.add(velocity_names[c], FieldType::float64(), true);
-    vertices.get(velocity_names[c], FieldType::float64());
-    if (carries_acceleration(options_.integrator.integrator) && !vertices.contains(acceleration_names[c]))
-      vertices.add(acceleration_names[c], FieldType::float64(), true);
-  }
+  if (carries_acceleration(options_.integrator.integrator))
+    for (int c = 0; c < dim_; ++c)
+      if (!vertices.contains(acceleration_names[c])) vertices.add(acceleration_names[c], FieldType::float64(), true);
   last_dt_ = options_.integrator.dt();
   work_->next_dt = options_.integrator.dt();
   refresh();
@@ -437,6 +436,11 @@ std::int64_t Mechanics::run(const Run& r) {
   TC_REQUIRE(r.every >= 1, ValueError, "Mechanics::run: every = " << r.every << " must be >= 1");
   TC_REQUIRE(r.max_steps >= 0, ValueError, "Mechanics::run: max_steps = " << r.max_steps << " must be >= 0");
   horizon_ = r.until_time;
+  // A callback may throw (Ctrl-C from Python): the horizon must not outlive the run.
+  struct ResetHorizon {
+    double& horizon;
+    ~ResetHorizon() { horizon = std::numeric_limits<double>::infinity(); }
+  } reset{horizon_};
   std::int64_t taken = 0;
   while (taken < r.max_steps && time_ < r.until_time) {
     step();
@@ -446,7 +450,6 @@ std::int64_t Mechanics::run(const Run& r) {
     if (stop) break;
   }
   if (r.progress && taken % r.every != 0) r.progress(*this);
-  horizon_ = std::numeric_limits<double>::infinity();
   return taken;
 }
 

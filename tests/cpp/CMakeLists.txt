@@ -40,3 +40,5 @@ topocoll_test(test_dynamics
   dynamics/test_forces.cpp
   dynamics/test_integrators.cpp
   dynamics/test_fold.cpp)
+# The I/O tests break files on purpose with the raw HDF5 API.
+target_link_libraries(test_io PRIVATE hdf5::hdf5)

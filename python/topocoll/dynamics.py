@@ -1,0 +1,288 @@
+"""Mass-spring mechanics (Odell 1981, Nagpal 2001) and the folding scene.
+
+Every side edge and every face-diagonal fiber of a complex is a spring; every vertex
+a mass. For a spring (i, j): ``L = |pj - pi|``, ``e = (pj - pi) / L``,
+``f = k (L0 - L) - mu dL/dt``; the force on i is ``-f e`` and on j is ``+f e``.
+The state is the vertex fields ``px, py, pz`` and ``vx, vy, vz`` themselves: numpy views
+of them see the run as it goes. See docs/dynamics.md.
+
+Runs release the GIL and call ``progress(n)`` every ``every`` steps with the number of
+steps since the last call, so ``tqdm``'s ``bar.update`` works as it is; Ctrl-C stops a
+run with ``KeyboardInterrupt`` at the next such point.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Optional
+
+from . import _core
+from .complex import Complex
+
+#: The integrators, by name, with their nominal order of accuracy.
+INTEGRATORS: dict[str, int] = {
+    "paper_euler": 1,
+    "euler": 1,
+    "symplectic_euler": 1,
+    "verlet": 2,
+    "rk4": 4,
+    "implicit_euler": 1,
+    "dopri5": 5,
+}
+
+
+def _integrator_options(
+    integrator: str,
+    dt: float,
+    cg_tolerance: Optional[float] = None,
+    cg_max_iterations: Optional[int] = None,
+    rtol: Optional[float] = None,
+    atol: Optional[float] = None,
+    dt_min: Optional[float] = None,
+    dt_max: Optional[float] = None,
+    fixed_step: Optional[bool] = None,
+) -> Any:
+    o = _core.IntegratorOptions()
+    o.integrator = _core.parse_integrator(integrator)
+    o.set_dt(float(dt))
+    if cg_tolerance is not None:
+        o.implicit_euler.cg_tolerance = float(cg_tolerance)
+    if cg_max_iterations is not None:
+        o.implicit_euler.cg_max_iterations = int(cg_max_iterations)
+    adaptive = o.adaptive
+    for name, value in (("rtol", rtol), ("atol", atol), ("dt_min", dt_min), ("dt_max", dt_max)):
+        if value is not None:
+            setattr(adaptive, name, float(value))
+    if fixed_step is not None:
+        adaptive.fixed_step = bool(fixed_step)
+    o.adaptive = adaptive
+    return o
+
+
+def _run_arguments(steps: Optional[int], until: Optional[float]) -> tuple[int, float]:
+    if steps is not None and (int(steps) != steps or steps < 0):
+        raise ValueError(f"steps = {steps} must be a non-negative integer")
+    if until is not None and not math.isfinite(until):
+        raise ValueError(f"until = {until} must be a finite time")
+    if steps is None and until is None:
+        raise ValueError("run needs steps=..., until=... or both")
+    return (2**62 if steps is None else int(steps)), (math.inf if until is None else float(until))
+
+
+class Mechanics:
+    """Mass-spring mechanics on a complex.
+
+    Parameters
+    ----------
+    complex : Complex
+        Its vertices need positions (``px, py[, pz]``); velocities ``vx, vy[, vz]``
+        are added (zero) if missing, and accelerations ``ax, ...`` for
+        ``paper_euler`` and ``verlet``.
+    integrator : str
+        One of :data:`INTEGRATORS`.
+    dt : float
+        Time step (the first one for ``dopri5``).
+    k, mu : float
+        Stiffness and damping of every spring; ``k_diagonal``, ``mu_diagonal``
+        override them for the face diagonals.
+    diagonals : bool
+        Whether the two diagonals of each quadrilateral 2-cell are springs.
+    rest : float or str
+        Rest length of the sides: a value, or the name of a float64 edge field.
+        The diagonals rest at the diagonal of the isosceles trapezoid their face's
+        sides span (exact for squares, rectangles, isosceles trapezoids).
+    rest_end, ramp_time : float or str, float
+        With ``ramp_time > 0`` rest lengths ramp linearly from ``rest`` to ``rest_end``.
+    mass : float or str
+        Uniform vertex mass, or the name of a float64 vertex field.
+    drag : float
+        Global viscous drag gamma (force ``-gamma v``), 0 by default.
+    threads : int
+        0 for every core. Results are bit-identical for any number.
+    cg_tolerance, cg_max_iterations : implicit_euler's solve.
+    rtol, atol, dt_min, dt_max, fixed_step : dopri5's step control.
+    """
+
+    def __init__(
+        self,
+        complex: Complex,
+        integrator: str = "paper_euler",
+        dt: float = 0.01,
+        *,
+        k: float = 10.0,
+        mu: float = 2.0,
+        k_diagonal: Optional[float] = None,
+        mu_diagonal: Optional[float] = None,
+        diagonals: bool = True,
+        rest: "float | str" = 1.0,
+        rest_end: "float | str | None" = None,
+        ramp_time: float = 0.0,
+        mass: "float | str" = 1.0,
+        drag: float = 0.0,
+        threads: int = 0,
+        **integrator_options: Any,
+    ):
+        springs = _core.SpringModel()
+        sides, diag = _core.SpringClass(), _core.SpringClass()
+        sides.k, sides.mu = float(k), float(mu)
+        diag.k = float(k if k_diagonal is None else k_diagonal)
+        diag.mu = float(mu if mu_diagonal is None else mu_diagonal)
+        springs.sides, springs.diagonals = sides, diag
+        springs.with_diagonals = bool(diagonals)
+        if isinstance(rest, str):
+            springs.rest_start_field = rest
+        else:
+            springs.rest_start = float(rest)
+        if isinstance(rest_end, str):
+            springs.rest_end_field = rest_end
+        elif rest_end is not None:
+            springs.rest_end = float(rest_end)
+        springs.ramp_time = float(ramp_time)
+        if isinstance(mass, str):
+            springs.mass_field = mass
+        else:
+            springs.mass = float(mass)
+            springs.mass_field = "m"
+        springs.drag = float(drag)
+        options = _core.MechanicsOptions()
+        options.springs = springs
+        options.integrator = _integrator_options(integrator, dt, **integrator_options)
+        options.threads = int(threads)
+        self._complex = complex
+        self._m = _core.Mechanics(complex._c, options)
+
+    @classmethod
+    def _wrap(cls, core: Any, complex: Complex) -> "Mechanics":
+        self = cls.__new__(cls)
+        self._complex, self._m = complex, core
+        return self
+
+    @property
+    def complex(self) -> Complex:
+        return self._complex
+
+    def step(self) -> None:
+        """One step (dopri5: one accepted step). FloatingPointError names the step,
+        vertex and field of the first non-finite value."""
+        self._m.step()
+
+    def run(
+        self,
+        steps: Optional[int] = None,
+        *,
+        until: Optional[float] = None,
+        stop: Optional[Callable[[], bool]] = None,
+        progress: Optional[Callable[[int], Any]] = None,
+        every: int = 100,
+    ) -> int:
+        """Step ``steps`` times, or until time ``until``, or until ``stop()`` is true.
+
+        ``progress(n)`` is called every ``every`` steps (and at the end) with the
+        steps done since its last call: ``progress=bar.update`` drives a tqdm bar.
+        Returns the steps taken.
+        """
+        max_steps, until_time = _run_arguments(steps, until)
+        return self._m.run(max_steps, until_time, stop, progress, int(every))
+
+    @property
+    def steps(self) -> int:
+        return self._m.steps
+
+    @property
+    def time(self) -> float:
+        return self._m.time
+
+    @property
+    def last_dt(self) -> float:
+        """The last step's size (dopri5 adapts it)."""
+        return self._m.last_dt
+
+    @property
+    def springs(self) -> int:
+        """Number of springs (sides and diagonals)."""
+        return self._m.springs
+
+    @property
+    def solver_iterations(self) -> int:
+        """Conjugate-gradient iterations so far (implicit_euler)."""
+        return self._m.solver_iterations
+
+    @property
+    def rejected_steps(self) -> int:
+        """Rejected steps so far (dopri5)."""
+        return self._m.rejected_steps
+
+    def diagnostics(self) -> dict[str, Any]:
+        """``step, time, kinetic, potential, energy, momentum, angular_momentum``."""
+        return self._m.diagnostics()
+
+
+class FoldScene:
+    """The flagship scene: a sheet of ``nx x ny`` cubes (or, ``dimension=2``, a row of
+    ``nx`` Odell squares) curls by apical contraction until its ends meet.
+
+    The target geometry closes the sheet exactly into a ring; rest lengths ramp from
+    the flat ones to the target ones over ``ramp_time``. ``epsilon`` (in units of
+    ``a``) is the closure threshold on :attr:`gap`.
+    """
+
+    def __init__(
+        self,
+        nx: int = 20,
+        ny: int = 2,
+        *,
+        dimension: int = 3,
+        a: float = 1.0,
+        k: float = 10.0,
+        mu: float = 2.0,
+        m: float = 1.0,
+        ramp_time: float = 50.0,
+        epsilon: float = 0.05,
+        drag: float = 0.0,
+        integrator: str = "paper_euler",
+        dt: float = 0.01,
+        threads: int = 0,
+        **integrator_options: Any,
+    ):
+        o = _core.FoldOptions()
+        o.dimension, o.nx, o.ny = int(dimension), int(nx), int(ny)
+        o.a, o.k, o.mu, o.m = float(a), float(k), float(mu), float(m)
+        o.ramp_time, o.epsilon, o.drag = float(ramp_time), float(epsilon), float(drag)
+        o.integrator = _integrator_options(integrator, dt, **integrator_options)
+        o.threads = int(threads)
+        self._f = _core.FoldScene(o)
+        self._complex = Complex(self._f.complex)
+        self._mechanics = Mechanics._wrap(self._f.mechanics, self._complex)
+
+    @property
+    def complex(self) -> Complex:
+        return self._complex
+
+    @property
+    def mechanics(self) -> Mechanics:
+        return self._mechanics
+
+    @property
+    def gap(self) -> float:
+        """The largest distance between corresponding vertices of the two end faces."""
+        return self._f.gap()
+
+    @property
+    def closed(self) -> bool:
+        return self._f.closed()
+
+    def run_until_closed(
+        self, max_steps: int = 1_000_000, *, progress: Optional[Callable[[int], Any]] = None, every: int = 100
+    ) -> Optional[int]:
+        """Step until the gap is below epsilon a; returns the closure step, or None."""
+        step = self._f.run_until_closed(int(max_steps), progress, int(every))
+        return None if step < 0 else step
+
+    def run(self, steps: Optional[int] = None, **kwargs: Any) -> int:
+        """As :meth:`Mechanics.run`."""
+        return self._mechanics.run(steps, **kwargs)
+
+
+def triad_bandwidth(doubles: int = 20_000_000, threads: int = 0, repeats: int = 5) -> float:
+    """Memory bandwidth in bytes/s from a STREAM-like triad (for rooflines)."""
+    return _core.triad_bandwidth(int(doubles), int(threads), int(repeats))
