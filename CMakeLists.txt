@@ -46,9 +46,11 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
-# -fno-math-errno lets g++ vectorize loops that call sqrt; -ffp-contract=off keeps
-# results identical between the built-in kernels and the same arithmetic written elsewhere.
-set(topocoll_cxx_flags -Wall -Wextra -Wno-unused-parameter -fno-math-errno -ffp-contract=off)
+# -fno-math-errno and -fno-trapping-math let g++ vectorise loops that call sqrt and
+# select between values (nothing here traps on floating-point exceptions; results stay
+# IEEE-exact); -ffp-contract=off keeps results identical between the built-in kernels
+# and the same arithmetic written elsewhere (no fused multiply-adds).
+set(topocoll_cxx_flags -Wall -Wextra -Wno-unused-parameter -fno-math-errno -fno-trapping-math -ffp-contract=off)
 if(TOPOCOLL_X86_64_V3)
   include(CheckCXXSourceRuns)
   set(CMAKE_REQUIRED_FLAGS -march=x86-64-v3)

@@ -45,28 +45,17 @@ inline void geometry(const double (&d)[Dim], const double (&dv)[Dim], double sig
   g.dL = dL;
 }
 
-// Vertices are processed in chunks: for each spring class, one flat loop over all
-// the chunk's incidences computes each incidence's force (no reduction, so it
-// vectorises over long runs), then each vertex sums its own incidences in order.
-constexpr std::size_t chunk_vertices = 256;
-
-template <int Dim> struct ChunkScratch {
-  std::vector<double> force;   // Dim rows of the chunk's incidences
-  std::vector<double> staged;  // 2 Dim + 1 rows: the ends' differences and the fallback sign
-  std::vector<double> total;  // Dim rows of the chunk's vertices
-};
-
-/// The arithmetic of incidence_forces on contiguous rows: a function of its own
+/// The arithmetic of the force kernel on contiguous rows: a function of its own
 /// whose every array is a separate restrict parameter, so that g++ vectorises it
-/// without runtime alias checks (sqrt and divide four or eight at a time).
+/// without runtime alias checks (sqrt and divide four at a time). Row t holds the
+/// differences other - owner of spring t; the result is the force on the owner.
 template <int Dim, bool VarStart, bool VarEnd>
 __attribute__((noinline)) void staged_forces(std::size_t count, const double* __restrict dx, const double* __restrict dy,
                                              const double* __restrict dz, const double* __restrict wx,
                                              const double* __restrict wy, const double* __restrict wz,
-                                             const double* __restrict sign, const double* __restrict start_of,
-                                             const double* __restrict end_of, double* __restrict fx,
-                                             double* __restrict fy, double* __restrict fz, double k, double mu,
-                                             double r0, double r1, double frac) {
+                                             const double* __restrict start_of, const double* __restrict end_of,
+                                             double* __restrict fx, double* __restrict fy, double* __restrict fz,
+                                             double k, double mu, double r0, double r1, double frac) {
   for (std::size_t t = 0; t < count; ++t) {
     const double a0 = VarStart ? start_of[t] : r0;
     const double a1 = VarEnd ? end_of[t] : r1;
@@ -83,7 +72,7 @@ __attribute__((noinline)) void staged_forces(std::size_t count, const double* __
       dv[2] = wz[t];
     }
     SpringGeometry<Dim> g;
-    geometry<Dim>(d, dv, sign[t], g);
+    geometry<Dim>(d, dv, 1.0, g);  // the owner has the smaller id
     const double f = k * (L0 - g.L) - mu * g.dL;
     fx[t] = -f * g.e[0];
     if constexpr (Dim > 1) fy[t] = -f * g.e[1];
@@ -91,115 +80,131 @@ __attribute__((noinline)) void staged_forces(std::size_t count, const double* __
   }
 }
 
-/// For the incidences of vertices [b, e) (starting at incidence qb): row c holds
-/// p_c(other) - p_c(owner), row Dim + c the same for the velocities, row 2 Dim the
-/// fallback sign (+1 when owner < other). Scalar loads, the owner's loaded once per
-/// vertex: on this hardware a gather instruction per operand costs more.
+/// Row c of `rows`: p_c(other) - p_c(owner) for the springs owned by vertices
+/// [b, e); row Dim + c the same for the velocities. Scalar loads, the owner's once
+/// per vertex: on this hardware a gather instruction per operand costs more.
 template <int Dim>
 __attribute__((noinline, optimize("no-tree-vectorize"))) void stage_differences(
     const std::int64_t* __restrict begin, std::size_t b, std::size_t e, const Index* __restrict other,
-    const double* const* p, const double* const* v, double* const* row) {
+    const double* const* p, const double* const* v, double* const* rows) {
   const double* __restrict P[Dim];
   const double* __restrict V[Dim];
-  double* __restrict D[2 * Dim + 1];
+  double* __restrict D[2 * Dim];
   for (int c = 0; c < Dim; ++c) {
     P[c] = p[c];
     V[c] = v[c];
+    D[c] = rows[c];
+    D[Dim + c] = rows[Dim + c];
   }
-  for (int r = 0; r < 2 * Dim + 1; ++r) D[r] = row[r];
-  const auto qb = static_cast<std::size_t>(begin[b]);
+  const auto s0 = static_cast<std::size_t>(begin[b]);
   for (std::size_t i = b; i < e; ++i) {
     double pi[Dim], vi[Dim];
     for (int c = 0; c < Dim; ++c) {
       pi[c] = P[c][i];
       vi[c] = V[c][i];
     }
-    const auto q1 = static_cast<std::size_t>(begin[i + 1]);
-    for (auto q = static_cast<std::size_t>(begin[i]); q < q1; ++q) {
-      const Index j = other[q];
-      const std::size_t t = q - qb;
+    const auto s1 = static_cast<std::size_t>(begin[i + 1]);
+    for (auto sp = static_cast<std::size_t>(begin[i]); sp < s1; ++sp) {
+      const Index j = other[sp];
       for (int c = 0; c < Dim; ++c) {
-        D[c][t] = P[c][j] - pi[c];
-        D[Dim + c][t] = V[c][j] - vi[c];
+        D[c][sp - s0] = P[c][j] - pi[c];
+        D[Dim + c][sp - s0] = V[c][j] - vi[c];
       }
-      D[2 * Dim][t] = static_cast<Index>(i) < j ? 1.0 : -1.0;
     }
   }
 }
 
-/// The force on each of its incidences of every vertex in [b, e), in SoA rows of
-/// `force` (one row per component, one column per incidence from begin[b]).
-/// Staged differences first, then the arithmetic on contiguous rows. Every incidence
-/// gets the same operations whatever the chunking, so results do not depend on how
-/// the work is cut.
-template <int Dim, bool VarStart, bool VarEnd>
-void incidence_forces(const SpringNetwork::Class& C, std::size_t b, std::size_t e, const StateRef& s,
-                      double* __restrict force, double* __restrict staged, double k, double mu, double frac) {
-  const auto qb = static_cast<std::size_t>(C.begin[b]);
-  const std::size_t count = static_cast<std::size_t>(C.begin[e]) - qb;
-  double* row[2 * Dim + 1];
-  for (int r = 0; r < 2 * Dim + 1; ++r) row[r] = staged + static_cast<std::size_t>(r) * count;
-  stage_differences<Dim>(C.begin.data(), b, e, C.other.data(), s.p.data(), s.v.data(), row);
-  staged_forces<Dim, VarStart, VarEnd>(count, row[0], Dim > 1 ? row[1] : nullptr, Dim > 2 ? row[2] : nullptr, row[Dim],
-                                       Dim > 1 ? row[Dim + 1] : nullptr, Dim > 2 ? row[Dim + 2] : nullptr, row[2 * Dim],
-                                       VarStart ? C.start_of.data() + qb : nullptr,
-                                       VarEnd ? C.end_of.data() + qb : nullptr, force,
-                                       Dim > 1 ? force + count : nullptr, Dim > 2 ? force + 2 * count : nullptr, k, mu,
-                                       C.start, C.end, frac);
-}
+/// Phase 1: the force of every spring owned by vertices [b, e) on its owner, into
+/// the class's force rows (for the other end), and each owner's sum of them added
+/// to `owned` (Dim rows over the vertices). Vertices go in runs small enough that
+/// the staged rows stay in cache.
+constexpr std::size_t run_vertices = 256;
+
+template <int Dim> struct Staging {
+  std::vector<double> rows;  // the staged differences
+};
 
 template <int Dim, bool VarStart, bool VarEnd>
-void class_forces(const SpringNetwork::Class& C, const SpringClass& params, double frac, const StateRef& s,
-                  std::size_t b, std::size_t e, ChunkScratch<Dim>& w) {
-  const auto qb = static_cast<std::size_t>(C.begin[b]);
-  const std::size_t count = static_cast<std::size_t>(C.begin[e]) - qb;
-  if (w.force.size() < Dim * count) w.force.resize(Dim * count);
-  if (w.staged.size() < (2 * Dim + 1) * count) w.staged.resize((2 * Dim + 1) * count);
-  incidence_forces<Dim, VarStart, VarEnd>(C, b, e, s, w.force.data(), w.staged.data(), params.k, params.mu, frac);
-  // Each vertex sums its own incidences, in order.
-  const double* force = w.force.data();
-  for (std::size_t i = b; i < e; ++i) {
-    double acc[Dim];
-    for (int c = 0; c < Dim; ++c) acc[c] = w.total[static_cast<std::size_t>(c) * chunk_vertices + (i - b)];
-    const auto q1 = static_cast<std::size_t>(C.begin[i + 1]) - qb;
-    for (auto t = static_cast<std::size_t>(C.begin[i]) - qb; t < q1; ++t)
-      for (int c = 0; c < Dim; ++c) acc[c] += force[static_cast<std::size_t>(c) * count + t];
-    for (int c = 0; c < Dim; ++c) w.total[static_cast<std::size_t>(c) * chunk_vertices + (i - b)] = acc[c];
+void spring_forces(const SpringNetwork::Class& C, const SpringClass& params, double frac, const StateRef& s,
+                   std::size_t b, std::size_t e, std::vector<double>& force, double* const* owned, Staging<Dim>& w) {
+  const auto m = static_cast<std::size_t>(C.springs);
+  for (std::size_t r = b; r < e; r += run_vertices) {
+    const std::size_t re = std::min(e, r + run_vertices);
+    const auto s0 = static_cast<std::size_t>(C.begin[r]);
+    const std::size_t count = static_cast<std::size_t>(C.begin[re]) - s0;
+    if (count == 0) continue;
+    if (w.rows.size() < 2 * Dim * count) w.rows.resize(2 * Dim * count);
+    double* rows[2 * Dim];
+    for (int k = 0; k < 2 * Dim; ++k) rows[k] = w.rows.data() + static_cast<std::size_t>(k) * count;
+    stage_differences<Dim>(C.begin.data(), r, re, C.other.data(), s.p.data(), s.v.data(), rows);
+    double* f = force.data() + s0;
+    staged_forces<Dim, VarStart, VarEnd>(count, rows[0], Dim > 1 ? rows[1] : nullptr, Dim > 2 ? rows[2] : nullptr,
+                                         rows[Dim], Dim > 1 ? rows[Dim + 1] : nullptr, Dim > 2 ? rows[Dim + 2] : nullptr,
+                                         VarStart ? C.start_of.data() + s0 : nullptr,
+                                         VarEnd ? C.end_of.data() + s0 : nullptr, f, Dim > 1 ? f + m : nullptr,
+                                         Dim > 2 ? f + 2 * m : nullptr, params.k, params.mu, C.start, C.end, frac);
+    for (std::size_t i = r; i < re; ++i)
+      for (int c = 0; c < Dim; ++c) {
+        double sum = owned[c][i];
+        const double* fc = force.data() + static_cast<std::size_t>(c) * m;
+        for (auto sp = static_cast<std::size_t>(C.begin[i]); sp < static_cast<std::size_t>(C.begin[i + 1]); ++sp)
+          sum += fc[sp];
+        owned[c][i] = sum;
+      }
   }
 }
 
-template <int Dim, bool VarStart0, bool VarEnd0, bool VarStart1, bool VarEnd1>
-std::int64_t acceleration_range(const SpringNetwork& net, const SpringModel& model, const StateRef& s, double frac,
-                                const MassRef& mass, VectorRef out, std::size_t begin, std::size_t end) {
-  thread_local ChunkScratch<Dim> w;
-  w.total.resize(Dim * chunk_vertices);
+/// Phase 2: each vertex of [b, e) takes the sum of its owned springs and subtracts,
+/// class by class, the forces of the springs it is the other end of, by increasing
+/// owner; then the acceleration. The order does not depend on the cut into blocks.
+template <int Dim>
+std::int64_t vertex_sums(const SpringNetwork& net, const SpringModel& model, const StateRef& s, const MassRef& mass,
+                         double* const* owned, VectorRef out, std::size_t b, std::size_t e) {
   std::int64_t bad = -1;
-  for (std::size_t b = begin; b < end; b += chunk_vertices) {
-    const std::size_t e = std::min(end, b + chunk_vertices);
-    std::fill(w.total.begin(), w.total.end(), 0.0);
-    class_forces<Dim, VarStart0, VarEnd0>(net.classes[0], model.sides, frac, s, b, e, w);
-    class_forces<Dim, VarStart1, VarEnd1>(net.classes[1], model.diagonals, frac, s, b, e, w);
-    for (std::size_t i = b; i < e; ++i) {
-      const double m = mass.of(i);
-      for (int c = 0; c < Dim; ++c) {
-        const double F = w.total[static_cast<std::size_t>(c) * chunk_vertices + (i - b)];
-        const double a = (F - model.drag * s.v[static_cast<std::size_t>(c)][i]) / m;
-        out.x[static_cast<std::size_t>(c)][i] = a;
-        if (!std::isfinite(a) && bad < 0) bad = static_cast<std::int64_t>(i);
+  for (std::size_t i = b; i < e; ++i) {
+    double acc[Dim];
+    for (int c = 0; c < Dim; ++c) acc[c] = owned[c][i];
+    for (std::size_t k = 0; k < 2; ++k) {
+      const SpringNetwork::Class& C = net.classes[k];
+      const double* F = net.force[k].data();
+      const auto m = static_cast<std::size_t>(C.springs);
+      for (auto q = static_cast<std::size_t>(C.in_begin[i]); q < static_cast<std::size_t>(C.in_begin[i + 1]); ++q) {
+        const auto sp = static_cast<std::size_t>(C.incoming[q]);
+        for (int c = 0; c < Dim; ++c) acc[c] -= F[static_cast<std::size_t>(c) * m + sp];
       }
+    }
+    const double mi = mass.of(i);
+    for (int c = 0; c < Dim; ++c) {
+      const double a = (acc[c] - model.drag * s.v[static_cast<std::size_t>(c)][i]) / mi;
+      out.x[static_cast<std::size_t>(c)][i] = a;
+      if (!std::isfinite(a) && bad < 0) bad = static_cast<std::int64_t>(i);
     }
   }
   return bad;
 }
 
-template <int Dim, bool... Var>
+template <int Dim, bool VarStart0, bool VarEnd0, bool VarStart1, bool VarEnd1>
 std::int64_t accelerations_t(const SpringNetwork& net, const SpringModel& model, const StateRef& s, double t,
                              const MassRef& mass, VectorRef out, int threads) {
   const double frac = ramp_fraction(model, t);
+  for (std::size_t k = 0; k < 2; ++k)
+    if (net.force[k].size() != static_cast<std::size_t>(Dim * net.classes[k].springs))
+      net.force[k].assign(static_cast<std::size_t>(Dim * net.classes[k].springs), 0.0);
+  // The owned sums go straight into the output rows; phase 2 completes them.
+  double* owned[Dim];
+  for (int c = 0; c < Dim; ++c) owned[c] = out.x[static_cast<std::size_t>(c)];
+  parallel_blocks(s.n, threads, [&](std::size_t b, std::size_t e) {
+    thread_local Staging<Dim> w;
+    for (int c = 0; c < Dim; ++c) std::fill(owned[c] + b, owned[c] + e, 0.0);
+    spring_forces<Dim, VarStart0, VarEnd0>(net.classes[0], model.sides, frac, s, b, e, net.force[0], owned, w);
+    spring_forces<Dim, VarStart1, VarEnd1>(net.classes[1], model.diagonals, frac, s, b, e, net.force[1], owned, w);
+  });
   const std::size_t blocks = (s.n + parallel_block - 1) / parallel_block;
   std::vector<std::int64_t> first_bad(std::max<std::size_t>(blocks, 1), -1);
   parallel_blocks(s.n, threads, [&](std::size_t b, std::size_t e) {
-    first_bad[b / parallel_block] = acceleration_range<Dim, Var...>(net, model, s, frac, mass, out, b, e);
+    for (std::size_t x = b; x < e; x += parallel_block)
+      first_bad[x / parallel_block] =
+          vertex_sums<Dim>(net, model, s, mass, owned, out, x, std::min(e, x + parallel_block));
   });
   for (std::int64_t x : first_bad)
     if (x >= 0) return x;
@@ -221,7 +226,8 @@ std::int64_t dispatch_rest(const SpringNetwork& net, const SpringModel& model, c
   }
 }
 
-/// Calls visit(i, j, k, mu, L0, geometry) for every incidence of vertices [begin, end).
+/// Calls visit(i, j, k, mu, L0, geometry) for every spring of every vertex i of
+/// [begin, end), seen from i: the incoming springs, then the owned ones.
 template <int Dim, class Visit>
 void for_each_incidence(const SpringNetwork& net, const SpringModel& model, const StateRef& s, double frac,
                         std::size_t begin, std::size_t end, Visit&& visit) {
@@ -229,20 +235,25 @@ void for_each_incidence(const SpringNetwork& net, const SpringModel& model, cons
     const SpringNetwork::Class& C = net.classes[static_cast<std::size_t>(cls)];
     const SpringClass& sc = cls == 0 ? model.sides : model.diagonals;
     const bool vs = !C.start_of.empty(), ve = !C.end_of.empty();
-    for (std::size_t i = begin; i < end; ++i) {
-      for (auto q = static_cast<std::size_t>(C.begin[i]); q < static_cast<std::size_t>(C.begin[i + 1]); ++q) {
-        const auto j = static_cast<std::size_t>(C.other[q]);
-        const double a0 = vs ? C.start_of[q] : C.start;
-        const double a1 = ve ? C.end_of[q] : C.end;
-        double d[Dim], dv[Dim];
-        for (int c = 0; c < Dim; ++c) {
-          d[c] = s.p[static_cast<std::size_t>(c)][j] - s.p[static_cast<std::size_t>(c)][i];
-          dv[c] = s.v[static_cast<std::size_t>(c)][j] - s.v[static_cast<std::size_t>(c)][i];
-        }
-        SpringGeometry<Dim> g;
-        geometry<Dim>(d, dv, i < j ? 1.0 : -1.0, g);
-        visit(i, j, sc.k, sc.mu, a0 + frac * (a1 - a0), g);
+    auto one = [&](std::size_t i, std::size_t sp, std::size_t j) {
+      const double a0 = vs ? C.start_of[sp] : C.start;
+      const double a1 = ve ? C.end_of[sp] : C.end;
+      double d[Dim], dv[Dim];
+      for (int c = 0; c < Dim; ++c) {
+        d[c] = s.p[static_cast<std::size_t>(c)][j] - s.p[static_cast<std::size_t>(c)][i];
+        dv[c] = s.v[static_cast<std::size_t>(c)][j] - s.v[static_cast<std::size_t>(c)][i];
       }
+      SpringGeometry<Dim> g;
+      geometry<Dim>(d, dv, i < j ? 1.0 : -1.0, g);
+      visit(i, j, sc.k, sc.mu, a0 + frac * (a1 - a0), g);
+    };
+    for (std::size_t i = begin; i < end; ++i) {
+      for (auto q = static_cast<std::size_t>(C.in_begin[i]); q < static_cast<std::size_t>(C.in_begin[i + 1]); ++q) {
+        const auto sp = static_cast<std::size_t>(C.incoming[q]);
+        one(i, sp, static_cast<std::size_t>(C.owner[sp]));
+      }
+      for (auto sp = static_cast<std::size_t>(C.begin[i]); sp < static_cast<std::size_t>(C.begin[i + 1]); ++sp)
+        one(i, sp, static_cast<std::size_t>(C.other[sp]));
     }
   }
 }

@@ -23,11 +23,6 @@ double trapezoid_diagonal(const std::array<double, 4>& r) {
   return std::sqrt(legs * legs + base_product);
 }
 
-struct Incidence {
-  Index other;
-  double start, end;
-  bool operator<(const Incidence& o) const { return other < o.other; }
-};
 }  // namespace
 
 void SpringModel::validate() const {
@@ -45,7 +40,10 @@ void SpringModel::validate() const {
 std::size_t SpringNetwork::bytes() const {
   std::size_t total = 0;
   for (const Class& c : classes)
-    total += c.begin.capacity() * 8 + c.other.capacity() * sizeof(Index) + (c.start_of.capacity() + c.end_of.capacity()) * 8;
+    total += (c.begin.capacity() + c.in_begin.capacity()) * 8 +
+             (c.other.capacity() + c.owner.capacity() + c.incoming.capacity()) * sizeof(Index) +
+             (c.start_of.capacity() + c.end_of.capacity()) * 8;
+  for (const auto& f : force) total += f.capacity() * 8;
   return total;
 }
 
@@ -109,10 +107,13 @@ SpringNetwork compile_springs(const Complex& complex, const SpringModel& model) 
   SpringNetwork net;
   net.topology_version = view->topology_version();
   net.vertices = static_cast<Index>(n0);
-  std::vector<Incidence> scratch;
   for (int c = 0; c < 2; ++c) {
     SpringNetwork::Class& cls = net.classes[static_cast<std::size_t>(c)];
-    const std::vector<Spring>& list = springs[c];
+    std::vector<Spring>& list = springs[c];
+    for (Spring& sp : list)
+      if (sp.a > sp.b) std::swap(sp.a, sp.b);
+    std::stable_sort(list.begin(), list.end(),
+                     [](const Spring& x, const Spring& y) { return x.a < y.a || (x.a == y.a && x.b < y.b); });
     cls.springs = static_cast<std::int64_t>(list.size());
     // What is equal over the class is stored once.
     bool uniform_start = true, uniform_end = true;
@@ -124,38 +125,32 @@ SpringNetwork compile_springs(const Complex& complex, const SpringModel& model) 
       uniform_start = uniform_start && sp.start == cls.start;
       uniform_end = uniform_end && sp.end == cls.end;
     }
-    // Pull lists: count, place, then sort each vertex's list by the other end.
+    const std::size_t m = list.size();
     cls.begin.assign(n0 + 1, 0);
-    for (const Spring& sp : list) {
+    cls.in_begin.assign(n0 + 1, 0);
+    cls.other.resize(m);
+    cls.owner.resize(m);
+    if (!uniform_start) cls.start_of.resize(m);
+    if (!uniform_end) cls.end_of.resize(m);
+    for (std::size_t k = 0; k < m; ++k) {
+      const Spring& sp = list[k];
       ++cls.begin[static_cast<std::size_t>(sp.a) + 1];
-      ++cls.begin[static_cast<std::size_t>(sp.b) + 1];
+      ++cls.in_begin[static_cast<std::size_t>(sp.b) + 1];
+      cls.owner[k] = sp.a;
+      cls.other[k] = sp.b;
+      if (!uniform_start) cls.start_of[k] = sp.start;
+      if (!uniform_end) cls.end_of[k] = sp.end;
     }
-    for (std::size_t v = 0; v < n0; ++v) cls.begin[v + 1] += cls.begin[v];
-    const auto total = static_cast<std::size_t>(cls.begin[n0]);
-    cls.other.resize(total);
-    if (!uniform_start) cls.start_of.resize(total);
-    if (!uniform_end) cls.end_of.resize(total);
-    std::vector<std::int64_t> cursor(cls.begin.begin(), cls.begin.end() - 1);
-    for (const Spring& sp : list)
-      for (auto [from, to] : {std::pair{sp.a, sp.b}, std::pair{sp.b, sp.a}}) {
-        const auto k = static_cast<std::size_t>(cursor[static_cast<std::size_t>(from)]++);
-        cls.other[k] = to;
-        if (!uniform_start) cls.start_of[k] = sp.start;
-        if (!uniform_end) cls.end_of[k] = sp.end;
-      }
-    std::vector<Spring>().swap(springs[c]);
     for (std::size_t v = 0; v < n0; ++v) {
-      const auto b = static_cast<std::size_t>(cls.begin[v]), e = static_cast<std::size_t>(cls.begin[v + 1]);
-      scratch.clear();
-      for (std::size_t k = b; k < e; ++k)
-        scratch.push_back({cls.other[k], uniform_start ? 0.0 : cls.start_of[k], uniform_end ? 0.0 : cls.end_of[k]});
-      std::sort(scratch.begin(), scratch.end());
-      for (std::size_t k = b; k < e; ++k) {
-        cls.other[k] = scratch[k - b].other;
-        if (!uniform_start) cls.start_of[k] = scratch[k - b].start;
-        if (!uniform_end) cls.end_of[k] = scratch[k - b].end;
-      }
+      cls.begin[v + 1] += cls.begin[v];
+      cls.in_begin[v + 1] += cls.in_begin[v];
     }
+    // Springs come by increasing owner, so each incoming list is sorted by owner.
+    cls.incoming.resize(m);
+    std::vector<std::int64_t> cursor(cls.in_begin.begin(), cls.in_begin.end() - 1);
+    for (std::size_t k = 0; k < m; ++k)
+      cls.incoming[static_cast<std::size_t>(cursor[static_cast<std::size_t>(list[k].b)]++)] = static_cast<Index>(k);
+    std::vector<Spring>().swap(list);
   }
   return net;
 }

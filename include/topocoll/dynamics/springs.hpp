@@ -60,20 +60,31 @@ struct SpringModel {
 };
 
 /// The springs compiled into flat arrays for the kernels (rebuilt when the topology
-/// changes). Each class (sides, diagonals) is a set of "pull" lists: for every
-/// vertex, the other ends of its springs, so that each vertex sums its own forces in
-/// a fixed order with no atomics, and results do not depend on the number of threads.
+/// changes). In each class (sides, diagonals) spring s joins owner[s] < other[s];
+/// springs are sorted by (owner, other), so the springs a vertex owns are the
+/// contiguous range [begin[v], begin[v+1]), and the springs it is the other end of
+/// are listed in incoming[in_begin[v] .. in_begin[v+1]) by increasing owner.
+///
+/// The force kernel computes every spring once; each vertex sums the springs it
+/// owns (sides then diagonals, by the other end's id), then subtracts those it is
+/// the other end of (by owner's id): a fixed order, no atomics, and the same result
+/// for any number of threads, bit for bit.
 struct SpringNetwork {
   struct Class {
     std::int64_t springs = 0;
-    std::vector<std::int64_t> begin;  ///< incidences of vertex v: [begin[v], begin[v+1])
-    std::vector<Index> other;         ///< the other end of each incidence
-    double start = 0, end = 0;        ///< rest lengths, when uniform over the class
-    std::vector<double> start_of, end_of;  ///< per incidence, when not (else empty)
+    std::vector<std::int64_t> begin;     ///< owned springs of v: [begin[v], begin[v+1])
+    std::vector<Index> other;            ///< the higher end of each spring
+    std::vector<Index> owner;            ///< the lower end of each spring
+    std::vector<std::int64_t> in_begin;  ///< springs of which v is the higher end
+    std::vector<Index> incoming;         ///< ... by spring id, in increasing owner order
+    double start = 0, end = 0;           ///< rest lengths, when uniform over the class
+    std::vector<double> start_of, end_of;  ///< per spring, when not (else empty)
   };
   std::uint64_t topology_version = 0;
   Index vertices = 0;
   std::array<Class, 2> classes;  ///< 0: sides, 1: diagonals
+  /// Kernel scratch: the force of each spring on its owner (Dim rows per class).
+  mutable std::array<std::vector<double>, 2> force;
 
   std::int64_t springs() const { return classes[0].springs + classes[1].springs; }
   std::size_t bytes() const;
