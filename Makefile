@@ -39,9 +39,10 @@ test: build
 demo: build
 	$(BUILD)/topocoll demo --out $(OUT)
 
-bench: configure
+bench: configure python
+	$(PY) -m pip install -q -r bench/requirements.txt
 	cmake --build $(BUILD) --target benchmarks
-	@echo "bench programs are in $(BUILD)/bench/ (see bench/README.md)"
+	@echo "bench programs are in $(BUILD)/bench/, Python benches in bench/ (see bench/README.md)"
 
 clean:
 	rm -rf build $(OUT)

@@ -126,7 +126,34 @@ void bind_dynamics(py::module_& m) {
       .def_property_readonly("solver_iterations", &Mechanics::solver_iterations)
       .def_property_readonly("springs", [](const Mechanics& x) { return x.network().springs(); })
       .def("diagnostics", [](const Mechanics& x) { return diagnostics(x.diagnostics()); })
-      .def("ramp", &Mechanics::ramp, py::arg("t"));
+      .def("ramp", &Mechanics::ramp, py::arg("t"))
+      .def("spring_arrays", [](const Mechanics& x) {
+        // Every spring once, expanded per spring (copies; for checks and baselines).
+        const SpringNetwork& net = x.network();
+        const SpringModel& model = x.options().springs;
+        std::vector<std::int64_t> a, b;
+        std::vector<double> start, end, k, mu;
+        for (std::size_t c = 0; c < 2; ++c) {
+          const SpringNetwork::Class& C = net.classes[c];
+          const SpringClass& params = c == 0 ? model.sides : model.diagonals;
+          for (std::size_t s = 0; s < static_cast<std::size_t>(C.springs); ++s) {
+            a.push_back(C.owner[s]);
+            b.push_back(C.other[s]);
+            start.push_back(C.start_of.empty() ? C.start : C.start_of[s]);
+            end.push_back(C.end_of.empty() ? C.end : C.end_of[s]);
+            k.push_back(params.k);
+            mu.push_back(params.mu);
+          }
+        }
+        py::dict out;
+        out["a"] = py::array_t<std::int64_t>(static_cast<py::ssize_t>(a.size()), a.data());
+        out["b"] = py::array_t<std::int64_t>(static_cast<py::ssize_t>(b.size()), b.data());
+        out["rest_start"] = py::array_t<double>(static_cast<py::ssize_t>(start.size()), start.data());
+        out["rest_end"] = py::array_t<double>(static_cast<py::ssize_t>(end.size()), end.data());
+        out["k"] = py::array_t<double>(static_cast<py::ssize_t>(k.size()), k.data());
+        out["mu"] = py::array_t<double>(static_cast<py::ssize_t>(mu.size()), mu.data());
+        return out;
+      });
 
   py::class_<FoldOptions>(m, "FoldOptions")
       .def(py::init<>())

@@ -16,6 +16,8 @@ from __future__ import annotations
 import math
 from typing import Any, Callable, Optional
 
+import numpy as np
+
 from . import _core
 from .complex import Complex
 
@@ -215,6 +217,11 @@ class Mechanics:
     def diagnostics(self) -> dict[str, Any]:
         """``step, time, kinetic, potential, energy, momentum, angular_momentum``."""
         return self._m.diagnostics()
+
+    def spring_arrays(self) -> dict[str, np.ndarray]:
+        """Every spring once, as new arrays of shape (springs,): ``a``, ``b`` (int64,
+        the two ends, a < b), ``rest_start``, ``rest_end``, ``k``, ``mu`` (float64)."""
+        return self._m.spring_arrays()
 
 
 class FoldScene:
