@@ -72,6 +72,7 @@ set(topocoll_sources
   src/values/symbols.cpp
   src/values/record.cpp
   src/values/values.cpp
+  src/values/symbol_index.cpp
   src/view/csr.cpp
   src/view/view.cpp
   src/complex/complex.cpp
@@ -91,6 +92,12 @@ set(topocoll_sources
   src/dynamics/mechanics.cpp
   src/dynamics/fold.cpp
   src/dynamics/bandwidth.cpp
+  src/pattern/expr.cpp
+  src/pattern/compile.cpp
+  src/pattern/program.cpp
+  src/pattern/match.cpp
+  src/pattern/models.cpp
+  src/schedule/apply.cpp
 )
 
 add_library(topocoll_objects OBJECT ${topocoll_sources})

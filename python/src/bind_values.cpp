@@ -17,7 +17,7 @@ py::dtype dtype_of(FieldType type) {
 py::array column_view(Column& column) {
   std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(column.rows())};
   if (column.type().kind() == FieldKind::vector) shape.push_back(column.type().width());
-  return share(dtype_of(column.type()), shape, column.bytes(), column.data_buffer());
+  return share(dtype_of(column.type()), shape, column.writable_buffer()->data(), column.writable_buffer());
 }
 
 Value to_value(Values& values, py::handle o, const std::string& field) {

@@ -29,6 +29,17 @@ template <class Body> void parallel_blocks(std::size_t n, int threads, Body&& bo
   for (std::size_t b = 0; b < blocks; ++b) body(b * parallel_block, std::min(n, (b + 1) * parallel_block));
 }
 
+/// Calls body(i) for every i of [0, n), each a sizeable piece of work, statically
+/// spread over the threads (the output of each i must not depend on the others).
+template <class Body> void parallel_items(std::size_t n, int threads, Body&& body) {
+  if (threads <= 1 || n <= 1) {
+    for (std::size_t i = 0; i < n; ++i) body(i);
+    return;
+  }
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::size_t i = 0; i < n; ++i) body(i);
+}
+
 /// Sum over [0, n) of term(begin, end) per block, combined in block order.
 template <class T, class Term> T parallel_sum(std::size_t n, int threads, T zero, Term&& term) {
   const std::size_t blocks = (n + parallel_block - 1) / parallel_block;

@@ -30,6 +30,7 @@ Column::Column(std::string name, FieldType type, std::size_t rows, bool present)
 }
 
 const std::shared_ptr<Buffer>& Column::mask_buffer() {
+  index_valid_ = false;
   materialise_mask();
   return mask_;
 }
@@ -40,7 +41,29 @@ void Column::materialise_mask() {
   std::memset(mask_->data(), 1, rows_);
 }
 
+const SymbolIndex& Column::symbol_index() {
+  if (!index_ || !index_valid_) {
+    if (!index_) index_ = std::make_unique<SymbolIndex>();
+    const auto* v = reinterpret_cast<const std::int32_t*>(data_->data());
+    const auto* m = mask_ ? reinterpret_cast<const std::uint8_t*>(mask_->data()) : nullptr;
+    index_->build({v, type_.kind() == FieldKind::symbol ? rows_ : 0}, m ? std::span<const std::uint8_t>(m, rows_) : std::span<const std::uint8_t>());
+    index_valid_ = true;
+  }
+  return *index_;
+}
+
+void Column::write_symbol(std::size_t row, std::int32_t id, bool present) {
+  const bool keep = index_valid_;
+  reinterpret_cast<std::int32_t*>(data_->data())[row] = id;
+  set_present(row, present);
+  if (keep && index_) {
+    index_->move(static_cast<Index>(row), present ? id : -1);
+    index_valid_ = true;
+  }
+}
+
 void Column::set_present(std::size_t row, bool present) {
+  index_valid_ = false;
   if (!mask_) {
     if (present) return;
     materialise_mask();
@@ -48,7 +71,10 @@ void Column::set_present(std::size_t row, bool present) {
   mask_->data()[row] = std::byte(present ? 1 : 0);
 }
 
-void Column::set_all_present() { mask_.reset(); }
+void Column::set_all_present() {
+  index_valid_ = false;
+  mask_.reset();
+}
 
 std::size_t Column::count_present() const {
   if (!mask_) return rows_;
@@ -58,6 +84,7 @@ std::size_t Column::count_present() const {
 
 void Column::resize(std::size_t rows) {
   if (rows == rows_) return;
+  index_valid_ = false;
   const std::size_t row_size = type_.row_size();
   auto data = std::make_shared<Buffer>(rows * row_size);
   std::memcpy(data->data(), data_->data(), std::min(rows, rows_) * row_size);
@@ -72,6 +99,7 @@ void Column::resize(std::size_t rows) {
 }
 
 void Column::gather(std::span<const Index> source) {
+  index_valid_ = false;
   const std::size_t row_size = type_.row_size();
   const std::size_t rows = source.size();
   auto data = std::make_shared<Buffer>(rows * row_size);
@@ -92,6 +120,7 @@ void Column::gather(std::span<const Index> source) {
 }
 
 void Column::copy_row(std::size_t from, std::size_t to) {
+  index_valid_ = false;
   const std::size_t row_size = type_.row_size();
   std::memmove(data_->data() + to * row_size, data_->data() + from * row_size, row_size);
   set_present(to, present(from));

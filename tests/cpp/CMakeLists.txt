@@ -42,3 +42,10 @@ topocoll_test(test_dynamics
   dynamics/test_fold.cpp)
 # The I/O tests break files on purpose with the raw HDF5 API.
 target_link_libraries(test_io PRIVATE hdf5::hdf5)
+topocoll_test(test_schedule
+  schedule/test_token.cpp
+  schedule/test_workloads.cpp
+  schedule/test_strategies.cpp)
+topocoll_test(test_pattern
+  pattern/test_compile.cpp
+  pattern/test_match.cpp)

@@ -11,6 +11,7 @@
 
 #include "topocoll/core/types.hpp"
 #include "topocoll/values/field_type.hpp"
+#include "topocoll/values/symbol_index.hpp"
 
 namespace topocoll {
 
@@ -42,7 +43,11 @@ class Column {
   FieldType type() const { return type_; }
   std::size_t rows() const { return rows_; }
 
-  std::byte* bytes() { return data_->data(); }
+  /// Raw write access: also marks the symbol index stale.
+  std::byte* bytes() {
+    index_valid_ = false;
+    return data_->data();
+  }
   const std::byte* bytes() const { return data_->data(); }
   std::byte* row_bytes(std::size_t row) { return bytes() + row * type_.row_size(); }
   const std::byte* row_bytes(std::size_t row) const { return bytes() + row * type_.row_size(); }
@@ -51,10 +56,22 @@ class Column {
   template <class T> std::span<T> values();
   template <class T> std::span<const T> values() const;
 
-  /// The buffers, for zero-copy export (numpy, HDF5).
+  /// The buffer, for read-only export (HDF5).
   const std::shared_ptr<Buffer>& data_buffer() const { return data_; }
+  /// The buffer, for zero-copy export that may write (numpy views): marks the
+  /// symbol index stale, since writes through it cannot be seen.
+  const std::shared_ptr<Buffer>& writable_buffer() {
+    index_valid_ = false;
+    return data_;
+  }
   /// The presence buffer (one byte per row, 0 or 1); created on first request.
   const std::shared_ptr<Buffer>& mask_buffer();
+
+  /// For symbol columns: the cells holding each symbol, rebuilt if stale.
+  const SymbolIndex& symbol_index();
+  /// Writes a symbol (or, with present = false, removes the value) keeping the
+  /// index up to date: the write path of transformations.
+  void write_symbol(std::size_t row, std::int32_t id, bool present = true);
 
   /// True when the field is present on every row (the mask is then not stored).
   bool all_present() const { return !mask_; }
@@ -84,6 +101,8 @@ class Column {
   std::size_t rows_;
   std::shared_ptr<Buffer> data_;
   std::shared_ptr<Buffer> mask_;  // null = present on every row
+  std::unique_ptr<SymbolIndex> index_;
+  bool index_valid_ = false;
 };
 
 namespace detail {
@@ -99,7 +118,8 @@ template <class T> std::span<T> Column::values() {
   using U = std::remove_const_t<T>;
   if (!detail::StorageKinds<U>::accepts(type_.kind()))
     detail::throw_storage_mismatch(name_, type_, typeid(U).name());
-  return {reinterpret_cast<T*>(bytes()), rows_ * static_cast<std::size_t>(type_.width())};
+  if constexpr (!std::is_const_v<T>) index_valid_ = false;
+  return {reinterpret_cast<T*>(data_->data()), rows_ * static_cast<std::size_t>(type_.width())};
 }
 
 template <class T> std::span<const T> Column::values() const {

@@ -1,0 +1,82 @@
+#pragma once
+// A transformation compiled against a complex: names resolved to fields, types
+// checked, each pattern turned into a matching plan, every expression into a
+// columnar program. Errors name the transformation, the rule and the element.
+#include <map>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "topocoll/core/types.hpp"
+#include "topocoll/pattern/transformation.hpp"
+
+namespace topocoll {
+class Complex;
+}
+
+namespace topocoll::pattern {
+
+namespace detail {
+struct CompiledRule;
+struct Program;
+}  // namespace detail
+
+
+/// The matches of one rule: match m covers cells[offsets[m] .. offsets[m+1]) in path
+/// order; element k of it spans cells[bounds[m (E+1) + k] .. bounds[m (E+1) + k + 1]).
+struct MatchSet {
+  int elements = 0;
+  std::vector<Index> cells;
+  std::vector<std::int64_t> offsets{0};
+  std::vector<std::int64_t> bounds;
+  std::size_t size() const { return offsets.size() - 1; }
+  std::span<const Index> match(std::size_t m) const {
+    return {cells.data() + offsets[m], static_cast<std::size_t>(offsets[m + 1] - offsets[m])};
+  }
+  void append(const MatchSet& other);
+};
+
+class CompiledTransformation {
+ public:
+  /// Compiles against the fields `complex` has now, adding the fields the
+  /// replacements create (absent on every cell until written; see created_fields()),
+  /// so that a transformation compiled next can read them, as integration reads the
+  /// forces update_spring writes. The result applies to any complex that has these
+  /// fields (symbols are looked up by name in each complex's table). Throws ValueError
+  /// (or KeyError, TypeError) naming the rule and element, with no field
+  /// added: a replacement whose length differs from its pattern's, an unknown
+  /// field, parameter or record type, a type mismatch, a fold over a dimension that
+  /// does not exist, a neighbourhood p invalid for n.
+  CompiledTransformation(const Transformation& transformation, Complex& complex);
+  ~CompiledTransformation();
+  CompiledTransformation(CompiledTransformation&&) noexcept;
+  CompiledTransformation& operator=(CompiledTransformation&&) noexcept;
+
+  const Transformation& source() const { return source_; }
+  std::size_t rules() const;
+  /// The plan of every rule: the anchor and why, the order of extension, the tests.
+  std::string explain() const;
+
+  /// The fields that the replacements create (the complex lacked them when this was
+  /// compiled), as (name, type), on dimension n.
+  const std::vector<std::pair<std::string, FieldType>>& created_fields() const { return created_; }
+
+  /// The matches of rule `rule` among the cells not `consumed` (one byte per
+  /// n-cell; empty: none consumed), with parameter values `params` (by name,
+  /// overriding the defaults). Runs on `threads` threads; the result does not
+  /// depend on their number.
+  MatchSet match(Complex& complex, std::size_t rule, std::span<const std::uint8_t> consumed,
+                 const std::map<std::string, Value>& params, int threads) const;
+
+  const detail::CompiledRule& rule(std::size_t r) const;
+  const detail::Program& program() const { return *program_; }
+
+ private:
+  Transformation source_;
+  std::unique_ptr<detail::Program> program_;
+  std::vector<std::unique_ptr<detail::CompiledRule>> rules_;
+  std::vector<std::pair<std::string, FieldType>> created_;
+};
+
+}  // namespace topocoll::pattern
