@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <exception>
 #include <vector>
 
 namespace topocoll::detail {
@@ -31,13 +32,35 @@ template <class Body> void parallel_blocks(std::size_t n, int threads, Body&& bo
 
 /// Calls body(i) for every i of [0, n), each a sizeable piece of work, statically
 /// spread over the threads (the output of each i must not depend on the others).
+/// An exception in a worker is rethrown on the calling thread (an exception
+/// escaping an OpenMP region would terminate the process).
 template <class Body> void parallel_items(std::size_t n, int threads, Body&& body) {
   if (threads <= 1 || n <= 1) {
     for (std::size_t i = 0; i < n; ++i) body(i);
     return;
   }
+  std::vector<std::exception_ptr> failed(n);
 #pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::size_t i = 0; i < n; ++i) body(i);
+  for (std::size_t i = 0; i < n; ++i) {
+    try {
+      body(i);
+    } catch (...) {
+      failed[i] = std::current_exception();
+    }
+  }
+  for (auto& e : failed)
+    if (e) std::rethrow_exception(e);
+}
+
+/// Calls body(chunk, begin, end) for `chunks(n, threads)` contiguous pieces of
+/// [0, n), one per thread: for work whose per-item result does not depend on how
+/// [0, n) is cut, done by workers that keep scratch across their items.
+inline std::size_t chunks(std::size_t n, int threads) {
+  return std::max<std::size_t>(1, std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), n / 256 + 1));
+}
+template <class Body> void parallel_chunks(std::size_t n, int threads, Body&& body) {
+  const std::size_t k = chunks(n, threads);
+  parallel_items(k, static_cast<int>(k), [&](std::size_t c) { body(c, n * c / k, n * (c + 1) / k); });
 }
 
 /// Sum over [0, n) of term(begin, end) per block, combined in block order.

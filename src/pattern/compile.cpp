@@ -1,6 +1,7 @@
 // Compiling a transformation: names resolved, types checked, plans made.
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <unordered_map>
 
@@ -75,13 +76,6 @@ Replacement Replacement::copy_of(int element) {
   return r;
 }
 
-void MatchSet::append(const MatchSet& other) {
-  const auto base = static_cast<std::int64_t>(cells.size());
-  cells.insert(cells.end(), other.cells.begin(), other.cells.end());
-  for (std::size_t m = 1; m < other.offsets.size(); ++m) offsets.push_back(other.offsets[m] + base);
-  for (std::int64_t b : other.bounds) bounds.push_back(b + base);
-}
-
 namespace detail {
 
 int Program::symbol_slot(const std::string& name) {
@@ -105,7 +99,6 @@ Binding bind(const Program& program, Complex& complex, const std::map<std::strin
   for (const auto& [dim, field] : program.slots) {
     Column& c = complex.fields(dim).get(field);
     b.columns.push_back(&c);
-    b.column_rows.push_back(complex.count(dim));
   }
   for (std::size_t k = 0; k < program.params.size(); ++k) {
     Value v = program.param_defaults[k];
@@ -153,6 +146,7 @@ Binding bind(const Program& program, Complex& complex, const std::map<std::strin
                                      << ")");
   for (const std::string& s : program.symbols) b.symbol_ids.push_back(complex.values().symbols().intern(s).id);
   b.view = complex.view().get();
+  b.nodes = program.nodes.size();
   return b;
 }
 
@@ -201,6 +195,9 @@ class Compiler {
     n->type = type;
     n->store = store_of(type);
     n->element = e.element;
+    n->id = static_cast<int>(program_.nodes.size());
+    n->uniform = e.kind == ExprNode::Kind::constant || e.kind == ExprNode::Kind::symbol ||
+                 e.kind == ExprNode::Kind::parameter;
     program_.nodes.push_back(std::move(n));
     return program_.nodes.back().get();
   }
@@ -389,6 +386,7 @@ class Compiler {
         if (item_dim < 0 || item_dim > D)
           fail(std::string(kind) + " over " + std::to_string(t_.n) + "-cells visits " + std::to_string(item_dim) +
                "-cells, and a " + std::to_string(D) + "-complex has none");
+        if (!frames_.empty()) fail(std::string(kind) + " inside the step of another fold is not supported");
         const std::size_t k = e->names.size();
         Frame frame{item_dim, e->names, {}};
         std::vector<const Node*> init;
@@ -401,19 +399,22 @@ class Compiler {
         for (std::size_t a = 0; a < k; ++a) {
           step.push_back(walk(e->args[k + a]));
           const FieldType si = step.back()->type, ii = frame.types[a];
-          if (!(si == ii) && !(numeric(si) && numeric(ii)))
+          // An accumulator keeps the type of its initial value; an int64 step of a
+          // float64 accumulator is converted.
+          const bool promoted = ii == FieldType::float64() && si == FieldType::int64();
+          if (!(si == ii) && !promoted)
             fail(std::string(kind) + ": accumulator '" + e->names[a] + "' starts as a " + ii.name() +
-                 " and steps to a " + si.name());
+                 " and steps to a " + si.name() +
+                 (ii == FieldType::int64() && si == FieldType::float64() ? " (start it at 0.0)" : ""));
         }
         frames_.pop_back();
         out = node(*e, FieldType::boolean());
         out->item_dim = item_dim;
         out->init = init;
         out->step = step;
-        // Record the accumulator types for fold_result.
+        for (std::size_t a = 0; a < k; ++a) out->acc_store.push_back(store_of(frame.types[a]));
+        flatten(out);
         folds_[out] = frame;
-        for (std::size_t a = 0; a < k; ++a)
-          if (step[a]->type != frame.types[a]) folds_[out].types[a] = FieldType::float64();
         break;
       }
       case K::fold_result: {
@@ -456,6 +457,89 @@ class Compiler {
       if (a->in_frame) out->in_frame = true;
     if (!out->in_frame && frames_.empty()) done_[key] = out;
     return out;
+  }
+
+  Node* derived(ExprNode::Kind kind, Op op, FieldType type, std::vector<const Node*> args) {
+    ExprNode e{kind};
+    e.op = op;
+    Node* n = node(e, type);
+    n->args = std::move(args);
+    for (const Node* a : n->args) n->in_frame = n->in_frame || a->in_frame;
+    return n;
+  }
+
+  static bool reads_element(const Node* n) {
+    if (n->kind == ExprNode::Kind::field || n->kind == ExprNode::Kind::cell) return true;
+    for (const Node* a : n->args)
+      if (reads_element(a)) return true;
+    return false;
+  }
+
+  static bool reads_accumulator(const Node* n) {
+    if (n->kind == ExprNode::Kind::accumulator) return true;
+    for (const Node* a : n->args)
+      if (reads_accumulator(a)) return true;
+    return false;
+  }
+
+  /// step == acc(a) (op) term with term free of accumulators, possibly under
+  /// selects with acc-free conditions (if c then acc - x else acc + y is
+  /// acc + (if c then -x else y), exactly in IEEE arithmetic).
+  struct Flat {
+    Op op;
+    const Node* term;
+    bool acc_left;
+  };
+  std::optional<Flat> flat_step(const Node* s, int a) {
+    using K = ExprNode::Kind;
+    auto is_acc = [a](const Node* n) { return n->kind == K::accumulator && n->acc == a; };
+    if (s->kind == K::binary) {
+      const Node* x = s->args[0];
+      const Node* y = s->args[1];
+      switch (s->op) {
+        case Op::add:
+        case Op::mul:
+        case Op::min:
+        case Op::max:
+        case Op::logical_and:
+        case Op::logical_or:
+          if (is_acc(x) && !reads_accumulator(y)) return Flat{s->op, y, true};
+          if (is_acc(y) && !reads_accumulator(x)) return Flat{s->op, x, false};
+          return std::nullopt;
+        case Op::sub:
+          if (is_acc(x) && !reads_accumulator(y)) return Flat{Op::add, derived(K::unary, Op::neg, y->type, {y}), true};
+          return std::nullopt;
+        default: return std::nullopt;
+      }
+    }
+    if (s->kind == K::select && !reads_accumulator(s->args[0])) {
+      auto t = flat_step(s->args[1], a), f = flat_step(s->args[2], a);
+      if (!t || !f || t->op != f->op || t->acc_left != f->acc_left) return std::nullopt;
+      FieldType type = t->term->type;
+      if (t->term->type != f->term->type) type = FieldType::float64();
+      return Flat{t->op, derived(K::select, Op::add, type, {s->args[0], t->term, f->term}), t->acc_left};
+    }
+    return std::nullopt;
+  }
+
+  void flatten(Node* fold) {
+    std::vector<Flat> flats;
+    for (std::size_t a = 0; a < fold->step.size(); ++a) {
+      // The arithmetic must be the step's own: an accumulator of the step's storage.
+      const Node* s = fold->step[a];
+      auto f = flat_step(s, static_cast<int>(a));
+      if (!f || store_of(s->type) != fold->acc_store[a] ||
+          (fold->acc_store[a] == Store::i64 && f->term->store != Store::i64))
+        return;
+      flats.push_back(*f);
+    }
+    fold->flat = true;
+    for (const Flat& f : flats) {
+      fold->terms_read_elements = fold->terms_read_elements || reads_element(f.term);
+      fold->flat_op.push_back(f.op);
+      fold->flat_term.push_back(f.term);
+      fold->acc_left.push_back(f.acc_left ? 1 : 0);
+    }
   }
 
   detail::Program& program_;

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "pattern/program.hpp"
+#include "topocoll/pattern/compiled.hpp"
 #include "topocoll/pattern/transformation.hpp"
 
 namespace topocoll::pattern::detail {
@@ -57,6 +58,10 @@ struct Program {
   std::vector<Value> param_defaults;
   int slot(int dim, const std::string& field);
 };
+
+/// The matches of `rule` on the cells not consumed (see CompiledTransformation::match).
+MatchSet match_rule(const CompiledRule& rule, const Binding& binding, Complex& complex,
+                    std::span<const std::uint8_t> consumed, int threads);
 
 /// Resolves the slots and parameters of `program` on `complex` for one apply.
 Binding bind(const Program& program, Complex& complex, const std::map<std::string, Value>& params, int n, int p);

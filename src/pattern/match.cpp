@@ -1,36 +1,71 @@
-// Matching: candidates for the anchor (from the symbol index or a scan), then
-// extension element by element through the p-neighbour CSR, level by level so that
-// each element's test is evaluated column-wise over all partial matches at once.
+// Matching: candidates for the anchor (from the symbol index, or every cell), then
+// extension element by element through the p-neighbour CSR, level by level so
+// that each element's test is evaluated column-wise over all partial matches of a
+// batch at once. Workers take contiguous ranges of anchor candidates and their
+// results are joined in candidate order, so the matches (and their order) do not
+// depend on the number of threads.
 #include <algorithm>
+#include <limits>
 #include <numeric>
 
 #include "core/check.hpp"
 #include "core/parallel.hpp"
+#include "core/scratch.hpp"
 #include "pattern/compiled_rule.hpp"
 #include "topocoll/complex/complex.hpp"
 #include "topocoll/pattern/compiled.hpp"
 
 namespace topocoll::pattern {
 
-namespace {
+std::size_t MatchSet::size() const {
+  if (variable()) return offsets.size() - 1;
+  return elements > 0 ? cells.size() / static_cast<std::size_t>(elements) : 0;
+}
 
-using detail::CompiledElement;
-using detail::CompiledRule;
+std::span<const Index> MatchSet::match(std::size_t m) const {
+  if (variable()) return {cells.data() + offsets[m], static_cast<std::size_t>(offsets[m + 1] - offsets[m])};
+  const auto e = static_cast<std::size_t>(elements);
+  return {cells.data() + m * e, e};
+}
+
+std::span<const Index> MatchSet::element(std::size_t m, int k) const {
+  if (variable()) {
+    const std::int64_t* b = bounds.data() + m * static_cast<std::size_t>(elements + 1) + k;
+    return {cells.data() + b[0], static_cast<std::size_t>(b[1] - b[0])};
+  }
+  return {cells.data() + m * static_cast<std::size_t>(elements) + k, 1};
+}
+
+void MatchSet::append(const MatchSet& other) {
+  const auto base = static_cast<std::int64_t>(cells.size());
+  cells.insert(cells.end(), other.cells.begin(), other.cells.end());
+  if (other.variable()) {
+    if (offsets.empty()) offsets.push_back(0);
+    for (std::size_t m = 1; m < other.offsets.size(); ++m) offsets.push_back(other.offsets[m] + base);
+    for (std::int64_t b : other.bounds) bounds.push_back(b + base);
+  }
+}
+
+namespace detail {
+
+namespace {
 
 constexpr std::size_t batch_rows = 512;
 
 /// Which of `cells` pass element `el`'s tests (value-field symbol, record type,
-/// test expression), evaluated in batches.
-void filter(const CompiledElement& el, int element, int elements, const detail::Binding& b, const CompiledRule& rule,
-            std::vector<Index>& cells, std::vector<std::uint8_t>& pass) {
+/// test expression).
+void filter(const CompiledElement& el, int element, int elements, const Binding& b, const CompiledRule& rule,
+            Evaluator& ev, const std::vector<Index>& cells, std::vector<std::uint8_t>& pass) {
   pass.assign(cells.size(), el.never ? 0 : 1);
   if (el.never || cells.empty()) return;
   if (el.symbol >= 0) {
     const Column& value = *b.columns[static_cast<std::size_t>(rule.value_slot)];
-    auto ids = value.values<const std::int32_t>();
+    const auto* ids = reinterpret_cast<const std::int32_t*>(value.bytes());
+    const std::int32_t want = b.symbol_ids[static_cast<std::size_t>(el.symbol)];
+    const bool all = value.all_present();
     for (std::size_t r = 0; r < cells.size(); ++r) {
       const auto c = static_cast<std::size_t>(cells[r]);
-      pass[r] = pass[r] && value.present(c) && ids[c] == b.symbol_ids[static_cast<std::size_t>(el.symbol)];
+      pass[r] = pass[r] && ids[c] == want && (all || value.present(c));
     }
   }
   for (const auto& [slot, type] : el.type_fields) {
@@ -43,41 +78,215 @@ void filter(const CompiledElement& el, int element, int elements, const detail::
   for (std::size_t start = 0; start < cells.size(); start += batch_rows) {
     const std::size_t rows = std::min(batch_rows, cells.size() - start);
     columns[static_cast<std::size_t>(element)] = cells.data() + start;
-    detail::Evaluator ev(b, rows, columns);
-    const detail::Reg& v = ev.eval(el.test);
+    ev.reset(rows, columns);
+    const Reg& v = ev.eval(el.test);
     for (std::size_t r = 0; r < rows; ++r) pass[start + r] = pass[start + r] && ev.ok[r] && v.i[r] != 0;
   }
 }
 
-/// Partial matches as a column per element (one row per partial match).
+/// Partial matches of a batch as a column per element (one row per partial match);
+/// repeated elements also keep their run of cells per row.
 struct Partial {
-  std::vector<std::vector<Index>> at;  // at[k][row]: the cell of element k (first cell of a run)
-  std::vector<std::vector<Index>> runs;  // for repeated elements: the run's cells per row
+  std::vector<std::vector<Index>> at;                  // at[k][row]: element k's (first) cell
+  std::vector<std::vector<std::vector<Index>>> runs;  // runs[k][row], for repeated elements
   std::size_t rows = 0;
+};
+
+class Worker {
+ public:
+  Worker(const CompiledRule& rule, const Binding& b, std::span<const std::uint8_t> consumed)
+      : rule_(rule), b_(b), consumed_(consumed), E_(static_cast<int>(rule.elements.size())), ev_(b),
+        neighbors_(b.view->neighbors(b.n, b.p)) {
+    for (const auto& el : rule.elements) variable_ = variable_ || el.repeated();
+    out.elements = E_;
+    out.cells = topocoll::detail::ScratchPool<Index>::take();
+    out.cells.clear();
+    if (variable_) out.offsets.push_back(0);
+  }
+
+  /// Matches anchored at `anchors` (element `anchor`), appended to `out`.
+  void run(int anchor, std::vector<Index>& anchors) {
+    std::erase_if(anchors, [&](Index c) { return !free(c); });
+    filter(rule_.elements[static_cast<std::size_t>(anchor)], anchor, E_, b_, rule_, ev_, anchors, pass_);
+    Partial part;
+    part.at.assign(static_cast<std::size_t>(E_), {});
+    part.runs.assign(static_cast<std::size_t>(E_), {});
+    auto& first = part.at[static_cast<std::size_t>(anchor)];
+    for (std::size_t i = 0; i < anchors.size(); ++i)
+      if (pass_[i]) first.push_back(anchors[i]);
+    part.rows = first.size();
+    if (E_ == 1) {
+      emit(part, guard(part));
+      return;
+    }
+    // Extend to the right of the anchor, then to the left.
+    std::vector<int> order;
+    for (int k = anchor + 1; k < E_; ++k) order.push_back(k);
+    for (int k = anchor - 1; k >= 0; --k) order.push_back(k);
+    for (int k : order) {
+      extend(part, k, k > anchor);
+      if (part.rows == 0) return;
+    }
+    emit(part, guard(part));
+  }
+
+  MatchSet out;
+
+ private:
+  bool free(Index c) const { return consumed_.empty() || !consumed_[static_cast<std::size_t>(c)]; }
+
+  /// Whether row `row` already uses cell c (a path never revisits a cell).
+  bool used(const Partial& part, std::size_t row, Index c) const {
+    for (int k = 0; k < E_; ++k) {
+      const auto& col = part.at[static_cast<std::size_t>(k)];
+      if (!col.empty() && col[row] == c) return true;
+      const auto& runs = part.runs[static_cast<std::size_t>(k)];
+      if (!runs.empty() && std::find(runs[row].begin(), runs[row].end(), c) != runs[row].end()) return true;
+    }
+    return false;
+  }
+
+  void extend(Partial& part, int k, bool right) {
+    const int from = right ? k - 1 : k + 1;
+    const CompiledElement& el = rule_.elements[static_cast<std::size_t>(k)];
+    // The cell the new element must neighbour: the near end of the adjacent element.
+    auto end_of = [&](std::size_t row) {
+      const auto& runs = part.runs[static_cast<std::size_t>(from)];
+      if (!runs.empty() && !runs[row].empty()) return right ? runs[row].back() : runs[row].front();
+      return part.at[static_cast<std::size_t>(from)][row];
+    };
+    Partial next;
+    next.at.assign(static_cast<std::size_t>(E_), {});
+    next.runs.assign(static_cast<std::size_t>(E_), {});
+    std::vector<std::size_t> parent;
+    if (!el.repeated()) {
+      cand_.clear();
+      owner_.clear();
+      for (std::size_t row = 0; row < part.rows; ++row)
+        for (Index c : neighbors_.row(static_cast<std::size_t>(end_of(row))))
+          if (free(c) && !used(part, row, c)) {
+            cand_.push_back(c);
+            owner_.push_back(row);
+          }
+      filter(el, k, E_, b_, rule_, ev_, cand_, pass_);
+      for (std::size_t i = 0; i < cand_.size(); ++i)
+        if (pass_[i]) {
+          parent.push_back(owner_[i]);
+          next.at[static_cast<std::size_t>(k)].push_back(cand_[i]);
+        }
+    } else {
+      // A run: greedily the smallest-id unvisited neighbour that passes.
+      for (std::size_t row = 0; row < part.rows; ++row) {
+        std::vector<Index> run;
+        Index at = end_of(row);
+        while (static_cast<int>(run.size()) < el.max_repeat) {
+          cand_.clear();
+          for (Index c : neighbors_.row(static_cast<std::size_t>(at)))
+            if (free(c) && !used(part, row, c) && std::find(run.begin(), run.end(), c) == run.end()) cand_.push_back(c);
+          filter(el, k, E_, b_, rule_, ev_, cand_, pass_);
+          auto pick = std::find(pass_.begin(), pass_.end(), 1);
+          if (pick == pass_.end()) break;
+          at = cand_[static_cast<std::size_t>(pick - pass_.begin())];
+          run.push_back(at);
+        }
+        if (static_cast<int>(run.size()) < el.min_repeat) continue;
+        parent.push_back(row);
+        next.at[static_cast<std::size_t>(k)].push_back(run.empty() ? end_of(row) : run.front());
+        next.runs[static_cast<std::size_t>(k)].push_back(std::move(run));
+      }
+    }
+    // Carry the other elements' cells and runs to the surviving rows.
+    for (int j = 0; j < E_; ++j) {
+      if (j == k) continue;
+      const auto& col = part.at[static_cast<std::size_t>(j)];
+      if (!col.empty())
+        for (std::size_t x : parent) next.at[static_cast<std::size_t>(j)].push_back(col[x]);
+      const auto& runs = part.runs[static_cast<std::size_t>(j)];
+      if (!runs.empty())
+        for (std::size_t x : parent) next.runs[static_cast<std::size_t>(j)].push_back(runs[x]);
+    }
+    next.rows = parent.size();
+    part = std::move(next);
+  }
+
+  /// The guard over complete matches: 1 to keep a row.
+  std::vector<std::uint8_t> guard(const Partial& part) {
+    std::vector<std::uint8_t> keep(part.rows, 1);
+    if (!rule_.guard || part.rows == 0) return keep;
+    std::vector<const Index*> cols(static_cast<std::size_t>(E_));
+    for (std::size_t start = 0; start < part.rows; start += batch_rows) {
+      const std::size_t rows = std::min(batch_rows, part.rows - start);
+      for (int k = 0; k < E_; ++k) {
+        // A repeated element is not readable by guards; its column holds the run's first cell.
+        const auto& col = part.at[static_cast<std::size_t>(k)];
+        cols[static_cast<std::size_t>(k)] = col.empty() ? nullptr : col.data() + start;
+      }
+      ev_.reset(rows, cols);
+      const Reg& v = ev_.eval(rule_.guard);
+      for (std::size_t row = 0; row < rows; ++row) keep[start + row] = ev_.ok[row] && v.i[row] != 0;
+    }
+    return keep;
+  }
+
+  void emit(const Partial& part, const std::vector<std::uint8_t>& keep) {
+    if (E_ == 1 && !variable_) {
+      const auto& at = part.at[0];
+      if (std::find(keep.begin(), keep.end(), 0) == keep.end()) {
+        out.cells.insert(out.cells.end(), at.begin(), at.end());
+        return;
+      }
+      for (std::size_t row = 0; row < part.rows; ++row)
+        if (keep[row]) out.cells.push_back(at[row]);
+      return;
+    }
+    for (std::size_t row = 0; row < part.rows; ++row) {
+      if (!keep[row]) continue;
+      if (!variable_) {
+        if (E_ == 1) continue;  // below, in one piece
+        for (int k = 0; k < E_; ++k) out.cells.push_back(part.at[static_cast<std::size_t>(k)][row]);
+        continue;
+      }
+      for (int k = 0; k < E_; ++k) {
+        out.bounds.push_back(static_cast<std::int64_t>(out.cells.size()));
+        if (rule_.elements[static_cast<std::size_t>(k)].repeated()) {
+          const auto& run = part.runs[static_cast<std::size_t>(k)][row];
+          out.cells.insert(out.cells.end(), run.begin(), run.end());
+        } else {
+          out.cells.push_back(part.at[static_cast<std::size_t>(k)][row]);
+        }
+      }
+      out.bounds.push_back(static_cast<std::int64_t>(out.cells.size()));
+      out.offsets.push_back(static_cast<std::int64_t>(out.cells.size()));
+    }
+  }
+
+  const CompiledRule& rule_;
+  const Binding& b_;
+  std::span<const std::uint8_t> consumed_;
+  int E_;
+  bool variable_ = false;
+  Evaluator ev_;
+  const Csr& neighbors_;
+  std::vector<std::uint8_t> pass_;
+  std::vector<Index> cand_;
+  std::vector<std::size_t> owner_;
 };
 
 }  // namespace
 
-MatchSet CompiledTransformation::match(Complex& complex, std::size_t r, std::span<const std::uint8_t> consumed,
-                                       const std::map<std::string, Value>& params, int threads) const {
-  const CompiledRule& rule = *rules_.at(r);
-  const Transformation& t = source_;
-  const detail::Binding b = detail::bind(*program_, complex, params, t.n, t.p);
-  const auto E = static_cast<int>(rule.elements.size());
-  const View& view = *b.view;
-  const Csr& neighbors = view.neighbors(t.n, t.p);
-  const auto ncells = static_cast<std::size_t>(view.count(t.n));
-  auto free_cell = [&](Index c) { return consumed.empty() || !consumed[static_cast<std::size_t>(c)]; };
-
+MatchSet match_rule(const CompiledRule& rule, const Binding& b, Complex& complex, std::span<const std::uint8_t> consumed,
+                    int threads) {
+  const auto ncells = static_cast<std::size_t>(b.view->count(b.n));
+  TC_REQUIRE(consumed.empty() || consumed.size() >= ncells, ValueError,
+             "match: the consumed mask has " << consumed.size() << " entries for " << ncells << " cells");
   // The anchor: among symbol-tested elements, the one whose symbol fewest cells
   // hold; otherwise the best-ranked element, over every cell.
   int anchor = rule.anchor_order.front();
-  std::vector<Index> candidates;
-  bool indexed = false;
-  std::size_t best = std::numeric_limits<std::size_t>::max();
+  std::vector<Index> indexed;
+  bool from_index = false;
   if (rule.value_slot >= 0) {
-    Column& value = *b.columns[static_cast<std::size_t>(rule.value_slot)];
-    const SymbolIndex& index = value.symbol_index();
+    const SymbolIndex& index = b.columns[static_cast<std::size_t>(rule.value_slot)]->symbol_index();
+    std::size_t best = std::numeric_limits<std::size_t>::max();
     for (int k : rule.anchor_order) {
       const auto& el = rule.elements[static_cast<std::size_t>(k)];
       if (el.symbol < 0) continue;
@@ -89,172 +298,102 @@ MatchSet CompiledTransformation::match(Complex& complex, std::size_t r, std::spa
     }
     if (best != std::numeric_limits<std::size_t>::max()) {
       auto cells = index.cells(b.symbol_ids[static_cast<std::size_t>(rule.elements[static_cast<std::size_t>(anchor)].symbol)]);
-      candidates.assign(cells.begin(), cells.end());
-      std::sort(candidates.begin(), candidates.end());  // order-independent results
-      indexed = true;
+      indexed.assign(cells.begin(), cells.end());
+      std::sort(indexed.begin(), indexed.end());  // the index keeps no order; results must not depend on it
+      from_index = true;
     }
   }
-  if (!indexed) {
-    candidates.resize(ncells);
-    std::iota(candidates.begin(), candidates.end(), Index{0});
+  // A single element that every free cell passes (a wildcard, or a record type whose
+  // fields are present everywhere): the matches are the free cells, in order.
+  const auto& el0 = rule.elements[0];
+  const bool everyone = rule.single() && !from_index && el0.symbol < 0 && !el0.test && !el0.never && !rule.guard &&
+                        !rule.guard_function &&
+                        std::all_of(el0.type_fields.begin(), el0.type_fields.end(), [&](const auto& f) {
+                          return b.columns[static_cast<std::size_t>(f.first)]->all_present();
+                        });
+  if (everyone) {
+    MatchSet all;
+    all.elements = 1;
+    all.cells = topocoll::detail::ScratchPool<Index>::take();
+    if (consumed.empty()) {
+      all.cells.resize(ncells);
+      topocoll::detail::parallel_chunks(ncells, threads, [&](std::size_t, std::size_t lo, std::size_t hi) {
+        std::iota(all.cells.begin() + static_cast<std::ptrdiff_t>(lo), all.cells.begin() + static_cast<std::ptrdiff_t>(hi),
+                  static_cast<Index>(lo));
+      });
+    } else {
+      all.cells.clear();
+      for (std::size_t c = 0; c < ncells; ++c)
+        if (!consumed[c]) all.cells.push_back(static_cast<Index>(c));
+    }
+    return all;
   }
-
-  // Blocks of anchor candidates are matched independently and joined in order.
-  const std::size_t block = std::max<std::size_t>(topocoll::detail::parallel_block, 1);
-  const std::size_t blocks = (candidates.size() + block - 1) / block;
-  std::vector<MatchSet> found(std::max<std::size_t>(blocks, 1));
-  auto work = [&](std::size_t bi) {
-    const std::size_t lo = bi * block, hi = std::min(candidates.size(), lo + block);
-    std::vector<Index> cells;
-    for (std::size_t i = lo; i < hi; ++i)
-      if (free_cell(candidates[i])) cells.push_back(candidates[i]);
-    std::vector<std::uint8_t> pass;
-    filter(rule.elements[static_cast<std::size_t>(anchor)], anchor, E, b, rule, cells, pass);
-    Partial part;
-    part.at.assign(static_cast<std::size_t>(E), {});
-    part.runs.assign(static_cast<std::size_t>(E), {});
-    for (std::size_t i = 0; i < cells.size(); ++i)
-      if (pass[i]) part.at[static_cast<std::size_t>(anchor)].push_back(cells[i]);
-    part.rows = part.at[static_cast<std::size_t>(anchor)].size();
-    // Runs of repeated elements are stored flat per row: run_cells[k][row] lists.
-    std::vector<std::vector<std::vector<Index>>> run_cells(static_cast<std::size_t>(E));
-    // The cells already used by row `row` (a path never revisits a cell).
-    auto used = [&](std::size_t row, Index c) {
-      for (int k = 0; k < E; ++k) {
-        const auto& col = part.at[static_cast<std::size_t>(k)];
-        if (!col.empty() && col[row] == c) return true;
-        const auto& runs = run_cells[static_cast<std::size_t>(k)];
-        if (!runs.empty())
-          for (Index x : runs[row])
-            if (x == c) return true;
-      }
-      return false;
-    };
-    // Extend to the right of the anchor, then to the left.
-    std::vector<int> order;
-    for (int k = anchor + 1; k < E; ++k) order.push_back(k);
-    for (int k = anchor - 1; k >= 0; --k) order.push_back(k);
-    for (int k : order) {
-      const bool right = k > anchor;
-      const int from = right ? k - 1 : k + 1;
-      const CompiledElement& el = rule.elements[static_cast<std::size_t>(k)];
-      // The cell the new element must neighbour: the end of the adjacent element.
-      auto end_of = [&](std::size_t row) {
-        const auto& runs = run_cells[static_cast<std::size_t>(from)];
-        if (!runs.empty() && !runs[row].empty()) return right ? runs[row].back() : runs[row].front();
-        return part.at[static_cast<std::size_t>(from)][row];
-      };
-      Partial next;
-      next.at.assign(static_cast<std::size_t>(E), {});
-      std::vector<std::vector<std::vector<Index>>> next_runs(static_cast<std::size_t>(E));
-      std::vector<std::size_t> parent;
-      if (!el.repeated()) {
-        std::vector<Index> cand;
-        std::vector<std::size_t> owner;
-        for (std::size_t row = 0; row < part.rows; ++row)
-          for (Index c : neighbors.row(static_cast<std::size_t>(end_of(row))))
-            if (free_cell(c) && !used(row, c)) {
-              cand.push_back(c);
-              owner.push_back(row);
-            }
-        std::vector<std::uint8_t> ok;
-        filter(el, k, E, b, rule, cand, ok);
-        for (std::size_t i = 0; i < cand.size(); ++i)
-          if (ok[i]) {
-            parent.push_back(owner[i]);
-            next.at[static_cast<std::size_t>(k)].push_back(cand[i]);
-          }
-      } else {
-        // A run: greedily the smallest-id unvisited neighbour that passes.
-        for (std::size_t row = 0; row < part.rows; ++row) {
-          std::vector<Index> run;
-          Index at = end_of(row);
-          while (static_cast<int>(run.size()) < el.max_repeat) {
-            std::vector<Index> cand;
-            for (Index c : neighbors.row(static_cast<std::size_t>(at)))
-              if (free_cell(c) && !used(row, c) && std::find(run.begin(), run.end(), c) == run.end()) cand.push_back(c);
-            std::vector<std::uint8_t> ok;
-            filter(el, k, E, b, rule, cand, ok);
-            auto pick = std::find(ok.begin(), ok.end(), 1);
-            if (pick == ok.end()) break;
-            at = cand[static_cast<std::size_t>(pick - ok.begin())];
-            run.push_back(at);
-          }
-          if (static_cast<int>(run.size()) < el.min_repeat) continue;
-          parent.push_back(row);
-          next.at[static_cast<std::size_t>(k)].push_back(run.empty() ? end_of(row) : run.front());
-          if (next_runs[static_cast<std::size_t>(k)].empty()) next_runs[static_cast<std::size_t>(k)].reserve(part.rows);
-          next_runs[static_cast<std::size_t>(k)].push_back(std::move(run));
-        }
-      }
-      // Carry the other elements' cells and runs to the surviving rows.
-      for (int j = 0; j < E; ++j) {
-        if (j == k) continue;
-        const auto& col = part.at[static_cast<std::size_t>(j)];
-        if (!col.empty())
-          for (std::size_t x : parent) next.at[static_cast<std::size_t>(j)].push_back(col[x]);
-        const auto& runs = run_cells[static_cast<std::size_t>(j)];
-        if (!runs.empty())
-          for (std::size_t x : parent) next_runs[static_cast<std::size_t>(j)].push_back(runs[x]);
-      }
-      next.rows = parent.size();
-      part = std::move(next);
-      run_cells = std::move(next_runs);
-      if (part.rows == 0) break;
-    }
-    // The guard, over complete matches.
-    std::vector<std::uint8_t> keep(part.rows, 1);
-    if (rule.guard && part.rows > 0) {
-      std::vector<const Index*> cols(static_cast<std::size_t>(E));
-      for (std::size_t start = 0; start < part.rows; start += batch_rows) {
-        const std::size_t rows = std::min(batch_rows, part.rows - start);
-        for (int k = 0; k < E; ++k) cols[static_cast<std::size_t>(k)] = part.at[static_cast<std::size_t>(k)].data() + start;
-        detail::Evaluator ev(b, rows, cols);
-        const detail::Reg& v = ev.eval(rule.guard);
-        for (std::size_t row = 0; row < rows; ++row) keep[start + row] = ev.ok[row] && v.i[row] != 0;
-      }
-    }
-    MatchSet& out = found[bi];
-    out.elements = E;
-    for (std::size_t row = 0; row < part.rows; ++row) {
-      if (!keep[row]) continue;
-      std::vector<Index> path;
-      std::vector<std::int64_t> bounds;
-      for (int k = 0; k < E; ++k) {
-        bounds.push_back(static_cast<std::int64_t>(out.cells.size() + path.size()));
-        const auto& runs = run_cells[static_cast<std::size_t>(k)];
-        if (rule.elements[static_cast<std::size_t>(k)].repeated()) {
-          if (!runs.empty()) path.insert(path.end(), runs[row].begin(), runs[row].end());
-        } else {
-          path.push_back(part.at[static_cast<std::size_t>(k)][row]);
-        }
-      }
-      bounds.push_back(static_cast<std::int64_t>(out.cells.size() + path.size()));
-      out.cells.insert(out.cells.end(), path.begin(), path.end());
-      out.offsets.push_back(static_cast<std::int64_t>(out.cells.size()));
-      out.bounds.insert(out.bounds.end(), bounds.begin(), bounds.end());
-    }
-  };
+  const std::size_t candidates = from_index ? indexed.size() : ncells;
   if (rule.guard_function) threads = 1;  // user code: not assumed thread-safe
-  topocoll::detail::parallel_items(blocks, threads, work);
-  MatchSet all;
-  all.elements = E;
-  for (const MatchSet& m : found) all.append(m);
-  if (rule.guard_function) {
-    MatchSet kept;
-    kept.elements = E;
-    for (std::size_t m = 0; m < all.size(); ++m) {
-      auto cells = all.match(m);
-      std::vector<CellId> ids(cells.begin(), cells.end());
-      if (!rule.guard_function(complex, ids)) continue;
-      const auto base = static_cast<std::int64_t>(kept.cells.size()) - all.offsets[m];
-      kept.cells.insert(kept.cells.end(), cells.begin(), cells.end());
-      kept.offsets.push_back(static_cast<std::int64_t>(kept.cells.size()));
-      for (int k = 0; k <= E; ++k) kept.bounds.push_back(all.bounds[m * static_cast<std::size_t>(E + 1) + static_cast<std::size_t>(k)] + base);
+  std::vector<MatchSet> found(topocoll::detail::chunks(candidates, threads));
+  topocoll::detail::parallel_chunks(candidates, threads, [&](std::size_t chunk, std::size_t lo, std::size_t hi) {
+    Worker worker(rule, b, consumed);
+    std::vector<Index> anchors;
+    for (std::size_t start = lo; start < hi; start += batch_rows) {
+      const std::size_t end = std::min(hi, start + batch_rows);
+      anchors.resize(end - start);
+      if (from_index) std::copy(indexed.begin() + static_cast<std::ptrdiff_t>(start), indexed.begin() + static_cast<std::ptrdiff_t>(end), anchors.begin());
+      else std::iota(anchors.begin(), anchors.end(), static_cast<Index>(start));
+      worker.run(anchor, anchors);
     }
-    return kept;
+    found[chunk] = std::move(worker.out);
+  });
+  MatchSet all;
+  if (found.size() == 1) {
+    all = std::move(found[0]);
+  } else {
+    // Joined in parallel into a recycled buffer; each worker's piece goes back to its
+    // thread's pool (the same thread takes the same piece next step).
+    all.elements = found[0].elements;
+    std::vector<std::size_t> at(found.size() + 1, 0);
+    for (std::size_t c = 0; c < found.size(); ++c) at[c + 1] = at[c] + found[c].cells.size();
+    all.cells = topocoll::detail::ScratchPool<Index>::take();
+    all.cells.resize(at.back());
+    if (found[0].variable()) {
+      all.offsets.push_back(0);
+      for (std::size_t c = 0; c < found.size(); ++c) {
+        const auto base = static_cast<std::int64_t>(at[c]);
+        for (std::size_t m = 1; m < found[c].offsets.size(); ++m) all.offsets.push_back(found[c].offsets[m] + base);
+        for (std::int64_t x : found[c].bounds) all.bounds.push_back(x + base);
+      }
+    }
+    topocoll::detail::parallel_items(found.size(), static_cast<int>(found.size()), [&](std::size_t c) {
+      std::copy(found[c].cells.begin(), found[c].cells.end(), all.cells.begin() + static_cast<std::ptrdiff_t>(at[c]));
+      topocoll::detail::ScratchPool<Index>::give(std::move(found[c].cells));
+    });
   }
-  return all;
+  if (!rule.guard_function) return all;
+  MatchSet kept;
+  kept.elements = all.elements;
+  if (all.variable()) kept.offsets.push_back(0);
+  for (std::size_t m = 0; m < all.size(); ++m) {
+    auto cells = all.match(m);
+    std::vector<CellId> ids(cells.begin(), cells.end());
+    if (!rule.guard_function(complex, ids)) continue;
+    if (all.variable()) {
+      const auto shift = static_cast<std::int64_t>(kept.cells.size()) - all.offsets[m];
+      for (int k = 0; k <= all.elements; ++k)
+        kept.bounds.push_back(all.bounds[m * static_cast<std::size_t>(all.elements + 1) + static_cast<std::size_t>(k)] + shift);
+    }
+    kept.cells.insert(kept.cells.end(), cells.begin(), cells.end());
+    if (all.variable()) kept.offsets.push_back(static_cast<std::int64_t>(kept.cells.size()));
+  }
+  return kept;
+}
+
+}  // namespace detail
+
+MatchSet CompiledTransformation::match(Complex& complex, std::size_t r, std::span<const std::uint8_t> consumed,
+                                       const std::map<std::string, Value>& params, int threads) const {
+  TC_REQUIRE(r < rules_.size(), IndexError,
+             "transformation '" << source_.name << "': rule " << r << " of " << rules_.size());
+  const detail::Binding b = detail::bind(*program_, complex, params, source_.n, source_.p);
+  return detail::match_rule(*rules_[r], b, complex, consumed, topocoll::detail::thread_count(threads));
 }
 
 }  // namespace topocoll::pattern

@@ -1,20 +1,38 @@
 #include "pattern/program.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 
 #include "core/check.hpp"
+#include "core/parallel.hpp"
+#include "core/scratch.hpp"
 
 namespace topocoll::pattern::detail {
 
-Evaluator::Evaluator(const Binding& binding, std::size_t rows, std::span<const Index* const> cells)
-    : b_(binding), rows_(rows), cells_(cells) {
+Evaluator::Evaluator(const Binding& binding) : Evaluator(binding, nullptr) {}
+
+Evaluator::Evaluator(const Binding& binding, Evaluator* parent)
+    : b_(binding), parent_(parent), regs_(binding.nodes), stamp_(binding.nodes, 0), fold_acc_(binding.nodes) {}
+
+Evaluator::~Evaluator() = default;
+
+void Evaluator::reset(std::size_t rows, std::span<const Index* const> cells) {
+  rows_ = rows;
+  cells_.assign(cells.begin(), cells.end());
   ok.assign(rows, 1);
+  if (++generation_ == 0) {  // wrapped: forget every stamp
+    std::fill(stamp_.begin(), stamp_.end(), 0);
+    generation_ = 1;
+  }
 }
 
-Evaluator::Evaluator(const Evaluator& parent, Frame* frame)
-    : b_(parent.b_), rows_(parent.rows_), cells_(parent.cells_), parent_(&parent), frame_(frame) {}
+std::uint8_t* Evaluator::root_ok() {
+  Evaluator* e = this;
+  while (e->parent_) e = e->parent_;
+  return e->ok.data();
+}
 
 namespace {
 
@@ -24,84 +42,163 @@ void resize(Reg& r, Store store, std::size_t rows) {
   else r.i.resize(rows);
 }
 
-/// Reads one stored value of a column as the evaluator holds it.
-template <class Out> void load_column(const Column& col, Store store, const Index* cells, std::size_t rows,
-                                      const std::int64_t* refs, Out& out, std::uint8_t* ok, bool check) {
-  const FieldKind kind = col.type().kind();
+/// Loads the rows `at(r)` of a column as the evaluator holds them; rows out of range
+/// (no cell) read 0, and absent values clear ok[r] (when ok is given).
+template <class At> void load_column(const Column& col, Store store, std::size_t rows, At at, Reg& out,
+                                     std::uint8_t* ok, bool out_of_range_fails) {
   const std::byte* base = col.bytes();
-  auto at = [&](std::size_t r) -> std::int64_t { return cells ? cells[r] : refs[r]; };
+  const auto limit = static_cast<std::int64_t>(col.rows());
+  auto each = [&](auto read) {
+    if (store == Store::f64) {
+      double* o = out.f.data();
+      for (std::size_t r = 0; r < rows; ++r) {
+        const std::int64_t c = at(r);
+        o[r] = c >= 0 && c < limit ? static_cast<double>(read(static_cast<std::size_t>(c))) : 0.0;
+      }
+    } else {
+      std::int64_t* o = out.i.data();
+      for (std::size_t r = 0; r < rows; ++r) {
+        const std::int64_t c = at(r);
+        o[r] = c >= 0 && c < limit ? static_cast<std::int64_t>(read(static_cast<std::size_t>(c))) : 0;
+      }
+    }
+  };
+  switch (col.type().kind()) {
+    case FieldKind::float64: {
+      const auto* v = reinterpret_cast<const double*>(base);
+      if (store == Store::f64) each([v](std::size_t c) { return v[c]; });
+      else each([v](std::size_t c) { return static_cast<std::int64_t>(v[c]); });
+      break;
+    }
+    case FieldKind::int64:
+    case FieldKind::cell: {
+      const auto* v = reinterpret_cast<const std::int64_t*>(base);
+      each([v](std::size_t c) { return v[c]; });
+      break;
+    }
+    case FieldKind::boolean: {
+      const auto* v = reinterpret_cast<const std::uint8_t*>(base);
+      each([v](std::size_t c) { return static_cast<std::int64_t>(v[c]); });
+      break;
+    }
+    case FieldKind::symbol: {
+      const auto* v = reinterpret_cast<const std::int32_t*>(base);
+      each([v](std::size_t c) { return static_cast<std::int64_t>(v[c]); });
+      break;
+    }
+    case FieldKind::vector: break;  // rejected by the compiler
+  }
+  if (!ok) return;
+  const bool check_presence = !col.all_present();
+  if (!check_presence && !out_of_range_fails) return;
   for (std::size_t r = 0; r < rows; ++r) {
     const std::int64_t c = at(r);
-    if (c < 0 || static_cast<std::size_t>(c) >= col.rows()) {
-      if (store == Store::f64) out.f[r] = 0.0;
-      else out.i[r] = 0;
-      if (check && ok) ok[r] = 0;
-      continue;
+    if (c < 0 || c >= limit) {
+      if (out_of_range_fails) ok[r] = 0;
+    } else if (check_presence && !col.present(static_cast<std::size_t>(c))) {
+      ok[r] = 0;
     }
-    const auto row = static_cast<std::size_t>(c);
-    switch (kind) {
-      case FieldKind::float64: {
-        double v;
-        std::memcpy(&v, base + row * 8, 8);
-        if (store == Store::f64) out.f[r] = v;
-        else out.i[r] = static_cast<std::int64_t>(v);
-        break;
-      }
-      case FieldKind::int64:
-      case FieldKind::cell: {
-        std::int64_t v;
-        std::memcpy(&v, base + row * 8, 8);
-        if (store == Store::i64) out.i[r] = v;
-        else out.f[r] = static_cast<double>(v);
-        break;
-      }
-      case FieldKind::boolean: out.i[r] = std::to_integer<std::int64_t>(base[row]); break;
-      case FieldKind::symbol: {
-        std::int32_t v;
-        std::memcpy(&v, base + row * 4, 4);
-        out.i[r] = v;
-        break;
-      }
-      case FieldKind::vector: break;  // rejected by the compiler
+  }
+}
+
+/// Loads a column at valid cell ids (matched or visited cells): no range checks,
+/// and a straight conversion when the ids are consecutive (a scan).
+void load_cells(const Column& col, Store store, const Index* cells, std::size_t rows, Reg& out, std::uint8_t* ok) {
+  if (rows == 0) return;
+  const bool consecutive = cells[rows - 1] - cells[0] == static_cast<Index>(rows - 1) &&
+                           std::adjacent_find(cells, cells + rows, [](Index x, Index y) { return y != x + 1; }) ==
+                               cells + rows;
+  const std::byte* base = col.bytes();
+  auto each = [&](const auto* v) {
+    if (consecutive) v += cells[0];
+    if (store == Store::f64) {
+      double* o = out.f.data();
+      if (consecutive)
+        for (std::size_t r = 0; r < rows; ++r) o[r] = static_cast<double>(v[r]);
+      else
+        for (std::size_t r = 0; r < rows; ++r) o[r] = static_cast<double>(v[cells[r]]);
+    } else {
+      std::int64_t* o = out.i.data();
+      if (consecutive)
+        for (std::size_t r = 0; r < rows; ++r) o[r] = static_cast<std::int64_t>(v[r]);
+      else
+        for (std::size_t r = 0; r < rows; ++r) o[r] = static_cast<std::int64_t>(v[cells[r]]);
     }
-    if (ok && !col.present(row)) ok[r] = 0;
+  };
+  switch (col.type().kind()) {
+    case FieldKind::float64: each(reinterpret_cast<const double*>(base)); break;
+    case FieldKind::int64:
+    case FieldKind::cell: each(reinterpret_cast<const std::int64_t*>(base)); break;
+    case FieldKind::boolean: each(reinterpret_cast<const std::uint8_t*>(base)); break;
+    case FieldKind::symbol: each(reinterpret_cast<const std::int32_t*>(base)); break;
+    case FieldKind::vector: break;  // rejected by the compiler
+  }
+  if (!ok || col.all_present()) return;
+  for (std::size_t r = 0; r < rows; ++r)
+    if (!col.present(static_cast<std::size_t>(cells[r]))) ok[r] = 0;
+}
+
+template <class T> T apply_op(Op op, T x, T y) {
+  switch (op) {
+    case Op::add: return x + y;
+    case Op::sub: return x - y;
+    case Op::mul: return x * y;
+    case Op::min: return y < x ? y : x;
+    case Op::max: return x < y ? y : x;
+    case Op::logical_and: return (x != 0) && (y != 0);
+    case Op::logical_or: return (x != 0) || (y != 0);
+    default: return x;
   }
 }
 
 }  // namespace
 
 const Reg& Evaluator::eval(const Node* node) {
-  if (parent_ && !node->in_frame) return const_cast<Evaluator*>(parent_)->eval(node);
-  auto it = memo_.find(node);
-  if (it != memo_.end()) return it->second;
-  Reg& out = memo_[node];
+  if (parent_ && !node->in_frame) return parent_->eval(node);
+  const auto id = static_cast<std::size_t>(node->id);
+  if (node->kind == ExprNode::Kind::fold_result) {
+    // The accumulator itself, when it is stored as the result is typed.
+    const Node* f = node->args[0];
+    eval(f);
+    const Reg& a = fold_acc_[static_cast<std::size_t>(f->id)][static_cast<std::size_t>(node->acc)];
+    if (a.store == node->store) return a;
+  }
+  Reg& out = regs_[id];
+  if (stamp_[id] == generation_) return out;
+  // Constants and parameters stay filled across batches (one binding per evaluator).
+  if (node->uniform && stamp_[id] != 0 && (out.store == Store::f64 ? out.f.size() : out.i.size()) >= rows_) {
+    stamp_[id] = generation_;
+    return out;
+  }
   compute(node, out);
+  stamp_[id] = generation_;
   return out;
 }
 
 void Evaluator::compute(const Node* node, Reg& out) {
-  // Presence failures land in the root evaluator's `ok`.
-  std::uint8_t* okp = nullptr;
-  for (const Evaluator* e = this; e; e = e->parent_)
-    if (!e->parent_) okp = const_cast<Evaluator*>(e)->ok.data();
+  std::uint8_t* okp = root_ok();
   const std::size_t n = rows_;
-  resize(out, node->store, n);
   using K = ExprNode::Kind;
+  if (node->kind == K::fold) {
+    fold(node);
+    return;
+  }
+  if (!(node->uniform && (node->store == Store::f64 ? out.f.size() : out.i.size()) >= n)) resize(out, node->store, n);
   switch (node->kind) {
-    case K::symbol:
-      std::fill(out.i.begin(), out.i.end(), b_.symbol_ids[static_cast<std::size_t>(node->slot)]);
-      return;
     case K::constant:
       if (node->store == Store::f64) std::fill(out.f.begin(), out.f.end(), node->f);
       else std::fill(out.i.begin(), out.i.end(), node->i);
+      return;
+    case K::symbol:
+      std::fill(out.i.begin(), out.i.end(), b_.symbol_ids[static_cast<std::size_t>(node->slot)]);
       return;
     case K::parameter:
       if (node->store == Store::f64) std::fill(out.f.begin(), out.f.end(), b_.param_f[static_cast<std::size_t>(node->param)]);
       else std::fill(out.i.begin(), out.i.end(), b_.param_i[static_cast<std::size_t>(node->param)]);
       return;
     case K::field:
-      load_column(*b_.columns[static_cast<std::size_t>(node->slot)], node->store,
-                  cells_[static_cast<std::size_t>(node->element)], n, nullptr, out, okp, true);
+      load_cells(*b_.columns[static_cast<std::size_t>(node->slot)], node->store,
+                 cells_[static_cast<std::size_t>(node->element)], n, out, okp);
       return;
     case K::cell: {
       const Index* c = cells_[static_cast<std::size_t>(node->element)];
@@ -109,26 +206,60 @@ void Evaluator::compute(const Node* node, Reg& out) {
       return;
     }
     case K::cell_field: {
-      const Reg& ref = eval(node->args[0]);
-      load_column(*b_.columns[static_cast<std::size_t>(node->slot)], node->store, nullptr, n, ref.i.data(), out, okp, true);
+      const std::int64_t* ref = eval(node->args[0]).i.data();
+      const Column& col = *b_.columns[static_cast<std::size_t>(node->slot)];
+      if (col.type() == FieldType::float64() && node->store == Store::f64) {
+        // The common case (a coordinate of an edge's end), without branches: an id out
+        // of range (no cell) reads row 0, yields 0 and fails the row.
+        const auto* v = reinterpret_cast<const double*>(col.bytes());
+        const auto limit = static_cast<std::uint64_t>(col.rows());
+        double* o = out.f.data();
+        bool all_in = true;
+        for (std::size_t r = 0; r < n; ++r) {
+          const bool in = static_cast<std::uint64_t>(ref[r]) < limit;
+          all_in = all_in && in;
+          const double x = v[in ? ref[r] : 0];
+          o[r] = in ? x : 0.0;
+        }
+        if (all_in && col.all_present()) return;
+        for (std::size_t r = 0; r < n; ++r)
+          if (static_cast<std::uint64_t>(ref[r]) >= limit || !col.present(static_cast<std::size_t>(ref[r]))) okp[r] = 0;
+        return;
+      }
+      load_column(col, node->store, n, [ref](std::size_t r) { return ref[r]; }, out, okp, true);
       return;
     }
-    case K::item_field:
-      // Rows with no visited cell read 0; their accumulator is not updated anyway.
-      load_column(*b_.columns[static_cast<std::size_t>(node->slot)], node->store, nullptr, n, frame_->item.data(), out,
-                  nullptr, false);
-      for (std::size_t r = 0; r < n; ++r)
-        if (frame_->item[r] >= 0 && !b_.columns[static_cast<std::size_t>(node->slot)]->present(static_cast<std::size_t>(frame_->item[r])))
-          okp[r] = 0;
+    case K::item_field: {
+      if (!parent_) {  // flat terms: every row visits a cell
+        load_cells(*b_.columns[static_cast<std::size_t>(node->slot)], node->store, frame_.item, n, out, okp);
+        return;
+      }
+      // A row with no visited cell (wavefront) reads 0; its accumulator is not updated.
+      const Index* item = frame_.item;
+      load_column(*b_.columns[static_cast<std::size_t>(node->slot)], node->store, n,
+                  [item](std::size_t r) { return static_cast<std::int64_t>(item[r]); }, out, okp, false);
       return;
-    case K::item_cell: out.i = frame_->item; return;
-    case K::accumulator: out = frame_->acc[static_cast<std::size_t>(node->acc)]; return;
-    case K::fold: fold(node, out); return;
+    }
+    case K::item_cell:
+      for (std::size_t r = 0; r < n; ++r) out.i[r] = frame_.item[r];
+      return;
+    case K::accumulator: {
+      const Reg& a = (*frame_.acc)[static_cast<std::size_t>(node->acc)];
+      if (node->store == Store::f64)
+        for (std::size_t r = 0; r < n; ++r) out.f[r] = a.as_f(r);
+      else
+        std::copy(a.i.begin(), a.i.begin() + static_cast<std::ptrdiff_t>(n), out.i.begin());
+      return;
+    }
     case K::fold_result: {
-      eval(node->args[0]);
-      const Evaluator* owner = this;
-      while (owner && !owner->folds_.count(node->args[0])) owner = owner->parent_;
-      out = owner->folds_.at(node->args[0])[static_cast<std::size_t>(node->acc)];
+      // Folds never depend on a frame (no fold inside a fold), so this evaluator owns it.
+      const Node* f = node->args[0];
+      eval(f);
+      const Reg& a = fold_acc_[static_cast<std::size_t>(f->id)][static_cast<std::size_t>(node->acc)];
+      if (node->store == Store::f64)
+        for (std::size_t r = 0; r < n; ++r) out.f[r] = a.as_f(r);
+      else
+        std::copy(a.i.begin(), a.i.begin() + static_cast<std::ptrdiff_t>(n), out.i.begin());
       return;
     }
     case K::unary: {
@@ -162,24 +293,40 @@ void Evaluator::compute(const Node* node, Reg& out) {
       const Reg& a = eval(node->args[0]);
       const Reg& b = eval(node->args[1]);
       const bool real = a.store == Store::f64 || b.store == Store::f64;
+      // The common cases read the operands directly, so the loops vectorise.
       auto arith = [&](auto fn) {
-        if (node->store == Store::f64)
-          for (std::size_t r = 0; r < n; ++r) out.f[r] = fn(a.as_f(r), b.as_f(r));
-        else
-          for (std::size_t r = 0; r < n; ++r) out.i[r] = fn(a.i[r], b.i[r]);
+        if (node->store == Store::f64) {
+          double* o = out.f.data();
+          if (a.store == Store::f64 && b.store == Store::f64) {
+            const double *x = a.f.data(), *y = b.f.data();
+            for (std::size_t r = 0; r < n; ++r) o[r] = fn(x[r], y[r]);
+          } else {
+            for (std::size_t r = 0; r < n; ++r) o[r] = fn(a.as_f(r), b.as_f(r));
+          }
+        } else {
+          std::int64_t* o = out.i.data();
+          const std::int64_t *x = a.i.data(), *y = b.i.data();
+          for (std::size_t r = 0; r < n; ++r) o[r] = fn(x[r], y[r]);
+        }
       };
       auto compare = [&](auto fn) {
-        if (real)
-          for (std::size_t r = 0; r < n; ++r) out.i[r] = fn(a.as_f(r), b.as_f(r)) ? 1 : 0;
-        else
-          for (std::size_t r = 0; r < n; ++r) out.i[r] = fn(a.i[r], b.i[r]) ? 1 : 0;
+        std::int64_t* o = out.i.data();
+        if (real) {
+          for (std::size_t r = 0; r < n; ++r) o[r] = fn(a.as_f(r), b.as_f(r)) ? 1 : 0;
+        } else {
+          const std::int64_t *x = a.i.data(), *y = b.i.data();
+          for (std::size_t r = 0; r < n; ++r) o[r] = fn(x[r], y[r]) ? 1 : 0;
+        }
       };
       switch (node->op) {
         case Op::add: arith([](auto x, auto y) { return x + y; }); return;
         case Op::sub: arith([](auto x, auto y) { return x - y; }); return;
         case Op::mul: arith([](auto x, auto y) { return x * y; }); return;
         case Op::div:
-          for (std::size_t r = 0; r < n; ++r) out.f[r] = a.as_f(r) / b.as_f(r);
+          if (a.store == Store::f64 && b.store == Store::f64)
+            for (std::size_t r = 0; r < n; ++r) out.f[r] = a.f[r] / b.f[r];
+          else
+            for (std::size_t r = 0; r < n; ++r) out.f[r] = a.as_f(r) / b.as_f(r);
           return;
         case Op::min: arith([](auto x, auto y) { return y < x ? y : x; }); return;
         case Op::max: arith([](auto x, auto y) { return x < y ? y : x; }); return;
@@ -189,12 +336,16 @@ void Evaluator::compute(const Node* node, Reg& out) {
         case Op::le: compare([](auto x, auto y) { return x <= y; }); return;
         case Op::gt: compare([](auto x, auto y) { return x > y; }); return;
         case Op::ge: compare([](auto x, auto y) { return x >= y; }); return;
-        case Op::logical_and:
-          for (std::size_t r = 0; r < n; ++r) out.i[r] = (a.i[r] != 0) && (b.i[r] != 0);
+        case Op::logical_and: {
+          const std::int64_t *x = a.i.data(), *y = b.i.data();
+          for (std::size_t r = 0; r < n; ++r) out.i[r] = (x[r] != 0) & (y[r] != 0);
           return;
-        case Op::logical_or:
-          for (std::size_t r = 0; r < n; ++r) out.i[r] = (a.i[r] != 0) || (b.i[r] != 0);
+        }
+        case Op::logical_or: {
+          const std::int64_t *x = a.i.data(), *y = b.i.data();
+          for (std::size_t r = 0; r < n; ++r) out.i[r] = (x[r] != 0) | (y[r] != 0);
           return;
+        }
         default: return;
       }
     }
@@ -202,55 +353,287 @@ void Evaluator::compute(const Node* node, Reg& out) {
       const Reg& c = eval(node->args[0]);
       const Reg& x = eval(node->args[1]);
       const Reg& y = eval(node->args[2]);
-      if (node->store == Store::f64)
-        for (std::size_t r = 0; r < n; ++r) out.f[r] = c.i[r] ? x.as_f(r) : y.as_f(r);
-      else
-        for (std::size_t r = 0; r < n; ++r) out.i[r] = c.i[r] ? x.i[r] : y.i[r];
+      if (node->args[1]->uniform && node->args[2]->uniform) {  // if c then 1 else 0, and the like
+        if (node->store == Store::f64) {
+          const double xv = x.as_f(0), yv = y.as_f(0);
+          for (std::size_t r = 0; r < n; ++r) out.f[r] = c.i[r] ? xv : yv;
+        } else {
+          const std::int64_t xv = x.i[0], yv = y.i[0];
+          const std::int64_t* cc = c.i.data();
+          for (std::size_t r = 0; r < n; ++r) out.i[r] = cc[r] ? xv : yv;
+        }
+        return;
+      }
+      if (node->store == Store::f64) {
+        if (x.store == Store::f64 && y.store == Store::f64)
+          // Blended bit patterns: no branch to mispredict where the condition varies.
+          for (std::size_t r = 0; r < n; ++r) {
+            const std::uint64_t mask = 0 - static_cast<std::uint64_t>(c.i[r] != 0);
+            out.f[r] = std::bit_cast<double>((std::bit_cast<std::uint64_t>(x.f[r]) & mask) |
+                                             (std::bit_cast<std::uint64_t>(y.f[r]) & ~mask));
+          }
+        else
+          for (std::size_t r = 0; r < n; ++r) out.f[r] = c.i[r] ? x.as_f(r) : y.as_f(r);
+      } else {
+        const std::int64_t *cc = c.i.data(), *xx = x.i.data(), *yy = y.i.data();
+        for (std::size_t r = 0; r < n; ++r) out.i[r] = cc[r] ? xx[r] : yy[r];
+      }
       return;
     }
+    case K::fold: return;  // handled above
   }
 }
 
-void Evaluator::fold(const Node* node, Reg&) {
+void Evaluator::fold(const Node* node) {
   const std::size_t k = node->init.size();
-  std::vector<Reg> acc(k);
+  std::vector<Reg>& acc = fold_acc_[static_cast<std::size_t>(node->id)];
+  acc.resize(k);
   for (std::size_t a = 0; a < k; ++a) {
     const Reg& init = eval(node->init[a]);
-    const Store store = node->step[a]->store == Store::f64 || init.store == Store::f64 ? Store::f64 : Store::i64;
+    const Store store = node->acc_store[a];
     resize(acc[a], store, rows_);
-    for (std::size_t r = 0; r < rows_; ++r) {
-      if (store == Store::f64) acc[a].f[r] = init.as_f(r);
-      else acc[a].i[r] = init.i[r];
-    }
+    if (node->init[a]->uniform) {
+      if (store == Store::f64) std::fill(acc[a].f.begin(), acc[a].f.end(), init.as_f(0));
+      else std::fill(acc[a].i.begin(), acc[a].i.end(), init.i[0]);
+    } else if (store == Store::f64)
+      for (std::size_t r = 0; r < rows_; ++r) acc[a].f[r] = init.as_f(r);
+    else
+      std::copy(init.i.begin(), init.i.begin() + static_cast<std::ptrdiff_t>(rows_), acc[a].i.begin());
   }
   const View& view = *b_.view;
   const Csr& incident = node->over == FoldOver::neighbors ? view.neighbors(b_.n, b_.p)
                         : node->over == FoldOver::faces   ? view.incident(b_.n, b_.n - 1)
                                                           : view.incident(b_.n, b_.n + 1);
   const Index* cells = cells_[static_cast<std::size_t>(node->element)];
+  const auto id = static_cast<std::size_t>(node->id);
+  if (id < b_.item_terms.size() && b_.item_terms[id]) fold_precomputed(node, *b_.item_terms[id], incident, cells, acc);
+  else if (node->flat) fold_flat(node, incident, cells, acc);
+  else fold_wavefront(node, incident, cells, acc);
+}
+
+void Evaluator::fold_flat(const Node* node, const Csr& incident, const Index* cells, std::vector<Reg>& acc) {
+  // The visited cells of all rows, flat. Consecutive cells (a scan) visit a slice of
+  // the CSR as it is; otherwise their rows are gathered.
+  starts_.resize(rows_ + 1);
+  const Index* items = nullptr;
+  const bool consecutive = rows_ > 0 && cells[rows_ - 1] - cells[0] == static_cast<Index>(rows_ - 1) &&
+                           std::adjacent_find(cells, cells + rows_, [](Index x, Index y) { return y != x + 1; }) ==
+                               cells + rows_;
+  std::size_t m = 0;
+  if (consecutive) {
+    const std::int64_t base = incident.offsets[static_cast<std::size_t>(cells[0])];
+    for (std::size_t r = 0; r <= rows_; ++r)
+      starts_[r] = static_cast<std::size_t>(incident.offsets[static_cast<std::size_t>(cells[0]) + r] - base);
+    m = starts_[rows_];
+    items = incident.indices.data() + base;
+  } else {
+    for (std::size_t r = 0; r < rows_; ++r) {
+      starts_[r] = m;
+      m += incident.row_size(static_cast<std::size_t>(cells[r]));
+    }
+    starts_[rows_] = m;
+    items_.resize(m);
+    for (std::size_t r = 0; r < rows_; ++r) {
+      const Index* from = incident.indices.data() + incident.offsets[static_cast<std::size_t>(cells[r])];
+      std::copy(from, from + (starts_[r + 1] - starts_[r]), items_.data() + starts_[r]);
+    }
+    items = items_.data();
+  }
+  // The elements' cells repeated for each visited cell, for terms that read them.
+  std::vector<const Index*> columns(cells_.size(), nullptr);
+  if (node->terms_read_elements) {
+    expanded_.resize(cells_.size());
+    for (std::size_t e = 0; e < cells_.size(); ++e) {
+      if (!cells_[e]) continue;
+      expanded_[e].resize(m);
+      for (std::size_t r = 0; r < rows_; ++r)
+        std::fill(expanded_[e].begin() + static_cast<std::ptrdiff_t>(starts_[r]),
+                  expanded_[e].begin() + static_cast<std::ptrdiff_t>(starts_[r + 1]), cells_[e][r]);
+      columns[e] = expanded_[e].data();
+    }
+  }
+  if (!flat_child_) flat_child_.reset(new Evaluator(b_, nullptr));
+  Evaluator& c = *flat_child_;
+  c.reset(m, columns);
+  c.frame_.item = items;
+  c.frame_.acc = nullptr;
+  for (std::size_t a = 0; a < acc.size(); ++a) {
+    const Reg& g = c.eval(node->flat_term[a]);
+    const Op op = node->flat_op[a];
+    const bool left = node->acc_left[a] != 0;
+    Reg& out = acc[a];
+    const std::size_t* start = starts_.data();
+    if (out.store == Store::f64) {
+      for (std::size_t r = 0; r < rows_; ++r) {
+        double x = out.f[r];
+        if (op == Op::add && g.store == Store::f64)
+          for (std::size_t i = start[r]; i < start[r + 1]; ++i) x += g.f[i];
+        else
+          for (std::size_t i = start[r]; i < start[r + 1]; ++i)
+            x = left ? apply_op(op, x, g.as_f(i)) : apply_op(op, g.as_f(i), x);
+        out.f[r] = x;
+      }
+    } else {
+      const std::int64_t* gi = g.i.data();
+      std::int64_t* o = out.i.data();
+      if (op == Op::add) {
+        for (std::size_t r = 0; r < rows_; ++r) {
+          std::int64_t x = o[r];
+          for (std::size_t i = start[r]; i < start[r + 1]; ++i) x += gi[i];
+          o[r] = x;
+        }
+      } else {
+        for (std::size_t r = 0; r < rows_; ++r) {
+          std::int64_t x = o[r];
+          for (std::size_t i = start[r]; i < start[r + 1]; ++i)
+            x = left ? apply_op(op, x, gi[i]) : apply_op(op, gi[i], x);
+          o[r] = x;
+        }
+      }
+    }
+  }
+  if (std::find(c.ok.begin(), c.ok.end(), 0) == c.ok.end()) return;
+  std::uint8_t* okp = root_ok();
+  for (std::size_t r = 0; r < rows_; ++r)
+    for (std::size_t i = starts_[r]; i < starts_[r + 1]; ++i)
+      if (!c.ok[i]) okp[r] = 0;
+}
+
+void Evaluator::fold_precomputed(const Node* node, const ItemTerms& pre, const Csr& incident, const Index* cells,
+                                 std::vector<Reg>& acc) {
+  const Index* indices = incident.indices.data();
+  const std::int64_t* offsets = incident.offsets.data();
+  std::uint8_t* okp = root_ok();
+  for (std::size_t a = 0; a < acc.size(); ++a) {
+    const Reg& g = pre.terms[a];
+    const Op op = node->flat_op[a];
+    const bool left = node->acc_left[a] != 0;
+    Reg& out = acc[a];
+    if (out.store == Store::f64) {
+      for (std::size_t r = 0; r < rows_; ++r) {
+        const auto c = static_cast<std::size_t>(cells[r]);
+        double x = out.f[r];
+        if (op == Op::add && g.store == Store::f64)
+          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) x += g.f[static_cast<std::size_t>(indices[i])];
+        else
+          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) {
+            const double v = g.as_f(static_cast<std::size_t>(indices[i]));
+            x = left ? apply_op(op, x, v) : apply_op(op, v, x);
+          }
+        out.f[r] = x;
+      }
+    } else {
+      const std::int64_t* gi = g.i.data();
+      std::int64_t* o = out.i.data();
+      for (std::size_t r = 0; r < rows_; ++r) {
+        const auto c = static_cast<std::size_t>(cells[r]);
+        std::int64_t x = o[r];
+        if (op == Op::add)
+          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) x += gi[indices[i]];
+        else
+          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) {
+            const std::int64_t v = gi[indices[i]];
+            x = left ? apply_op(op, x, v) : apply_op(op, v, x);
+          }
+        o[r] = x;
+      }
+    }
+  }
+  if (pre.all_ok) return;
+  for (std::size_t r = 0; r < rows_; ++r) {
+    const auto c = static_cast<std::size_t>(cells[r]);
+    for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i)
+      if (!pre.ok[static_cast<std::size_t>(indices[i])]) okp[r] = 0;
+  }
+}
+
+ItemTerms::~ItemTerms() {
+  for (Reg& r : terms) {
+    topocoll::detail::ScratchPool<double>::give(std::move(r.f));
+    topocoll::detail::ScratchPool<std::int64_t>::give(std::move(r.i));
+  }
+  topocoll::detail::ScratchPool<std::uint8_t>::give(std::move(ok));
+}
+
+ItemTerms evaluate_item_terms(const Binding& b, const Node* fold, int threads) {
+  const auto cells = static_cast<std::size_t>(b.view->count(fold->item_dim));
+  const std::size_t k = fold->flat_term.size();
+  ItemTerms out;
+  out.terms.resize(k);
+  for (std::size_t a = 0; a < k; ++a) {
+    // Recycled buffers: every entry is written below.
+    if (fold->flat_term[a]->store == Store::f64) out.terms[a].f = topocoll::detail::ScratchPool<double>::take();
+    else out.terms[a].i = topocoll::detail::ScratchPool<std::int64_t>::take();
+    resize(out.terms[a], fold->flat_term[a]->store, cells);
+  }
+  out.ok = topocoll::detail::ScratchPool<std::uint8_t>::take();
+  out.ok.resize(cells);
+  constexpr std::size_t batch = 1024;
+  topocoll::detail::parallel_chunks(cells, threads, [&](std::size_t, std::size_t lo, std::size_t hi) {
+    Evaluator ev(b);
+    std::vector<Index> items(batch);
+    for (std::size_t start = lo; start < hi; start += batch) {
+      const std::size_t n = std::min(batch, hi - start);
+      for (std::size_t i = 0; i < n; ++i) items[i] = static_cast<Index>(start + i);
+      ev.reset(n, {});
+      ev.frame_.item = items.data();
+      for (std::size_t a = 0; a < k; ++a) {
+        const Reg& g = ev.eval(fold->flat_term[a]);
+        if (g.store == Store::f64) std::copy(g.f.begin(), g.f.begin() + static_cast<std::ptrdiff_t>(n), out.terms[a].f.begin() + static_cast<std::ptrdiff_t>(start));
+        else std::copy(g.i.begin(), g.i.begin() + static_cast<std::ptrdiff_t>(n), out.terms[a].i.begin() + static_cast<std::ptrdiff_t>(start));
+      }
+      std::copy(ev.ok.begin(), ev.ok.begin() + static_cast<std::ptrdiff_t>(n), out.ok.begin() + static_cast<std::ptrdiff_t>(start));
+    }
+  });
+  out.all_ok = std::find(out.ok.begin(), out.ok.end(), 0) == out.ok.end();
+  return out;
+}
+
+std::vector<const Node*> item_only_folds(std::span<const Node* const> roots) {
+  std::vector<const Node*> found, stack(roots.begin(), roots.end());
+  std::vector<const Node*> seen;
+  while (!stack.empty()) {
+    const Node* n = stack.back();
+    stack.pop_back();
+    if (!n || std::find(seen.begin(), seen.end(), n) != seen.end()) continue;
+    seen.push_back(n);
+    if (n->kind == ExprNode::Kind::fold) {
+      if (n->flat && !n->terms_read_elements) found.push_back(n);
+      stack.insert(stack.end(), n->init.begin(), n->init.end());
+      continue;
+    }
+    stack.insert(stack.end(), n->args.begin(), n->args.end());
+  }
+  std::sort(found.begin(), found.end(), [](const Node* x, const Node* y) { return x->id < y->id; });
+  return found;
+}
+
+void Evaluator::fold_wavefront(const Node* node, const Csr& incident, const Index* cells, std::vector<Reg>& acc) {
+  const std::size_t k = acc.size();
   std::size_t longest = 0;
-  for (std::size_t r = 0; r < rows_; ++r) longest = std::max(longest, incident.row_size(static_cast<std::size_t>(cells[r])));
-  Frame frame;
-  frame.item_dim = node->item_dim;
-  frame.item.resize(rows_);
+  for (std::size_t r = 0; r < rows_; ++r)
+    longest = std::max(longest, incident.row_size(static_cast<std::size_t>(cells[r])));
+  if (!wave_child_) wave_child_.reset(new Evaluator(b_, this));
+  Evaluator& c = *wave_child_;
+  items_.resize(rows_);
   std::vector<Reg> next(k);
   for (std::size_t slot = 0; slot < longest; ++slot) {
     for (std::size_t r = 0; r < rows_; ++r) {
-      auto row = incident.row(static_cast<std::size_t>(cells[r]));
-      frame.item[r] = slot < row.size() ? row[slot] : -1;
+      const auto row = incident.row(static_cast<std::size_t>(cells[r]));
+      items_[r] = slot < row.size() ? row[slot] : -1;
     }
-    frame.acc = acc;
-    Evaluator child(*this, &frame);
-    // Every accumulator field steps from the previous values at once.
-    for (std::size_t a = 0; a < k; ++a) next[a] = child.eval(node->step[a]);
+    c.reset(rows_, cells_);
+    c.frame_.item = items_.data();
+    c.frame_.acc = &acc;
+    // Every accumulator steps from the previous values at once.
+    for (std::size_t a = 0; a < k; ++a) next[a] = c.eval(node->step[a]);
     for (std::size_t a = 0; a < k; ++a)
       for (std::size_t r = 0; r < rows_; ++r) {
-        if (frame.item[r] < 0) continue;
+        if (items_[r] < 0) continue;
         if (acc[a].store == Store::f64) acc[a].f[r] = next[a].as_f(r);
         else acc[a].i[r] = next[a].i[r];
       }
   }
-  folds_[node] = std::move(acc);
 }
 
 }  // namespace topocoll::pattern::detail

@@ -1,3 +1,5 @@
+// The scheduler: match (in parallel), choose the matches to rewrite, evaluate
+// every replacement on the collection as it was (in parallel), then write.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -5,6 +7,7 @@
 
 #include "core/check.hpp"
 #include "core/parallel.hpp"
+#include "core/scratch.hpp"
 #include "pattern/compiled_rule.hpp"
 #include "topocoll/complex/complex.hpp"
 #include "topocoll/schedule/scheduler.hpp"
@@ -15,6 +18,9 @@ using pattern::CompiledTransformation;
 using pattern::MatchSet;
 using pattern::Replacement;
 using pattern::detail::CompiledRule;
+using pattern::detail::Evaluator;
+using pattern::detail::Reg;
+using pattern::detail::Store;
 
 std::string_view name(Strategy s) {
   switch (s) {
@@ -46,218 +52,361 @@ std::uint64_t draw(std::uint64_t seed, std::int64_t step, std::uint64_t purpose)
 }
 double uniform(std::uint64_t bits) { return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53; }  // (0, 1)
 
-/// Writes staged during a step and made at its end, so that every replacement
-/// reads the collection as it was before the step.
-struct Writes {
-  struct Value_ {
-    Index cell;
-    double f;
-    std::int64_t i;
-  };
-  std::vector<std::vector<Value_>> by_slot;      // per column slot
-  std::vector<Index> cleared;                    // cells whose value becomes exactly their record
-  std::vector<std::pair<Index, std::vector<std::size_t>>> kept;  // for cleared: the slots assigned
-  std::vector<std::pair<Index, Index>> copies;   // (destination, source)
-  std::vector<std::pair<Index, Record>> records;  // from functions: fused into the cell
+constexpr std::size_t batch_rows = 512;
+
+/// The cells consumed by the matches chosen so far in a step. The mask is kept per
+/// thread across steps and cleared through the list of marked cells, so a step that
+/// rewrites k cells costs O(k), not O(cells): the token moves in O(1).
+class Consumed {
+ public:
+  explicit Consumed(std::size_t cells) : mask_(in_use() ? own_ : shared()) {
+    // A function right-hand side may apply a transformation itself: it gets its own mask.
+    if (&mask_ != &own_) in_use() = true;
+    if (mask_.size() < cells) mask_.resize(cells, 0);
+    size_ = cells;
+  }
+  ~Consumed() {
+    for (Index c : marked_) mask_[static_cast<std::size_t>(c)] = 0;
+    if (&mask_ != &own_) in_use() = false;
+  }
+  Consumed(const Consumed&) = delete;
+  Consumed& operator=(const Consumed&) = delete;
+  bool operator[](Index c) const { return mask_[static_cast<std::size_t>(c)] != 0; }
+  void take(Index c) {
+    mask_[static_cast<std::size_t>(c)] = 1;
+    marked_.push_back(c);
+  }
+  std::span<const std::uint8_t> span() const { return {mask_.data(), size_}; }
+
+ private:
+  static std::vector<std::uint8_t>& shared() {
+    thread_local std::vector<std::uint8_t> mask;
+    return mask;
+  }
+  static bool& in_use() {
+    thread_local bool used = false;
+    return used;
+  }
+  std::vector<std::uint8_t> own_;
+  std::vector<std::uint8_t>& mask_;
+  std::size_t size_ = 0;
+  std::vector<Index> marked_;
+};
+
+/// The matches of a rule chosen for rewriting: all of them, or a list.
+struct Chosen {
+  bool all = false;
+  std::vector<std::size_t> list;
+  std::size_t size(const MatchSet& ms) const { return all ? ms.size() : list.size(); }
+  std::size_t operator()(std::size_t i) const { return all ? i : list[i]; }
+};
+
+/// Values computed for one assignment, written at the end of the step.
+struct Pending {
+  int slot = -1;
+  std::span<const Index> cells;   // the written cells (into a MatchSet or `owned`)
+  std::vector<Index> owned;
+  Store store = Store::f64;
+  topocoll::detail::Scratch<double> f;  // values per cell, of the evaluator's storage
+  topocoll::detail::Scratch<std::int64_t> i;
 };
 
 class Stepper {
  public:
   Stepper(Complex& complex, const CompiledTransformation& t, const ApplyOptions& o)
-      : c_(complex), t_(t), o_(o), n_(t.source().n), threads_(detail::thread_count(o.threads)) {
-    consumed_.assign(static_cast<std::size_t>(complex.count(n_)), 0);
-  }
+      : c_(complex), t_(t), o_(o), n_(t.source().n), threads_(topocoll::detail::thread_count(o.threads)) {}
 
   /// One step; returns the matches rewritten per rule.
   std::vector<std::int64_t> step(std::int64_t s, double* time) {
     std::vector<std::int64_t> applied(t_.rules(), 0);
-    writes_ = Writes{};
-    writes_.by_slot.assign(t_.program().slots.size(), {});
+    recycle();
+    pending_.clear();
+    records_.clear();
+    copies_.clear();
+    cleared_.clear();
     binding_ = pattern::detail::bind(t_.program(), c_, o_.parameters, n_, t_.source().p);
+    item_terms_.clear();
+    auto match = [&](std::size_t r, std::span<const std::uint8_t> consumed) {
+      return pattern::detail::match_rule(t_.rule(r), binding_, c_, consumed, threads_);
+    };
     switch (o_.strategy) {
-      case Strategy::maximal_parallel:
+      case Strategy::maximal_parallel: {
+        Consumed consumed(static_cast<std::size_t>(c_.count(n_)));
         for (std::size_t r = 0; r < t_.rules(); ++r) {
-          MatchSet ms = t_.match(c_, r, consumed_, o_.parameters, threads_);
-          std::vector<std::size_t> chosen = select(ms, r, s);
-          for (std::size_t m : chosen)
-            for (Index cell : ms.match(m)) take(cell);
+          sets_.push_back(std::make_unique<MatchSet>(match(r, consumed.span())));
+          const MatchSet& ms = *sets_.back();
+          Chosen chosen = select(ms, r, s, consumed, r + 1 < t_.rules());
           stage(r, ms, chosen);
-          applied[r] = static_cast<std::int64_t>(chosen.size());
+          applied[r] = static_cast<std::int64_t>(chosen.size(ms));
         }
         break;
+      }
       case Strategy::sequential:
         for (std::size_t r = 0; r < t_.rules(); ++r) {
-          MatchSet ms = t_.match(c_, r, {}, o_.parameters, threads_);
+          sets_.push_back(std::make_unique<MatchSet>(match(r, {})));
+          const MatchSet& ms = *sets_.back();
           if (ms.size() == 0) continue;
-          const std::size_t m = static_cast<std::size_t>(draw(o_.seed, s, 1) % ms.size());
-          stage(r, ms, {m});
+          stage(r, ms, Chosen{false, {static_cast<std::size_t>(draw(o_.seed, s, 1) % ms.size())}});
           applied[r] = 1;
           break;
         }
         break;
       case Strategy::gillespie: {
-        std::vector<MatchSet> all;
         std::vector<double> propensity;
         double total = 0;
         for (std::size_t r = 0; r < t_.rules(); ++r) {
-          all.push_back(t_.match(c_, r, {}, o_.parameters, threads_));
-          propensity.push_back(t_.rule(r).rate * static_cast<double>(all.back().size()));
+          sets_.push_back(std::make_unique<MatchSet>(match(r, {})));
+          propensity.push_back(t_.rule(r).rate * static_cast<double>(sets_.back()->size()));
           total += propensity.back();
         }
         if (total <= 0) break;
         *time += -std::log(uniform(draw(o_.seed, s, 2))) / total;
         double pick = uniform(draw(o_.seed, s, 3)) * total;
         std::size_t r = 0;
-        while (r + 1 < all.size() && (pick >= propensity[r] || propensity[r] == 0)) pick -= propensity[r++];
-        const std::size_t m = static_cast<std::size_t>(draw(o_.seed, s, 4) % all[r].size());
-        stage(r, all[r], {m});
+        while (r + 1 < sets_.size() && (pick >= propensity[r] || propensity[r] == 0)) pick -= propensity[r++];
+        const MatchSet& ms = *sets_[r];
+        stage(r, ms, Chosen{false, {static_cast<std::size_t>(draw(o_.seed, s, 4) % ms.size())}});
         applied[r] = 1;
         break;
       }
     }
     commit();
-    for (Index cell : touched_) consumed_[static_cast<std::size_t>(cell)] = 0;
-    touched_.clear();
     return applied;
   }
 
  private:
-  void take(Index cell) {
-    consumed_[static_cast<std::size_t>(cell)] = 1;
-    touched_.push_back(cell);
-  }
-
-  /// A maximal set of non-overlapping matches, greedy by seeded priority.
-  std::vector<std::size_t> select(const MatchSet& ms, std::size_t r, std::int64_t s) {
-    std::vector<std::size_t> chosen;
+  /// A maximal set of non-overlapping matches, greedy in an order hashed from the
+  /// seed, the step and each match's cells. Marks their cells consumed when later
+  /// rules will look.
+  Chosen select(const MatchSet& ms, std::size_t r, std::int64_t s, Consumed& consumed, bool later_rules) {
+    Chosen chosen;
     if (ms.size() == 0) return chosen;
-    if (t_.rule(r).single()) {  // one cell per match, one match per cell
-      chosen.resize(ms.size());
-      std::iota(chosen.begin(), chosen.end(), std::size_t{0});
+    if (t_.rule(r).single()) {  // one cell per match, one match per cell: all of them
+      chosen.all = true;
+      if (later_rules)
+        for (Index cell : ms.cells) consumed.take(cell);
       return chosen;
     }
     std::vector<std::pair<std::uint64_t, std::size_t>> order(ms.size());
+    const std::uint64_t base = draw(o_.seed, s, 0x100 + r);
     for (std::size_t m = 0; m < ms.size(); ++m) {
-      std::uint64_t h = draw(o_.seed, s, 0x100 + r);
+      std::uint64_t h = base;
       for (Index cell : ms.match(m)) h = mix(h ^ static_cast<std::uint64_t>(cell));
       order[m] = {h, m};
     }
     std::sort(order.begin(), order.end());
-    std::vector<Index> local;
     for (auto [h, m] : order) {
       auto cells = ms.match(m);
-      bool free = true;
-      for (Index cell : cells) free = free && !consumed_[static_cast<std::size_t>(cell)];
-      if (!free) continue;
-      for (Index cell : cells) take(cell);
-      chosen.push_back(m);
+      if (std::any_of(cells.begin(), cells.end(), [&](Index c) { return consumed[c]; })) continue;
+      for (Index cell : cells) consumed.take(cell);
+      chosen.list.push_back(m);
     }
-    // take() marked them; the caller marks again harmlessly.
-    std::sort(chosen.begin(), chosen.end());
+    std::sort(chosen.list.begin(), chosen.list.end());
     return chosen;
   }
 
-  /// Evaluates the replacements of the chosen matches of rule r into writes_.
-  void stage(std::size_t r, const MatchSet& ms, const std::vector<std::size_t>& chosen) {
+  /// Evaluates the replacements of the chosen matches of rule r, for commit().
+  void stage(std::size_t r, const MatchSet& ms, const Chosen& chosen) {
     const CompiledRule& rule = t_.rule(r);
     const auto E = static_cast<std::size_t>(ms.elements);
+    const std::size_t count = chosen.size(ms);
+    if (count == 0) return;
     if (rule.function) {
-      for (std::size_t m : chosen) {
-        auto cells = ms.match(m);
-        std::vector<CellId> ids(cells.begin(), cells.end());
-        std::vector<Record> out = rule.function(c_, ids);
-        TC_REQUIRE(out.size() == ids.size(), ValueError,
-                   "transformation '" << t_.source().name << "', rule '" << rule.name << "': the function returned "
-                                      << out.size() << " values for a match of " << ids.size() << " cells");
-        for (std::size_t i = 0; i < ids.size(); ++i) writes_.records.emplace_back(cells[i], std::move(out[i]));
-      }
+      stage_function(rule, ms, chosen);
       return;
     }
     for (std::size_t k = 0; k < E; ++k) {
       const auto& rep = rule.replacements[k];
       if (rep.kind == Replacement::Kind::keep) continue;
-      // One row per cell of element k in every chosen match.
+      // One row per cell of element k in every chosen match; the other elements'
+      // columns give their (single) cell, or nothing for a repeated one.
       std::vector<std::vector<Index>> rows(E);
-      for (std::size_t m : chosen) {
-        const std::int64_t* bounds = ms.bounds.data() + m * (E + 1);
-        for (std::int64_t x = bounds[k]; x < bounds[k + 1]; ++x) {
-          for (std::size_t j = 0; j < E; ++j) {
-            const bool plain = bounds[j + 1] - bounds[j] == 1;
-            rows[j].push_back(j == k ? ms.cells[static_cast<std::size_t>(x)]
-                                     : plain ? ms.cells[static_cast<std::size_t>(bounds[j])] : -1);
-          }
+      std::span<const Index> target;
+      if (chosen.all && E == 1) {
+        target = ms.cells;
+      } else {
+        for (std::size_t i = 0; i < count; ++i) {
+          const std::size_t m = chosen(i);
+          for (Index cell : ms.element(m, static_cast<int>(k)))
+            for (std::size_t j = 0; j < E; ++j) {
+              const auto span = ms.element(m, static_cast<int>(j));
+              rows[j].push_back(j == k ? cell : span.size() == 1 ? span[0] : -1);
+            }
         }
+        target = rows[k];
       }
-      const std::size_t count = rows[k].size();
       if (rep.kind == Replacement::Kind::copy) {
-        for (std::size_t row = 0; row < count; ++row)
-          writes_.copies.emplace_back(rows[k][row], rows[static_cast<std::size_t>(rep.source)][row]);
+        const auto source = static_cast<std::size_t>(rep.source);
+        for (std::size_t row = 0; row < target.size(); ++row)
+          copies_.emplace_back(target[row], rows[source].empty() ? target[row] : rows[source][row]);
         continue;
       }
       if (rep.kind == Replacement::Kind::record) {
-        std::vector<std::size_t> slots;
-        for (const auto& a : rep.assignments) slots.push_back(static_cast<std::size_t>(a.slot));
-        for (std::size_t row = 0; row < count; ++row) writes_.kept.emplace_back(rows[k][row], slots);
+        std::vector<int> slots;
+        for (const auto& a : rep.assignments) slots.push_back(a.slot);
+        for (Index cell : target) cleared_.emplace_back(cell, slots);
       }
-      std::vector<const Index*> cols(E);
-      constexpr std::size_t batch = 512;
-      for (std::size_t start = 0; start < count; start += batch) {
-        const std::size_t n = std::min(batch, count - start);
-        for (std::size_t j = 0; j < E; ++j) cols[j] = rows[j].data() + start;
-        pattern::detail::Evaluator ev(binding_, n, cols);
-        for (const auto& a : rep.assignments) {
-          const pattern::detail::Reg& v = ev.eval(a.value);
-          auto& out = writes_.by_slot[static_cast<std::size_t>(a.slot)];
-          for (std::size_t row = 0; row < n; ++row)
-            out.push_back({cols[k][row], v.as_f(row), v.store == pattern::detail::Store::i64 ? v.i[row] : 0});
-        }
-        for (std::size_t row = 0; row < n; ++row)
-          TC_REQUIRE(ev.ok[row], ValueError,
-                     "transformation '" << t_.source().name << "', rule '" << rule.name << "', replacement of element "
-                                        << k << ": cell " << cols[k][row]
-                                        << " (or a cell it reads) lacks a field the replacement reads");
-      }
+      evaluate(rule, k, rows, target);
     }
   }
 
-  void write(Column& col, Index cell, double f, std::int64_t i) {
-    const auto row = static_cast<std::size_t>(cell);
-    std::byte* p = col.row_bytes(row);
-    switch (col.type().kind()) {
-      case FieldKind::float64: std::memcpy(p, &f, 8); break;
-      case FieldKind::int64:
-      case FieldKind::cell: std::memcpy(p, &i, 8); break;
-      case FieldKind::boolean: *p = std::byte(i ? 1 : 0); break;
-      case FieldKind::symbol: col.write_symbol(row, static_cast<std::int32_t>(i)); return;
-      case FieldKind::vector: return;
+  /// The assignments of element k's replacement over the rows, in parallel.
+  void evaluate(const CompiledRule& rule, std::size_t k, std::vector<std::vector<Index>>& rows,
+                std::span<const Index> target) {
+    const auto& rep = rule.replacements[k];
+    const std::size_t count = target.size();
+    const std::size_t first = pending_.size();
+    for (const auto& a : rep.assignments) {
+      Pending p;
+      p.slot = a.slot;
+      if (rows[k].empty()) p.cells = target;  // a view of the MatchSet, which outlives the commit
+      else {
+        p.owned.assign(target.begin(), target.end());
+        p.cells = p.owned;
+      }
+      p.store = a.value->store;
+      if (p.store == Store::f64) p.f.at_least(count);
+      else p.i.at_least(count);
+      pending_.push_back(std::move(p));
     }
-    col.set_present(row, true);
+    share_item_terms(rep, count);
+    const std::size_t E = rows.size();
+    std::vector<std::size_t> failed(topocoll::detail::chunks(count, threads_), count);
+    topocoll::detail::parallel_chunks(count, threads_, [&](std::size_t chunk, std::size_t lo, std::size_t hi) {
+      Evaluator ev(binding_);
+      std::vector<const Index*> cols(E, nullptr);
+      for (std::size_t start = lo; start < hi; start += batch_rows) {
+        const std::size_t n = std::min(batch_rows, hi - start);
+        for (std::size_t j = 0; j < E; ++j)
+          cols[j] = j == k ? target.data() + start : rows[j].empty() ? nullptr : rows[j].data() + start;
+        ev.reset(n, cols);
+        for (std::size_t a = 0; a < rep.assignments.size(); ++a) {
+          const Reg& v = ev.eval(rep.assignments[a].value);
+          Pending& p = pending_[first + a];
+          if (p.store == Store::f64) std::copy(v.f.begin(), v.f.begin() + static_cast<std::ptrdiff_t>(n), p.f.vector().data() + start);
+          else std::copy(v.i.begin(), v.i.begin() + static_cast<std::ptrdiff_t>(n), p.i.vector().data() + start);
+        }
+        for (std::size_t row = 0; row < n && failed[chunk] == count; ++row)
+          if (!ev.ok[row]) failed[chunk] = start + row;
+      }
+    });
+    const std::size_t bad = *std::min_element(failed.begin(), failed.end());
+    TC_REQUIRE(bad == count, ValueError,
+               "transformation '" << t_.source().name << "', rule '" << rule.name << "', replacement of element " << k
+                                  << ": cell " << target[bad]
+                                  << " (or a cell it reads) lacks a field the replacement reads; nothing was written");
+  }
+
+  /// Folds whose terms read only the visited cells are evaluated once per cell when
+  /// the rows visit most cells anyway (Life: each cell is a neighbour of 8 rows).
+  void share_item_terms(const pattern::detail::CompiledReplacement& rep, std::size_t rows) {
+    std::vector<const pattern::detail::Node*> roots;
+    for (const auto& a : rep.assignments) roots.push_back(a.value);
+    for (const auto* fold : pattern::detail::item_only_folds(roots)) {
+      const auto id = static_cast<std::size_t>(fold->id);
+      if (id < binding_.item_terms.size() && binding_.item_terms[id]) continue;
+      if (4 * rows < static_cast<std::size_t>(c_.count(fold->item_dim))) continue;
+      item_terms_.push_back(std::make_unique<pattern::detail::ItemTerms>(
+          pattern::detail::evaluate_item_terms(binding_, fold, threads_)));
+      binding_.item_terms.resize(binding_.nodes, nullptr);
+      binding_.item_terms[id] = item_terms_.back().get();
+    }
+  }
+
+  void stage_function(const CompiledRule& rule, const MatchSet& ms, const Chosen& chosen) {
+    for (std::size_t i = 0; i < chosen.size(ms); ++i) {
+      auto cells = ms.match(chosen(i));
+      std::vector<CellId> ids(cells.begin(), cells.end());
+      std::vector<Record> out = rule.function(c_, ids);
+      TC_REQUIRE(out.size() == ids.size(), ValueError,
+                 "transformation '" << t_.source().name << "', rule '" << rule.name << "': the function returned "
+                                    << out.size() << " values for a match of " << ids.size() << " cells");
+      // Types are checked now, so that a bad value leaves the collection unchanged.
+      for (const Record& record : out)
+        for (const auto& [field, value] : record) {
+          check_identifier(field, "field");
+          const Column* col = c_.fields(n_).find(field);
+          TC_REQUIRE(!col || col->type() == type_of(value), TypeError,
+                     "transformation '" << t_.source().name << "', rule '" << rule.name << "': the function gives field '"
+                                        << field << "' a " << type_of(value).name() << " value; it is a "
+                                        << col->type().name());
+        }
+      for (std::size_t x = 0; x < ids.size(); ++x) records_.emplace_back(cells[x], std::move(out[x]));
+    }
+  }
+
+  /// The last step's big buffers go back to the pool for the next.
+  void recycle() {
+    for (auto& set : sets_) topocoll::detail::ScratchPool<Index>::give(std::move(set->cells));
+    sets_.clear();
+  }
+
+ public:
+  ~Stepper() { recycle(); }
+
+ private:
+  void write(const Pending& p) {
+    Column& col = *binding_.columns[static_cast<std::size_t>(p.slot)];
+    const std::size_t count = p.cells.size();
+    const FieldKind kind = col.type().kind();
+    if (kind == FieldKind::symbol) {  // keeps the symbol index valid
+      const std::int64_t* ids = p.i.vector().data();
+      for (std::size_t r = 0; r < count; ++r)
+        col.write_symbol(static_cast<std::size_t>(p.cells[r]), static_cast<std::int32_t>(ids[r]));
+      return;
+    }
+    // Every row written (the cells of one step's writes are distinct): the column
+    // is present everywhere and drops its mask, which later steps need not check.
+    if (count == col.rows()) col.set_all_present();
+    const Column::RawRows raw = col.raw_rows();
+    const double* pf = p.f.vector().data();
+    const std::int64_t* pi = p.i.vector().data();
+    const Index* cells = p.cells.data();
+    topocoll::detail::parallel_chunks(count, threads_, [&](std::size_t, std::size_t lo, std::size_t hi) {
+      switch (kind) {
+        case FieldKind::float64: {
+          auto* out = reinterpret_cast<double*>(raw.values);
+          if (p.store == Store::f64)
+            for (std::size_t r = lo; r < hi; ++r) out[cells[r]] = pf[r];
+          else
+            for (std::size_t r = lo; r < hi; ++r) out[cells[r]] = static_cast<double>(pi[r]);
+          break;
+        }
+        case FieldKind::int64:
+        case FieldKind::cell: {
+          auto* out = reinterpret_cast<std::int64_t*>(raw.values);
+          for (std::size_t r = lo; r < hi; ++r) out[cells[r]] = pi[r];
+          break;
+        }
+        case FieldKind::boolean: {
+          auto* out = reinterpret_cast<std::uint8_t*>(raw.values);
+          for (std::size_t r = lo; r < hi; ++r) out[cells[r]] = pi[r] != 0;
+          break;
+        }
+        default: break;
+      }
+      if (raw.present)
+        for (std::size_t r = lo; r < hi; ++r) raw.present[cells[r]] = 1;
+    });
   }
 
   void commit() {
-    FieldTable& table = c_.fields(n_);
-    // Copies read the old values first.
+    // Copies read the values as they were, before anything is written.
     std::vector<Record> copied;
-    for (auto [dst, src] : writes_.copies) copied.push_back(c_.values().record(n_, src));
-    for (const auto& [cell, keep] : writes_.kept) {
-      // The value becomes exactly the record: every field not assigned goes absent.
-      for (std::size_t s = 0; s < t_.program().slots.size(); ++s) (void)s;
-      for (const auto& col : table.columns()) {
-        bool assigned = false;
-        for (std::size_t slot : keep) assigned = assigned || binding_.columns[slot] == col.get();
+    for (auto [dst, src] : copies_) copied.push_back(c_.values().record(n_, src));
+    // A record replacement: the fields it does not assign go absent.
+    for (const auto& [cell, slots] : cleared_)
+      for (const auto& col : c_.fields(n_).columns()) {
+        const bool assigned = std::any_of(slots.begin(), slots.end(), [&](int s) {
+          return binding_.columns[static_cast<std::size_t>(s)] == col.get();
+        });
         if (assigned) continue;
         if (col->type().kind() == FieldKind::symbol) col->write_symbol(static_cast<std::size_t>(cell), 0, false);
         else col->set_present(static_cast<std::size_t>(cell), false);
       }
-    }
-    for (std::size_t slot = 0; slot < writes_.by_slot.size(); ++slot) {
-      if (writes_.by_slot[slot].empty()) continue;
-      Column& col = *binding_.columns[slot];
-      for (const auto& w : writes_.by_slot[slot]) write(col, w.cell, w.f, w.i);
-    }
-    for (std::size_t k = 0; k < writes_.copies.size(); ++k)
-      c_.values().replace(n_, writes_.copies[k].first, copied[k]);
-    for (const auto& [cell, record] : writes_.records) c_.values().fuse(n_, cell, record);
+    for (const Pending& p : pending_) write(p);
+    for (std::size_t k = 0; k < copies_.size(); ++k) c_.values().replace(n_, copies_[k].first, copied[k]);
+    for (const auto& [cell, record] : records_) c_.values().fuse(n_, cell, record);
   }
 
   Complex& c_;
@@ -265,10 +414,13 @@ class Stepper {
   const ApplyOptions& o_;
   int n_;
   int threads_;
-  std::vector<std::uint8_t> consumed_;
-  std::vector<Index> touched_;
-  Writes writes_;
   pattern::detail::Binding binding_;
+  std::vector<std::unique_ptr<MatchSet>> sets_;  // alive until the commit: Pending views them
+  std::vector<Pending> pending_;
+  std::vector<std::unique_ptr<pattern::detail::ItemTerms>> item_terms_;  // for this step's binding
+  std::vector<std::pair<Index, Record>> records_;
+  std::vector<std::pair<Index, Index>> copies_;
+  std::vector<std::pair<Index, std::vector<int>>> cleared_;
 };
 
 }  // namespace

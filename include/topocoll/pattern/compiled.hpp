@@ -23,17 +23,21 @@ struct Program;
 }  // namespace detail
 
 
-/// The matches of one rule: match m covers cells[offsets[m] .. offsets[m+1]) in path
-/// order; element k of it spans cells[bounds[m (E+1) + k] .. bounds[m (E+1) + k + 1]).
+/// The matches of one rule, each a path of cells. Without repeated elements, match m
+/// is cells[m E .. (m+1) E), one cell per element. With them (variable()), match m
+/// is cells[offsets[m] .. offsets[m+1]) and its element k spans
+/// cells[bounds[m (E+1) + k] .. bounds[m (E+1) + k + 1]).
 struct MatchSet {
-  int elements = 0;
+  int elements = 0;  ///< E
   std::vector<Index> cells;
-  std::vector<std::int64_t> offsets{0};
-  std::vector<std::int64_t> bounds;
-  std::size_t size() const { return offsets.size() - 1; }
-  std::span<const Index> match(std::size_t m) const {
-    return {cells.data() + offsets[m], static_cast<std::size_t>(offsets[m + 1] - offsets[m])};
-  }
+  std::vector<std::int64_t> offsets;  ///< empty unless variable()
+  std::vector<std::int64_t> bounds;   ///< empty unless variable()
+  bool variable() const { return !offsets.empty(); }
+  std::size_t size() const;
+  /// The cells of match m, in path order.
+  std::span<const Index> match(std::size_t m) const;
+  /// The cells of element k in match m (one, or a repeated element's run).
+  std::span<const Index> element(std::size_t m, int k) const;
   void append(const MatchSet& other);
 };
 

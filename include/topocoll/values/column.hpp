@@ -73,6 +73,18 @@ class Column {
   /// index up to date: the write path of transformations.
   void write_symbol(std::size_t row, std::int32_t id, bool present = true);
 
+  /// For writers that fill many rows at once, possibly from several threads: the
+  /// value bytes and the presence bytes (null when every row is present). Marks the
+  /// symbol index stale.
+  struct RawRows {
+    std::byte* values;
+    std::uint8_t* present;
+  };
+  RawRows raw_rows() {
+    index_valid_ = false;
+    return {data_->data(), mask_ ? reinterpret_cast<std::uint8_t*>(mask_->data()) : nullptr};
+  }
+
   /// True when the field is present on every row (the mask is then not stored).
   bool all_present() const { return !mask_; }
   bool present(std::size_t row) const {
