@@ -12,3 +12,4 @@ endfunction()
 topocoll_bench(bench_build bench_build.cpp)
 target_link_libraries(bench_build PRIVATE CGAL::CGAL)  # it builds raw CGAL maps
 topocoll_bench(bench_work_precision bench_work_precision.cpp)
+topocoll_bench(bench_pattern bench_pattern.cpp)

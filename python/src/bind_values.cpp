@@ -51,14 +51,17 @@ void bind_values(py::module_& m) {
   py::class_<SymbolName>(m, "Symbol", "An interned symbol, MGS's 'name.")
       .def(py::init<std::string>(), py::arg("name"))
       .def_readonly("name", &SymbolName::name)
-      .def("__eq__", [](const SymbolName& a, const SymbolName& b) { return a.name == b.name; })
+      .def("__eq__",
+           [](const SymbolName& a, py::handle b) {
+             return py::isinstance<SymbolName>(b) && a.name == b.cast<const SymbolName&>().name;
+           })
       .def("__hash__", [](const SymbolName& s) { return py::hash(py::str(s.name)); })
       .def("__repr__", [](const SymbolName& s) { return "Symbol('" + s.name + "')"; });
   py::class_<CellRef>(m, "CellRef", "A reference to a cell: its dimension and id (-1: none).")
       .def(py::init<int, CellId>(), py::arg("dim"), py::arg("id"))
       .def_readonly("dim", &CellRef::dim)
       .def_readonly("id", &CellRef::id)
-      .def("__eq__", [](const CellRef& a, const CellRef& b) { return a == b; })
+      .def("__eq__", [](const CellRef& a, py::handle b) { return py::isinstance<CellRef>(b) && a == b.cast<CellRef>(); })
       .def("__hash__", [](const CellRef& r) { return py::hash(py::make_tuple(r.dim, r.id)); })
       .def("__repr__", [](const CellRef& r) { return "CellRef(" + std::to_string(r.dim) + ", " + std::to_string(r.id) + ")"; });
   m.def("parse_field_type", [](const std::string& s) { return FieldType::parse(s).name(); }, py::arg("name"));

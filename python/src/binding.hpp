@@ -20,6 +20,7 @@ void bind_values(py::module_& m);
 void bind_complex(py::module_& m);
 void bind_io(py::module_& m);
 void bind_dynamics(py::module_& m);
+void bind_pattern(py::module_& m);
 
 /// The numpy dtype of a field's storage: float64 (float64, vec<n>), int64
 /// (int64, cell<k>), bool (bool), int32 (symbol ids).

@@ -8,4 +8,5 @@ PYBIND11_MODULE(_core, m) {
   topocoll::python::bind_complex(m);
   topocoll::python::bind_io(m);
   topocoll::python::bind_dynamics(m);
+  topocoll::python::bind_pattern(m);
 }

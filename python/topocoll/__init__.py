@@ -18,6 +18,7 @@ from .builders import closed_ring_of_cubes, from_arrays, from_polygons, grid, li
 from .complex import Complex
 from .dynamics import INTEGRATORS, FoldScene, Mechanics
 from .io import TimeSeriesWriter, from_meshio, load, read_mesh, save
+from . import rules
 
 __all__ = [
     "CellRef",
@@ -38,6 +39,7 @@ __all__ = [
     "line",
     "load",
     "read_mesh",
+    "rules",
     "ring",
     "save",
     "sheet",

@@ -186,6 +186,9 @@ class Compiler {
   [[noreturn]] void fail(const std::string& what) const {
     TC_FAIL(ValueError, "transformation '" << t_.name << "', " << scope_->where << ": " << what);
   }
+  [[noreturn]] void fail_type(const std::string& what) const {
+    TC_FAIL(TypeError, "transformation '" << t_.name << "', " << scope_->where << ": " << what);
+  }
 
   Node* node(const ExprNode& e, FieldType type) {
     auto n = std::make_unique<Node>();
@@ -212,7 +215,7 @@ class Compiler {
                                            << (all.empty() ? "none" : all) << ")");
     }
     if (c->type().kind() == FieldKind::vector)
-      fail("field '" + name + "' is a " + c->type().name() + ": vector fields cannot be computed on in expressions");
+      fail_type("field '" + name + "' is a " + c->type().name() + ": vector fields cannot be computed on in expressions");
     return c->type();
   }
 
@@ -239,7 +242,7 @@ class Compiler {
     switch (e->kind) {
       case K::constant: {
         const FieldType t = type_of(e->value);
-        if (t.kind() == FieldKind::vector) fail("vector constants cannot be computed on");
+        if (t.kind() == FieldKind::vector) fail_type("vector constants cannot be computed on");
         out = node(*e, t);
         std::visit(
             [&](const auto& x) {
@@ -288,7 +291,7 @@ class Compiler {
       case K::cell_field: {
         const Node* ref = walk(e->args[0]);
         if (ref->type.kind() != FieldKind::cell)
-          fail("self.(x)." + e->name + " needs a cell, and x is a " + ref->type.name());
+          fail_type("self.(x)." + e->name + " needs a cell, and x is a " + ref->type.name());
         out = node(*e, field_type(ref->type.cell_dim(), e->name, "self.(...)"));
         out->slot = program_.slot(ref->type.cell_dim(), e->name);
         out->args = {ref};
@@ -300,14 +303,14 @@ class Compiler {
         switch (e->op) {
           case Op::neg:
           case Op::abs:
-            if (!numeric(t)) fail(std::string("unary ") + (e->op == Op::neg ? "-" : "abs") + " of a " + t.name());
+            if (!numeric(t)) fail_type(std::string("unary ") + (e->op == Op::neg ? "-" : "abs") + " of a " + t.name());
             break;
           case Op::logical_not:
-            if (t != FieldType::boolean()) fail("not of a " + t.name() + " (needs a bool)");
+            if (t != FieldType::boolean()) fail_type("not of a " + t.name() + " (needs a bool)");
             break;
           case Op::sqrt:
           case Op::to_float:
-            if (!numeric(t)) fail("sqrt/float of a " + t.name());
+            if (!numeric(t)) fail_type("sqrt/float of a " + t.name());
             t = FieldType::float64();
             break;
           default: fail("not a unary operator");
@@ -327,28 +330,28 @@ class Compiler {
           case Op::mul:
           case Op::min:
           case Op::max:
-            if (!numeric(ta) || !numeric(tb)) fail("arithmetic on a " + ta.name() + " and a " + tb.name());
+            if (!numeric(ta) || !numeric(tb)) fail_type("arithmetic on a " + ta.name() + " and a " + tb.name());
             t = ta == FieldType::int64() && tb == FieldType::int64() ? FieldType::int64() : FieldType::float64();
             break;
           case Op::div:
-            if (!numeric(ta) || !numeric(tb)) fail("division of a " + ta.name() + " by a " + tb.name());
+            if (!numeric(ta) || !numeric(tb)) fail_type("division of a " + ta.name() + " by a " + tb.name());
             t = FieldType::float64();
             break;
           case Op::eq:
           case Op::ne:
             if (!(numeric(ta) && numeric(tb)) && !(ta == tb))
-              fail("comparing a " + ta.name() + " with a " + tb.name());
+              fail_type("comparing a " + ta.name() + " with a " + tb.name());
             break;
           case Op::lt:
           case Op::le:
           case Op::gt:
           case Op::ge:
-            if (!numeric(ta) || !numeric(tb)) fail("ordering a " + ta.name() + " and a " + tb.name());
+            if (!numeric(ta) || !numeric(tb)) fail_type("ordering a " + ta.name() + " and a " + tb.name());
             break;
           case Op::logical_and:
           case Op::logical_or:
             if (ta != FieldType::boolean() || tb != FieldType::boolean())
-              fail("logic on a " + ta.name() + " and a " + tb.name() + " (needs bools)");
+              fail_type("logic on a " + ta.name() + " and a " + tb.name() + " (needs bools)");
             break;
           default: fail("not a binary operator");
         }
@@ -360,12 +363,12 @@ class Compiler {
         const Node* c = walk(e->args[0]);
         const Node* x = walk(e->args[1]);
         const Node* y = walk(e->args[2]);
-        if (c->type != FieldType::boolean()) fail("the condition of an if is a " + c->type.name() + ", not a bool");
+        if (c->type != FieldType::boolean()) fail_type("the condition of an if is a " + c->type.name() + ", not a bool");
         FieldType t = x->type;
         if (numeric(x->type) && numeric(y->type)) {
           if (x->type != y->type) t = FieldType::float64();
         } else if (x->type != y->type) {
-          fail("the branches of an if are a " + x->type.name() + " and a " + y->type.name());
+          fail_type("the branches of an if are a " + x->type.name() + " and a " + y->type.name());
         }
         out = node(*e, t);
         out->args = {c, x, y};
@@ -403,7 +406,7 @@ class Compiler {
           // float64 accumulator is converted.
           const bool promoted = ii == FieldType::float64() && si == FieldType::int64();
           if (!(si == ii) && !promoted)
-            fail(std::string(kind) + ": accumulator '" + e->names[a] + "' starts as a " + ii.name() +
+            fail_type(std::string(kind) + ": accumulator '" + e->names[a] + "' starts as a " + ii.name() +
                  " and steps to a " + si.name() +
                  (ii == FieldType::int64() && si == FieldType::float64() ? " (start it at 0.0)" : ""));
         }
@@ -581,7 +584,7 @@ CompiledTransformation::CompiledTransformation(const Transformation& t, Complex&
     const Rule& rule = t.rules[r];
     auto cr = std::make_unique<detail::CompiledRule>();
     cr->name = rule.name.empty() ? "rule " + std::to_string(r + 1) : rule.name;
-    const std::string where = "rule '" + cr->name + "'";
+    const std::string where = rule.name.empty() ? cr->name : "rule '" + cr->name + "'";
     TC_REQUIRE(!rule.pattern.empty(), ValueError, "transformation '" << t.name << "', " << where << ": empty pattern");
     TC_REQUIRE(std::isfinite(rule.rate) && rule.rate >= 0, ValueError,
                "transformation '" << t.name << "', " << where << ": rate " << rule.rate << " must be finite and >= 0");

@@ -452,7 +452,8 @@ ApplyResult apply(Complex& complex, const CompiledTransformation& t, const Apply
       // not depend on the seed): they count as taken.
       result.steps = o.iterations;
     }
-    if (o.progress && (result.steps % o.every == 0 || result.fixpoint)) o.progress(result.steps);
+    const bool last = result.fixpoint || k + 1 == o.iterations;
+    if (o.progress && (result.steps % o.every == 0 || last)) o.progress(result.steps);
     if (result.fixpoint) break;
   }
   return result;

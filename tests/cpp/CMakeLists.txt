@@ -48,4 +48,5 @@ topocoll_test(test_schedule
   schedule/test_strategies.cpp)
 topocoll_test(test_pattern
   pattern/test_compile.cpp
-  pattern/test_match.cpp)
+  pattern/test_match.cpp
+  pattern/test_evaluate.cpp)

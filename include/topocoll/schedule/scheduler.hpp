@@ -36,7 +36,8 @@ struct ApplyOptions {
   std::int64_t first_step = 0;        ///< the step number the random streams start from
   int threads = 0;                    ///< 0: every core
   std::map<std::string, Value> parameters;  ///< overrides of the transformation's defaults
-  /// Called after every `every` steps with the steps done so far; may throw to stop.
+  /// Called after every `every` steps and at the end with the steps done so far;
+  /// may throw to stop the run (what the last step wrote stays).
   std::function<void(std::int64_t)> progress;
   std::int64_t every = 100;
 };
