@@ -504,11 +504,63 @@ void Evaluator::fold_precomputed(const Node* node, const ItemTerms& pre, const C
   const Index* indices = incident.indices.data();
   const std::int64_t* offsets = incident.offsets.data();
   std::uint8_t* okp = root_ok();
+  // Consecutive rows in a structured region read their neighbours at fixed offsets:
+  // one contiguous pass per offset over the run of rows, in the rows' visiting order.
+  const Stencil* stencil = nullptr;
+  if (node->over == FoldOver::neighbors && rows_ > 0 && cells[rows_ - 1] - cells[0] == static_cast<Index>(rows_ - 1)) {
+    if (!stencil_) stencil_ = &b_.view->neighbor_stencil(b_.n, b_.p);
+    if (!stencil_->deltas.empty()) stencil = stencil_;
+  }
+  std::vector<std::pair<std::size_t, std::size_t>> runs;  // [begin, end) rows on the stencil
+  if (stencil) {
+    const std::uint8_t* regular = stencil->regular.data() + cells[0];
+    for (std::size_t r = 0; r < rows_;) {
+      if (!regular[r]) {
+        ++r;
+        continue;
+      }
+      std::size_t e = r;
+      while (e < rows_ && regular[e]) ++e;
+      runs.emplace_back(r, e);
+      r = e;
+    }
+  }
   for (std::size_t a = 0; a < acc.size(); ++a) {
     const Reg& g = pre.terms[a];
     const Op op = node->flat_op[a];
     const bool left = node->acc_left[a] != 0;
     Reg& out = acc[a];
+    if (stencil && op == Op::add && ((out.store == Store::f64) == (g.store == Store::f64))) {
+      std::vector<std::uint8_t> done(rows_, 0);
+      const auto c0 = static_cast<std::int64_t>(cells[0]);
+      for (auto [lo, hi] : runs) {
+        for (std::int64_t d : stencil->deltas) {
+          if (out.store == Store::f64) {
+            const double* gf = g.f.data() + c0 + d;
+            for (std::size_t r = lo; r < hi; ++r) out.f[r] += gf[r];
+          } else if (!pre.narrow[a].empty()) {
+            const std::int8_t* gn = pre.narrow[a].data() + c0 + d;
+            std::int64_t* o = out.i.data();
+            for (std::size_t r = lo; r < hi; ++r) o[r] += gn[r];
+          } else {
+            const std::int64_t* gi = g.i.data() + c0 + d;
+            std::int64_t* o = out.i.data();
+            for (std::size_t r = lo; r < hi; ++r) o[r] += gi[r];
+          }
+        }
+        std::fill(done.begin() + static_cast<std::ptrdiff_t>(lo), done.begin() + static_cast<std::ptrdiff_t>(hi), 1);
+      }
+      // The other rows, one by one.
+      for (std::size_t r = 0; r < rows_; ++r) {
+        if (done[r]) continue;
+        const auto c = static_cast<std::size_t>(cells[r]);
+        if (out.store == Store::f64)
+          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) out.f[r] += g.f[static_cast<std::size_t>(indices[i])];
+        else
+          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) out.i[r] += g.i[static_cast<std::size_t>(indices[i])];
+      }
+      continue;
+    }
     if (out.store == Store::f64) {
       for (std::size_t r = 0; r < rows_; ++r) {
         const auto c = static_cast<std::size_t>(cells[r]);
@@ -553,6 +605,7 @@ ItemTerms::~ItemTerms() {
     topocoll::detail::ScratchPool<std::int64_t>::give(std::move(r.i));
   }
   topocoll::detail::ScratchPool<std::uint8_t>::give(std::move(ok));
+  for (auto& v : narrow) topocoll::detail::ScratchPool<std::int8_t>::give(std::move(v));
 }
 
 ItemTerms evaluate_item_terms(const Binding& b, const Node* fold, int threads) {
@@ -586,6 +639,29 @@ ItemTerms evaluate_item_terms(const Binding& b, const Node* fold, int threads) {
     }
   });
   out.all_ok = std::find(out.ok.begin(), out.ok.end(), 0) == out.ok.end();
+  // Small integers also as bytes: a stencil pass then streams an eighth of the data.
+  out.narrow.resize(k);
+  for (std::size_t a = 0; a < k; ++a) {
+    if (out.terms[a].store != Store::i64 || cells == 0) continue;
+    const std::int64_t* v = out.terms[a].i.data();
+    const std::size_t pieces = topocoll::detail::chunks(cells, threads);
+    std::vector<std::uint8_t> fits(pieces, 1);
+    topocoll::detail::parallel_chunks(cells, threads, [&](std::size_t c, std::size_t lo, std::size_t hi) {
+      std::int64_t low = 0, high = 0;
+      for (std::size_t i = lo; i < hi; ++i) {
+        low = std::min(low, v[i]);
+        high = std::max(high, v[i]);
+      }
+      fits[c] = low >= -128 && high <= 127;
+    });
+    if (std::find(fits.begin(), fits.end(), 0) != fits.end()) continue;
+    out.narrow[a] = topocoll::detail::ScratchPool<std::int8_t>::take();
+    out.narrow[a].resize(cells);
+    std::int8_t* n8 = out.narrow[a].data();
+    topocoll::detail::parallel_chunks(cells, threads, [&](std::size_t, std::size_t lo, std::size_t hi) {
+      for (std::size_t i = lo; i < hi; ++i) n8[i] = static_cast<std::int8_t>(v[i]);
+    });
+  }
   return out;
 }
 

@@ -91,6 +91,7 @@ struct ItemTerms {
   std::vector<Reg> terms;        // per accumulator, one value per cell
   std::vector<std::uint8_t> ok;  // per cell: its evaluation read only present fields
   bool all_ok = true;
+  std::vector<std::vector<std::int8_t>> narrow;  // per accumulator: int64 terms that fit a byte (else empty)
 };
 
 /// Evaluates nodes over `rows` rows whose element k is at cells[k][row]. Reusable:
@@ -136,6 +137,7 @@ class Evaluator {
   std::vector<Index> items_;
   std::vector<std::size_t> starts_;
   std::vector<std::vector<Index>> expanded_;
+  const Stencil* stencil_ = nullptr;  // of the transformation's neighbourhood, once looked up
 };
 
 }  // namespace topocoll::pattern::detail

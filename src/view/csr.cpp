@@ -44,4 +44,43 @@ Csr compose_distinct(const Csr& a, const Csr& b, std::size_t b_columns, bool exc
   return out;
 }
 
+Stencil find_stencil(const Csr& relation) {
+  Stencil out;
+  const std::size_t rows = relation.rows();
+  if (rows < 16) return out;
+  auto pattern = [&](std::size_t i) {
+    std::vector<std::int64_t> d;
+    for (Index j : relation.row(i)) d.push_back(static_cast<std::int64_t>(j) - static_cast<std::int64_t>(i));
+    return d;
+  };
+  // Candidates from evenly spread rows; the one most of them share wins.
+  std::vector<std::vector<std::int64_t>> samples;
+  for (std::size_t k = 1; k <= 15; ++k) samples.push_back(pattern(rows * k / 16));
+  std::size_t best = 0, best_votes = 0;
+  for (std::size_t a = 0; a < samples.size(); ++a) {
+    const auto votes = static_cast<std::size_t>(std::count(samples.begin(), samples.end(), samples[a]));
+    if (votes > best_votes || (votes == best_votes && samples[a].size() > samples[best].size())) {
+      best = a;
+      best_votes = votes;
+    }
+  }
+  const std::vector<std::int64_t>& d = samples[best];
+  if (d.empty()) return out;
+  out.regular.assign(rows, 0);
+  for (std::size_t i = 0; i < rows; ++i) {
+    const auto row = relation.row(i);
+    if (row.size() != d.size()) continue;
+    bool same = true;
+    for (std::size_t k = 0; k < d.size() && same; ++k)
+      same = static_cast<std::int64_t>(row[k]) - static_cast<std::int64_t>(i) == d[k];
+    if (same) {
+      out.regular[i] = 1;
+      ++out.regular_rows;
+    }
+  }
+  if (2 * out.regular_rows < rows) return Stencil{};
+  out.deltas = d;
+  return out;
+}
+
 }  // namespace topocoll

@@ -97,6 +97,19 @@ const Csr& View::neighbors(int n, int p) const {
   return *slot;
 }
 
+const Stencil& View::neighbor_stencil(int n, int p) const {
+  const Csr& relation = neighbors(n, p);
+  {
+    std::lock_guard lock(cache_mutex_);
+    if (auto it = stencil_cache_.find({n, p}); it != stencil_cache_.end()) return *it->second;
+  }
+  Stencil found = find_stencil(relation);
+  std::lock_guard lock(cache_mutex_);
+  auto& slot = stencil_cache_[{n, p}];
+  if (!slot) slot = std::make_unique<Stencil>(std::move(found));
+  return *slot;
+}
+
 std::size_t View::bytes() const {
   std::size_t total = top_orientation_.capacity() + loops_.bytes();
   for (const auto& c : faces_) total += c.bytes();
@@ -104,6 +117,7 @@ std::size_t View::bytes() const {
   std::lock_guard lock(cache_mutex_);
   for (const auto& [k, c] : incident_cache_) total += c->bytes();
   for (const auto& [k, c] : neighbor_cache_) total += c->bytes();
+  for (const auto& [k, s] : stencil_cache_) total += s->regular.capacity() + s->deltas.capacity() * 8;
   return total;
 }
 

@@ -31,6 +31,20 @@ struct Csr {
   friend bool operator==(const Csr&, const Csr&) = default;
 };
 
+/// The rows of a relation of a set onto itself (neighbours) that list their cell's
+/// neighbours at the same offsets: row i is {i + deltas[k]} where regular[i]. The
+/// interior of a structured numbering (a grid's cells) is such a region; kernels
+/// read its rows without the index array, with contiguous loads.
+struct Stencil {
+  std::vector<std::int64_t> deltas;   ///< ascending (empty: no stencil)
+  std::vector<std::uint8_t> regular;  ///< per row
+  std::size_t regular_rows = 0;
+};
+
+/// The most common row pattern of `relation` among a sample of its rows, if at
+/// least half of the rows follow it.
+Stencil find_stencil(const Csr& relation);
+
 /// Composition: row i of the result lists the distinct j reachable as a -> b
 /// (sorted), optionally without i itself (for neighbourhoods of a relation onto
 /// the same set).

@@ -54,6 +54,8 @@ class View {
   /// common p-cell; for p < n, n-cells sharing a p-cell on their boundary. Never
   /// the cell itself. Built on first use and cached; safe to call from any thread.
   const Csr& neighbors(int n, int p) const;
+  /// The stencil of neighbors(n, p) (see find_stencil); built on first use.
+  const Stencil& neighbor_stencil(int n, int p) const;
 
   /// Memory held by the arrays built so far, in bytes.
   std::size_t bytes() const;
@@ -80,6 +82,7 @@ class View {
   mutable std::mutex cache_mutex_;
   mutable std::map<std::pair<int, int>, std::unique_ptr<Csr>> incident_cache_;
   mutable std::map<std::pair<int, int>, std::unique_ptr<Csr>> neighbor_cache_;
+  mutable std::map<std::pair<int, int>, std::unique_ptr<Stencil>> stencil_cache_;
 };
 
 }  // namespace topocoll

@@ -1,5 +1,8 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
+#include "topocoll/complex/builders.hpp"
 #include "topocoll/view/csr.hpp"
 
 using namespace topocoll;
@@ -29,4 +32,30 @@ TEST_CASE("composition lists distinct targets, optionally without self") {
   REQUIRE(std::vector<Index>(n.row(1).begin(), n.row(1).end()) == std::vector<Index>{0, 2});
   const Csr with_self = compose_distinct(up, down, 3, false);
   REQUIRE(std::vector<Index>(with_self.row(0).begin(), with_self.row(0).end()) == std::vector<Index>{0, 1});
+}
+
+TEST_CASE("stencils: the interior of a grid lists its neighbours at fixed offsets") {
+  topocoll::Complex g = topocoll::grid(20, 10);
+  const topocoll::View& v = *g.view();
+  const topocoll::Stencil& s = v.neighbor_stencil(2, 0);
+  // Face (i, j) is i ny + j; an interior face's 8 neighbours are at these offsets.
+  REQUIRE(s.deltas == std::vector<std::int64_t>{-11, -10, -9, -1, 1, 9, 10, 11});
+  REQUIRE(s.regular_rows == 18 * 8);
+  const topocoll::Csr& n = v.neighbors(2, 0);
+  for (std::size_t f = 0; f < n.rows(); ++f) {
+    const auto i = f / 10, j = f % 10;
+    const bool interior = i > 0 && i < 19 && j > 0 && j < 9;
+    REQUIRE(static_cast<bool>(s.regular[f]) == interior);
+    if (interior)
+      for (std::size_t k = 0; k < 8; ++k) REQUIRE(n.row(f)[k] == static_cast<topocoll::Index>(f) + s.deltas[k]);
+  }
+  // A relation with no common pattern has no stencil.
+  topocoll::Csr irregular;
+  for (int r = 0; r < 40; ++r) {
+    std::vector<topocoll::Index> row;
+    for (int k = 0; k <= r % 5; ++k) row.push_back(static_cast<topocoll::Index>((r * 7 + k * 3) % 40));
+    std::sort(row.begin(), row.end());
+    irregular.push_row(row);
+  }
+  REQUIRE(topocoll::find_stencil(irregular).deltas.empty());
 }
