@@ -1,6 +1,7 @@
 // Compiling a transformation: names resolved, types checked, plans made.
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <unordered_map>
@@ -690,6 +691,15 @@ CompiledTransformation::CompiledTransformation(const Transformation& t, Complex&
                                                                    "function, not both");
     }
     rules_.push_back(std::move(cr));
+  }
+  // Float fields read through the same cell reference are gathered together.
+  {
+    std::map<const Node*, std::vector<Node*>> by_ref;
+    for (auto& n : program_->nodes)
+      if (n->kind == ExprNode::Kind::cell_field && n->store == Store::f64) by_ref[n->args[0]].push_back(n.get());
+    for (auto& [ref, group] : by_ref)
+      if (group.size() > 1)
+        for (Node* n : group) n->gather_group.assign(group.begin(), group.end());
   }
   // The fields the replacements create exist from now on (absent on every cell until
   // written), so that transformations compiled after this one can read them.

@@ -6,6 +6,7 @@
 // depend on the number of threads.
 #include <algorithm>
 #include <limits>
+#include <mutex>
 #include <numeric>
 
 #include "core/check.hpp"
@@ -17,18 +18,43 @@
 
 namespace topocoll::pattern {
 
+namespace {
+
+/// 0, 1, 2, ...: the cells of `every_cell` match sets, shared by all of them.
+std::span<const Index> identity(std::size_t n) {
+  static std::mutex mutex;
+  static std::vector<std::unique_ptr<std::vector<Index>>> kept;  // old ones stay valid for their readers
+  std::lock_guard lock(mutex);
+  if (kept.empty() || kept.back()->size() < n) {
+    auto v = std::make_unique<std::vector<Index>>(std::max(n, kept.empty() ? n : 2 * kept.back()->size()));
+    std::iota(v->begin(), v->end(), Index{0});
+    kept.push_back(std::move(v));
+  }
+  return {kept.back()->data(), n};
+}
+
+}  // namespace
+
+std::span<const Index> MatchSet::all_cells() const {
+  if (every_cell > 0) return identity(every_cell);
+  return cells;
+}
+
 std::size_t MatchSet::size() const {
+  if (every_cell > 0) return every_cell;
   if (variable()) return offsets.size() - 1;
   return elements > 0 ? cells.size() / static_cast<std::size_t>(elements) : 0;
 }
 
 std::span<const Index> MatchSet::match(std::size_t m) const {
+  if (every_cell > 0) return all_cells().subspan(m, 1);
   if (variable()) return {cells.data() + offsets[m], static_cast<std::size_t>(offsets[m + 1] - offsets[m])};
   const auto e = static_cast<std::size_t>(elements);
   return {cells.data() + m * e, e};
 }
 
 std::span<const Index> MatchSet::element(std::size_t m, int k) const {
+  if (every_cell > 0) return all_cells().subspan(m, 1);
   if (variable()) {
     const std::int64_t* b = bounds.data() + m * static_cast<std::size_t>(elements + 1) + k;
     return {cells.data() + b[0], static_cast<std::size_t>(b[1] - b[0])};
@@ -37,6 +63,7 @@ std::span<const Index> MatchSet::element(std::size_t m, int k) const {
 }
 
 void MatchSet::append(const MatchSet& other) {
+  TC_REQUIRE(every_cell == 0 && other.every_cell == 0, ValueError, "MatchSet::append: a set of every cell");
   const auto base = static_cast<std::int64_t>(cells.size());
   cells.insert(cells.end(), other.cells.begin(), other.cells.end());
   if (other.variable()) {
@@ -314,14 +341,12 @@ MatchSet match_rule(const CompiledRule& rule, const Binding& b, Complex& complex
   if (everyone) {
     MatchSet all;
     all.elements = 1;
-    all.cells = topocoll::detail::ScratchPool<Index>::take();
-    if (consumed.empty()) {
-      all.cells.resize(ncells);
-      topocoll::detail::parallel_chunks(ncells, threads, [&](std::size_t, std::size_t lo, std::size_t hi) {
-        std::iota(all.cells.begin() + static_cast<std::ptrdiff_t>(lo), all.cells.begin() + static_cast<std::ptrdiff_t>(hi),
-                  static_cast<Index>(lo));
-      });
+    const bool none_consumed = consumed.empty() || std::find(consumed.begin(), consumed.begin() + static_cast<std::ptrdiff_t>(ncells), 1) ==
+                                                       consumed.begin() + static_cast<std::ptrdiff_t>(ncells);
+    if (none_consumed && ncells > 0) {
+      all.every_cell = ncells;
     } else {
+      all.cells = topocoll::detail::ScratchPool<Index>::take();
       all.cells.clear();
       for (std::size_t c = 0; c < ncells; ++c)
         if (!consumed[c]) all.cells.push_back(static_cast<Index>(c));

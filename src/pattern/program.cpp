@@ -1,6 +1,7 @@
 #include "pattern/program.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -209,21 +210,43 @@ void Evaluator::compute(const Node* node, Reg& out) {
       const std::int64_t* ref = eval(node->args[0]).i.data();
       const Column& col = *b_.columns[static_cast<std::size_t>(node->slot)];
       if (col.type() == FieldType::float64() && node->store == Store::f64) {
-        // The common case (a coordinate of an edge's end), without branches: an id out
-        // of range (no cell) reads row 0, yields 0 and fails the row.
-        const auto* v = reinterpret_cast<const double*>(col.bytes());
+        // The common case (the coordinates of an edge's end), without branches: an id
+        // out of range (no cell) reads row 0, yields 0 and fails the row. The float
+        // fields read through the same reference are gathered in the same pass.
         const auto limit = static_cast<std::uint64_t>(col.rows());
-        double* o = out.f.data();
+        std::array<const double*, 8> from{};
+        std::array<double*, 8> to{};
+        std::array<const Column*, 8> cols{};
+        std::size_t k = 0;
+        for (const Node* s : node->gather_group.empty() ? std::vector<const Node*>{node} : node->gather_group) {
+          if (k == from.size()) break;
+          const auto sid = static_cast<std::size_t>(s->id);
+          if (s != node && stamp_[sid] == generation_) continue;
+          const Column& sc = *b_.columns[static_cast<std::size_t>(s->slot)];
+          Reg& so = s == node ? out : regs_[sid];
+          if (s != node) resize(so, Store::f64, n);
+          from[k] = reinterpret_cast<const double*>(sc.bytes());
+          to[k] = so.f.data();
+          cols[k] = &sc;
+          ++k;
+          if (s != node) stamp_[sid] = generation_;
+        }
         bool all_in = true;
         for (std::size_t r = 0; r < n; ++r) {
           const bool in = static_cast<std::uint64_t>(ref[r]) < limit;
           all_in = all_in && in;
-          const double x = v[in ? ref[r] : 0];
-          o[r] = in ? x : 0.0;
+          const std::int64_t at = in ? ref[r] : 0;
+          for (std::size_t j = 0; j < k; ++j) to[j][r] = in ? from[j][at] : 0.0;
         }
-        if (all_in && col.all_present()) return;
-        for (std::size_t r = 0; r < n; ++r)
-          if (static_cast<std::uint64_t>(ref[r]) >= limit || !col.present(static_cast<std::size_t>(ref[r]))) okp[r] = 0;
+        bool all_present = true;
+        for (std::size_t j = 0; j < k; ++j) all_present = all_present && cols[j]->all_present();
+        if (all_in && all_present) return;
+        for (std::size_t r = 0; r < n; ++r) {
+          const auto at = static_cast<std::uint64_t>(ref[r]);
+          bool good = at < limit;
+          for (std::size_t j = 0; j < k && good; ++j) good = cols[j]->present(static_cast<std::size_t>(at));
+          if (!good) okp[r] = 0;
+        }
         return;
       }
       load_column(col, node->store, n, [ref](std::size_t r) { return ref[r]; }, out, okp, true);

@@ -42,6 +42,9 @@ struct Node {
   bool in_frame = false;  // depends on a fold's accumulator or visited cell
   bool uniform = false;   // the same value on every row (constant, symbol, parameter)
   bool terms_read_elements = false;  // flat fold: a term reads a pattern element
+  // cell_field: the float64 cell fields read through the same reference (itself
+  // included), gathered in one pass.
+  std::vector<const Node*> gather_group;
   std::vector<const Node*> args;
   // Folds: initial values and steps per accumulator; flat folds also have, per
   // accumulator, the operator, the term g and whether acc is its left operand.

@@ -184,7 +184,7 @@ class Stepper {
     if (t_.rule(r).single()) {  // one cell per match, one match per cell: all of them
       chosen.all = true;
       if (later_rules)
-        for (Index cell : ms.cells) consumed.take(cell);
+        for (Index cell : ms.all_cells()) consumed.take(cell);
       return chosen;
     }
     std::vector<std::pair<std::uint64_t, std::size_t>> order(ms.size());
@@ -223,7 +223,7 @@ class Stepper {
       std::vector<std::vector<Index>> rows(E);
       std::span<const Index> target;
       if (chosen.all && E == 1) {
-        target = ms.cells;
+        target = ms.all_cells();
       } else {
         for (std::size_t i = 0; i < count; ++i) {
           const std::size_t m = chosen(i);
@@ -363,10 +363,15 @@ class Stepper {
     const std::int64_t* pi = p.i.vector().data();
     const Index* cells = p.cells.data();
     topocoll::detail::parallel_chunks(count, threads_, [&](std::size_t, std::size_t lo, std::size_t hi) {
+      // Consecutive cells (a rule every cell passes): a plain copy.
+      const bool consecutive =
+          hi > lo && std::adjacent_find(cells + lo, cells + hi, [](Index x, Index y) { return y != x + 1; }) == cells + hi;
       switch (kind) {
         case FieldKind::float64: {
           auto* out = reinterpret_cast<double*>(raw.values);
-          if (p.store == Store::f64)
+          if (p.store == Store::f64 && consecutive)
+            std::copy(pf + lo, pf + hi, out + cells[lo]);
+          else if (p.store == Store::f64)
             for (std::size_t r = lo; r < hi; ++r) out[cells[r]] = pf[r];
           else
             for (std::size_t r = lo; r < hi; ++r) out[cells[r]] = static_cast<double>(pi[r]);

@@ -32,7 +32,12 @@ struct MatchSet {
   std::vector<Index> cells;
   std::vector<std::int64_t> offsets;  ///< empty unless variable()
   std::vector<std::int64_t> bounds;   ///< empty unless variable()
+  /// When > 0, the matches are the single cells 0 .. every_cell - 1 (a rule that
+  /// every cell passes), and `cells` is empty: see all_cells().
+  std::size_t every_cell = 0;
   bool variable() const { return !offsets.empty(); }
+  /// The cells of all matches, one after the other.
+  std::span<const Index> all_cells() const;
   std::size_t size() const;
   /// The cells of match m, in path order.
   std::span<const Index> match(std::size_t m) const;
