@@ -75,6 +75,7 @@ set(topocoll_sources
   src/values/symbol_index.cpp
   src/view/csr.cpp
   src/view/view.cpp
+  src/complex/backend.cpp
   src/complex/complex.cpp
   src/complex/dart_plan.cpp
   src/complex/graph_backend.cpp
@@ -97,7 +98,10 @@ set(topocoll_sources
   src/pattern/program.cpp
   src/pattern/match.cpp
   src/pattern/models.cpp
+  src/pattern/patch.cpp
+  src/pattern/patch_match.cpp
   src/schedule/apply.cpp
+  src/schedule/apply_patch.cpp
 )
 
 add_library(topocoll_objects OBJECT ${topocoll_sources})

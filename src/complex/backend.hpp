@@ -49,6 +49,34 @@ class Backend {
   /// See Complex::sew. Ids refer to the complex before the batch. Checks every
   /// precondition of the whole batch before changing anything.
   virtual void sew(std::span<const SewPair> pairs, EditSink& sink) = 0;
+  // -- Local operations (Complex::edit) ------------------------------------------
+  // A slot names a dart kept for the edit; it stands for the cell of each dimension
+  // that contains the dart. Slots of cells that an operation removes are dead.
+  using Slot = std::int64_t;
+  /// Starts a batch of operations reporting to `sink`; ends with end_ops().
+  virtual void begin_ops(EditSink& sink);
+  virtual void end_ops();
+  /// A slot for cell (d, id) of the complex as it was when the batch began.
+  virtual Slot cell_slot(int d, Index id);
+  /// The (provisional) id of the d-cell containing the slot's dart.
+  virtual Index slot_id(int d, Slot s) const;
+  /// Inserts a vertex in the edge: returns (the new vertex, the edge's new half).
+  virtual std::pair<Slot, Slot> split_edge(Slot edge);
+  /// Inserts an edge from vertex a to vertex b across the 2-cell (both on its
+  /// boundary, not adjacent): returns (the new edge, the 2-cell's new part).
+  virtual std::pair<Slot, Slot> split_face(Slot face, Slot a, Slot b);
+  /// Inserts a 2-cell into the 3-cell along the closed path of its edges through
+  /// `loop` (vertices, consecutive ones joined by an edge of the 3-cell): returns
+  /// (the new 2-cell, the 3-cell's new part).
+  virtual std::pair<Slot, Slot> split_volume(Slot volume, std::span<const Slot> loop);
+  /// Removes a d-cell (CGAL's remove_cell: a D-cell always; a lower cell where at
+  /// most two (d+1)-cells meet, which then merge).
+  virtual void remove(int d, Slot cell);
+  /// Contracts an edge: its two vertices become one.
+  virtual void contract_edge(Slot edge);
+  /// The vertices around a 2-cell, in its loop order from the slot's dart.
+  virtual std::vector<Slot> face_vertices(Slot face);
+
   /// After an edit: for each dimension, how many live cells carry each provisional id.
   virtual std::array<std::vector<std::uint32_t>, 4> id_use(const Counts& rows) const = 0;
   /// Rewrites every cell id as old_to_new[d][id].

@@ -198,7 +198,7 @@ void Complex::sew(CellId a, CellId b, CellId vertex_a, CellId vertex_b) {
   sew(std::span<const SewPair>(&pair, 1));
 }
 
-void Complex::sew(std::span<const SewPair> pairs) {
+std::array<std::vector<Index>, 4> Complex::sew(std::span<const SewPair> pairs) {
   const int D = dimension();
   const CellId n = count(D - 1), nv = count(0);
   for (std::size_t i = 0; i < pairs.size(); ++i) {
@@ -210,7 +210,14 @@ void Complex::sew(std::span<const SewPair> pairs) {
                "Complex::sew: pair " << i << ": vertex ids " << p.vertex_a << ", " << p.vertex_b
                                      << " are not both in 0.." << nv);
   }
-  if (pairs.empty()) return;
+  if (pairs.empty()) {
+    std::array<std::vector<Index>, 4> identity;
+    for (int d = 0; d <= D; ++d) {
+      identity[d].resize(static_cast<std::size_t>(count(d)));
+      for (std::size_t i = 0; i < identity[d].size(); ++i) identity[d][i] = static_cast<Index>(i);
+    }
+    return identity;
+  }
   values_.begin_edit();
   detail::EditTracker tracker(values_);
   try {
@@ -220,10 +227,10 @@ void Complex::sew(std::span<const SewPair> pairs) {
     values_.abort_edit();
     throw;
   }
-  finish_edit(tracker);
+  return finish_edit(tracker);
 }
 
-void Complex::finish_edit(const detail::EditTracker& tracker) {
+std::array<std::vector<Index>, 4> Complex::finish_edit(const detail::EditTracker& tracker) {
   const int D = dimension();
   // Renumber: live cells keep their order, merged ones point to their survivor.
   Counts rows{};
@@ -250,6 +257,70 @@ void Complex::finish_edit(const detail::EditTracker& tracker) {
   backend_->renumber(old_to_new);
   topology_changed();
   sync_map_points();
+  return old_to_new;
+}
+
+std::array<std::vector<Index>, 4> Complex::edit(const std::function<void(Editor&)>& body) {
+  TC_REQUIRE(static_cast<bool>(body), ValueError, "Complex::edit: an empty body");
+  // Operations check their preconditions as they go; a later one failing must leave
+  // nothing of the earlier ones, so the edit works on the state it can go back to.
+  std::unique_ptr<detail::Backend> saved_backend = backend_->clone();
+  Values saved_values = values_.clone();
+  values_.begin_edit();
+  detail::EditTracker tracker(values_);
+  try {
+    backend_->begin_ops(tracker);
+    Editor editor(*backend_, values_);
+    body(editor);
+    backend_->end_ops();
+  } catch (...) {
+    backend_ = std::move(saved_backend);
+    values_ = std::move(saved_values);
+    throw;
+  }
+  return finish_edit(tracker);
+}
+
+EditCell Editor::checked(EditCell c, int dim, const char* what) const {
+  TC_REQUIRE(c.slot >= 0, ValueError, "Complex::edit: " << what << ": an empty cell handle");
+  TC_REQUIRE(dim < 0 || c.dim == dim, ValueError,
+             "Complex::edit: " << what << ": needs a " << dim << "-cell, got a " << c.dim << "-cell");
+  return c;
+}
+
+EditCell Editor::cell(int d, CellId id) { return {d, backend_.cell_slot(d, static_cast<Index>(id))}; }
+
+CellId Editor::id(EditCell c) const { return backend_.slot_id(checked(c, -1, "id").dim, c.slot); }
+
+EditCell Editor::split_edge(EditCell edge, EditCell* new_edge) {
+  const auto [v, half] = backend_.split_edge(checked(edge, 1, "split_edge").slot);
+  if (new_edge) *new_edge = {1, half};
+  return {0, v};
+}
+
+EditCell Editor::split_face(EditCell face, EditCell a, EditCell b, EditCell* new_face) {
+  const auto [e, part] = backend_.split_face(checked(face, 2, "split_face").slot, checked(a, 0, "split_face").slot,
+                                             checked(b, 0, "split_face").slot);
+  if (new_face) *new_face = {2, part};
+  return {1, e};
+}
+
+EditCell Editor::split_volume(EditCell volume, std::span<const EditCell> loop, EditCell* new_volume) {
+  std::vector<detail::Backend::Slot> slots;
+  for (const EditCell& v : loop) slots.push_back(checked(v, 0, "split_volume").slot);
+  const auto [f, part] = backend_.split_volume(checked(volume, 3, "split_volume").slot, slots);
+  if (new_volume) *new_volume = {3, part};
+  return {2, f};
+}
+
+void Editor::remove(EditCell c) { backend_.remove(checked(c, -1, "remove").dim, c.slot); }
+
+void Editor::contract(EditCell edge) { backend_.contract_edge(checked(edge, 1, "contract").slot); }
+
+std::vector<EditCell> Editor::vertices_of(EditCell face) {
+  std::vector<EditCell> out;
+  for (detail::Backend::Slot s : backend_.face_vertices(checked(face, 2, "vertices_of").slot)) out.push_back({0, s});
+  return out;
 }
 
 void Complex::sync_map_points() {

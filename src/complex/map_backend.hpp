@@ -362,6 +362,160 @@ template <int D> class MapBackend final : public Backend {
     dart_cache_valid_ = false;
   }
 
+  // -- Local operations ----------------------------------------------------------
+
+  void begin_ops(EditSink& sink) override {
+    sink_ = &sink;
+    slots_.clear();
+    const Counts n = counts();
+    for (int d = 0; d <= D; ++d) dart_of_[d] = darts_by_id_dim(d, n[d]);
+    install_merge_hooks(sink);
+    install_split_hooks(sink);
+  }
+
+  void end_ops() override {
+    remove_merge_hooks();
+    remove_split_hooks();
+    sink_ = nullptr;
+    slots_.clear();
+    dart_cache_valid_ = false;
+  }
+
+  Slot cell_slot(int d, Index id) override {
+    TC_REQUIRE(d >= 0 && d <= D, ValueError, "Complex::edit: no " << d << "-cells in a " << D << "-complex");
+    const auto& table = dart_of_[static_cast<std::size_t>(d)];
+    TC_REQUIRE(id >= 0 && static_cast<std::size_t>(id) < table.size(), IndexError,
+               "Complex::edit: " << d << "-cell " << id << " does not exist (0.." << table.size() << ")");
+    return keep(table[static_cast<std::size_t>(id)]);
+  }
+
+  Index slot_id(int d, Slot s) const override { return cell_id(d, dart(s)); }
+
+  std::pair<Slot, Slot> split_edge(Slot edge) override {
+    const Dart d = dart(edge);
+    const Index old = edge_id(d);
+    auto vertex = map_.create_vertex_attribute(map_.point(d));
+    vertex->info() = sink_->create(0);
+    const Dart v = map_.insert_cell_0_in_cell_1(d, vertex);
+    // The half that got a new id (the split hook) is the new edge.
+    const Dart half = edge_id(v) != old ? v : d;
+    TC_REQUIRE(edge_id(half) != old, std::logic_error, "internal error: split_edge made no new edge");
+    return {keep(v), keep(half)};
+  }
+
+  std::pair<Slot, Slot> split_face(Slot face, Slot a, Slot b) override {
+    const Dart f = dart(face);
+    const auto va = map_.template attribute<0>(dart(a)), vb = map_.template attribute<0>(dart(b));
+    Dart da = Map::null_handle, db = Map::null_handle;
+    std::size_t ia = 0, ib = 0, size = 0;
+    for (Dart x = f;; ) {
+      if (map_.template attribute<0>(x) == va) {
+        da = x;
+        ia = size;
+      }
+      if (map_.template attribute<0>(x) == vb) {
+        db = x;
+        ib = size;
+      }
+      ++size;
+      x = map_.template beta<1>(x);
+      if (x == f) break;
+    }
+    const Index fid = face_id(f);
+    TC_REQUIRE(da != Map::null_handle && db != Map::null_handle, TopologyError,
+               "Complex::edit: split_face: vertices " << va->info() << " and " << vb->info()
+                                                       << " are not both on 2-cell " << fid);
+    const std::size_t gap = ia > ib ? ia - ib : ib - ia;
+    TC_REQUIRE(da != db && gap != 1 && gap + 1 != size, TopologyError,
+               "Complex::edit: split_face: vertices " << va->info() << " and " << vb->info() << " of 2-cell " << fid
+                                                       << " are the same or adjacent; the new edge would bound a 2-gon");
+    TC_REQUIRE(map_.is_insertable_cell_1_in_cell_2(da, db), TopologyError,
+               "Complex::edit: split_face: CGAL cannot insert an edge between vertices " << va->info() << " and "
+                                                                                       << vb->info() << " of 2-cell " << fid);
+    const Dart e = map_.insert_cell_1_in_cell_2(da, db);
+    name_new_cells(e);
+    const Dart part = face_id(e) != fid ? e : map_.template beta<2>(e);
+    return {keep(e), keep(part)};
+  }
+
+  std::pair<Slot, Slot> split_volume(Slot volume, std::span<const Slot> loop) override {
+    if constexpr (D != 3) {
+      TC_FAIL(TopologyError, "Complex::edit: split_volume needs a 3-complex");
+    } else {
+      const Dart c = dart(volume);
+      const Index cid = volume_id(c);
+      TC_REQUIRE(loop.size() >= 3, TopologyError,
+                 "Complex::edit: split_volume: a loop of " << loop.size() << " vertices (at least 3)");
+      std::vector<Dart> in_volume;
+      for (auto it = map_.template darts_of_cell<3>(c).begin(); it != map_.template darts_of_cell<3>(c).end(); ++it)
+        in_volume.push_back(it);
+      std::vector<Dart> path;
+      for (std::size_t k = 0; k < loop.size(); ++k) {
+        const auto from = map_.template attribute<0>(dart(loop[k]));
+        const auto to = map_.template attribute<0>(dart(loop[(k + 1) % loop.size()]));
+        Dart step = Map::null_handle;
+        for (Dart x : in_volume)
+          if (map_.template attribute<0>(x) == from && map_.template attribute<0>(map_.template beta<1>(x)) == to) step = x;
+        TC_REQUIRE(step != Map::null_handle, TopologyError,
+                   "Complex::edit: split_volume: no edge of 3-cell " << cid << " runs from vertex " << from->info()
+                                                                     << " to vertex " << to->info()
+                                                                     << " (the loop must follow edges of the 3-cell)");
+        path.push_back(step);
+      }
+      TC_REQUIRE(map_.is_insertable_cell_2_in_cell_3(path.begin(), path.end()), TopologyError,
+                 "Complex::edit: split_volume: CGAL cannot insert a 2-cell along this loop in 3-cell " << cid);
+      const Dart f = map_.insert_cell_2_in_cell_3(path.begin(), path.end());
+      name_new_cells(f);
+      const Dart part = volume_id(f) != cid ? f : map_.template beta<3>(f);
+      return {keep(f), keep(part)};
+    }
+  }
+
+  void remove(int d, Slot cell) override {
+    const Dart x = dart(cell);
+    const Index id = cell_id(d, x);
+    bool ok = false;
+    switch (d) {
+      case 0: ok = map_.template is_removable<0>(x); break;
+      case 1: ok = map_.template is_removable<1>(x); break;
+      case 2: ok = map_.template is_removable<2>(x); break;
+      case 3: ok = D == 3; break;
+      default: break;
+    }
+    TC_REQUIRE(ok, TopologyError,
+               "Complex::edit: remove: " << d << "-cell " << id << " cannot be removed (more than two "
+                                         << d + 1 << "-cells meet on it)");
+    switch (d) {
+      case 0: map_.template remove_cell<0>(x); break;
+      case 1: map_.template remove_cell<1>(x); break;
+      case 2: map_.template remove_cell<2>(x); break;
+      default:
+        if constexpr (D == 3) map_.template remove_cell<3>(x);
+        break;
+    }
+    kill_dead_slots();
+  }
+
+  void contract_edge(Slot edge) override {
+    const Dart x = dart(edge);
+    const Index id = edge_id(x);
+    TC_REQUIRE(map_.template is_contractible<1>(x), TopologyError,
+               "Complex::edit: contract: edge " << id << " cannot be contracted");
+    map_.template contract_cell<1>(x);
+    kill_dead_slots();
+  }
+
+  std::vector<Slot> face_vertices(Slot face) override {
+    std::vector<Slot> out;
+    const Dart f = dart(face);
+    Dart x = f;
+    do {
+      out.push_back(keep(x));
+      x = map_.template beta<1>(x);
+    } while (x != f);
+    return out;
+  }
+
   std::array<std::vector<std::uint32_t>, 4> id_use(const Counts& rows) const override {
     std::array<std::vector<std::uint32_t>, 4> use;
     count_ids<0>(rows[0], use[0]);
@@ -512,9 +666,77 @@ template <int D> class MapBackend final : public Backend {
       it->info() = old_to_new[static_cast<std::size_t>(it->info())];
   }
 
+  Dart dart(Slot s) const {
+    TC_REQUIRE(s >= 0 && static_cast<std::size_t>(s) < slots_.size() && slots_[static_cast<std::size_t>(s)] != Map::null_handle,
+               TopologyError, "Complex::edit: a cell handle that an earlier operation removed");
+    return slots_[static_cast<std::size_t>(s)];
+  }
+  Slot keep(Dart d) {
+    slots_.push_back(d);
+    return static_cast<Slot>(slots_.size()) - 1;
+  }
+  Index face_id(Dart d) const { return m().template attribute<2>(d)->info(); }
+  Index cell_id(int d, Dart x) const {
+    switch (d) {
+      case 0: return vertex_id(x);
+      case 1: return edge_id(x);
+      case 2: return face_id(x);
+      default: return volume_id(x);
+    }
+  }
+  std::vector<Dart> darts_by_id_dim(int d, CellId count) const {
+    switch (d) {
+      case 0: return darts_by_id<0>(count);
+      case 1: return darts_by_id<1>(count);
+      case 2: return darts_by_id<2>(count);
+      default:
+        if constexpr (D == 3) return darts_by_id<3>(count);
+        return {};
+    }
+  }
+
+  /// Cells that an insertion made without an attribute (the new edge of a split
+  /// 2-cell, the new 2-cell of a split 3-cell) get one, with a new id.
+  void name_new_cells(Dart d) {
+    if (map_.template attribute<1>(d) == Map::null_handle) {
+      auto e = map_.template create_attribute<1>();
+      e->info() = sink_->create(1);
+      map_.template set_attribute<1>(d, e);
+    }
+    if (map_.template attribute<2>(d) == Map::null_handle) {
+      auto f = map_.template create_attribute<2>();
+      f->info() = sink_->create(2);
+      map_.template set_attribute<2>(d, f);
+    }
+  }
+
+  /// After a removal: slots whose dart is gone cannot be used.
+  void kill_dead_slots() {
+    for (Dart& d : slots_)
+      if (d != Map::null_handle && !map_.is_dart_used(d)) d = Map::null_handle;
+  }
+
+  void install_split_hooks(EditSink& sink) {
+    map_.template onsplit_functor<0>() = [&sink](auto& a, auto& b) { b.info() = sink.split(0, a.info()); };
+    map_.template onsplit_functor<1>() = [&sink](auto& a, auto& b) { b.info() = sink.split(1, a.info()); };
+    map_.template onsplit_functor<2>() = [&sink](auto& a, auto& b) { b.info() = sink.split(2, a.info()); };
+    if constexpr (D == 3)
+      map_.template onsplit_functor<3>() = [&sink](auto& a, auto& b) { b.info() = sink.split(3, a.info()); };
+  }
+
+  void remove_split_hooks() {
+    map_.template onsplit_functor<0>().clear();
+    map_.template onsplit_functor<1>().clear();
+    map_.template onsplit_functor<2>().clear();
+    if constexpr (D == 3) map_.template onsplit_functor<3>().clear();
+  }
+
   Map map_;
   std::array<std::vector<Dart>, 4> dart_cache_;
   bool dart_cache_valid_ = false;
+  EditSink* sink_ = nullptr;
+  std::vector<Dart> slots_;
+  std::array<std::vector<Dart>, 4> dart_of_;
 };
 
 }  // namespace topocoll::detail

@@ -1,5 +1,7 @@
 #include "topocoll/pattern/models.hpp"
 
+#include <cmath>
+
 #include "core/check.hpp"
 #include "topocoll/values/values.hpp"
 
@@ -178,6 +180,49 @@ Transformation diffusion(int n, int p, const std::string& name) {
                                 "s");
   t.rules.push_back(one_rule("diffuse", {any("x")}, {Replacement::fuse_with({{name, u + parameter("rate") * flow}})}));
   return t;
+}
+
+Patch surgery(int dimension, double epsilon, int corners) {
+  TC_REQUIRE(dimension == 2 || dimension == 3, ValueError, "surgery: dimension = " << dimension << " (2 or 3)");
+  TC_REQUIRE(std::isfinite(epsilon) && epsilon > 0, ValueError, "surgery: epsilon = " << epsilon << " must be > 0");
+  const int k = corners > 0 ? corners : dimension == 3 ? 4 : 2;
+  Patch p;
+  p.name = "surgery";
+  Clause f1, f2;
+  f1.name = "f1";
+  f2.name = "f2";
+  f1.dim = f2.dim = dimension - 1;
+  f1.on_boundary = f2.on_boundary = true;
+  Expr close;
+  for (int i = 0; i < k; ++i) {
+    Clause a, b;
+    a.name = "a" + std::to_string(i + 1);
+    b.name = "b" + std::to_string(i + 1);
+    a.dim = b.dim = 0;
+    // Kept (~a1): two pairs of faces that share vertices merge in the same step.
+    a.keep = b.keep = true;
+    (dimension == 3 ? f1.vertices : f1.faces).push_back(a.name);
+    (dimension == 3 ? f2.vertices : f2.faces).push_back(b.name);
+    p.clauses.push_back(a);
+    p.clauses.push_back(b);
+  }
+  p.clauses.insert(p.clauses.begin(), {f1, f2});
+  // Element indices: f1 = 0, f2 = 1, then a1, b1, a2, b2, ...
+  const char* axes[3] = {"px", "py", "pz"};
+  for (int i = 0; i < k; ++i) {
+    const int ai = 2 + 2 * i, bi = 3 + 2 * i;
+    Expr d2;
+    for (int a = 0; a < (dimension == 3 ? 3 : 2); ++a) {
+      const Expr d = field(ai, axes[a]) - field(bi, axes[a]);
+      d2 = a == 0 ? d * d : d2 + d * d;
+    }
+    const Expr ok = lt(d2, constant(epsilon * epsilon));
+    close = i == 0 ? ok : all_of(close, ok);
+  }
+  p.predicate = close;
+  p.near.push_back({"f1", "f2", epsilon});
+  p.rhs.push_back(merge("f1", "f2"));
+  return p;
 }
 
 }  // namespace topocoll::pattern::models

@@ -424,9 +424,10 @@ void Evaluator::fold(const Node* node) {
       std::copy(init.i.begin(), init.i.begin() + static_cast<std::ptrdiff_t>(rows_), acc[a].i.begin());
   }
   const View& view = *b_.view;
-  const Csr& incident = node->over == FoldOver::neighbors ? view.neighbors(b_.n, b_.p)
-                        : node->over == FoldOver::faces   ? view.incident(b_.n, b_.n - 1)
-                                                          : view.incident(b_.n, b_.n + 1);
+  const int n = node->element_dim;
+  const Csr& incident = node->over == FoldOver::neighbors ? view.neighbors(n, node->p)
+                        : node->over == FoldOver::faces   ? view.incident(n, n - 1)
+                                                          : view.incident(n, n + 1);
   const Index* cells = cells_[static_cast<std::size_t>(node->element)];
   const auto id = static_cast<std::size_t>(node->id);
   if (id < b_.item_terms.size() && b_.item_terms[id]) fold_precomputed(node, *b_.item_terms[id], incident, cells, acc);
@@ -531,7 +532,7 @@ void Evaluator::fold_precomputed(const Node* node, const ItemTerms& pre, const C
   // one contiguous pass per offset over the run of rows, in the rows' visiting order.
   const Stencil* stencil = nullptr;
   if (node->over == FoldOver::neighbors && rows_ > 0 && cells[rows_ - 1] - cells[0] == static_cast<Index>(rows_ - 1)) {
-    if (!stencil_) stencil_ = &b_.view->neighbor_stencil(b_.n, b_.p);
+    if (!stencil_) stencil_ = &b_.view->neighbor_stencil(node->element_dim, node->p);
     if (!stencil_->deltas.empty()) stencil = stencil_;
   }
   std::vector<std::pair<std::size_t, std::size_t>> runs;  // [begin, end) rows on the stencil

@@ -39,6 +39,8 @@ struct Node {
   std::int64_t i = 0;   // constant
   int acc = -1;         // accumulator index (accumulator, fold_result)
   int item_dim = -1;    // fold: dimension of the visited cells
+  int element_dim = -1;  // fold: dimension of the element whose incident cells it visits
+  int p = -1;            // fold over neighbours: the neighbourhood
   bool in_frame = false;  // depends on a fold's accumulator or visited cell
   bool uniform = false;   // the same value on every row (constant, symbol, parameter)
   bool terms_read_elements = false;  // flat fold: a term reads a pattern element

@@ -466,14 +466,20 @@ ApplyResult apply(Complex& complex, const CompiledTransformation& t, const Apply
 
 Loop& Loop::add(const pattern::CompiledTransformation& t, ApplyOptions options, std::int64_t period) {
   TC_REQUIRE(period >= 1, ValueError, "Loop::add: period = " << period << " must be >= 1");
-  entries_.push_back({&t, std::move(options), period, {}});
+  entries_.push_back({&t, nullptr, std::move(options), period, {}});
+  return *this;
+}
+
+Loop& Loop::add(const pattern::CompiledPatch& p, ApplyOptions options, std::int64_t period) {
+  TC_REQUIRE(period >= 1, ValueError, "Loop::add: period = " << period << " must be >= 1");
+  entries_.push_back({nullptr, &p, std::move(options), period, {}});
   return *this;
 }
 
 Loop& Loop::add(std::function<void(Complex&, std::int64_t)> action, std::int64_t period) {
   TC_REQUIRE(period >= 1, ValueError, "Loop::add: period = " << period << " must be >= 1");
   TC_REQUIRE(static_cast<bool>(action), ValueError, "Loop::add: an empty action");
-  entries_.push_back({nullptr, {}, period, std::move(action)});
+  entries_.push_back({nullptr, nullptr, {}, period, std::move(action)});
   return *this;
 }
 
@@ -492,7 +498,7 @@ std::vector<std::int64_t> Loop::run(std::int64_t steps) {
       o.iterations = 1;
       o.first_step = step_;
       o.until_fixpoint = false;
-      const ApplyResult r = apply(complex_, *entry.transformation, o);
+      const ApplyResult r = entry.patch ? apply(complex_, *entry.patch, o) : apply(complex_, *entry.transformation, o);
       for (std::int64_t x : r.applied) applied[e] += x;
       time_ += r.time;
     }

@@ -86,15 +86,27 @@ void Column::resize(std::size_t rows) {
   if (rows == rows_) return;
   index_valid_ = false;
   const std::size_t row_size = type_.row_size();
-  auto data = std::make_shared<Buffer>(rows * row_size);
-  std::memcpy(data->data(), data_->data(), std::min(rows, rows_) * row_size);
-  if (rows > rows_) materialise_mask();
-  if (mask_) {
-    auto mask = std::make_shared<Buffer>(rows);
-    std::memcpy(mask->data(), mask_->data(), std::min(rows, rows_));
-    mask_ = std::move(mask);
+  if (rows < rows_) {
+    // A view keeps the rows it was made with; the buffer keeps its capacity.
+    rows_ = rows;
+    return;
   }
+  if (rows > rows_) materialise_mask();
+  if (data_->size() >= rows * row_size && mask_->size() >= rows) {
+    // Room left (edits add cells one by one): the new rows, absent and zero, in place.
+    std::memset(data_->data() + rows_ * row_size, 0, (rows - rows_) * row_size);
+    std::memset(mask_->data() + rows_, 0, rows - rows_);
+    rows_ = rows;
+    return;
+  }
+  // Geometric growth, so that n cells added one at a time cost O(n) copies.
+  const std::size_t capacity = std::max(rows, rows_ + rows_ / 2 + 16);
+  auto data = std::make_shared<Buffer>(capacity * row_size);
+  std::memcpy(data->data(), data_->data(), rows_ * row_size);
+  auto mask = std::make_shared<Buffer>(capacity);
+  std::memcpy(mask->data(), mask_->data(), rows_);
   data_ = std::move(data);
+  mask_ = std::move(mask);
   rows_ = rows;
 }
 

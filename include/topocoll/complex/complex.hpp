@@ -7,7 +7,9 @@
 // topology change; every topology change renumbers the survivors in their previous
 // order and appends the new cells. Queries read a flat View that is rebuilt only
 // when the topology changes. No CGAL header is part of this interface.
+#include <array>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <span>
@@ -31,6 +33,46 @@ class EditTracker;
 /// Two boundary (D-1)-cells to identify, vertex_a of a with vertex_b of b.
 struct SewPair {
   CellId a = 0, b = 0, vertex_a = 0, vertex_b = 0;
+};
+
+/// A cell during an edit (see Complex::edit), valid until the edit ends.
+struct EditCell {
+  int dim = -1;
+  std::int64_t slot = -1;
+};
+
+/// The local operations of an edit. Cells are named by EditCells: those of the
+/// complex as it was when the edit began (cell()), and those operations return.
+/// During the edit a cell's values are at row id(cell) of its dimension (new cells
+/// have appended rows, initialised by the split policies or absent); ids are made
+/// dense again when the edit ends.
+class Editor {
+ public:
+  EditCell cell(int d, CellId id);
+  CellId id(EditCell c) const;
+  /// Inserts a vertex in the edge; returns it (and the edge's new half).
+  EditCell split_edge(EditCell edge, EditCell* new_edge = nullptr);
+  /// Inserts an edge from vertex a to vertex b across the 2-cell (both on its
+  /// boundary, not adjacent); returns it (and the 2-cell's new part).
+  EditCell split_face(EditCell face, EditCell a, EditCell b, EditCell* new_face = nullptr);
+  /// Inserts a 2-cell into the 3-cell along the loop of its edges through the
+  /// vertices `loop`; returns it (and the 3-cell's new part).
+  EditCell split_volume(EditCell volume, std::span<const EditCell> loop, EditCell* new_volume = nullptr);
+  /// Removes the cell (a top cell always; a lower cell where at most two cells of
+  /// the next dimension meet, which then merge).
+  void remove(EditCell c);
+  /// Contracts an edge: its two vertices become one (values merged by policy).
+  void contract(EditCell edge);
+  /// The vertices around a 2-cell, in loop order.
+  std::vector<EditCell> vertices_of(EditCell face);
+  Values& values() { return values_; }
+
+ private:
+  friend class Complex;
+  Editor(detail::Backend& backend, Values& values) : backend_(backend), values_(values) {}
+  EditCell checked(EditCell c, int dim, const char* what) const;
+  detail::Backend& backend_;
+  Values& values_;
 };
 
 /// Connected components: a label per vertex (0..count-1, numbered by smallest vertex).
@@ -107,8 +149,17 @@ class Complex {
   /// edge of the same cells, or it would make the complex non-orientable.
   void sew(CellId a, CellId b, CellId vertex_a, CellId vertex_b);
   /// Several sews as one edit: all ids refer to the complex before the batch, and
-  /// the whole batch is checked before anything changes.
-  void sew(std::span<const SewPair> pairs);
+  /// the whole batch is checked before anything changes. Returns, per dimension, the
+  /// new id of every old cell (merged cells: their survivor's).
+  std::array<std::vector<Index>, 4> sew(std::span<const SewPair> pairs);
+
+  /// Local operations (splits, removals, contractions) made as one edit: `body`
+  /// calls the Editor's operations, ids are renumbered once at the end (survivors in
+  /// their order, new cells after them). If `body` or an operation throws, the
+  /// complex and its values are left as they were. Returns, per dimension, the
+  /// final id of every row the values had at the end of the edit (-1: gone), which
+  /// maps Editor::id of new cells to their ids.
+  std::array<std::vector<Index>, 4> edit(const std::function<void(Editor&)>& body);
 
   /// Writes the position fields into the map's vertex points (the map embedding),
   /// for code that uses CGAL geometry on the map directly.
@@ -124,7 +175,7 @@ class Complex {
   Complex(std::unique_ptr<detail::Backend> backend, Values values, int embedding_dim);
   void check_cell(int d, CellId c, const char* where) const;
   void topology_changed();
-  void finish_edit(const detail::EditTracker& tracker);
+  std::array<std::vector<Index>, 4> finish_edit(const detail::EditTracker& tracker);
 
   std::unique_ptr<detail::Backend> backend_;
   Values values_;

@@ -2,6 +2,7 @@
 // The seed paper's transformations and classic workloads, written in the IR: ready
 // to run, and the reference for writing one's own. Each names the fields it reads
 // and writes; "embedding" is the number of coordinates (2 or 3: px, py[, pz]).
+#include "topocoll/pattern/patch.hpp"
 #include "topocoll/pattern/transformation.hpp"
 
 namespace topocoll {
@@ -46,5 +47,13 @@ Transformation game_of_life(const std::string& field = "alive");
 /// p-neighbours: u += rate * sum over neighbours (u_nb - u) [rate = 0.1]. The total
 /// is conserved (up to rounding) where the neighbourhood is symmetric.
 Transformation diffusion(int n, int p, const std::string& field = "u");
+
+/// The paper's surgery: two boundary (D-1)-cells (faces in 3D, edges in 2D) whose
+/// vertices pair up closer than `epsilon` (the predicate P) are merged; merged cells
+/// average their values (the default policy: the paper's average_0/1/2).
+///   f1:[dim=D-1, on the boundary, vertices (~a1..~ak)], f2:[... (~b1..~bk)],
+///   near(f1, f2, epsilon), P: |a_i - b_i| < epsilon for all i  =>  merge(f1, f2)
+/// `corners`: 4 for the quads of a sheet of cubes, 2 for the edges of a 2D ring.
+Patch surgery(int dimension, double epsilon, int corners = 0);
 
 }  // namespace topocoll::pattern::models

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "topocoll/pattern/compiled.hpp"
+#include "topocoll/pattern/compiled_patch.hpp"
 
 namespace topocoll {
 
@@ -54,6 +55,14 @@ struct ApplyResult {
 /// Applies `t` (compiled against this complex's fields) to `complex`.
 ApplyResult apply(Complex& complex, const pattern::CompiledTransformation& t, const ApplyOptions& options = {});
 
+/// Applies a patch. A step matches, chooses (maximal_parallel: a maximal set of
+/// matches sharing no cell of a clause that is not kept, ties broken by the seed;
+/// sequential: one; gillespie: one, with the patch's rate), evaluates every value on
+/// the collection as it was, then commits: the merges of the step as one sewing
+/// batch, the other operations as one edit, then the values. A step that fails
+/// leaves the complex as it was. `applied` has one entry: matches rewritten.
+ApplyResult apply(Complex& complex, const pattern::CompiledPatch& patch, const ApplyOptions& options = {});
+
 /// Several transformations, each with its own strategy, in one loop: every step
 /// runs each entry whose period divides the step number, in order (the paper lists
 /// the mixing of strategies as future work).
@@ -61,12 +70,14 @@ class Loop {
  public:
   struct Entry {
     const pattern::CompiledTransformation* transformation = nullptr;
+    const pattern::CompiledPatch* patch = nullptr;
     ApplyOptions options;  ///< strategy, seed, parameters (iterations is ignored)
     std::int64_t period = 1;
     std::function<void(Complex&, std::int64_t step)> action;  ///< instead of a transformation
   };
   explicit Loop(Complex& complex) : complex_(complex) {}
   Loop& add(const pattern::CompiledTransformation& t, ApplyOptions options = {}, std::int64_t period = 1);
+  Loop& add(const pattern::CompiledPatch& p, ApplyOptions options = {}, std::int64_t period = 1);
   Loop& add(std::function<void(Complex&, std::int64_t)> action, std::int64_t period = 1);
   /// Runs `steps` steps; returns the matches rewritten per entry.
   std::vector<std::int64_t> run(std::int64_t steps);

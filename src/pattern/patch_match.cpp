@@ -1,0 +1,504 @@
+// Matching patches: per clause a mask of the cells that pass its unary
+// constraints (dimension, record type, test, boundary), evaluated column-wise; then
+// a backtracking search from each candidate of the anchor clause, binding the other
+// clauses through the incidence views (faces, cofaces, incident cells), the cyclic
+// lists of 2-cells and edges (every rotation and direction), and a spatial grid for
+// `near` constraints. Workers take contiguous ranges of anchor candidates and their
+// matches are joined in order: the result does not depend on the thread count.
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+#include "core/check.hpp"
+#include "core/parallel.hpp"
+#include "pattern/compiled_patch_data.hpp"
+#include "topocoll/complex/complex.hpp"
+
+namespace topocoll::pattern::detail {
+
+namespace {
+
+constexpr std::size_t batch_rows = 512;
+
+/// Centroids of the cells of one dimension, from the vertex positions.
+std::vector<std::array<double, 3>> centroids(Complex& complex, int dim) {
+  const View& view = *complex.view();
+  const auto n = static_cast<std::size_t>(view.count(dim));
+  std::vector<std::array<double, 3>> out(n, {0, 0, 0});
+  const char* names[3] = {"px", "py", "pz"};
+  std::array<std::span<const double>, 3> p{};
+  for (int a = 0; a < 3; ++a)
+    if (const Column* c = complex.fields(0).find(names[a]); c && c->type() == FieldType::float64())
+      p[static_cast<std::size_t>(a)] = c->values<const double>();
+  for (std::size_t c = 0; c < n; ++c) {
+    if (dim == 0) {
+      for (int a = 0; a < 3; ++a)
+        if (!p[static_cast<std::size_t>(a)].empty()) out[c][static_cast<std::size_t>(a)] = p[static_cast<std::size_t>(a)][c];
+      continue;
+    }
+    const auto row = view.incident(dim, 0).row(c);
+    for (Index v : row)
+      for (int a = 0; a < 3; ++a)
+        if (!p[static_cast<std::size_t>(a)].empty())
+          out[c][static_cast<std::size_t>(a)] += p[static_cast<std::size_t>(a)][static_cast<std::size_t>(v)];
+    for (auto& x : out[c]) x /= static_cast<double>(std::max<std::size_t>(row.size(), 1));
+  }
+  return out;
+}
+
+/// A uniform grid over centroids, cell size `h`.
+class Grid {
+ public:
+  Grid(const std::vector<std::array<double, 3>>& points, const std::vector<std::uint8_t>& mask, double h) : h_(h) {
+    for (std::size_t i = 0; i < points.size(); ++i)
+      if (mask[i]) buckets_[key(cell_of(points[i]))].push_back(static_cast<Index>(i));
+    for (auto& [k, v] : buckets_) std::sort(v.begin(), v.end());
+  }
+  /// Candidates within h of p (a superset), sorted.
+  std::vector<Index> around(const std::array<double, 3>& p) const {
+    std::vector<Index> out;
+    const auto c = cell_of(p);
+    for (long dx = -1; dx <= 1; ++dx)
+      for (long dy = -1; dy <= 1; ++dy)
+        for (long dz = -1; dz <= 1; ++dz)
+          if (auto it = buckets_.find(key({c[0] + dx, c[1] + dy, c[2] + dz})); it != buckets_.end())
+            out.insert(out.end(), it->second.begin(), it->second.end());
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+
+ private:
+  std::array<long, 3> cell_of(const std::array<double, 3>& p) const {
+    return {static_cast<long>(std::floor(p[0] / h_)), static_cast<long>(std::floor(p[1] / h_)),
+            static_cast<long>(std::floor(p[2] / h_))};
+  }
+  static std::uint64_t key(const std::array<long, 3>& c) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (long x : c) h = (h ^ static_cast<std::uint64_t>(x)) * 1099511628211ull;
+    return h;
+  }
+  double h_;
+  std::unordered_map<std::uint64_t, std::vector<Index>> buckets_;
+};
+
+/// How a clause's cell is found once the clauses before it are bound.
+struct Step {
+  enum class Kind : std::uint8_t { scan, incident, near, lists, sets } kind = Kind::scan;
+  int clause = -1;
+  int from = -1;  // incident/near: the bound clause it comes from
+  double radius = 0;
+};
+
+struct Plan {
+  std::vector<Step> steps;
+  std::vector<std::string> lines;
+};
+
+class Search {
+ public:
+  Search(const CompiledPatchData& p, const Binding& b, Complex& complex) : p_(p), b_(b), complex_(complex) {
+    view_ = complex.view();
+    const std::size_t K = p.clauses.size();
+    masks_.resize(K);
+    counts_.resize(K);
+    for (std::size_t k = 0; k < K; ++k) compute_mask(k);
+    for (const auto& r : p.relations)
+      if (r.kind == PatchRelation::Kind::near) {
+        for (int c : {r.lower, r.upper}) {
+          const int dim = p.clauses[static_cast<std::size_t>(c)].dim;
+          if (centroid_[static_cast<std::size_t>(dim)].empty()) centroid_[static_cast<std::size_t>(dim)] = centroids(complex, dim);
+        }
+      }
+    make_plan();
+  }
+
+  const Plan& plan() const { return plan_; }
+  /// Candidates of the anchor clause, in increasing id order.
+  std::vector<Index> anchors() const {
+    std::vector<Index> out;
+    const auto& m = masks_[static_cast<std::size_t>(plan_.steps[0].clause)];
+    for (std::size_t c = 0; c < m.size(); ++c)
+      if (m[c]) out.push_back(static_cast<Index>(c));
+    return out;
+  }
+
+  /// All matches anchored at `cell`, appended to `out` (clause order).
+  void run(Index cell, std::vector<Index>& out) const {
+    std::vector<Index> bound(p_.clauses.size(), -1);
+    out_ = &out;
+    const Step& first = plan_.steps[0];
+    if (try_bind(bound, first.clause, cell)) {
+      descend(bound, 1);
+      bound[static_cast<std::size_t>(first.clause)] = -1;
+    }
+  }
+
+ private:
+  void compute_mask(std::size_t k) {
+    const PatchClause& c = p_.clauses[k];
+    const auto n = static_cast<std::size_t>(view_->count(c.dim));
+    std::vector<std::uint8_t> m(n, c.never ? 0 : 1);
+    for (const auto& [slot, type] : c.type_fields) {
+      const Column& col = *b_.columns[static_cast<std::size_t>(slot)];
+      if (col.all_present()) continue;
+      for (std::size_t i = 0; i < n; ++i) m[i] = m[i] && col.present(i);
+    }
+    if (c.on_boundary) {
+      std::vector<std::uint8_t> on(n, 0);
+      for (CellId x : complex_.boundary(c.dim)) on[static_cast<std::size_t>(x)] = 1;
+      for (std::size_t i = 0; i < n; ++i) m[i] = m[i] && on[i];
+    }
+    if (c.test) {
+      std::vector<Index> ids(batch_rows);
+      std::vector<const Index*> cols(p_.clauses.size(), nullptr);
+      Evaluator ev(b_);
+      for (std::size_t start = 0; start < n; start += batch_rows) {
+        const std::size_t rows = std::min(batch_rows, n - start);
+        for (std::size_t r = 0; r < rows; ++r) ids[r] = static_cast<Index>(start + r);
+        cols[k] = ids.data();
+        ev.reset(rows, cols);
+        const Reg& v = ev.eval(c.test);
+        for (std::size_t r = 0; r < rows; ++r) m[start + r] = m[start + r] && ev.ok[r] && v.i[r] != 0;
+      }
+    }
+    counts_[k] = static_cast<std::size_t>(std::count(m.begin(), m.end(), 1));
+    masks_[k] = std::move(m);
+  }
+
+  void make_plan() {
+    const std::size_t K = p_.clauses.size();
+    std::vector<std::uint8_t> bound(K, 0);
+    // The anchor: fewest candidates; among equals, the one whose lists bind the most.
+    int anchor = 0;
+    for (std::size_t k = 1; k < K; ++k) {
+      const auto& a = p_.clauses[static_cast<std::size_t>(anchor)];
+      const auto& c = p_.clauses[k];
+      if (counts_[k] < counts_[static_cast<std::size_t>(anchor)] ||
+          (counts_[k] == counts_[static_cast<std::size_t>(anchor)] && c.ordered.size() > a.ordered.size()))
+        anchor = static_cast<int>(k);
+    }
+    std::ostringstream line;
+    line << "anchor " << p_.clauses[static_cast<std::size_t>(anchor)].name << ": " << counts_[static_cast<std::size_t>(anchor)]
+         << " candidate " << p_.clauses[static_cast<std::size_t>(anchor)].dim << "-cells";
+    plan_.lines.push_back(line.str());
+    plan_.steps.push_back({Step::Kind::scan, anchor, -1, 0});
+    bound[static_cast<std::size_t>(anchor)] = 1;
+    expand(anchor, bound);
+    while (std::count(bound.begin(), bound.end(), 1) < static_cast<std::ptrdiff_t>(K)) {
+      // Prefer a clause incident to a bound one, then one near a bound one, then a scan.
+      Step best{Step::Kind::scan, -1, -1, 0};
+      int rank = 3;
+      for (const auto& r : p_.relations) {
+        for (int side = 0; side < 2; ++side) {
+          const int from = side ? r.lower : r.upper, to = side ? r.upper : r.lower;
+          if (!bound[static_cast<std::size_t>(from)] || bound[static_cast<std::size_t>(to)]) continue;
+          const int my = r.kind == PatchRelation::Kind::incident ? 0 : 1;
+          if (my < rank) {
+            rank = my;
+            best = {my == 0 ? Step::Kind::incident : Step::Kind::near, to, from, r.radius};
+          }
+        }
+      }
+      if (best.clause < 0) {
+        for (std::size_t k = 0; k < K; ++k)
+          if (!bound[k] && (best.clause < 0 || counts_[k] < counts_[static_cast<std::size_t>(best.clause)]))
+            best.clause = static_cast<int>(k);
+      }
+      std::ostringstream l;
+      const auto& c = p_.clauses[static_cast<std::size_t>(best.clause)];
+      switch (best.kind) {
+        case Step::Kind::incident:
+          l << c.name << ": the " << c.dim << "-cells incident to " << p_.clauses[static_cast<std::size_t>(best.from)].name
+            << " (view CSR)";
+          break;
+        case Step::Kind::near:
+          l << c.name << ": the " << c.dim << "-cells within " << best.radius << " of "
+            << p_.clauses[static_cast<std::size_t>(best.from)].name << " (spatial grid)";
+          break;
+        default: l << c.name << ": every " << c.dim << "-cell passing its constraints (" << counts_[static_cast<std::size_t>(best.clause)] << ")"; break;
+      }
+      plan_.lines.push_back(l.str());
+      plan_.steps.push_back(best);
+      bound[static_cast<std::size_t>(best.clause)] = 1;
+      expand(best.clause, bound);
+    }
+    plan_.lines.push_back("checks: masks first (record type, test, boundary), then incidences and distances as soon as both ends are bound, the predicate last");
+  }
+
+  /// The clauses a bound clause's lists bind, as steps.
+  void expand(int k, std::vector<std::uint8_t>& bound) {
+    const auto& c = p_.clauses[static_cast<std::size_t>(k)];
+    if (!c.ordered.empty()) {
+      plan_.steps.push_back({Step::Kind::lists, k, -1, 0});
+      std::ostringstream l;
+      l << "the lists of " << c.name << ": every rotation and direction around it";
+      plan_.lines.push_back(l.str());
+      std::vector<int> newly;
+      for (const auto* list : {&c.ordered, &c.ordered2})
+        for (int j : *list)
+          if (!bound[static_cast<std::size_t>(j)]) {
+            bound[static_cast<std::size_t>(j)] = 1;
+            newly.push_back(j);
+          }
+      for (int j : newly) expand(j, bound);
+    }
+    if (!c.faces_set.empty() || !c.cofaces_set.empty()) {
+      plan_.steps.push_back({Step::Kind::sets, k, -1, 0});
+      plan_.lines.push_back("the listed faces/cofaces of " + c.name + ": every assignment");
+      std::vector<int> newly;
+      for (const auto* list : {&c.faces_set, &c.cofaces_set})
+        for (int j : *list)
+          if (!bound[static_cast<std::size_t>(j)]) {
+            bound[static_cast<std::size_t>(j)] = 1;
+            newly.push_back(j);
+          }
+      for (int j : newly) expand(j, bound);
+    }
+  }
+
+  bool incident(int lower_dim, Index lower, int upper_dim, Index upper) const {
+    const auto row = view_->incident(upper_dim, lower_dim).row(static_cast<std::size_t>(upper));
+    return std::binary_search(row.begin(), row.end(), lower);
+  }
+
+  double distance(int da, Index a, int db, Index b) const {
+    const auto& pa = centroid_[static_cast<std::size_t>(da)][static_cast<std::size_t>(a)];
+    const auto& pb = centroid_[static_cast<std::size_t>(db)][static_cast<std::size_t>(b)];
+    return std::sqrt((pa[0] - pb[0]) * (pa[0] - pb[0]) + (pa[1] - pb[1]) * (pa[1] - pb[1]) + (pa[2] - pb[2]) * (pa[2] - pb[2]));
+  }
+
+  /// Binds clause k to cell c if its mask, distinctness and relations allow.
+  bool try_bind(std::vector<Index>& bound, int k, Index c) const {
+    const auto& clause = p_.clauses[static_cast<std::size_t>(k)];
+    if (bound[static_cast<std::size_t>(k)] >= 0) return bound[static_cast<std::size_t>(k)] == c;
+    if (!masks_[static_cast<std::size_t>(k)][static_cast<std::size_t>(c)]) return false;
+    for (std::size_t j = 0; j < bound.size(); ++j)
+      if (bound[j] == c && p_.clauses[j].dim == clause.dim) return false;  // distinct cells
+    bound[static_cast<std::size_t>(k)] = c;
+    for (const auto& r : p_.relations) {
+      const int other = r.lower == k ? r.upper : r.upper == k ? r.lower : -1;
+      if (other < 0 || bound[static_cast<std::size_t>(other)] < 0) continue;
+      const auto& lo = p_.clauses[static_cast<std::size_t>(r.lower)];
+      const auto& up = p_.clauses[static_cast<std::size_t>(r.upper)];
+      const bool ok = r.kind == PatchRelation::Kind::incident
+                          ? incident(lo.dim, bound[static_cast<std::size_t>(r.lower)], up.dim, bound[static_cast<std::size_t>(r.upper)])
+                          : distance(lo.dim, bound[static_cast<std::size_t>(r.lower)], up.dim, bound[static_cast<std::size_t>(r.upper)]) <= r.radius;
+      if (!ok) {
+        bound[static_cast<std::size_t>(k)] = -1;
+        return false;
+      }
+    }
+    return true;
+  }
+
+  /// Binds several clauses at once; undoes them all if one fails.
+  bool bind_all(std::vector<Index>& bound, const std::vector<std::pair<int, Index>>& pairs, std::vector<int>& made) const {
+    for (auto [k, c] : pairs) {
+      const bool was = bound[static_cast<std::size_t>(k)] >= 0;
+      if (!try_bind(bound, k, c)) {
+        for (int j : made) bound[static_cast<std::size_t>(j)] = -1;
+        made.clear();
+        return false;
+      }
+      if (!was) made.push_back(k);
+    }
+    return true;
+  }
+
+  void descend(std::vector<Index>& bound, std::size_t s) const {
+    if (s == plan_.steps.size()) {
+      out_->insert(out_->end(), bound.begin(), bound.end());
+      return;
+    }
+    const Step& step = plan_.steps[s];
+    const auto& c = p_.clauses[static_cast<std::size_t>(step.clause)];
+    auto each = [&](Index cell) {
+      if (!try_bind(bound, step.clause, cell)) return;
+      descend(bound, s + 1);
+      bound[static_cast<std::size_t>(step.clause)] = -1;
+    };
+    switch (step.kind) {
+      case Step::Kind::scan: {
+        const auto& m = masks_[static_cast<std::size_t>(step.clause)];
+        for (std::size_t x = 0; x < m.size(); ++x)
+          if (m[x]) each(static_cast<Index>(x));
+        return;
+      }
+      case Step::Kind::incident: {
+        const auto& from = p_.clauses[static_cast<std::size_t>(step.from)];
+        const auto row = view_->incident(from.dim, c.dim).row(static_cast<std::size_t>(bound[static_cast<std::size_t>(step.from)]));
+        const std::vector<Index> cands(row.begin(), row.end());  // descend may not hold views' spans across binds
+        for (Index x : cands) each(x);
+        return;
+      }
+      case Step::Kind::near: {
+        const auto& from = p_.clauses[static_cast<std::size_t>(step.from)];
+        const Grid& grid = grid_for(step.clause, step.radius);
+        for (Index x : grid.around(centroid_[static_cast<std::size_t>(from.dim)][static_cast<std::size_t>(bound[static_cast<std::size_t>(step.from)])]))
+          each(x);
+        return;
+      }
+      case Step::Kind::lists: lists(bound, s, step.clause); return;
+      case Step::Kind::sets: sets(bound, s, step.clause); return;
+    }
+  }
+
+  /// Every rotation and direction of a bound clause's cyclic lists.
+  void lists(std::vector<Index>& bound, std::size_t s, int k) const {
+    const auto& c = p_.clauses[static_cast<std::size_t>(k)];
+    const Index cell = bound[static_cast<std::size_t>(k)];
+    std::vector<Index> vs, es;
+    if (c.dim == 1) {
+      const auto row = view_->faces(1).row(static_cast<std::size_t>(cell));
+      vs.assign(row.begin(), row.end());
+    } else {
+      const auto lv = view_->loops().row(static_cast<std::size_t>(cell));
+      const auto le = view_->faces(2).row(static_cast<std::size_t>(cell));
+      vs.assign(lv.begin(), lv.end());
+      es.assign(le.begin(), le.end());
+    }
+    const std::size_t n = vs.size();
+    if (c.ordered.size() != n) return;  // a list binds cells of exactly that size
+    const bool vertices = c.ordered_dim == 0;
+    for (int dir : {1, -1}) {
+      if (n == 2 && dir < 0 && c.dim == 2) continue;
+      for (std::size_t r = 0; r < n; ++r) {
+        std::vector<std::pair<int, Index>> pairs;
+        for (std::size_t i = 0; i < n; ++i) {
+          const auto N = static_cast<long>(n), R = static_cast<long>(r), I = static_cast<long>(i);
+          const auto vi = static_cast<std::size_t>(((R + dir * I) % N + N) % N);
+          const auto ei = static_cast<std::size_t>(dir > 0 ? (R + I) % N : ((R - 1 - I) % N + N) % N);
+          if (vertices) {
+            pairs.emplace_back(c.ordered[i], vs[vi]);
+            if (!c.ordered2.empty()) pairs.emplace_back(c.ordered2[i], es[ei]);
+          } else {
+            pairs.emplace_back(c.ordered[i], es[ei]);
+          }
+        }
+        std::vector<int> made;
+        if (!bind_all(bound, pairs, made)) continue;
+        descend(bound, s + 1);
+        for (int j : made) bound[static_cast<std::size_t>(j)] = -1;
+      }
+      if (c.dim == 1) break;  // an edge: both orders come from r = 0, 1
+    }
+  }
+
+  /// Every injective assignment of a bound clause's listed faces/cofaces.
+  void sets(std::vector<Index>& bound, std::size_t s, int k) const {
+    const auto& c = p_.clauses[static_cast<std::size_t>(k)];
+    const Index cell = bound[static_cast<std::size_t>(k)];
+    std::vector<std::pair<int, std::vector<Index>>> slots;  // clause, candidates
+    if (!c.faces_set.empty()) {
+      const auto row = view_->faces(c.dim).row(static_cast<std::size_t>(cell));
+      for (int j : c.faces_set) slots.push_back({j, {row.begin(), row.end()}});
+    }
+    if (!c.cofaces_set.empty()) {
+      const auto row = view_->cofaces(c.dim).row(static_cast<std::size_t>(cell));
+      for (int j : c.cofaces_set) slots.push_back({j, {row.begin(), row.end()}});
+    }
+    std::function<void(std::size_t)> go = [&](std::size_t i) {
+      if (i == slots.size()) {
+        descend(bound, s + 1);
+        return;
+      }
+      const int j = slots[i].first;
+      if (bound[static_cast<std::size_t>(j)] >= 0) {
+        const auto& cand = slots[i].second;
+        if (std::find(cand.begin(), cand.end(), bound[static_cast<std::size_t>(j)]) != cand.end()) go(i + 1);
+        return;
+      }
+      for (Index x : slots[i].second) {
+        if (!try_bind(bound, j, x)) continue;
+        go(i + 1);
+        bound[static_cast<std::size_t>(j)] = -1;
+      }
+    };
+    go(0);
+  }
+
+  const Grid& grid_for(int clause, double radius) const {
+    std::lock_guard lock(grid_mutex_);
+    auto& g = grids_[clause];
+    if (!g) {
+      const int dim = p_.clauses[static_cast<std::size_t>(clause)].dim;
+      g = std::make_unique<Grid>(centroid_[static_cast<std::size_t>(dim)], masks_[static_cast<std::size_t>(clause)], radius);
+    }
+    return *g;
+  }
+
+  const CompiledPatchData& p_;
+  const Binding& b_;
+  Complex& complex_;
+  std::shared_ptr<const View> view_;
+  std::vector<std::vector<std::uint8_t>> masks_;
+  std::vector<std::size_t> counts_;
+  std::array<std::vector<std::array<double, 3>>, 4> centroid_;
+  Plan plan_;
+  mutable std::mutex grid_mutex_;
+  mutable std::map<int, std::unique_ptr<Grid>> grids_;
+  static thread_local std::vector<Index>* out_;
+};
+
+thread_local std::vector<Index>* Search::out_ = nullptr;
+
+}  // namespace
+
+PatchMatches match_patch(const CompiledPatchData& p, const Binding& b, Complex& complex, int threads,
+                         std::vector<std::string>* plan) {
+  const Search search(p, b, complex);
+  if (plan) *plan = search.plan().lines;
+  const std::vector<Index> anchors = search.anchors();
+  const auto K = static_cast<int>(p.clauses.size());
+  if (p.predicate_function) threads = 1;  // user code: not assumed thread-safe
+  // Grids are built on first use; build them here so that workers only read them.
+  std::vector<std::vector<Index>> found(topocoll::detail::chunks(anchors.size(), threads));
+  topocoll::detail::parallel_chunks(anchors.size(), threads, [&](std::size_t chunk, std::size_t lo, std::size_t hi) {
+    for (std::size_t a = lo; a < hi; ++a) search.run(anchors[a], found[chunk]);
+  });
+  PatchMatches all;
+  all.clauses = K;
+  for (auto& f : found) all.cells.insert(all.cells.end(), f.begin(), f.end());
+  // The predicate, column-wise over the matches.
+  if (p.predicate && all.size() > 0) {
+    std::vector<std::uint8_t> keep(all.size(), 1);
+    std::vector<std::vector<Index>> cols(static_cast<std::size_t>(K));
+    Evaluator ev(b);
+    for (std::size_t start = 0; start < all.size(); start += batch_rows) {
+      const std::size_t rows = std::min(batch_rows, all.size() - start);
+      std::vector<const Index*> ptrs(static_cast<std::size_t>(K));
+      for (int k = 0; k < K; ++k) {
+        cols[static_cast<std::size_t>(k)].resize(rows);
+        for (std::size_t r = 0; r < rows; ++r)
+          cols[static_cast<std::size_t>(k)][r] = all.cells[(start + r) * static_cast<std::size_t>(K) + static_cast<std::size_t>(k)];
+        ptrs[static_cast<std::size_t>(k)] = cols[static_cast<std::size_t>(k)].data();
+      }
+      ev.reset(rows, ptrs);
+      const Reg& v = ev.eval(p.predicate);
+      for (std::size_t r = 0; r < rows; ++r) keep[start + r] = ev.ok[r] && v.i[r] != 0;
+    }
+    PatchMatches kept;
+    kept.clauses = K;
+    for (std::size_t m = 0; m < all.size(); ++m)
+      if (keep[m]) kept.cells.insert(kept.cells.end(), all.match(m).begin(), all.match(m).end());
+    all = std::move(kept);
+  }
+  if (p.predicate_function) {
+    PatchMatches kept;
+    kept.clauses = K;
+    for (std::size_t m = 0; m < all.size(); ++m) {
+      const auto cells = all.match(m);
+      std::vector<CellId> ids(cells.begin(), cells.end());
+      if (p.predicate_function(complex, ids)) kept.cells.insert(kept.cells.end(), cells.begin(), cells.end());
+    }
+    all = std::move(kept);
+  }
+  return all;
+}
+
+}  // namespace topocoll::pattern::detail
