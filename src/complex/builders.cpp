@@ -322,4 +322,31 @@ Complex from_arrays(std::span<const double> points, int point_dim, std::span<con
   return Complex::from_incidence(in, points, point_dim);
 }
 
+Complex icosahedron() {
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0, s = 1.0 / std::sqrt(1.0 + t * t);
+  const std::vector<double> p = {-1, t, 0, 1, t, 0, -1, -t, 0, 1, -t, 0, 0, -1, t, 0, 1, t,
+                                 0, -1, -t, 0, 1, -t, t, 0, -1, t, 0, 1, -t, 0, -1, -t, 0, 1};
+  std::vector<double> unit(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) unit[i] = p[i] * s;
+  const std::vector<CellId> tri = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4,
+                                   11, 10, 2, 10, 7, 6, 7, 1, 8, 3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8,
+                                   3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1};
+  return from_arrays(unit, 3, tri, CellShape::triangle);
+}
+
+Complex cube_surface(double a) {
+  check_length(a, "cube_surface");
+  std::vector<double> p;
+  for (int v = 0; v < 8; ++v) p.insert(p.end(), {a * (v & 1), a * ((v >> 1) & 1), a * ((v >> 2) & 1)});
+  const std::vector<CellId> quads = {0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5};
+  return from_arrays(p, 3, quads, CellShape::quad);
+}
+
+Complex triangle(double a) {
+  check_length(a, "triangle");
+  const std::vector<double> p = {0, 0, a, 0, a / 2, a * std::sqrt(3.0) / 2};
+  const std::vector<CellId> tri = {0, 1, 2};
+  return from_arrays(p, 2, tri, CellShape::triangle);
+}
+
 }  // namespace topocoll

@@ -397,9 +397,11 @@ template <int D> class MapBackend final : public Backend {
     auto vertex = map_.create_vertex_attribute(map_.point(d));
     vertex->info() = sink_->create(0);
     const Dart v = map_.insert_cell_0_in_cell_1(d, vertex);
-    // The half that got a new id (the split hook) is the new edge.
-    const Dart half = edge_id(v) != old ? v : d;
-    TC_REQUIRE(edge_id(half) != old, std::logic_error, "internal error: split_edge made no new edge");
+    // v starts the half after the new vertex, d stays on the first: the new edge
+    // is v's half whichever of them the split hook gave the new id.
+    const Dart half = v;
+    TC_REQUIRE(edge_id(half) != edge_id(d) && (edge_id(half) == old || edge_id(d) == old), std::logic_error,
+               "internal error: split_edge made no new edge");
     return {keep(v), keep(half)};
   }
 
@@ -434,7 +436,8 @@ template <int D> class MapBackend final : public Backend {
                                                                                        << vb->info() << " of 2-cell " << fid);
     const Dart e = map_.insert_cell_1_in_cell_2(da, db);
     name_new_cells(e);
-    const Dart part = face_id(e) != fid ? e : map_.template beta<2>(e);
+    // The part the handle's dart f is not in, whichever of them kept the old id.
+    const Dart part = face_id(e) != face_id(f) ? e : map_.template beta<2>(e);
     return {keep(e), keep(part)};
   }
 
@@ -466,7 +469,7 @@ template <int D> class MapBackend final : public Backend {
                  "Complex::edit: split_volume: CGAL cannot insert a 2-cell along this loop in 3-cell " << cid);
       const Dart f = map_.insert_cell_2_in_cell_3(path.begin(), path.end());
       name_new_cells(f);
-      const Dart part = volume_id(f) != cid ? f : map_.template beta<3>(f);
+      const Dart part = volume_id(f) != volume_id(c) ? f : map_.template beta<3>(f);
       return {keep(f), keep(part)};
     }
   }

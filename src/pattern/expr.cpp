@@ -98,6 +98,14 @@ Expr fold(FoldOver over, int element, std::vector<std::string> names, std::vecto
   return make(std::move(n));
 }
 
+Expr incident_fold(int element, int dim, std::vector<std::string> names, std::vector<Expr> initial,
+                   std::vector<Expr> step) {
+  Expr f = fold(FoldOver::incident, element, std::move(names), std::move(initial), std::move(step));
+  auto n = std::make_shared<ExprNode>(*f);
+  n->dim = dim;
+  return n;
+}
+
 Expr fold_result(Expr f, std::string name) {
   need(f, "a fold");
   TC_REQUIRE(f->kind == ExprNode::Kind::fold, ValueError, "fold_result: not a fold");
@@ -166,6 +174,10 @@ const char* op_text(Op op) {
     case Op::sqrt: return "sqrt";
     case Op::abs: return "abs";
     case Op::to_float: return "float";
+    case Op::cos: return "cos";
+    case Op::sin: return "sin";
+    case Op::exp: return "exp";
+    case Op::log: return "log";
   }
   return "?";
 }
@@ -280,7 +292,8 @@ void ExprPrinter::render(const Expr& e, std::ostream& out, bool top) {
     case ExprNode::Kind::fold: {
       const char* over = e->over == FoldOver::neighbors ? "neighborsfold"
                          : e->over == FoldOver::faces   ? "facesfold"
-                                                        : "cofacesfold";
+                         : e->over == FoldOver::cofaces ? "cofacesfold"
+                                                        : "incidentfold";
       out << over << "(" << element(e->element) << ", {";
       const std::size_t k = e->names.size();
       for (std::size_t i = 0; i < k; ++i) {

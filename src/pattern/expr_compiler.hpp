@@ -180,6 +180,10 @@ class ExprCompiler {
             break;
           case Op::sqrt:
           case Op::to_float:
+          case Op::cos:
+          case Op::sin:
+          case Op::exp:
+          case Op::log:
             if (!numeric(t)) fail_type("sqrt/float of a " + t.name());
             t = FieldType::float64();
             break;
@@ -256,6 +260,10 @@ class ExprCompiler {
         } else if (e->over == FoldOver::cofaces) {
           item_dim = n + 1;
           kind = "cofacesfold";
+        } else if (e->over == FoldOver::incident) {
+          item_dim = e->dim;
+          kind = "incidentfold";
+          if (item_dim == n) fail("incidentfold over the " + std::to_string(n) + "-cells of a " + std::to_string(n) + "-cell");
         }
         if (item_dim < 0 || item_dim > D)
           fail(std::string(kind) + " over " + std::to_string(n) + "-cells visits " + std::to_string(item_dim) +

@@ -300,6 +300,18 @@ void Evaluator::compute(const Node* node, Reg& out) {
         case Op::sqrt:
           for (std::size_t r = 0; r < n; ++r) out.f[r] = std::sqrt(a.as_f(r));
           return;
+        case Op::cos:
+          for (std::size_t r = 0; r < n; ++r) out.f[r] = std::cos(a.as_f(r));
+          return;
+        case Op::sin:
+          for (std::size_t r = 0; r < n; ++r) out.f[r] = std::sin(a.as_f(r));
+          return;
+        case Op::exp:
+          for (std::size_t r = 0; r < n; ++r) out.f[r] = std::exp(a.as_f(r));
+          return;
+        case Op::log:
+          for (std::size_t r = 0; r < n; ++r) out.f[r] = std::log(a.as_f(r));
+          return;
         case Op::abs:
           if (node->store == Store::f64)
             for (std::size_t r = 0; r < n; ++r) out.f[r] = std::abs(a.as_f(r));
@@ -427,7 +439,8 @@ void Evaluator::fold(const Node* node) {
   const int n = node->element_dim;
   const Csr& incident = node->over == FoldOver::neighbors ? view.neighbors(n, node->p)
                         : node->over == FoldOver::faces   ? view.incident(n, n - 1)
-                                                          : view.incident(n, n + 1);
+                        : node->over == FoldOver::cofaces ? view.incident(n, n + 1)
+                                                          : view.incident(n, node->item_dim);
   const Index* cells = cells_[static_cast<std::size_t>(node->element)];
   const auto id = static_cast<std::size_t>(node->id);
   if (id < b_.item_terms.size() && b_.item_terms[id]) fold_precomputed(node, *b_.item_terms[id], incident, cells, acc);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <sstream>
 
 #include "core/check.hpp"
 #include "core/parallel.hpp"
@@ -357,7 +358,18 @@ class PatchStepper {
           if (op.pieces[q] >= 0) created(op.pieces[q], pieces[p]);
         }
       }
-      TC_REQUIRE(matched, TopologyError, where << ": polygon " << q << " is not one of the parts its chords cut");
+      if (!matched) {
+        std::ostringstream parts;
+        for (std::size_t p = 0; p < pieces.size(); ++p) {
+          parts << " (";
+          for (CellId v : vertex_ids(pieces[p])) parts << ' ' << v;
+          parts << " )";
+        }
+        std::ostringstream wanted;
+        for (CellId v : want) wanted << ' ' << v;
+        TC_FAIL(TopologyError, where << ": polygon " << q << " (vertices" << wanted.str()
+                                     << ") is not one of the parts its chords cut:" << parts.str());
+      }
     }
     for (std::size_t p = 0; p < pieces.size(); ++p)
       if (!listed[p]) ed.remove(pieces[p]);

@@ -46,6 +46,17 @@ Complex ring(CellId n, double a = 1.0);
 /// A sequence of n vertices as a 1-complex (field px = i a): V = n, E = n - 1.
 Complex line(CellId n, double a = 1.0);
 
+/// The regular icosahedron's surface, a closed 2-complex of triangles with its 12
+/// vertices on the unit sphere: V = 12, E = 30, F = 20; Betti numbers (1, 0, 1).
+Complex icosahedron();
+
+/// The surface of the cube [0, a]^3, a closed 2-complex of quads: V = 8, E = 12,
+/// F = 6; Betti numbers (1, 0, 1).
+Complex cube_surface(double a = 1.0);
+
+/// One triangle (0, 0), (a, 0), (a/2, a sqrt(3)/2): V = E = 3, F = 1.
+Complex triangle(double a = 1.0);
+
 /// Cell shapes accepted by from_arrays.
 enum class CellShape { triangle = 3, quad = 4, hexahedron = 8 };
 

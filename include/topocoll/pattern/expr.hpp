@@ -24,6 +24,7 @@ enum class Op : std::uint8_t {
   eq, ne, lt, le, gt, ge,              // comparisons -> bool
   logical_and, logical_or,             // bool x bool -> bool
   neg, logical_not, sqrt, abs, to_float,  // unary
+  cos, sin, exp, log,                      // unary, float64
 };
 
 /// Which incident cells a fold visits.
@@ -31,6 +32,7 @@ enum class FoldOver : std::uint8_t {
   neighbors,  ///< the transformation's p-neighbours of the cell (MGS neighborsfold)
   faces,      ///< the cell's faces (facesfold)
   cofaces,    ///< the cell's cofaces (cofacesfold)
+  incident,   ///< the cells of dimension `dim` incident to the cell (faces of faces, ...)
 };
 
 struct ExprNode;
@@ -58,6 +60,7 @@ struct ExprNode {
   Op op = Op::add;
   FoldOver over = FoldOver::neighbors;
   int element = -1;  ///< pattern element (field, cell, fold)
+  int dim = -1;      ///< fold over incident cells: their dimension
   std::string name;
   Value value = 0.0;
   std::vector<std::string> names;  ///< fold accumulator fields
@@ -83,6 +86,10 @@ Expr select(Expr condition, Expr if_true, Expr if_false);
 /// from accumulator(...), item_field(...) and item_cell().
 Expr fold(FoldOver over, int element, std::vector<std::string> names, std::vector<Expr> initial,
           std::vector<Expr> step);
+/// A fold over the cells of dimension `dim` incident to the element (for a vertex
+/// and dim = 2: the 2-cells around it).
+Expr incident_fold(int element, int dim, std::vector<std::string> names, std::vector<Expr> initial,
+                   std::vector<Expr> step);
 Expr fold_result(Expr fold, std::string name);
 Expr accumulator(std::string name);
 Expr item_field(std::string name);

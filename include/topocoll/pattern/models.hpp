@@ -56,4 +56,33 @@ Transformation diffusion(int n, int p, const std::string& field = "u");
 /// `corners`: 4 for the quads of a sheet of cubes, 2 for the edges of a 2D ring.
 Patch surgery(int dimension, double epsilon, int corners = 0);
 
+/// A subdivision scheme as transformations and patches, one level being: the
+/// `before` transformations (vertex rules computing the new positions of the old
+/// vertices into qx, qy[, qz], on the old mesh), the `edges` patch (a new vertex in
+/// every edge, by the scheme's stencil), the `faces` patch (every 2-cell cut into
+/// its new cells), then the `after` transformations (old vertices moved to q).
+/// New vertices carry edge_point = true until the next level.
+struct Subdivision {
+  std::string name;
+  std::vector<Transformation> before;
+  Patch edges, faces;
+  std::vector<Transformation> after;
+  std::vector<RecordType> records;  ///< declared on the complex first
+};
+
+/// Loop subdivision of a closed triangle surface: edge points 3/8 (a + b) + 1/8 (c +
+/// d), old vertices (1 - n beta) v + beta sum(neighbours), beta = (5/8 - (3/8 + cos(2
+/// pi / n) / 4)^2) / n; every triangle into 4.
+Subdivision loop_subdivision();
+/// Catmull-Clark subdivision of a closed quad surface: face points (centroids),
+/// edge points (a + b + f + g) / 4, old vertices (F + 2 R + (n - 3) v) / n; every quad
+/// into 4 around its face point.
+Subdivision catmull_clark();
+/// The Sierpinski triangle: every triangle replaced by its three corner triangles
+/// (the middle one removed), on positions px, py (embedding 2) or px, py, pz.
+Subdivision sierpinski(int embedding = 2);
+
+/// Applies `levels` levels of a scheme (maximal-parallel, each patch once per level).
+void refine(Complex& complex, const Subdivision& scheme, int levels, int threads = 0);
+
 }  // namespace topocoll::pattern::models
