@@ -290,6 +290,8 @@ EditCell Editor::checked(EditCell c, int dim, const char* what) const {
 
 EditCell Editor::cell(int d, CellId id) { return {d, backend_.cell_slot(d, static_cast<Index>(id))}; }
 
+bool Editor::alive(EditCell c) const { return c.slot >= 0 && backend_.slot_alive(c.slot); }
+
 CellId Editor::id(EditCell c) const { return backend_.slot_id(checked(c, -1, "id").dim, c.slot); }
 
 EditCell Editor::split_edge(EditCell edge, EditCell* new_edge) {

@@ -390,6 +390,9 @@ template <int D> class MapBackend final : public Backend {
   }
 
   Index slot_id(int d, Slot s) const override { return cell_id(d, dart(s)); }
+  bool slot_alive(Slot s) const override {
+    return s >= 0 && static_cast<std::size_t>(s) < slots_.size() && slots_[static_cast<std::size_t>(s)] != Map::null_handle;
+  }
 
   std::pair<Slot, Slot> split_edge(Slot edge) override {
     const Dart d = dart(edge);

@@ -449,6 +449,59 @@ Subdivision sierpinski(int embedding) {
   return s;
 }
 
+Patch division(const std::string& flag) {
+  TC_REQUIRE(!flag.empty(), ValueError, "division: the flag field needs a name");
+  Patch p;
+  p.name = "division";
+  Clause c = cell_clause("c", 3, {}, false);
+  c.test = field(0, flag);
+  p.clauses.push_back(c);
+  auto k_ = [](const char* x, int k) { return x + std::to_string(k % 4 + 1); };
+  for (int k = 0; k < 4; ++k) {
+    p.clauses.push_back(cell_clause(k_("f", k), 2, {k_("u", k), k_("w", k), k_("w", k + 1), k_("u", k + 1)}, false));
+    p.incidences.push_back({k_("f", k), "c"});
+  }
+  for (int k = 0; k < 4; ++k) p.clauses.push_back(cell_clause(k_("e", k), 1, {k_("u", k), k_("w", k)}, false));
+  // The corners are kept: the cells around share them.
+  for (int k = 0; k < 4; ++k) p.clauses.push_back(cell_clause(k_("u", k), 0, {}, true));
+  for (int k = 0; k < 4; ++k) p.clauses.push_back(cell_clause(k_("w", k), 0, {}, true));
+  for (int k = 0; k < 4; ++k) {
+    std::vector<std::pair<std::string, Expr>> values;
+    for (const char* x : {"px", "py", "pz"})
+      values.emplace_back(x, 0.5 * (field(element(p, k_("u", k)), x) + field(element(p, k_("w", k)), x)));
+    p.rhs.push_back(with_values(split_edge(k_("e", k), k_("m", k)), values));
+  }
+  for (int k = 0; k < 4; ++k) p.rhs.push_back(split_face(k_("f", k), k_("m", k), k_("m", k + 1), k_("g", k)));
+  p.rhs.push_back(split_volume("c", {"m1", "m2", "m3", "m4"}, "s", "c2"));
+  p.rhs.push_back(set_values("c2", {{flag, constant(false)}}));
+  p.rhs.push_back(set_values("c", {{flag, constant(false)}}));
+  return p;
+}
+
+Patch death(int dimension, const std::string& flag) {
+  TC_REQUIRE(dimension >= 1 && dimension <= 3, ValueError, "death: dimension = " << dimension << " (1 to 3)");
+  Patch p;
+  p.name = "death";
+  Clause c = cell_clause("c", dimension, {}, false);
+  c.test = field(0, flag);
+  p.clauses.push_back(c);
+  p.rhs.push_back(remove_cell("c"));
+  return p;
+}
+
+Patch collapse(const std::string& flag) {
+  Patch p;
+  p.name = "collapse";
+  Clause e = cell_clause("e", 1, {"a", "b"}, false);
+  e.test = field(0, flag);
+  p.clauses.push_back(e);
+  // The ends are part of the match: two collapses sharing a vertex conflict.
+  p.clauses.push_back(cell_clause("a", 0, {}, false));
+  p.clauses.push_back(cell_clause("b", 0, {}, false));
+  p.rhs.push_back(contract("e"));
+  return p;
+}
+
 void refine(Complex& complex, const Subdivision& scheme, int levels, int threads) {
   TC_REQUIRE(levels >= 0, ValueError, scheme.name << ": levels = " << levels << " must be >= 0");
   for (const RecordType& r : scheme.records) complex.values().record_types().declare(r);

@@ -164,11 +164,24 @@ class PatchStepper {
         for (auto& row : cell)
           for (std::size_t k = 0; k < K; ++k) row[k] = map[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(row[k])];
       }
-      // Created cells: their ids during the edit, per match.
+      // Cells are followed through the edit by handles taken before any operation
+      // (a split may give the new id to either part; a later match's operations may
+      // renumber an earlier match's cells), and read back as ids once all ran.
       std::vector<std::vector<CellId>> made(chosen.size(), std::vector<CellId>(d_.created.size(), -1));
       if (others) {
         const auto map = c_.edit([&](Editor& ed) {
-          for (std::size_t r = 0; r < chosen.size(); ++r) run_ops(ed, cell[r], made[r]);
+          std::vector<std::vector<EditCell>> clause_h(chosen.size()), made_h(chosen.size());
+          for (std::size_t r = 0; r < chosen.size(); ++r) {
+            clause_h[r].resize(K);
+            made_h[r].resize(d_.created.size());
+            for (std::size_t k = 0; k < K; ++k)
+              if (cell[r][k] >= 0) clause_h[r][k] = ed.cell(d_.clauses[k].dim, cell[r][k]);
+          }
+          for (std::size_t r = 0; r < chosen.size(); ++r) run_ops(ed, clause_h[r], made_h[r]);
+          for (std::size_t r = 0; r < chosen.size(); ++r) {
+            for (std::size_t k = 0; k < K; ++k) cell[r][k] = ed.alive(clause_h[r][k]) ? ed.id(clause_h[r][k]) : -1;
+            for (std::size_t x = 0; x < d_.created.size(); ++x) made[r][x] = ed.alive(made_h[r][x]) ? ed.id(made_h[r][x]) : -1;
+          }
         });
         for (std::size_t r = 0; r < chosen.size(); ++r) {
           for (std::size_t k = 0; k < K; ++k)
@@ -211,22 +224,19 @@ class PatchStepper {
   }
 
   /// The operations of one match (merges done before), in order.
-  void run_ops(Editor& ed, const std::vector<Index>& cell, std::vector<CellId>& made) const {
-    std::vector<EditCell> handles(d_.created.size());
+  void run_ops(Editor& ed, const std::vector<EditCell>& clause, std::vector<EditCell>& handles) const {
     auto resolve = [&](Operand o) -> EditCell {
       if (o >= 0) {
-        const int dim = d_.clauses[static_cast<std::size_t>(o)].dim;
-        TC_REQUIRE(cell[static_cast<std::size_t>(o)] >= 0, TopologyError,
+        const EditCell h = clause[static_cast<std::size_t>(o)];
+        TC_REQUIRE(ed.alive(h), TopologyError,
                    "patch '" << p_.source().name << "': clause '" << d_.clauses[static_cast<std::size_t>(o)].name
-                             << "' was merged away");
-        return ed.cell(dim, cell[static_cast<std::size_t>(o)]);
+                             << "' was merged away or removed before this operation");
+        return h;
       }
       return handles[static_cast<std::size_t>(-1 - o)];
     };
     auto created = [&](int index, EditCell h) {
-      if (index < 0) return;
-      handles[static_cast<std::size_t>(index)] = h;
-      made[static_cast<std::size_t>(index)] = ed.id(h);
+      if (index >= 0) handles[static_cast<std::size_t>(index)] = h;
     };
     for (const auto& op : d_.ops) {
       switch (op.kind) {

@@ -25,7 +25,8 @@ topocoll_test(test_complex
   complex/test_queries.cpp
   complex/test_topology.cpp
   complex/test_sew.cpp
-  complex/test_from_arrays.cpp)
+  complex/test_from_arrays.cpp
+  complex/test_edit.cpp)
 topocoll_test(test_io
   io/test_state.cpp
   io/test_time_series.cpp)
@@ -45,8 +46,10 @@ target_link_libraries(test_io PRIVATE hdf5::hdf5)
 topocoll_test(test_schedule
   schedule/test_token.cpp
   schedule/test_workloads.cpp
-  schedule/test_strategies.cpp)
+  schedule/test_strategies.cpp
+  schedule/test_patch.cpp)
 topocoll_test(test_pattern
   pattern/test_compile.cpp
+  pattern/test_patch_compile.cpp
   pattern/test_match.cpp
   pattern/test_evaluate.cpp)

@@ -50,6 +50,9 @@ class Editor {
  public:
   EditCell cell(int d, CellId id);
   CellId id(EditCell c) const;
+  /// False once the cell was removed (or, for a vertex named through a dart of a
+  /// contracted edge, merged away).
+  bool alive(EditCell c) const;
   /// Inserts a vertex in the edge; returns it (and the edge's new half).
   EditCell split_edge(EditCell edge, EditCell* new_edge = nullptr);
   /// Inserts an edge from vertex a to vertex b across the 2-cell (both on its

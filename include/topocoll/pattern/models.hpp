@@ -82,6 +82,22 @@ Subdivision catmull_clark();
 /// (the middle one removed), on positions px, py (embedding 2) or px, py, pz.
 Subdivision sierpinski(int embedding = 2);
 
+/// Cell division of hexahedral 3-cells whose bool field `flag` is true: the cell is
+/// cut in two by a new 2-cell through the midpoints of four parallel edges.
+///   c:[dim=3, flag], f1..f4:[dim=2, f_k < c, vertices (u_k, w_k, w_k+1, u_k+1)],
+///   e1..e4:[dim=1, faces (u_k, w_k)]  =>  split_edge(e_k, m_k = (u_k + w_k) / 2),
+///   split_face(f_k, m_k, m_k+1), split_volume(c, (m1, m2, m3, m4))
+/// The new vertices are the midpoints of their edges (px, py, pz; their other
+/// fields stay absent until a rule writes them). Which of the three mid-planes is chosen follows
+/// the scheduler's seeded choice among the overlapping matches of one cell.
+Patch division(const std::string& flag = "divide");
+/// Cell death: every d-cell whose bool field `flag` is true is removed; its faces
+/// that no other cell needs go with it, its neighbours stay.
+Patch death(int dimension, const std::string& flag = "dead");
+/// Edge collapse: every edge whose bool field `flag` is true is contracted, its two
+/// vertices merging into one (values averaged by the fields' policies).
+Patch collapse(const std::string& flag = "collapse");
+
 /// Applies `levels` levels of a scheme (maximal-parallel, each patch once per level).
 void refine(Complex& complex, const Subdivision& scheme, int levels, int threads = 0);
 

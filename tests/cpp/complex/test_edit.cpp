@@ -1,0 +1,152 @@
+// Complex::edit: the local map operations (split, remove, contract) one by one and
+// combined, with exact counts, validity, Betti numbers, values and rollback.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "check_complex.hpp"
+#include "topocoll/complex/builders.hpp"
+#include "topocoll/core/error.hpp"
+
+using namespace topocoll;
+using topocoll::testing::require_valid;
+
+namespace {
+
+std::vector<CellId> betti(const Complex& c) { return c.betti(); }
+
+CellId find_vertex(const Complex& c, double x, double y, double z) {
+  auto px = c.field(0, "px").values<const double>(), py = c.field(0, "py").values<const double>();
+  auto pz = c.field(0, "pz").values<const double>();
+  for (CellId v = 0; v < c.count(0); ++v)
+    if (std::abs(px[v] - x) < 1e-12 && std::abs(py[v] - y) < 1e-12 && std::abs(pz[v] - z) < 1e-12) return v;
+  return -1;
+}
+
+CellId edge_between(const Complex& c, CellId a, CellId b) {
+  for (Index e : c.cofaces(0, a)) {
+    auto f = c.faces(1, e);
+    if ((f[0] == a && f[1] == b) || (f[0] == b && f[1] == a)) return e;
+  }
+  return -1;
+}
+
+}  // namespace
+
+TEST_CASE("edit: split_edge inserts a vertex and a new half") {
+  Complex c = sheet(1, 1);
+  const CellId e = edge_between(c, find_vertex(c, 0, 0, 0), find_vertex(c, 1, 0, 0));
+  REQUIRE(e >= 0);
+  c.edit([&](Editor& ed) {
+    EditCell half;
+    const EditCell v = ed.split_edge(ed.cell(1, e), &half);
+    REQUIRE(v.dim == 0);
+    REQUIRE(half.dim == 1);
+    REQUIRE(ed.id(half) != e);
+    auto px = ed.values().table(0).get("px").values<double>();
+    px[static_cast<std::size_t>(ed.id(v))] = 0.5;
+  });
+  require_valid(c, {9, 13, 6, 1});
+  REQUIRE(betti(c) == std::vector<CellId>{1, 0, 0, 0});
+  const CellId m = find_vertex(c, 0.5, 0, 0);
+  REQUIRE(m >= 0);
+  REQUIRE(c.cofaces(0, m).size() == 2);
+}
+
+TEST_CASE("edit: cell division cuts a cube by a face through its middle") {
+  Complex c = sheet(1, 1);
+  // The four edges along x, their midpoints, and the loop around them.
+  const double corners[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};  // (y, z) around the x axis
+  c.edit([&](Editor& ed) {
+    std::vector<EditCell> mid;
+    for (const auto& yz : corners) {
+      const CellId e = edge_between(c, find_vertex(c, 0, yz[0], yz[1]), find_vertex(c, 1, yz[0], yz[1]));
+      REQUIRE(e >= 0);
+      mid.push_back(ed.split_edge(ed.cell(1, e)));
+    }
+    // Each side face holds two consecutive midpoints.
+    for (int k = 0; k < 4; ++k) {
+      const EditCell a = mid[static_cast<std::size_t>(k)], b = mid[static_cast<std::size_t>((k + 1) % 4)];
+      bool cut = false;
+      for (CellId f = 0; f < 6 && !cut; ++f) {
+        int hits = 0;
+        for (EditCell v : ed.vertices_of(ed.cell(2, f))) hits += ed.id(v) == ed.id(a) || ed.id(v) == ed.id(b);
+        if (hits == 2) {
+          ed.split_face(ed.cell(2, f), a, b);
+          cut = true;
+        }
+      }
+      REQUIRE(cut);
+    }
+    EditCell other;
+    const EditCell wall = ed.split_volume(ed.cell(3, 0), mid, &other);
+    REQUIRE(wall.dim == 2);
+    REQUIRE(ed.id(other) == 1);
+  });
+  require_valid(c, {12, 20, 11, 2});
+  REQUIRE(betti(c) == std::vector<CellId>{1, 0, 0, 0});
+  // The wall is shared by the two halves.
+  CellId shared = 0;
+  for (CellId f = 0; f < c.count(2); ++f) shared += c.cofaces(2, f).size() == 2;
+  REQUIRE(shared == 1);
+}
+
+TEST_CASE("edit: death removes a volume and keeps its neighbours") {
+  SECTION("the middle cube of three") {
+    Complex c = sheet(3, 1);
+    c.edit([](Editor& ed) { ed.remove(ed.cell(3, 1)); });
+    require_valid(c, {16, 24, 12, 2});
+    REQUIRE(betti(c) == std::vector<CellId>{2, 0, 0, 0});
+  }
+  SECTION("an end cube") {
+    Complex c = sheet(3, 1);
+    c.edit([](Editor& ed) { ed.remove(ed.cell(3, 0)); });
+    require_valid(c, {12, 20, 11, 2});
+    REQUIRE(betti(c) == std::vector<CellId>{1, 0, 0, 0});
+  }
+}
+
+TEST_CASE("edit: contracting an interior edge of a grid merges its vertices") {
+  Complex g = grid(2, 2);
+  CellId e = -1;
+  for (CellId x = 0; x < g.count(1) && e < 0; ++x)
+    if (g.cofaces(1, x).size() == 2) e = x;
+  REQUIRE(e >= 0);
+  auto px = g.field(0, "px").values<const double>(), py = g.field(0, "py").values<const double>();
+  const auto ends = g.faces(1, e);
+  const double mx = 0.5 * (px[ends[0]] + px[ends[1]]), my = 0.5 * (py[ends[0]] + py[ends[1]]);
+  const std::size_t degree = g.cofaces(0, ends[0]).size() + g.cofaces(0, ends[1]).size() - 2;
+  g.edit([&](Editor& ed) { ed.contract(ed.cell(1, e)); });
+  require_valid(g, {8, 11, 4, 0});
+  REQUIRE(betti(g) == std::vector<CellId>{1, 0, 0});
+  int triangles = 0;
+  for (CellId f = 0; f < 4; ++f) triangles += g.faces(2, f).size() == 3;
+  REQUIRE(triangles == 2);
+  // The merged vertex averages its two ends (the float64 policy).
+  bool found = false;
+  auto qx = g.field(0, "px").values<const double>(), qy = g.field(0, "py").values<const double>();
+  for (CellId v = 0; v < g.count(0); ++v)
+    found |= std::abs(qx[v] - mx) < 1e-12 && std::abs(qy[v] - my) < 1e-12 && g.cofaces(0, v).size() == degree;
+  REQUIRE(found);
+}
+
+TEST_CASE("edit: an operation that fails rolls the whole edit back") {
+  Complex c = sheet(2, 1);
+  REQUIRE_THROWS_AS(c.edit([](Editor& ed) {
+                      ed.remove(ed.cell(3, 0));
+                      ed.split_edge(ed.cell(1, 0));
+                      ed.remove(ed.cell(2, 999));
+                    }),
+                    IndexError);
+  require_valid(c, {12, 20, 11, 2});
+  SECTION("adjacent vertices of a 2-cell cannot take a chord") {
+    Complex t = triangle();
+    REQUIRE_THROWS_AS(t.edit([](Editor& ed) { ed.split_face(ed.cell(2, 0), ed.cell(0, 0), ed.cell(0, 1)); }),
+                      TopologyError);
+    require_valid(t, {3, 3, 1, 0});
+  }
+  SECTION("a cell of the wrong dimension") {
+    REQUIRE_THROWS_AS(c.edit([](Editor& ed) { ed.split_edge(ed.cell(2, 0)); }), ValueError);
+    require_valid(c, {12, 20, 11, 2});
+  }
+}
