@@ -6,6 +6,7 @@
 // `near` constraints. Workers take contiguous ranges of anchor candidates and their
 // matches are joined in order: the result does not depend on the thread count.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <functional>
 #include <map>
@@ -51,39 +52,71 @@ std::vector<std::array<double, 3>> centroids(Complex& complex, int dim) {
   return out;
 }
 
-/// A uniform grid over centroids, cell size `h`.
+/// A uniform grid over centroids for queries of radius r, cell size 2r: the occupied buckets in an open-
+/// addressing table (a probe is a multiply and a few compares).
 class Grid {
  public:
-  Grid(const std::vector<std::array<double, 3>>& points, const std::vector<std::uint8_t>& mask, double h) : h_(h) {
+  Grid(const std::vector<std::array<double, 3>>& points, const std::vector<std::uint8_t>& mask, double r) : h_(2 * r) {
+    std::vector<std::pair<std::uint64_t, Index>> keyed;
     for (std::size_t i = 0; i < points.size(); ++i)
-      if (mask[i]) buckets_[key(cell_of(points[i]))].push_back(static_cast<Index>(i));
-    for (auto& [k, v] : buckets_) std::sort(v.begin(), v.end());
+      if (mask[i]) keyed.emplace_back(key(cell_of(points[i])), static_cast<Index>(i));
+    std::sort(keyed.begin(), keyed.end());
+    std::size_t size = 16;
+    while (size < 2 * keyed.size()) size *= 2;
+    shift_ = 64 - static_cast<int>(std::countr_zero(size));
+    slots_.assign(size, Slot{});
+    ids_.reserve(keyed.size());
+    for (std::size_t i = 0; i < keyed.size();) {
+      std::size_t j = i;
+      while (j < keyed.size() && keyed[j].first == keyed[i].first) ids_.push_back(keyed[j++].second);
+      std::size_t at = probe_start(keyed[i].first);
+      while (slots_[at].end != 0) at = (at + 1) & (size - 1);
+      slots_[at] = {keyed[i].first, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j)};
+      i = j;
+    }
   }
-  /// Candidates within h of p (a superset), sorted.
-  std::vector<Index> around(const std::array<double, 3>& p) const {
-    std::vector<Index> out;
+  /// Visits the candidates within r of p (a superset), in a fixed order: buckets
+  /// are 2r wide, so [p - r, p + r] meets p's bucket and the one on the side of p
+  /// nearer its edge, on each axis: 8 buckets, each by increasing id (a point is in
+  /// one bucket: no repeats).
+  template <class Visit> void around(const std::array<double, 3>& p, Visit&& visit) const {
     const auto c = cell_of(p);
-    for (long dx = -1; dx <= 1; ++dx)
-      for (long dy = -1; dy <= 1; ++dy)
-        for (long dz = -1; dz <= 1; ++dz)
-          if (auto it = buckets_.find(key({c[0] + dx, c[1] + dy, c[2] + dz})); it != buckets_.end())
-            out.insert(out.end(), it->second.begin(), it->second.end());
-    std::sort(out.begin(), out.end());
-    return out;
+    std::array<long, 3> side;
+    for (int a = 0; a < 3; ++a)
+      side[static_cast<std::size_t>(a)] = p[static_cast<std::size_t>(a)] / h_ - static_cast<double>(c[static_cast<std::size_t>(a)]) < 0.5 ? -1 : 1;
+    for (long dx : {0L, side[0]})
+      for (long dy : {0L, side[1]})
+        for (long dz : {0L, side[2]}) {
+          const std::uint64_t k = key({c[0] + dx, c[1] + dy, c[2] + dz});
+          for (std::size_t at = probe_start(k); slots_[at].end != 0; at = (at + 1) & (slots_.size() - 1))
+            if (slots_[at].key == k) {
+              for (std::uint32_t x = slots_[at].begin; x < slots_[at].end; ++x) visit(ids_[x]);
+              break;
+            }
+        }
   }
 
  private:
+  struct Slot {
+    std::uint64_t key = 0;
+    std::uint32_t begin = 0, end = 0;  // end == 0: empty (an occupied bucket holds at least one id)
+  };
   std::array<long, 3> cell_of(const std::array<double, 3>& p) const {
     return {static_cast<long>(std::floor(p[0] / h_)), static_cast<long>(std::floor(p[1] / h_)),
             static_cast<long>(std::floor(p[2] / h_))};
   }
+  // Cell coordinates packed 21 bits each (wrapping far outside +-10^6 buckets only
+  // merges buckets, which the exact distance check then sorts out).
   static std::uint64_t key(const std::array<long, 3>& c) {
-    std::uint64_t h = 1469598103934665603ull;
-    for (long x : c) h = (h ^ static_cast<std::uint64_t>(x)) * 1099511628211ull;
-    return h;
+    const std::uint64_t m = (1u << 21) - 1;
+    return (static_cast<std::uint64_t>(c[0]) & m) | ((static_cast<std::uint64_t>(c[1]) & m) << 21) |
+           ((static_cast<std::uint64_t>(c[2]) & m) << 42);
   }
+  std::size_t probe_start(std::uint64_t k) const { return static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ull) >> shift_); }
   double h_;
-  std::unordered_map<std::uint64_t, std::vector<Index>> buckets_;
+  int shift_ = 60;
+  std::vector<Slot> slots_;
+  std::vector<Index> ids_;
 };
 
 /// How a clause's cell is found once the clauses before it are bound.
@@ -101,7 +134,8 @@ struct Plan {
 
 class Search {
  public:
-  Search(const CompiledPatchData& p, const Binding& b, Complex& complex) : p_(p), b_(b), complex_(complex) {
+  Search(const CompiledPatchData& p, const Binding& b, Complex& complex, bool describe)
+      : p_(p), b_(b), complex_(complex), describe_(describe) {
     view_ = complex.view();
     const std::size_t K = p.clauses.size();
     masks_.resize(K);
@@ -182,26 +216,40 @@ class Search {
           (counts_[k] == counts_[static_cast<std::size_t>(anchor)] && c.ordered.size() > a.ordered.size()))
         anchor = static_cast<int>(k);
     }
-    std::ostringstream line;
-    line << "anchor " << p_.clauses[static_cast<std::size_t>(anchor)].name << ": " << counts_[static_cast<std::size_t>(anchor)]
-         << " candidate " << p_.clauses[static_cast<std::size_t>(anchor)].dim << "-cells";
-    plan_.lines.push_back(line.str());
+    if (describe_) {
+      std::ostringstream line;
+      line << "anchor " << p_.clauses[static_cast<std::size_t>(anchor)].name << ": " << counts_[static_cast<std::size_t>(anchor)]
+           << " candidate " << p_.clauses[static_cast<std::size_t>(anchor)].dim << "-cells";
+      plan_.lines.push_back(line.str());
+    }
     plan_.steps.push_back({Step::Kind::scan, anchor, -1, 0});
     bound[static_cast<std::size_t>(anchor)] = 1;
-    expand(anchor, bound);
+    // Lists are expanded lazily: a list step multiplies the partial matches by its
+    // rotations and directions, a spatial-grid step by the few cells within reach,
+    // so the grid goes first and the lists bind on the fewer partial matches left.
+    std::vector<int> pending{anchor};
     while (std::count(bound.begin(), bound.end(), 1) < static_cast<std::ptrdiff_t>(K)) {
-      // Prefer a clause incident to a bound one, then one near a bound one, then a scan.
       Step best{Step::Kind::scan, -1, -1, 0};
-      int rank = 3;
+      int rank = 4;
       for (const auto& r : p_.relations) {
         for (int side = 0; side < 2; ++side) {
           const int from = side ? r.lower : r.upper, to = side ? r.upper : r.lower;
           if (!bound[static_cast<std::size_t>(from)] || bound[static_cast<std::size_t>(to)]) continue;
-          const int my = r.kind == PatchRelation::Kind::incident ? 0 : 1;
+          const int my = r.kind == PatchRelation::Kind::near ? 0 : 2;
           if (my < rank) {
             rank = my;
-            best = {my == 0 ? Step::Kind::incident : Step::Kind::near, to, from, r.radius};
+            best = {my == 2 ? Step::Kind::incident : Step::Kind::near, to, from, r.radius};
           }
+        }
+      }
+      if (rank > 0) {
+        // A pending list binds its members together, before any of them one by one.
+        auto it = std::find_if(pending.begin(), pending.end(), [&](int k) { return has_lists(k); });
+        if (it != pending.end()) {
+          const int k = *it;
+          pending.erase(it);
+          expand(k, bound, pending);
+          continue;
         }
       }
       if (best.clause < 0) {
@@ -209,8 +257,9 @@ class Search {
           if (!bound[k] && (best.clause < 0 || counts_[k] < counts_[static_cast<std::size_t>(best.clause)]))
             best.clause = static_cast<int>(k);
       }
-      std::ostringstream l;
       const auto& c = p_.clauses[static_cast<std::size_t>(best.clause)];
+      if (describe_) {
+      std::ostringstream l;
       switch (best.kind) {
         case Step::Kind::incident:
           l << c.name << ": the " << c.dim << "-cells incident to " << p_.clauses[static_cast<std::size_t>(best.from)].name
@@ -223,41 +272,44 @@ class Search {
         default: l << c.name << ": every " << c.dim << "-cell passing its constraints (" << counts_[static_cast<std::size_t>(best.clause)] << ")"; break;
       }
       plan_.lines.push_back(l.str());
+      }
       plan_.steps.push_back(best);
       bound[static_cast<std::size_t>(best.clause)] = 1;
-      expand(best.clause, bound);
+      pending.push_back(best.clause);
     }
-    plan_.lines.push_back("checks: masks first (record type, test, boundary), then incidences and distances as soon as both ends are bound, the predicate last");
+    // Lists of clauses bound last still check their cells.
+    for (int k : pending)
+      if (has_lists(k)) expand(k, bound, pending);
+    if (describe_) plan_.lines.push_back("checks: masks first (record type, test, boundary), then incidences and distances as soon as both ends are bound, the predicate last");
   }
 
-  /// The clauses a bound clause's lists bind, as steps.
-  void expand(int k, std::vector<std::uint8_t>& bound) {
+  bool has_lists(int k) const {
+    const auto& c = p_.clauses[static_cast<std::size_t>(k)];
+    return !c.ordered.empty() || !c.faces_set.empty() || !c.cofaces_set.empty();
+  }
+
+  /// The steps of a bound clause's lists; the clauses they bind become pending.
+  void expand(int k, std::vector<std::uint8_t>& bound, std::vector<int>& pending) {
     const auto& c = p_.clauses[static_cast<std::size_t>(k)];
     if (!c.ordered.empty()) {
       plan_.steps.push_back({Step::Kind::lists, k, -1, 0});
-      std::ostringstream l;
-      l << "the lists of " << c.name << ": every rotation and direction around it";
-      plan_.lines.push_back(l.str());
-      std::vector<int> newly;
+      if (describe_) plan_.lines.push_back("the lists of " + c.name + ": every rotation and direction around it");
       for (const auto* list : {&c.ordered, &c.ordered2})
         for (int j : *list)
           if (!bound[static_cast<std::size_t>(j)]) {
             bound[static_cast<std::size_t>(j)] = 1;
-            newly.push_back(j);
+            pending.push_back(j);
           }
-      for (int j : newly) expand(j, bound);
     }
     if (!c.faces_set.empty() || !c.cofaces_set.empty()) {
       plan_.steps.push_back({Step::Kind::sets, k, -1, 0});
-      plan_.lines.push_back("the listed faces/cofaces of " + c.name + ": every assignment");
-      std::vector<int> newly;
+      if (describe_) plan_.lines.push_back("the listed faces/cofaces of " + c.name + ": every assignment");
       for (const auto* list : {&c.faces_set, &c.cofaces_set})
         for (int j : *list)
           if (!bound[static_cast<std::size_t>(j)]) {
             bound[static_cast<std::size_t>(j)] = 1;
-            newly.push_back(j);
+            pending.push_back(j);
           }
-      for (int j : newly) expand(j, bound);
     }
   }
 
@@ -339,8 +391,8 @@ class Search {
       case Step::Kind::near: {
         const auto& from = p_.clauses[static_cast<std::size_t>(step.from)];
         const Grid& grid = grid_for(step.clause, step.radius);
-        for (Index x : grid.around(centroid_[static_cast<std::size_t>(from.dim)][static_cast<std::size_t>(bound[static_cast<std::size_t>(step.from)])]))
-          each(x);
+        grid.around(centroid_[static_cast<std::size_t>(from.dim)][static_cast<std::size_t>(bound[static_cast<std::size_t>(step.from)])],
+                    each);
         return;
       }
       case Step::Kind::lists: lists(bound, s, step.clause); return;
@@ -435,6 +487,7 @@ class Search {
   const CompiledPatchData& p_;
   const Binding& b_;
   Complex& complex_;
+  bool describe_;  // the plan's lines for explain(); formatting them costs more than a small match
   std::shared_ptr<const View> view_;
   std::vector<std::vector<std::uint8_t>> masks_;
   std::vector<std::size_t> counts_;
@@ -451,7 +504,7 @@ thread_local std::vector<Index>* Search::out_ = nullptr;
 
 PatchMatches match_patch(const CompiledPatchData& p, const Binding& b, Complex& complex, int threads,
                          std::vector<std::string>* plan) {
-  const Search search(p, b, complex);
+  const Search search(p, b, complex, plan != nullptr);
   if (plan) *plan = search.plan().lines;
   const std::vector<Index> anchors = search.anchors();
   const auto K = static_cast<int>(p.clauses.size());
