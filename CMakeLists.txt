@@ -75,6 +75,7 @@ set(topocoll_sources
   src/values/symbol_index.cpp
   src/view/csr.cpp
   src/view/view.cpp
+  src/view/identified.cpp
   src/complex/backend.cpp
   src/complex/complex.cpp
   src/complex/dart_plan.cpp
@@ -102,6 +103,7 @@ set(topocoll_sources
   src/pattern/patch_match.cpp
   src/schedule/apply.cpp
   src/schedule/apply_patch.cpp
+  src/scene/tube.cpp
 )
 
 add_library(topocoll_objects OBJECT ${topocoll_sources})

@@ -10,7 +10,8 @@ pybind11_add_module(_core MODULE
   src/bind_complex.cpp
   src/bind_io.cpp
   src/bind_dynamics.cpp
-  src/bind_pattern.cpp)
+  src/bind_pattern.cpp
+  src/bind_patch.cpp)
 target_link_libraries(_core PRIVATE topocoll_static)
 target_compile_options(_core PRIVATE ${topocoll_cxx_flags})
 install(TARGETS _core LIBRARY DESTINATION topocoll)

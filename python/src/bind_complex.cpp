@@ -160,6 +160,9 @@ void bind_complex(py::module_& m) {
   m.def("grid", &grid, py::arg("nx"), py::arg("ny"), py::arg("a") = 1.0, py::call_guard<py::gil_scoped_release>());
   m.def("ring", &ring, py::arg("n"), py::arg("a") = 1.0, py::call_guard<py::gil_scoped_release>());
   m.def("line", &line, py::arg("n"), py::arg("a") = 1.0, py::call_guard<py::gil_scoped_release>());
+  m.def("icosahedron", &icosahedron, py::call_guard<py::gil_scoped_release>());
+  m.def("cube_surface", &cube_surface, py::arg("a") = 1.0, py::call_guard<py::gil_scoped_release>());
+  m.def("triangle", &triangle, py::arg("a") = 1.0, py::call_guard<py::gil_scoped_release>());
   m.def("from_arrays", [](const py::array_t<double, py::array::c_style | py::array::forcecast>& points,
                           const py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>& cells) {
     int dim = 0;

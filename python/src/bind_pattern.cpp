@@ -36,6 +36,8 @@ RhsFunction python_rhs(py::object fn) {
   };
 }
 
+}  // namespace
+
 GuardFunction python_guard(py::object fn) {
   auto held = std::make_shared<py::object>(std::move(fn));
   return [held](const Complex& self, std::span<const CellId> cells) {
@@ -97,8 +99,6 @@ py::dict result_dict(const ApplyResult& r) {
   return d;
 }
 
-}  // namespace
-
 void bind_pattern(py::module_& m) {
   py::enum_<Op>(m, "Op")
       .value("add", Op::add)
@@ -119,11 +119,16 @@ void bind_pattern(py::module_& m) {
       .value("logical_not", Op::logical_not)
       .value("sqrt", Op::sqrt)
       .value("abs", Op::abs)
-      .value("to_float", Op::to_float);
+      .value("to_float", Op::to_float)
+      .value("cos", Op::cos)
+      .value("sin", Op::sin)
+      .value("exp", Op::exp)
+      .value("log", Op::log);
   py::enum_<FoldOver>(m, "FoldOver")
       .value("neighbors", FoldOver::neighbors)
       .value("faces", FoldOver::faces)
-      .value("cofaces", FoldOver::cofaces);
+      .value("cofaces", FoldOver::cofaces)
+      .value("incident", FoldOver::incident);
 
   py::class_<ExprNode, std::shared_ptr<ExprNode>>(m, "Expr", "A rule expression (IR node).")
       .def("__str__", [](const std::shared_ptr<ExprNode>& e) { return to_string(e); });
@@ -145,6 +150,12 @@ void bind_pattern(py::module_& m) {
         return wrap(fold(over, element, std::move(names), {init.begin(), init.end()}, {step.begin(), step.end()}));
       },
       py::arg("over"), py::arg("element"), py::arg("names"), py::arg("initial"), py::arg("step"));
+  m.def(
+      "expr_incident_fold",
+      [wrap](int element, int dim, std::vector<std::string> names, std::vector<E> init, std::vector<E> step) {
+        return wrap(incident_fold(element, dim, std::move(names), {init.begin(), init.end()}, {step.begin(), step.end()}));
+      },
+      py::arg("element"), py::arg("dim"), py::arg("names"), py::arg("initial"), py::arg("step"));
   m.def("expr_fold_result", [wrap](E f, std::string n) { return wrap(fold_result(f, std::move(n))); }, py::arg("fold"), py::arg("name"));
   m.def("expr_accumulator", [wrap](std::string n) { return wrap(accumulator(std::move(n))); }, py::arg("name"));
   m.def("expr_item_field", [wrap](std::string n) { return wrap(item_field(std::move(n))); }, py::arg("name"));

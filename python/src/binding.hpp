@@ -21,6 +21,21 @@ void bind_complex(py::module_& m);
 void bind_io(py::module_& m);
 void bind_dynamics(py::module_& m);
 void bind_pattern(py::module_& m);
+void bind_patch(py::module_& m);
+
+// Shared by bind_pattern.cpp and bind_patch.cpp (defined in bind_pattern.cpp).
+
+/// A Python callable f(complex, cells: int64 array) -> bool, called with the GIL.
+pattern::GuardFunction python_guard(py::object fn);
+/// Parameter overrides from a dict of Python constants (float, int, bool, CellRef).
+std::map<std::string, Value> parameter_values(const py::dict& d);
+/// Apply options; `progress(n)` gets the steps done since its last call, and is
+/// where Ctrl-C is noticed (KeyboardInterrupt).
+ApplyOptions python_options(const std::string& strategy, std::int64_t iterations, bool until_fixpoint,
+                            std::uint64_t seed, std::int64_t first_step, int threads, const py::dict& parameters,
+                            py::object progress, std::int64_t every);
+/// {"steps", "fixpoint", "applied", "time"}.
+py::dict result_dict(const ApplyResult& r);
 
 /// The numpy dtype of a field's storage: float64 (float64, vec<n>), int64
 /// (int64, cell<k>), bool (bool), int32 (symbol ids).

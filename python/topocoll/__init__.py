@@ -11,14 +11,29 @@ the MGS language. This package is the Python API of topocoll's C++ engine::
     tube = tc.closed_ring_of_cubes(20, 2)
     tube.betti()                        # (1, 1, 0, 0)
     tc.save(tube, "tube.h5")
+
+Transformations (rewriting values on paths of cells) and patches (rewriting the
+topology: surgery, subdivision, cell death) are in :mod:`topocoll.rules`.
 """
 
 from ._core import CellRef, FieldTypeError, Symbol, TopologyError, __version__
-from .builders import closed_ring_of_cubes, from_arrays, from_polygons, grid, line, ring, sheet
+from .builders import (
+    closed_ring_of_cubes,
+    cube_surface,
+    from_arrays,
+    from_polygons,
+    grid,
+    icosahedron,
+    line,
+    ring,
+    sheet,
+    triangle,
+)
 from .complex import Complex
 from .dynamics import INTEGRATORS, FoldScene, Mechanics
 from .io import TimeSeriesWriter, from_meshio, load, read_mesh, save
 from . import rules
+from . import patches
 
 __all__ = [
     "CellRef",
@@ -32,15 +47,19 @@ __all__ = [
     "TopologyError",
     "__version__",
     "closed_ring_of_cubes",
+    "cube_surface",
     "from_arrays",
     "from_meshio",
     "from_polygons",
     "grid",
+    "icosahedron",
     "line",
     "load",
+    "patches",
     "read_mesh",
     "rules",
     "ring",
     "save",
     "sheet",
+    "triangle",
 ]

@@ -42,6 +42,23 @@ def line(n: int, a: float = 1.0) -> Complex:
     return Complex(_core.line(n, a))
 
 
+def icosahedron() -> Complex:
+    """The regular icosahedron's surface: a closed 2-complex of triangles, its 12
+    vertices on the unit sphere (px, py, pz). V = 12, E = 30, F = 20; Betti (1, 0, 1)."""
+    return Complex(_core.icosahedron())
+
+
+def cube_surface(a: float = 1.0) -> Complex:
+    """The surface of the cube [0, a]^3: a closed 2-complex of quads (px, py, pz).
+    V = 8, E = 12, F = 6; Betti (1, 0, 1)."""
+    return Complex(_core.cube_surface(a))
+
+
+def triangle(a: float = 1.0) -> Complex:
+    """One triangle (0, 0), (a, 0), (a/2, a sqrt(3)/2) in the plane (px, py): V = E = 3, F = 1."""
+    return Complex(_core.triangle(a))
+
+
 def from_arrays(points: np.ndarray, cells: np.ndarray) -> Complex:
     """A complex from a mesh.
 

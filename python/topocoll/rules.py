@@ -37,6 +37,10 @@ folds ``R.neighborsfold``, ``R.facesfold``, ``R.cofacesfold``. Built from these,
 right-hand side runs in C++ without calling back into Python; a Python function
 ``f(complex, cells) -> [dict, ...]`` is the flexible (slower) alternative.
 
+Patch transformations (rewriting the topology itself: merge, split, remove,
+contract cells) are :class:`Patch` (see :mod:`topocoll.patches`, re-exported here),
+applied like transformations, also with :func:`apply`.
+
 Errors in rules (a replacement of the wrong length, an unknown field or parameter,
 a type mismatch, a fold over a dimension that does not exist, an invalid p) are
 raised when the transformation is compiled, naming the rule and the element.
@@ -54,17 +58,27 @@ from .complex import Complex
 
 __all__ = [
     "ApplyResult",
+    "Clause",
+    "CompiledPatch",
     "CompiledTransformation",
+    "Created",
     "Expr",
     "Loop",
+    "Patch",
     "Rule",
     "STRATEGIES",
+    "Subdivision",
     "Transformation",
     "abs_",
+    "apply",
     "cell",
     "cofacesfold",
+    "cos",
+    "exp",
     "facesfold",
     "if_",
+    "incidentfold",
+    "log",
     "maximum",
     "minimum",
     "models",
@@ -74,6 +88,7 @@ __all__ = [
     "repeat",
     "rule",
     "self_",
+    "sin",
     "sqrt",
     "star",
     "sym",
@@ -343,15 +358,17 @@ class Fold(Expr):
     ``fold.name`` is the final value of its accumulator field ``name``.
     """
 
-    __slots__ = ("over", "var", "names", "init", "step")
+    __slots__ = ("over", "var", "names", "init", "step", "_dim")
 
-    def __init__(self, over: str, var: "_Var", init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]]):
+    def __init__(self, over: str, var: "_Var", init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]],
+                 dim: int = -1):
         if not isinstance(var, _Var):
             raise TypeError("a fold runs over the cells incident to a pattern element (R.var)")
         if not init:
             raise ValueError("a fold needs at least one accumulator field in init")
         self.over = over
         self.var = var
+        self._dim = int(dim)  # incident folds: the dimension visited
         self.names = list(init)
         self.init = [_as_expr(v) for v in init.values()]
         stepped = step(_Proxy(_Accumulator), _Item())
@@ -403,6 +420,13 @@ def cofacesfold(x: "_Var", init: Mapping[str, Any], step: Callable[[Any, Any], M
     return Fold("cofaces", x, init, step)
 
 
+def incidentfold(x: "_Var", dim: int, init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]]) -> Fold:
+    """Folds the cells of dimension ``dim`` incident to element ``x`` (for a vertex and
+    ``dim = 2``: the 2-cells around it; for a 2-cell and ``dim = 0``: its vertices),
+    in increasing id order; see :func:`neighborsfold`."""
+    return Fold("incident", x, init, step, dim)
+
+
 class _SelfCells:
     """``R.self_[ref].name``: the field ``name`` of the cell ``ref`` refers to (MGS's self.(ref).name)."""
 
@@ -444,6 +468,26 @@ def abs_(x: Any) -> Expr:
 
 def to_float(x: Any) -> Expr:
     return _Unary("to_float", x)
+
+
+def cos(x: Any) -> Expr:
+    """cos (float64)."""
+    return _Unary("cos", x)
+
+
+def sin(x: Any) -> Expr:
+    """sin (float64)."""
+    return _Unary("sin", x)
+
+
+def exp(x: Any) -> Expr:
+    """exp (float64)."""
+    return _Unary("exp", x)
+
+
+def log(x: Any) -> Expr:
+    """Natural logarithm (float64)."""
+    return _Unary("log", x)
 
 
 def minimum(a: Any, b: Any) -> Expr:
@@ -559,6 +603,9 @@ class _Scope:
         return self.done[key][0]
 
     def fold(self, f: Fold) -> Any:
+        if f.over == "incident":
+            return _core.expr_incident_fold(self.index(f.var), f._dim, f.names, [self.lower(e) for e in f.init],
+                                            [self.lower(e) for e in f.step])
         over = getattr(_core.FoldOver, f.over)
         return _core.expr_fold(over, self.index(f.var), f.names, [self.lower(e) for e in f.init],
                                [self.lower(e) for e in f.step])
@@ -793,22 +840,24 @@ class Loop:
         self.time = 0.0
         self._entries: list[tuple[Any, dict[str, Any], int]] = []
 
-    def add(self, what: Union[Transformation, CompiledTransformation, Callable[[Complex, int], Any]], *,
+    def add(self, what: Union[Transformation, CompiledTransformation, "Patch", "CompiledPatch",
+                              Callable[[Complex, int], Any]], *,
             period: int = 1, **options: Any) -> "Loop":
-        """Adds a transformation (with apply options: strategy, seed, parameters,
-        threads) or an action ``f(complex, step)``, run every ``period`` steps."""
+        """Adds a transformation or a patch (with apply options: strategy, seed,
+        parameters, threads) or an action ``f(complex, step)``, run every ``period``
+        steps."""
         if int(period) != period or period < 1:
             raise ValueError(f"period = {period} must be an integer >= 1")
-        if isinstance(what, Transformation):
+        if isinstance(what, (Transformation, Patch)):
             what = what.compile(self.complex)
-        if isinstance(what, CompiledTransformation):
+        if isinstance(what, (CompiledTransformation, CompiledPatch)):
             bad = set(options) - {"strategy", "seed", "parameters", "threads"}
             if bad:
                 raise TypeError(f"Loop.add: unknown options {sorted(bad)}")
             if "strategy" in options:
                 _check_strategy(options["strategy"])
         elif not callable(what):
-            raise TypeError("Loop.add takes a transformation or a function(complex, step)")
+            raise TypeError("Loop.add takes a transformation, a patch or a function(complex, step)")
         self._entries.append((what, options, int(period)))
         return self
 
@@ -822,7 +871,7 @@ class Loop:
             for k, (what, options, period) in enumerate(self._entries):
                 if self.step % period:
                     continue
-                if isinstance(what, CompiledTransformation):
+                if isinstance(what, (CompiledTransformation, CompiledPatch)):
                     r = what.apply(self.complex, 1, first_step=self.step, **options)
                     applied[k] += sum(r.applied)
                     self.time += r.time
@@ -876,3 +925,81 @@ class models:
     def declare_mechanics_records(complex: Complex, embedding: int = 3) -> None:
         """Declares the paper's record types Vertex and Edge on the complex."""
         _core.declare_mechanics_records(complex._c, embedding)
+
+    # -- Patches ----------------------------------------------------------------------
+
+    @staticmethod
+    def surgery(dimension: int = 3, epsilon: float = 1e-3, corners: int = 0) -> "Patch":
+        """The paper's surgery: two boundary (D-1)-cells whose vertices pair up closer
+        than ``epsilon`` are merged (sewn), their values averaged by policy.
+
+        ``f1:[dim=D-1, on the boundary, vertices (~a1..~ak)], f2:[... (~b1..~bk)],
+        near(f1, f2, epsilon), |a_i - b_i| < epsilon => merge(f1, f2)``. ``corners``
+        (k): 4 for the quads of a sheet of cubes, 2 for the edges of a 2D ring; 0:
+        4 in 3D, 2 in 2D.
+        """
+        return _BuiltPatch(_core.model_surgery(int(dimension), float(epsilon), int(corners)))
+
+    @staticmethod
+    def division(flag: str = "divide") -> "Patch":
+        """Cell division: every hexahedral 3-cell whose bool field ``flag`` is true is
+        cut in two by a new 2-cell through the midpoints of four parallel edges (new
+        vertices at the midpoints; both parts get ``flag = false``). Which mid-plane
+        follows the scheduler's seeded choice."""
+        return _BuiltPatch(_core.model_division(flag))
+
+    @staticmethod
+    def death(dimension: int, flag: str = "dead") -> "Patch":
+        """Cell death: every ``dimension``-cell whose bool field ``flag`` is true is
+        removed, with its faces that no other cell needs."""
+        return _BuiltPatch(_core.model_death(int(dimension), flag))
+
+    @staticmethod
+    def collapse(flag: str = "collapse") -> "Patch":
+        """Edge collapse: every edge whose bool field ``flag`` is true is contracted,
+        its two vertices merging into one (values by the fields' merge policies)."""
+        return _BuiltPatch(_core.model_collapse(flag))
+
+    @staticmethod
+    def loop_subdivision() -> "Subdivision":
+        """Loop subdivision of a closed triangle surface (px, py, pz): every triangle
+        into 4; per level V -> V + E, E -> 2E + 3F, F -> 4F."""
+        return Subdivision(_core.model_loop_subdivision())
+
+    @staticmethod
+    def catmull_clark() -> "Subdivision":
+        """Catmull-Clark subdivision of a closed quad surface (px, py, pz): every quad
+        into 4 around its face point; per level V -> V + E + F, E -> 2E + 4F, F -> 4F."""
+        return Subdivision(_core.model_catmull_clark())
+
+    @staticmethod
+    def sierpinski(embedding: int = 2) -> "Subdivision":
+        """The Sierpinski triangle: every triangle into its three corner triangles
+        (the middle one removed); positions px, py (embedding 2) or px, py, pz."""
+        return Subdivision(_core.model_sierpinski(int(embedding)))
+
+    @staticmethod
+    def refine(complex: Complex, scheme: "Subdivision", levels: int = 1, threads: int = 0) -> None:
+        """Applies ``levels`` levels of a subdivision scheme (maximal-parallel, each
+        patch once per level) in place; releases the GIL. Declares the scheme's
+        record types and the bool vertex field ``edge_point`` (true on the vertices
+        the last level made)."""
+        if not isinstance(scheme, Subdivision):
+            raise TypeError("models.refine takes a scheme from models.loop_subdivision(), catmull_clark() or sierpinski()")
+        if int(levels) != levels or levels < 0:
+            raise ValueError(f"levels = {levels} must be a non-negative integer")
+        _core.model_refine(complex._c, scheme._core, int(levels), int(threads))
+
+
+def apply(complex: Complex, what: Union[Transformation, CompiledTransformation, "Patch", "CompiledPatch"],
+          iterations: int = 1, **options: Any) -> ApplyResult:
+    """Applies a transformation or a patch (compiled or not) to ``complex``:
+    ``what.apply(complex, iterations, **options)``, with the options of
+    :meth:`CompiledTransformation.apply` (strategy, seed, threads, until_fixpoint,
+    parameters, progress, every, first_step)."""
+    if not isinstance(what, (Transformation, CompiledTransformation, Patch, CompiledPatch)):
+        raise TypeError(f"apply takes a transformation or a patch, not a {type(what).__name__}")
+    return what.apply(complex, iterations, **options)
+
+
+from .patches import Clause, CompiledPatch, Created, Patch, Subdivision, _BuiltPatch  # noqa: E402  (uses the above)

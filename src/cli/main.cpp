@@ -19,7 +19,10 @@ namespace {
 
 const char* usage =
     "usage:\n"
-    "  topocoll demo [--out DIR]            the flagship scene: fold the 20x2 sheet until it closes, write DIR (out/)\n"
+    "  topocoll demo [--out DIR]            the flagship scene: the 20x2 sheet folds, the surgery closes it into a\n"
+    "                                       tube, a token runs round it; then the same with the 2D ring; writes DIR (out/)\n"
+    "  topocoll tube [fold options] [--check-every 10] [--settle 1000] [--laps 1] [--out run.h5 [--every 100]]\n"
+    "                                       the flagship scene for any sheet; prints its summary\n"
     "  topocoll fold [--nx 20] [--ny 2] [--dim 3] [--a 1] [--k 10] [--mu 2] [--m 1] [--dt 0.01] [--ramp 50]\n"
     "                [--epsilon 0.05] [--drag 0] [--integrator paper_euler] [--steps N | --max-steps 1000000]\n"
     "                [--threads 0] [--out run.h5 [--every 100]]\n"
@@ -174,27 +177,83 @@ int fold(const Args& a) {
   return 0;
 }
 
+/// Runs the tube scene, writing a frame every `every` steps and at every phase
+/// change (the frames after the surgery have the new topology) to `out` if given.
+TubeSummary run_tube(TubeScene& scene, const fs::path& out, std::int64_t every, std::size_t* frames) {
+  std::unique_ptr<TimeSeriesWriter> series;
+  if (!out.empty()) {
+    if (out.has_parent_path()) fs::create_directories(out.parent_path());
+    series = std::make_unique<TimeSeriesWriter>(out);
+    series->write(scene.complex(), 0.0);
+  }
+  TubeScene::Frame frame;
+  if (series) frame = [&](const TubeScene& s, TubeScene::Phase) { series->write(s.complex(), s.mechanics().time()); };
+  const TubeSummary summary = scene.run(frame, every);
+  if (series) {
+    if (frames) *frames = series->frames();
+    series->close();
+  }
+  return summary;
+}
+
+TubeOptions tube_options(const Args& a) {
+  TubeOptions o;
+  o.fold = fold_options(a);
+  if (a.options.count("check-every")) o.check_every = integer(a.options.at("check-every"), "--check-every");
+  if (a.options.count("settle")) o.settle_steps = integer(a.options.at("settle"), "--settle");
+  if (a.options.count("laps")) o.laps = integer(a.options.at("laps"), "--laps");
+  if (a.options.count("max-steps")) o.max_fold_steps = integer(a.options.at("max-steps"), "--max-steps");
+  return o;
+}
+
+int tube(const Args& a) {
+  for (const auto& [key, value] : a.options) {
+    static const std::vector<std::string> known{"nx", "ny", "dim", "a", "k", "mu", "m", "dt", "ramp", "epsilon", "drag",
+                                                "integrator", "max-steps", "threads", "out", "every", "check-every",
+                                                "settle", "laps"};
+    if (std::find(known.begin(), known.end(), key) == known.end()) throw ValueError("tube: unknown option --" + key);
+  }
+  const TubeOptions o = tube_options(a);
+  const std::int64_t every = a.options.count("every") ? integer(a.options.at("every"), "--every") : 100;
+  if (every < 1) throw ValueError("--every must be >= 1");
+  TubeScene scene(o);
+  const fs::path out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path();
+  std::size_t frames = 0;
+  const TubeSummary s = run_tube(scene, out, every, &frames);
+  std::cout << "tube " << o.fold.nx << "x" << (o.fold.dimension == 3 ? o.fold.ny : 1) << " (" << o.fold.dimension
+            << "D), " << name(o.fold.integrator.integrator) << " dt=" << o.fold.integrator.dt() << "\n"
+            << describe(s, o);
+  if (!out.empty()) std::cout << "trajectory: " << frames << " frames in " << fs::absolute(out).string() << "\n";
+  return s.closure_step >= 0 && s.token_laps >= o.laps ? 0 : 1;
+}
+
 int demo(const Args& a) {
   const fs::path out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path("out");
   fs::create_directories(out);
-  FoldScene scene{FoldOptions{}};
-  std::cout << "the flagship sheet, 20x2 cubes:\n";
-  describe(scene.complex(), std::cout);
-  const FoldRun r = run_fold(scene, 1000000, true, out / "fold.h5", 100);
-  std::cout << "folded with " << name(scene.options().integrator.integrator) << " (dt = " << scene.options().integrator.dt()
-            << ", k = " << scene.options().k << ", mu = " << scene.options().mu << ", T_ramp = " << scene.options().ramp_time
-            << ") in " << r.seconds << " s\n";
-  if (r.closure_step >= 0)
-    std::cout << "closed at step " << r.closure_step << " (t = " << r.closure_time << "): end-face gap " << scene.gap()
-              << " < " << scene.options().epsilon << " a\n";
-  else
-    std::cout << "did not close (gap " << scene.gap() << ")\n";
-  save(scene.complex(), out / "folded.h5");
-  std::cout << "wrote:\n"
-            << "  " << fs::absolute(out / "fold.xdmf").string() << "  (" << r.frames << " frames; open in ParaView)\n"
-            << "  " << fs::absolute(out / "fold.h5").string() << "\n"
-            << "  " << fs::absolute(out / "folded.h5").string() << "  (the closed sheet)\n";
-  return r.closure_step >= 0 ? 0 : 1;
+  int status = 0;
+  for (int dim : {3, 2}) {
+    TubeOptions o;
+    o.fold.dimension = dim;
+    if (dim == 2) o.fold.nx = 12;
+    TubeScene scene(o);
+    const char* name_of = dim == 3 ? "tube" : "ring";
+    std::cout << (dim == 3 ? "the flagship sheet, 20x2 cubes:\n" : "\nthe 2D row of 12 Odell squares:\n");
+    describe(scene.complex(), std::cout);
+    std::size_t frames = 0;
+    const TubeSummary s = run_tube(scene, out / (std::string(name_of) + ".h5"), 100, &frames);
+    std::cout << "folded with " << name(o.fold.integrator.integrator) << " (dt = " << o.fold.integrator.dt()
+              << ", k = " << o.fold.k << ", mu = " << o.fold.mu << ", T_ramp = " << o.fold.ramp_time << ")\n"
+              << describe(s, o);
+    save(scene.complex(), out / (std::string(name_of) + "_final.h5"));
+    std::cout << "wrote:\n"
+              << "  " << fs::absolute(out / (std::string(name_of) + ".xdmf")).string() << "  (" << frames
+              << " frames, the topology changes at the surgery; open in ParaView)\n"
+              << "  " << fs::absolute(out / (std::string(name_of) + ".h5")).string() << "\n"
+              << "  " << fs::absolute(out / (std::string(name_of) + "_final.h5")).string() << "  (the closed "
+              << name_of << ")\n";
+    if (s.closure_step < 0 || s.token_laps < o.laps || !s.valid_after) status = 1;
+  }
+  return status;
 }
 
 int build(const Args& a) {
@@ -248,6 +307,7 @@ int main(int argc, char** argv) {
     }
     const Args a = parse(argc, argv, 2);
     if (command == "demo") return demo(a);
+    if (command == "tube") return tube(a);
     if (command == "fold") return fold(a);
     if (command == "build") return build(a);
     if (command == "info") {

@@ -49,6 +49,8 @@ class Backend {
   /// See Complex::sew. Ids refer to the complex before the batch. Checks every
   /// precondition of the whole batch before changing anything.
   virtual void sew(std::span<const SewPair> pairs, EditSink& sink) = 0;
+  /// Whether the last sew turned a connected component over (2D, joining two).
+  virtual bool sew_reoriented() const { return false; }
   // -- Local operations (Complex::edit) ------------------------------------------
   // A slot names a dart kept for the edit; it stands for the cell of each dimension
   // that contains the dart. Slots of cells that an operation removes are dead.

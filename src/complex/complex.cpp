@@ -4,6 +4,7 @@
 
 #include "complex/backend.hpp"
 #include "core/check.hpp"
+#include "view/identified.hpp"
 #include "topocoll/complex/topology.hpp"
 
 namespace topocoll {
@@ -218,6 +219,11 @@ std::array<std::vector<Index>, 4> Complex::sew(std::span<const SewPair> pairs) {
     }
     return identity;
   }
+  std::shared_ptr<const View> before;
+  {
+    std::lock_guard lock(view_mutex_);
+    before = view_;
+  }
   values_.begin_edit();
   detail::EditTracker tracker(values_);
   try {
@@ -227,7 +233,15 @@ std::array<std::vector<Index>, 4> Complex::sew(std::span<const SewPair> pairs) {
     values_.abort_edit();
     throw;
   }
-  return finish_edit(tracker);
+  auto old_to_new = finish_edit(tracker);
+  // Sewing only identifies cells: the new view follows from the old one by renaming
+  // (O(cells) array work, no walk over the darts).
+  if (before && !backend_->sew_reoriented()) {
+    std::shared_ptr<const View> derived = detail::view_after_identification(*before, old_to_new, counts(), topology_version_);
+    std::lock_guard lock(view_mutex_);
+    view_ = std::move(derived);
+  }
+  return old_to_new;
 }
 
 std::array<std::vector<Index>, 4> Complex::finish_edit(const detail::EditTracker& tracker) {

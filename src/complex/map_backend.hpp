@@ -265,7 +265,10 @@ template <int D> class MapBackend final : public Backend {
     }
   }
 
+  bool sew_reoriented() const override { return reoriented_; }
+
   void sew(std::span<const SewPair> pairs, EditSink& sink) override {
+    reoriented_ = false;
     constexpr int k = D - 1;
     const Counts n = counts();
     const char* what = D == 3 ? "2-cell" : "edge";
@@ -327,6 +330,7 @@ template <int D> class MapBackend final : public Backend {
                                            << (pairs.size() > 1 ? " (a pair that needs its component turned over "
                                                                   "must be sewn alone)"
                                                                 : ""));
+          reoriented_ = true;
           map_.reverse_orientation_connected_component(db);
           dart_cache_valid_ = false;
           db = find_dart<k>(b);
@@ -741,6 +745,7 @@ template <int D> class MapBackend final : public Backend {
   std::array<std::vector<Dart>, 4> dart_cache_;
   bool dart_cache_valid_ = false;
   EditSink* sink_ = nullptr;
+  bool reoriented_ = false;
   std::vector<Dart> slots_;
   std::array<std::vector<Dart>, 4> dart_of_;
 };

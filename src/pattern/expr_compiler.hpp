@@ -21,6 +21,10 @@ struct CompileContext {
   std::vector<int> dims;                              ///< the dimension of each element
   std::vector<std::uint8_t> repeated;                 ///< elements only their own test/replacement may read
   int p = -1;                                         ///< the neighbourhood of neighborsfold (-1: none)
+  /// How messages call an element and the test over several: a path rule's
+  /// "element"/"guard", a patch's "clause"/"predicate".
+  const char* element_word = "element";
+  const char* guard_word = "the rule's guard";
 };
 
 inline bool numeric(FieldType t) { return t == FieldType::float64() || t == FieldType::int64(); }
@@ -90,12 +94,13 @@ class ExprCompiler {
   }
 
   void check_element(int k) const {
+    const std::string word = ctx_.element_word;
     if (k < 0 || static_cast<std::size_t>(k) >= ctx_.dims.size())
-      fail("element " + std::to_string(k) + " does not exist (the pattern has " + std::to_string(ctx_.dims.size()) +
-           " elements)");
+      fail(word + " " + std::to_string(k) + " does not exist (the pattern has " + std::to_string(ctx_.dims.size()) +
+           " " + word + "s)");
     if (scope_->only_element >= 0 && k != scope_->only_element)
-      fail("the test of element " + std::to_string(scope_->only_element) + " reads element " + std::to_string(k) +
-           "; a test reads its own element only (use the rule's guard)");
+      fail("the test of " + word + " " + std::to_string(scope_->only_element) + " reads " + word + " " +
+           std::to_string(k) + "; a test reads its own " + word + " only (use " + ctx_.guard_word + ")");
     const bool repeated = ctx_.repeated[static_cast<std::size_t>(k)] != 0;
     if (repeated && k != scope_->repeated_ok && k != scope_->only_element)
       fail("element " + std::to_string(k) + " is repeated (x+ / x*): only its own test and replacement may read it");

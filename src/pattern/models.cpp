@@ -417,6 +417,7 @@ Subdivision catmull_clark() {
     return 0.25 * (field(element(p, "a"), x) + field(element(p, "b"), x) + field(element(p, "f"), c) +
                    field(element(p, "g"), c));
   });
+  s.face_size = 4;
   Patch& f = s.faces;
   f.name = "catmull_clark_faces";
   f.clauses.push_back(cell_clause("q", 2, {"a", "x", "b", "y", "c", "z", "d", "w"}, false));
@@ -435,6 +436,7 @@ Subdivision sierpinski(int embedding) {
   check_embedding(embedding, "sierpinski");
   Subdivision s;
   s.name = "sierpinski";
+  s.closed = false;
   s.before = {vertex_rule("sierpinski_reset", {{"edge_point", constant(false)}})};
   s.edges = edge_points("sierpinski_edges", embedding, false, [](const Patch& p, const std::string& x) {
     return 0.5 * (field(element(p, "a"), x) + field(element(p, "b"), x));
@@ -504,6 +506,21 @@ Patch collapse(const std::string& flag) {
 
 void refine(Complex& complex, const Subdivision& scheme, int levels, int threads) {
   TC_REQUIRE(levels >= 0, ValueError, scheme.name << ": levels = " << levels << " must be >= 0");
+  TC_REQUIRE(complex.dimension() == 2, ValueError,
+             scheme.name << ": needs a 2-complex (a surface), not a " << complex.dimension() << "-complex");
+  for (const char* x : {"px", "py"})
+    TC_REQUIRE(complex.fields(0).contains(x), ValueError, scheme.name << ": the vertices have no position " << x);
+  {
+    const auto view = complex.view();
+    for (CellId f = 0; f < complex.count(2); ++f)
+      TC_REQUIRE(static_cast<int>(view->faces(2).row_size(static_cast<std::size_t>(f))) == scheme.face_size, ValueError,
+                 scheme.name << ": 2-cell " << f << " has " << view->faces(2).row_size(static_cast<std::size_t>(f))
+                             << " sides; the scheme takes " << (scheme.face_size == 3 ? "triangles" : "quads") << " only");
+    if (scheme.closed)
+      for (CellId e = 0; e < complex.count(1); ++e)
+        TC_REQUIRE(view->cofaces(1).row_size(static_cast<std::size_t>(e)) == 2, ValueError,
+                   scheme.name << ": edge " << e << " is on the boundary; the scheme takes closed surfaces only");
+  }
   for (const RecordType& r : scheme.records) complex.values().record_types().declare(r);
   if (!complex.fields(0).contains("edge_point")) complex.fields(0).add("edge_point", FieldType::boolean());
   ApplyOptions o;

@@ -207,6 +207,8 @@ CompiledPatch::CompiledPatch(const Patch& p, Complex& complex)
 
   // Expressions: element k is clause k, with its dimension.
   detail::CompileContext context;
+  context.element_word = "clause";
+  context.guard_word = "the patch's predicate";
   context.what = what;
   context.parameters = &p.parameters;
   for (const Clause& c : p.clauses) {

@@ -26,8 +26,9 @@ namespace {
 
 constexpr std::size_t batch_rows = 512;
 
-/// Centroids of the cells of one dimension, from the vertex positions.
-std::vector<std::array<double, 3>> centroids(Complex& complex, int dim) {
+/// Centroids of the cells of one dimension where `wanted` is set (the others stay
+/// zero: no step reads them), from the vertex positions.
+std::vector<std::array<double, 3>> centroids(Complex& complex, int dim, const std::vector<std::uint8_t>& wanted) {
   const View& view = *complex.view();
   const auto n = static_cast<std::size_t>(view.count(dim));
   std::vector<std::array<double, 3>> out(n, {0, 0, 0});
@@ -37,6 +38,7 @@ std::vector<std::array<double, 3>> centroids(Complex& complex, int dim) {
     if (const Column* c = complex.fields(0).find(names[a]); c && c->type() == FieldType::float64())
       p[static_cast<std::size_t>(a)] = c->values<const double>();
   for (std::size_t c = 0; c < n; ++c) {
+    if (!wanted[c]) continue;
     if (dim == 0) {
       for (int a = 0; a < 3; ++a)
         if (!p[static_cast<std::size_t>(a)].empty()) out[c][static_cast<std::size_t>(a)] = p[static_cast<std::size_t>(a)][c];
@@ -56,7 +58,7 @@ std::vector<std::array<double, 3>> centroids(Complex& complex, int dim) {
 /// addressing table (a probe is a multiply and a few compares).
 class Grid {
  public:
-  Grid(const std::vector<std::array<double, 3>>& points, const std::vector<std::uint8_t>& mask, double r) : h_(2 * r) {
+  Grid(const std::vector<std::array<double, 3>>& points, const std::vector<std::uint8_t>& mask, double r) : inv_h_(0.5 / r) {
     std::vector<std::pair<std::uint64_t, Index>> keyed;
     for (std::size_t i = 0; i < points.size(); ++i)
       if (mask[i]) keyed.emplace_back(key(cell_of(points[i])), static_cast<Index>(i));
@@ -83,7 +85,7 @@ class Grid {
     const auto c = cell_of(p);
     std::array<long, 3> side;
     for (int a = 0; a < 3; ++a)
-      side[static_cast<std::size_t>(a)] = p[static_cast<std::size_t>(a)] / h_ - static_cast<double>(c[static_cast<std::size_t>(a)]) < 0.5 ? -1 : 1;
+      side[static_cast<std::size_t>(a)] = p[static_cast<std::size_t>(a)] * inv_h_ - static_cast<double>(c[static_cast<std::size_t>(a)]) < 0.5 ? -1 : 1;
     for (long dx : {0L, side[0]})
       for (long dy : {0L, side[1]})
         for (long dz : {0L, side[2]}) {
@@ -102,8 +104,8 @@ class Grid {
     std::uint32_t begin = 0, end = 0;  // end == 0: empty (an occupied bucket holds at least one id)
   };
   std::array<long, 3> cell_of(const std::array<double, 3>& p) const {
-    return {static_cast<long>(std::floor(p[0] / h_)), static_cast<long>(std::floor(p[1] / h_)),
-            static_cast<long>(std::floor(p[2] / h_))};
+    return {static_cast<long>(std::floor(p[0] * inv_h_)), static_cast<long>(std::floor(p[1] * inv_h_)),
+            static_cast<long>(std::floor(p[2] * inv_h_))};
   }
   // Cell coordinates packed 21 bits each (wrapping far outside +-10^6 buckets only
   // merges buckets, which the exact distance check then sorts out).
@@ -113,7 +115,7 @@ class Grid {
            ((static_cast<std::uint64_t>(c[2]) & m) << 42);
   }
   std::size_t probe_start(std::uint64_t k) const { return static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ull) >> shift_); }
-  double h_;
+  double inv_h_;
   int shift_ = 60;
   std::vector<Slot> slots_;
   std::vector<Index> ids_;
@@ -138,16 +140,35 @@ class Search {
       : p_(p), b_(b), complex_(complex), describe_(describe) {
     view_ = complex.view();
     const std::size_t K = p.clauses.size();
+    // Clauses bind distinct cells, except two kept vertices: corners read and left
+    // as they are, which may already be one vertex (after one of two surgeries that
+    // share an edge, the other's kept corners there are).
+    rivals_.resize(K);
+    relations_of_.resize(K);
+    for (std::size_t k = 0; k < K; ++k)
+      for (std::size_t j = 0; j < K; ++j)
+        if (j != k && p.clauses[j].dim == p.clauses[k].dim && !(p.clauses[j].keep && p.clauses[k].keep && p.clauses[k].dim == 0))
+          rivals_[k].push_back(static_cast<int>(j));
+    for (std::size_t r = 0; r < p.relations.size(); ++r) {
+      relations_of_[static_cast<std::size_t>(p.relations[r].lower)].push_back(static_cast<int>(r));
+      if (p.relations[r].upper != p.relations[r].lower)
+        relations_of_[static_cast<std::size_t>(p.relations[r].upper)].push_back(static_cast<int>(r));
+    }
     masks_.resize(K);
     counts_.resize(K);
     for (std::size_t k = 0; k < K; ++k) compute_mask(k);
+    std::array<std::vector<std::uint8_t>, 4> wanted;
     for (const auto& r : p.relations)
-      if (r.kind == PatchRelation::Kind::near) {
+      if (r.kind == PatchRelation::Kind::near)
         for (int c : {r.lower, r.upper}) {
-          const int dim = p.clauses[static_cast<std::size_t>(c)].dim;
-          if (centroid_[static_cast<std::size_t>(dim)].empty()) centroid_[static_cast<std::size_t>(dim)] = centroids(complex, dim);
+          const auto dim = static_cast<std::size_t>(p.clauses[static_cast<std::size_t>(c)].dim);
+          const auto& m = masks_[static_cast<std::size_t>(c)];
+          if (wanted[dim].empty()) wanted[dim].assign(m.size(), 0);
+          for (std::size_t x = 0; x < m.size(); ++x) wanted[dim][x] |= m[x];
         }
-      }
+    for (int dim = 0; dim < 4; ++dim)
+      if (!wanted[static_cast<std::size_t>(dim)].empty())
+        centroid_[static_cast<std::size_t>(dim)] = centroids(complex, dim, wanted[static_cast<std::size_t>(dim)]);
     make_plan();
   }
 
@@ -162,8 +183,8 @@ class Search {
   }
 
   /// All matches anchored at `cell`, appended to `out` (clause order).
-  void run(Index cell, std::vector<Index>& out) const {
-    std::vector<Index> bound(p_.clauses.size(), -1);
+  /// `bound` is scratch of one entry per clause, all -1 (and left so).
+  void run(Index cell, std::vector<Index>& out, std::vector<Index>& bound) const {
     out_ = &out;
     const Step& first = plan_.steps[0];
     if (try_bind(bound, first.clause, cell)) {
@@ -326,15 +347,15 @@ class Search {
 
   /// Binds clause k to cell c if its mask, distinctness and relations allow.
   bool try_bind(std::vector<Index>& bound, int k, Index c) const {
-    const auto& clause = p_.clauses[static_cast<std::size_t>(k)];
     if (bound[static_cast<std::size_t>(k)] >= 0) return bound[static_cast<std::size_t>(k)] == c;
     if (!masks_[static_cast<std::size_t>(k)][static_cast<std::size_t>(c)]) return false;
-    for (std::size_t j = 0; j < bound.size(); ++j)
-      if (bound[j] == c && p_.clauses[j].dim == clause.dim) return false;  // distinct cells
+    for (int j : rivals_[static_cast<std::size_t>(k)])
+      if (bound[static_cast<std::size_t>(j)] == c) return false;  // distinct cells
     bound[static_cast<std::size_t>(k)] = c;
-    for (const auto& r : p_.relations) {
-      const int other = r.lower == k ? r.upper : r.upper == k ? r.lower : -1;
-      if (other < 0 || bound[static_cast<std::size_t>(other)] < 0) continue;
+    for (int ri : relations_of_[static_cast<std::size_t>(k)]) {
+      const auto& r = p_.relations[static_cast<std::size_t>(ri)];
+      const int other = r.lower == k ? r.upper : r.lower;
+      if (bound[static_cast<std::size_t>(other)] < 0) continue;
       const auto& lo = p_.clauses[static_cast<std::size_t>(r.lower)];
       const auto& up = p_.clauses[static_cast<std::size_t>(r.upper)];
       const bool ok = r.kind == PatchRelation::Kind::incident
@@ -490,6 +511,8 @@ class Search {
   bool describe_;  // the plan's lines for explain(); formatting them costs more than a small match
   std::shared_ptr<const View> view_;
   std::vector<std::vector<std::uint8_t>> masks_;
+  std::vector<std::vector<int>> rivals_;        // per clause: the clauses it may not share a cell with
+  std::vector<std::vector<int>> relations_of_;  // per clause: the relations it takes part in
   std::vector<std::size_t> counts_;
   std::array<std::vector<std::array<double, 3>>, 4> centroid_;
   Plan plan_;
@@ -512,7 +535,8 @@ PatchMatches match_patch(const CompiledPatchData& p, const Binding& b, Complex& 
   // Grids are built on first use; build them here so that workers only read them.
   std::vector<std::vector<Index>> found(topocoll::detail::chunks(anchors.size(), threads));
   topocoll::detail::parallel_chunks(anchors.size(), threads, [&](std::size_t chunk, std::size_t lo, std::size_t hi) {
-    for (std::size_t a = lo; a < hi; ++a) search.run(anchors[a], found[chunk]);
+    std::vector<Index> bound(p.clauses.size(), -1);
+    for (std::size_t a = lo; a < hi; ++a) search.run(anchors[a], found[chunk], bound);
   });
   PatchMatches all;
   all.clauses = K;

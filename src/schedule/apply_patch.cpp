@@ -326,19 +326,26 @@ class PatchStepper {
       done.emplace_back(a, b);
     };
     if (op.creates >= 0) {
-      // The inner vertex: on a chord between two of its polygon neighbours.
+      // The inner vertex: on a chord between two of its polygon neighbours that are
+      // not adjacent on the 2-cell (a fan of triangles has such a pair too).
+      std::vector<Operand> around;
+      for (const auto& poly : op.polygons)
+        for (std::size_t i = 0; i < poly.size(); ++i)
+          if (poly[i] == inner)
+            for (Operand o : {poly[(i + poly.size() - 1) % poly.size()], poly[(i + 1) % poly.size()]})
+              if (std::find(around.begin(), around.end(), o) == around.end()) around.push_back(o);
+      TC_REQUIRE(!around.empty(), ValueError, where << ": the inner vertex is in no polygon");
       Operand u = 0, w = 0;
       bool found = false;
-      for (const auto& poly : op.polygons) {
-        for (std::size_t i = 0; i < poly.size() && !found; ++i)
-          if (poly[i] == inner) {
-            u = poly[(i + poly.size() - 1) % poly.size()];
-            w = poly[(i + 1) % poly.size()];
+      for (std::size_t i = 0; i < around.size() && !found; ++i)
+        for (std::size_t j = i + 1; j < around.size() && !found; ++j)
+          if (!on_boundary_edge(vid[around[i]], vid[around[j]])) {
+            u = around[i];
+            w = around[j];
             found = true;
           }
-        if (found) break;
-      }
-      TC_REQUIRE(found, ValueError, where << ": the inner vertex is in no polygon");
+      TC_REQUIRE(found, TopologyError,
+                 where << ": the inner vertex's neighbours are pairwise adjacent on the 2-cell; no chord can hold it");
       const EditCell e = split_between(vid[u], vid[w], vertex[u], vertex[w]);
       const EditCell v = ed.split_edge(e);
       vertex[inner] = v;

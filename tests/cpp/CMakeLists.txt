@@ -19,7 +19,8 @@ topocoll_test(test_values
   values/test_values.cpp)
 topocoll_test(test_view
   view/test_csr.cpp
-  view/test_neighbors.cpp)
+  view/test_neighbors.cpp
+  view/test_identified.cpp)
 topocoll_test(test_complex
   complex/test_builders.cpp
   complex/test_queries.cpp
@@ -53,3 +54,5 @@ topocoll_test(test_pattern
   pattern/test_patch_compile.cpp
   pattern/test_match.cpp
   pattern/test_evaluate.cpp)
+topocoll_test(test_scene
+  scene/test_tube.cpp)

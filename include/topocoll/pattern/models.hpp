@@ -68,6 +68,8 @@ struct Subdivision {
   Patch edges, faces;
   std::vector<Transformation> after;
   std::vector<RecordType> records;  ///< declared on the complex first
+  int face_size = 3;                ///< the 2-cells it takes: triangles (3) or quads (4)
+  bool closed = true;               ///< needs every edge between two 2-cells
 };
 
 /// Loop subdivision of a closed triangle surface: edge points 3/8 (a + b) + 1/8 (c +
@@ -99,6 +101,8 @@ Patch death(int dimension, const std::string& flag = "dead");
 Patch collapse(const std::string& flag = "collapse");
 
 /// Applies `levels` levels of a scheme (maximal-parallel, each patch once per level).
+/// Throws ValueError, before changing anything, if the complex is not a 2-complex of
+/// the scheme's cells (a closed one for Loop and Catmull-Clark) with positions.
 void refine(Complex& complex, const Subdivision& scheme, int levels, int threads = 0);
 
 }  // namespace topocoll::pattern::models

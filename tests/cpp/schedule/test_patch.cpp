@@ -138,6 +138,24 @@ TEST_CASE("surgery: the result does not depend on the thread count") {
       if (d > 0) REQUIRE(testing::as_vector(one.faces(d, x)) == testing::as_vector(two.faces(d, x)));
 }
 
+TEST_CASE("surgery: one pair at a time (sequential, gillespie) closes the tube too") {
+  for (Strategy strategy : {Strategy::sequential, Strategy::gillespie}) {
+    INFO(name(strategy));
+    Complex c = curled_sheet(20, 2);
+    const CompiledPatch s(models::surgery(3, 0.05), c);
+    ApplyOptions o;
+    o.strategy = strategy;
+    o.seed = 7;
+    REQUIRE(apply(c, s, o).applied[0] == 1);
+    require_valid(c, {122, 263, 181, 40});
+    // The second pair's corners on the shared edge are one vertex now.
+    REQUIRE(apply(c, s, o).applied[0] == 1);
+    require_valid(c, {120, 260, 180, 40});
+    REQUIRE(c.betti() == std::vector<CellId>{1, 1, 0, 0});
+    REQUIRE(apply(c, s, o).applied[0] == 0);
+  }
+}
+
 TEST_CASE("surgery: a flat or half-open sheet does not merge") {
   Complex c = sheet(20, 2);
   REQUIRE(run(c, CompiledPatch(models::surgery(3, 0.05), c), 2).applied[0] == 0);
@@ -384,4 +402,53 @@ TEST_CASE("a commit the map cannot realise leaves the complex as it was") {
   REQUIRE_THROWS_AS(run(t, bad, 1), TopologyError);
   require_valid(t, {3, 3, 1, 0});
   REQUIRE(positions(t) == positions(triangle()));
+}
+
+TEST_CASE("partition: a fan of triangles round a new inner vertex") {
+  Complex g = grid(1, 1);
+  Patch p;
+  p.name = "fan";
+  Clause q;
+  q.name = "q";
+  q.dim = 2;
+  q.vertices = {"a", "b", "c", "d"};
+  p.clauses = {q};
+  for (const char* v : {"a", "b", "c", "d"}) {
+    Clause k;
+    k.name = v;
+    k.dim = 0;
+    k.keep = true;
+    p.clauses.push_back(k);
+  }
+  std::vector<std::pair<std::string, Expr>> centre;
+  for (const char* x : {"px", "py"})
+    centre.emplace_back(x, 0.25 * (field(1, x) + field(2, x) + field(3, x) + field(4, x)));
+  p.rhs = {with_values(partition("q", {{"a", "b", "m"}, {"b", "c", "m"}, {"c", "d", "m"}, {"d", "a", "m"}}, {}, "m"), centre)};
+  const ApplyResult r = run(g, CompiledPatch(p, g), 1);
+  REQUIRE(r.applied[0] == 1);
+  require_valid(g, {5, 8, 4, 0});
+  REQUIRE(g.betti() == std::vector<CellId>{1, 0, 0});
+  for (CellId f = 0; f < 4; ++f) REQUIRE(g.faces(2, f).size() == 3);
+  REQUIRE(distance(position(g, 4), {0.5, 0.5, 0}) < 1e-15);
+  REQUIRE(g.cofaces(0, 4).size() == 4);
+}
+
+TEST_CASE("refine checks the surface before changing anything") {
+  SECTION("loop subdivision of quads") {
+    Complex c = cube_surface();
+    const auto before = positions(c);
+    REQUIRE_THROWS_WITH(models::refine(c, models::loop_subdivision(), 1), Catch::Matchers::Contains("triangles only"));
+    require_valid(c, {8, 12, 6, 0});
+    REQUIRE(positions(c) == before);
+  }
+  SECTION("catmull-clark of a surface with a boundary") {
+    Complex c = grid(2, 2);
+    REQUIRE_THROWS_WITH(models::refine(c, models::catmull_clark(), 1), Catch::Matchers::Contains("closed surfaces only"));
+    require_valid(c, {9, 12, 4, 0});
+  }
+  SECTION("a 3-complex") {
+    Complex c = sheet(1, 1);
+    REQUIRE_THROWS_AS(models::refine(c, models::sierpinski(3), 1), ValueError);
+    require_valid(c, {8, 12, 6, 1});
+  }
 }

@@ -1,0 +1,106 @@
+#pragma once
+// The flagship scene, end to end: the sheet of cubes (or the row of Odell squares)
+// folds by apical contraction (FoldScene); the paper's surgery patch, tried every
+// `check_every` steps, merges the facing end faces once all their vertex pairs are
+// closer than epsilon a, so the sheet becomes a closed tube (a ring in 2D); the
+// mechanics goes on on the new topology; then the paper's token transformation runs
+// along a row of volumes, crosses the former seam and comes back to its start.
+//
+// The surgery decides when it fires: the scene only says how often it is tried (a
+// match costs about as much as a mechanics step on the 20x2 sheet). The token's track
+// is the symbol field `value` of the D-cells, laid once the tube is closed: row
+// j = 0 is 'cell, the other rows 'wall (3D), so the token runs round the tube.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "topocoll/complex/complex.hpp"
+#include "topocoll/dynamics/fold.hpp"
+#include "topocoll/dynamics/mechanics.hpp"
+
+namespace topocoll {
+
+struct TubeOptions {
+  FoldOptions fold;                      ///< the sheet and its mechanics (3D 20x2 by default)
+  std::int64_t max_fold_steps = 1000000; ///< give up folding after this many steps
+  std::int64_t check_every = 1;          ///< the surgery is tried every this many mechanics steps
+  std::int64_t settle_steps = 1000;      ///< mechanics on the closed tube before the token starts
+  std::int64_t laps = 1;                 ///< laps of the token round the tube
+  std::int64_t mechanics_per_token_step = 1;  ///< mechanics steps between two token moves (>= 0)
+  void validate() const;
+};
+
+/// Energies at one instant, and the part of the seam (the vertices of the two
+/// facing end faces, and the springs between them).
+struct SeamEnergy {
+  Diagnostics total;
+  double seam_potential = 0;  ///< springs with both ends on the seam
+  double seam_kinetic = 0;    ///< vertices of the seam
+};
+
+struct TubeSummary {
+  std::int64_t closure_step = -1;  ///< the mechanics step after which the surgery merged (-1: never)
+  double closure_time = 0;
+  double gap_at_closure = 0;       ///< the largest end-pair distance just before the merge, in units of a
+  std::int64_t merged_pairs = 0;   ///< pairs of facing (D-1)-cells the surgery merged
+  Counts before{}, after{};
+  std::vector<CellId> betti_before, betti_after;
+  bool valid_after = false;
+  SeamEnergy energy_before, energy_after;  ///< just before and just after the merge
+  /// The energy change the merge does not explain by the seam itself (its springs
+  /// merged, its vertices averaged): the springs with one end on the seam, whose
+  /// length changes by less than epsilon a.
+  double energy_change_elsewhere = 0;
+  /// After the merge: the largest rise of the total energy from one step to the next
+  /// (the damped springs at constant rest lengths only lose energy), and the energy
+  /// at the end of the settling.
+  double max_energy_rise_after = 0;
+  double energy_settled = 0;
+  std::int64_t token_start = -1;   ///< the D-cell the token starts on
+  std::int64_t token_steps = 0;    ///< token moves made
+  std::int64_t token_laps = 0;     ///< returns to the start cell, moving forward
+  std::int64_t seam_crossings = 0; ///< moves across the former seam (from cell nx - 1 to 0 of the track)
+  std::int64_t token_turns = 0;    ///< times the token turned back (an open end): 0 on a closed tube
+  double seconds_fold = 0, seconds_surgery = 0, seconds_after = 0;
+  std::int64_t surgery_checks = 0;  ///< times the surgery was tried
+};
+
+class TubeScene {
+ public:
+  explicit TubeScene(const TubeOptions& options);
+  ~TubeScene();
+  TubeScene(const TubeScene&) = delete;
+  TubeScene& operator=(const TubeScene&) = delete;
+
+  Complex& complex() { return fold_->complex(); }
+  const Complex& complex() const { return fold_->complex(); }
+  Mechanics& mechanics() { return fold_->mechanics(); }
+  const Mechanics& mechanics() const { return fold_->mechanics(); }
+  FoldScene& fold() { return *fold_; }
+  const TubeOptions& options() const { return options_; }
+
+  /// Where the scene is when a frame is taken.
+  enum class Phase { folding, closed, settling, token };
+  /// Called every `every` mechanics steps, right after the surgery, and at the end;
+  /// it may throw to stop the run (the exception propagates).
+  using Frame = std::function<void(const TubeScene&, Phase)>;
+
+  /// Runs the whole scene; a second call throws.
+  TubeSummary run(const Frame& frame = {}, std::int64_t every = 100);
+
+ private:
+  SeamEnergy energy(const std::vector<Index>& seam) const;
+  std::vector<Index> seam_after() const;
+  void token_lap_run(TubeSummary& s, const Frame& frame, std::int64_t every);
+
+  TubeOptions options_;
+  std::unique_ptr<FoldScene> fold_;
+  bool ran_ = false;
+};
+
+/// The summary as the CLI prints it (several lines).
+std::string describe(const TubeSummary& summary, const TubeOptions& options);
+
+}  // namespace topocoll

@@ -1,0 +1,132 @@
+// Deriving the view after sewing from the one before (see identified.hpp).
+#include "view/identified.hpp"
+
+#include <algorithm>
+
+namespace topocoll::detail {
+
+namespace {
+
+/// Turns a 2-cell's loop (edges and the vertices they start at) to start at its
+/// smallest edge id, the canonical start.
+void rotate_to_smallest(std::vector<Index>& edges, std::vector<Index>& vertices) {
+  const auto k = std::min_element(edges.begin(), edges.end()) - edges.begin();
+  std::rotate(edges.begin(), edges.begin() + k, edges.end());
+  std::rotate(vertices.begin(), vertices.begin() + k, vertices.end());
+}
+
+}  // namespace
+
+std::unique_ptr<View> view_after_identification(const View& old, const std::array<std::vector<Index>, 4>& old_to_new,
+                                                const Counts& counts, std::uint64_t version) {
+  const int D = old.dimension();
+  if (D < 2) return nullptr;
+  // The old cells of each new one: identification only, nothing made or removed.
+  std::array<std::vector<std::array<Index, 2>>, 4> olds;
+  for (int d = 0; d <= D; ++d) {
+    const auto& map = old_to_new[static_cast<std::size_t>(d)];
+    if (static_cast<CellId>(map.size()) != old.count(d)) return nullptr;
+    auto& o = olds[static_cast<std::size_t>(d)];
+    o.assign(static_cast<std::size_t>(counts[d]), {-1, -1});
+    for (std::size_t x = 0; x < map.size(); ++x) {
+      const Index s = map[x];
+      if (s < 0 || s >= counts[d]) return nullptr;
+      auto& slot = o[static_cast<std::size_t>(s)];
+      if (slot[0] < 0) slot[0] = static_cast<Index>(x);
+      else if (slot[1] < 0) slot[1] = static_cast<Index>(x);
+      else return nullptr;  // three cells into one: not a sewing of two sides
+    }
+    for (const auto& slot : o)
+      if (slot[0] < 0) return nullptr;
+  }
+  const auto& v_of = old_to_new[0];
+  const auto& e_of = old_to_new[1];
+  auto view = std::make_unique<View>(D, version);
+  view->set_counts(counts);
+
+  // Edges: their vertices, renamed; the smaller first.
+  Csr& edges = view->mutable_faces(1);
+  edges.offsets.resize(static_cast<std::size_t>(counts[1]) + 1);
+  edges.indices.resize(2 * static_cast<std::size_t>(counts[1]));
+  for (std::size_t s = 0; s < static_cast<std::size_t>(counts[1]); ++s) {
+    const auto row = old.faces(1).row(static_cast<std::size_t>(olds[1][s][0]));
+    const Index a = v_of[static_cast<std::size_t>(row[0])], b = v_of[static_cast<std::size_t>(row[1])];
+    edges.offsets[s + 1] = static_cast<std::int64_t>(2 * (s + 1));
+    edges.indices[2 * s] = std::min(a, b);
+    edges.indices[2 * s + 1] = std::max(a, b);
+  }
+
+  // 2-cells: the loop renamed. In a 3-complex a sewn 2-cell is seen from the lower
+  // of its two 3-cells, which saw its own old 2-cell that way.
+  const std::size_t n2 = static_cast<std::size_t>(counts[2]);
+  std::vector<Index> seen_from(n2, -1);  // 3-complex, sewn 2-cells: the canonical 3-cell
+  Csr& loops = view->mutable_faces(2);
+  Csr& loop_vertices = view->mutable_loops();
+  loops.offsets.assign(1, 0);
+  loop_vertices.offsets.assign(1, 0);
+  std::vector<Index> e, v;
+  for (std::size_t s = 0; s < n2; ++s) {
+    Index r = olds[2][s][0];
+    if (olds[2][s][1] >= 0) {
+      if (D == 2) return nullptr;  // top cells do not merge
+      const Index rb = olds[2][s][1];
+      const auto ca = old.cofaces(2).row(static_cast<std::size_t>(r)), cb = old.cofaces(2).row(static_cast<std::size_t>(rb));
+      if (ca.size() != 1 || cb.size() != 1) return nullptr;
+      const Index va = old_to_new[3][static_cast<std::size_t>(ca[0])], vb = old_to_new[3][static_cast<std::size_t>(cb[0])];
+      if (va == vb) return nullptr;  // a 3-cell glued to itself: let the map say which side is first
+      if (vb < va) r = rb;
+      seen_from[s] = std::min(va, vb);
+    }
+    const auto re = old.faces(2).row(static_cast<std::size_t>(r));
+    const auto rv = old.loops().row(static_cast<std::size_t>(r));
+    e.resize(re.size());
+    v.resize(rv.size());
+    for (std::size_t k = 0; k < re.size(); ++k) {
+      e[k] = e_of[static_cast<std::size_t>(re[k])];
+      v[k] = v_of[static_cast<std::size_t>(rv[k])];
+    }
+    rotate_to_smallest(e, v);
+    loops.push_row(e);
+    loop_vertices.push_row(v);
+  }
+
+  auto& sign = view->mutable_top_orientation();
+  if (D == 3) {
+    // 3-cells: their 2-cells renamed, by increasing id; a sewn 2-cell is +1 for the
+    // 3-cell it is seen from and -1 for the other.
+    Csr& vols = view->mutable_faces(3);
+    vols.offsets.assign(1, 0);
+    const auto old_sign = old.top_orientation();
+    std::vector<std::pair<Index, std::int8_t>> row;
+    std::vector<Index> ids;
+    for (std::size_t c = 0; c < static_cast<std::size_t>(counts[3]); ++c) {
+      if (olds[3][c][1] >= 0) return nullptr;  // 3-cells do not merge
+      const auto r = static_cast<std::size_t>(olds[3][c][0]);
+      const auto begin = static_cast<std::size_t>(old.faces(3).offsets[r]);
+      const auto faces = old.faces(3).row(r);
+      row.clear();
+      for (std::size_t k = 0; k < faces.size(); ++k) {
+        const Index s = old_to_new[2][static_cast<std::size_t>(faces[k])];
+        const Index from = seen_from[static_cast<std::size_t>(s)];
+        row.emplace_back(s, from < 0 ? old_sign[begin + k] : static_cast<std::int8_t>(from == static_cast<Index>(c) ? 1 : -1));
+      }
+      std::sort(row.begin(), row.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+      ids.clear();
+      for (const auto& [s, o] : row) {
+        if (!ids.empty() && ids.back() == s) return nullptr;
+        ids.push_back(s);
+        sign.push_back(o);
+      }
+      vols.push_row(ids);
+    }
+  } else {
+    // The sign of (2-cell, edge): +1 when the loop runs the edge from its smaller vertex.
+    sign.resize(loops.indices.size());
+    for (std::size_t k = 0; k < loops.indices.size(); ++k)
+      sign[k] = edges.indices[2 * static_cast<std::size_t>(loops.indices[k])] == loop_vertices.indices[k] ? 1 : -1;
+  }
+  view->finish();
+  return view;
+}
+
+}  // namespace topocoll::detail
