@@ -11,6 +11,9 @@ namespace {
 }  // namespace
 
 void Backend::begin_ops(EditSink&) { unsupported("local operations"); }
+std::unique_ptr<View> Backend::view_after_ops(const View&, const std::array<std::vector<Index>, 4>&, std::uint64_t) const {
+  return nullptr;
+}
 void Backend::end_ops() {}
 Backend::Slot Backend::cell_slot(int, Index) { unsupported("local operations"); }
 Index Backend::slot_id(int, Slot) const { unsupported("local operations"); }

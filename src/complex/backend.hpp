@@ -58,6 +58,12 @@ class Backend {
   /// Starts a batch of operations reporting to `sink`; ends with end_ops().
   virtual void begin_ops(EditSink& sink);
   virtual void end_ops();
+  /// The view after the last local operations (begin_ops .. end_ops, then
+  /// renumber), derived from `old`, the view before them: the rows of the cells the
+  /// operations touched are read from the map, the others renamed. Null where the
+  /// backend cannot (the caller then snapshots).
+  virtual std::unique_ptr<View> view_after_ops(const View& old, const std::array<std::vector<Index>, 4>& old_to_new,
+                                               std::uint64_t version) const;
   /// A slot for cell (d, id) of the complex as it was when the batch began.
   virtual Slot cell_slot(int d, Index id);
   /// The (provisional) id of the d-cell containing the slot's dart.

@@ -280,6 +280,11 @@ std::array<std::vector<Index>, 4> Complex::edit(const std::function<void(Editor&
   // nothing of the earlier ones, so the edit works on the state it can go back to.
   std::unique_ptr<detail::Backend> saved_backend = backend_->clone();
   Values saved_values = values_.clone();
+  std::shared_ptr<const View> before;
+  {
+    std::lock_guard lock(view_mutex_);
+    before = view_;
+  }
   values_.begin_edit();
   detail::EditTracker tracker(values_);
   try {
@@ -292,7 +297,15 @@ std::array<std::vector<Index>, 4> Complex::edit(const std::function<void(Editor&
     values_ = std::move(saved_values);
     throw;
   }
-  return finish_edit(tracker);
+  auto old_to_new = finish_edit(tracker);
+  // The cells the operations touched are read from the map again, the others only
+  // renamed: no walk over every dart.
+  if (before) {
+    std::shared_ptr<const View> derived = backend_->view_after_ops(*before, old_to_new, topology_version_);
+    std::lock_guard lock(view_mutex_);
+    view_ = std::move(derived);
+  }
+  return old_to_new;
 }
 
 EditCell Editor::checked(EditCell c, int dim, const char* what) const {

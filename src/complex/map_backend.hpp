@@ -222,6 +222,157 @@ template <int D> class MapBackend final : public Backend {
     return view;
   }
 
+  /// Records the darts of cell `x` of dimension i, and the darts across them, whose
+  /// cells' rows an operation on it may change (its faces, its cofaces, the cells on
+  /// its other side); with their neighbours around their 2-cells, which outlive a
+  /// contraction or removal of x.
+  template <int i> void touch(Dart x) {
+    auto near = [&](Dart y) {
+      touched_.push_back(y);
+      touched_.push_back(map_.template beta<0>(y));
+      touched_.push_back(map_.template beta<1>(y));
+    };
+    for (auto it = map_.template darts_of_cell<i>(x).begin(); it != map_.template darts_of_cell<i>(x).end(); ++it) {
+      const Dart y = it;
+      near(y);
+      if (!map_.template is_free<D>(y)) near(map_.template beta<D>(y));
+    }
+  }
+
+  std::unique_ptr<View> view_after_ops(const View& old, const std::array<std::vector<Index>, 4>& old_to_new,
+                                       std::uint64_t version) const override {
+    const Counts n = counts();
+    // A dart of every touched cell, by its (renumbered) id.
+    std::array<std::vector<Dart>, 4> at;
+    for (int d = 1; d <= D; ++d) at[static_cast<std::size_t>(d)].assign(static_cast<std::size_t>(n[d]), Map::null_handle);
+    for (Dart x : touched_) {
+      if (!m().is_dart_used(x)) continue;
+      for (int d = 1; d <= D; ++d) at[static_cast<std::size_t>(d)][static_cast<std::size_t>(cell_id(d, x))] = x;
+    }
+    // The old cell of each untouched one (renamed only: exactly one old id).
+    std::array<std::vector<Index>, 4> from;
+    for (int d = 0; d <= D; ++d) {
+      auto& f = from[static_cast<std::size_t>(d)];
+      f.assign(static_cast<std::size_t>(n[d]), -1);
+      const auto& map = old_to_new[static_cast<std::size_t>(d)];
+      for (std::size_t x = 0; x < map.size() && static_cast<CellId>(x) < old.count(d); ++x)
+        if (map[x] >= 0) f[static_cast<std::size_t>(map[x])] = f[static_cast<std::size_t>(map[x])] == -1 ? static_cast<Index>(x) : -2;
+    }
+    auto renamed = [&](int d, Index x, Index& out) {
+      const auto& map = old_to_new[static_cast<std::size_t>(d)];
+      if (x < 0 || static_cast<std::size_t>(x) >= map.size() || map[static_cast<std::size_t>(x)] < 0) return false;
+      out = map[static_cast<std::size_t>(x)];
+      return true;
+    };
+    auto view = std::make_unique<View>(D, version);
+    view->set_counts(n);
+
+    Csr& edges = view->mutable_faces(1);
+    edges.offsets.resize(static_cast<std::size_t>(n[1]) + 1);
+    edges.indices.resize(2 * static_cast<std::size_t>(n[1]));
+    for (std::size_t e = 0; e < static_cast<std::size_t>(n[1]); ++e) {
+      Index a = 0, b = 0;
+      if (const Dart x = at[1][e]; x != Map::null_handle) {
+        a = vertex_id(x);
+        b = vertex_id(m().template beta<1>(x));
+      } else {
+        const Index r = from[1][e];
+        if (r < 0) return nullptr;
+        const auto row = old.faces(1).row(static_cast<std::size_t>(r));
+        if (!renamed(0, row[0], a) || !renamed(0, row[1], b)) return nullptr;
+      }
+      edges.offsets[e + 1] = static_cast<std::int64_t>(2 * (e + 1));
+      edges.indices[2 * e] = std::min(a, b);
+      edges.indices[2 * e + 1] = std::max(a, b);
+    }
+
+    Csr& loops = view->mutable_faces(2);
+    Csr& loop_vertices = view->mutable_loops();
+    loops.offsets.assign(1, 0);
+    loop_vertices.offsets.assign(1, 0);
+    std::vector<Index> es, vs;
+    for (std::size_t f = 0; f < static_cast<std::size_t>(n[2]); ++f) {
+      es.clear();
+      vs.clear();
+      if (const Dart x = at[2][f]; x != Map::null_handle) {
+        const Dart d = canonical_side(x);
+        Dart best = d, y = d;
+        do {
+          if (edge_id(y) < edge_id(best)) best = y;
+          y = m().template beta<1>(y);
+        } while (y != d);
+        y = best;
+        do {
+          es.push_back(edge_id(y));
+          vs.push_back(vertex_id(y));
+          y = m().template beta<1>(y);
+        } while (y != best);
+      } else {
+        const Index r = from[2][f];
+        if (r < 0) return nullptr;
+        const auto re = old.faces(2).row(static_cast<std::size_t>(r));
+        const auto rv = old.loops().row(static_cast<std::size_t>(r));
+        es.resize(re.size());
+        vs.resize(rv.size());
+        for (std::size_t k = 0; k < re.size(); ++k)
+          if (!renamed(1, re[k], es[k]) || !renamed(0, rv[k], vs[k])) return nullptr;
+        const auto k = std::min_element(es.begin(), es.end()) - es.begin();
+        std::rotate(es.begin(), es.begin() + k, es.end());
+        std::rotate(vs.begin(), vs.begin() + k, vs.end());
+      }
+      loops.push_row(es);
+      loop_vertices.push_row(vs);
+    }
+
+    auto& sign = view->mutable_top_orientation();
+    if constexpr (D == 3) {
+      Csr& vols = view->mutable_faces(3);
+      vols.offsets.assign(1, 0);
+      const auto old_sign = old.top_orientation();
+      std::vector<std::pair<Index, std::int8_t>> row;
+      std::vector<Index> ids;
+      std::vector<Dart> seen;
+      for (std::size_t c = 0; c < static_cast<std::size_t>(n[3]); ++c) {
+        row.clear();
+        if (const Dart x = at[3][c]; x != Map::null_handle) {
+          // Each side of a 2-cell on the 3-cell once: +1 if it is the canonical side.
+          seen.clear();
+          for (auto it = m().template darts_of_cell<3>(x).begin(); it != m().template darts_of_cell<3>(x).end(); ++it) {
+            const Dart y = it;
+            if (std::find(seen.begin(), seen.end(), y) != seen.end()) continue;
+            for (Dart z : loop(y)) seen.push_back(z);
+            if (!m().template is_free<3>(y) && volume_id(m().template beta<3>(y)) == volume_id(y)) return nullptr;
+            row.emplace_back(face_id(y), static_cast<std::int8_t>(canonical_side(y) == y ? 1 : -1));
+          }
+        } else {
+          const Index r = from[3][c];
+          if (r < 0) return nullptr;
+          const auto faces = old.faces(3).row(static_cast<std::size_t>(r));
+          const auto begin = static_cast<std::size_t>(old.faces(3).offsets[static_cast<std::size_t>(r)]);
+          for (std::size_t k = 0; k < faces.size(); ++k) {
+            Index s = 0;
+            if (!renamed(2, faces[k], s)) return nullptr;
+            row.emplace_back(s, old_sign[begin + k]);
+          }
+        }
+        std::sort(row.begin(), row.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+        ids.clear();
+        for (const auto& [s, o] : row) {
+          if (!ids.empty() && ids.back() == s) return nullptr;
+          ids.push_back(s);
+          sign.push_back(o);
+        }
+        vols.push_row(ids);
+      }
+    } else {
+      sign.resize(loops.indices.size());
+      for (std::size_t k = 0; k < loops.indices.size(); ++k)
+        sign[k] = edges.indices[2 * static_cast<std::size_t>(loops.indices[k])] == loop_vertices.indices[k] ? 1 : -1;
+    }
+    view->finish();
+    return view;
+  }
+
   std::string validate() const override {
     // The combinatorial map's own check, without the messages LCC's prints to stderr
     // (the per-dart vertex check follows below).
@@ -371,6 +522,7 @@ template <int D> class MapBackend final : public Backend {
   void begin_ops(EditSink& sink) override {
     sink_ = &sink;
     slots_.clear();
+    touched_.clear();
     const Counts n = counts();
     for (int d = 0; d <= D; ++d) dart_of_[d] = darts_by_id_dim(d, n[d]);
     install_merge_hooks(sink);
@@ -390,7 +542,11 @@ template <int D> class MapBackend final : public Backend {
     const auto& table = dart_of_[static_cast<std::size_t>(d)];
     TC_REQUIRE(id >= 0 && static_cast<std::size_t>(id) < table.size(), IndexError,
                "Complex::edit: " << d << "-cell " << id << " does not exist (0.." << table.size() << ")");
-    return keep(table[static_cast<std::size_t>(id)]);
+    const Dart x = table[static_cast<std::size_t>(id)];
+    // A cell whose dart went with a removal earlier in the edit is gone.
+    TC_REQUIRE(x != Map::null_handle && map_.is_dart_used(x), TopologyError,
+               "Complex::edit: " << d << "-cell " << id << " was removed (or merged) earlier in this edit");
+    return keep(x);
   }
 
   Index slot_id(int d, Slot s) const override { return cell_id(d, dart(s)); }
@@ -403,7 +559,9 @@ template <int D> class MapBackend final : public Backend {
     const Index old = edge_id(d);
     auto vertex = map_.create_vertex_attribute(map_.point(d));
     vertex->info() = sink_->create(0);
+    touch<1>(d);
     const Dart v = map_.insert_cell_0_in_cell_1(d, vertex);
+    touch<0>(v);
     // v starts the half after the new vertex, d stays on the first: the new edge
     // is v's half whichever of them the split hook gave the new id.
     const Dart half = v;
@@ -441,8 +599,10 @@ template <int D> class MapBackend final : public Backend {
     TC_REQUIRE(map_.is_insertable_cell_1_in_cell_2(da, db), TopologyError,
                "Complex::edit: split_face: CGAL cannot insert an edge between vertices " << va->info() << " and "
                                                                                        << vb->info() << " of 2-cell " << fid);
+    touch<2>(da);
     const Dart e = map_.insert_cell_1_in_cell_2(da, db);
     name_new_cells(e);
+    touch<1>(e);
     // The part the handle's dart f is not in, whichever of them kept the old id.
     const Dart part = face_id(e) != face_id(f) ? e : map_.template beta<2>(e);
     return {keep(e), keep(part)};
@@ -474,8 +634,10 @@ template <int D> class MapBackend final : public Backend {
       }
       TC_REQUIRE(map_.is_insertable_cell_2_in_cell_3(path.begin(), path.end()), TopologyError,
                  "Complex::edit: split_volume: CGAL cannot insert a 2-cell along this loop in 3-cell " << cid);
+      touch<3>(c);
       const Dart f = map_.insert_cell_2_in_cell_3(path.begin(), path.end());
       name_new_cells(f);
+      touch<2>(f);
       const Dart part = volume_id(f) != volume_id(c) ? f : map_.template beta<3>(f);
       return {keep(f), keep(part)};
     }
@@ -496,6 +658,14 @@ template <int D> class MapBackend final : public Backend {
                "Complex::edit: remove: " << d << "-cell " << id << " cannot be removed (more than two "
                                          << d + 1 << "-cells meet on it)");
     switch (d) {
+      case 0: touch<0>(x); break;
+      case 1: touch<1>(x); break;
+      case 2: touch<2>(x); break;
+      default:
+        if constexpr (D == 3) touch<3>(x);
+        break;
+    }
+    switch (d) {
       case 0: map_.template remove_cell<0>(x); break;
       case 1: map_.template remove_cell<1>(x); break;
       case 2: map_.template remove_cell<2>(x); break;
@@ -511,6 +681,7 @@ template <int D> class MapBackend final : public Backend {
     const Index id = edge_id(x);
     TC_REQUIRE(map_.template is_contractible<1>(x), TopologyError,
                "Complex::edit: contract: edge " << id << " cannot be contracted");
+    touch<1>(x);
     map_.template contract_cell<1>(x);
     kill_dead_slots();
   }
@@ -746,6 +917,7 @@ template <int D> class MapBackend final : public Backend {
   bool dart_cache_valid_ = false;
   EditSink* sink_ = nullptr;
   bool reoriented_ = false;
+  std::vector<Dart> touched_;  // darts of the cells the local operations changed (and of their other sides)
   std::vector<Dart> slots_;
   std::array<std::vector<Dart>, 4> dart_of_;
 };

@@ -3,8 +3,10 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <functional>
 
 #include "check_complex.hpp"
+#include "complex/backend.hpp"
 #include "topocoll/complex/builders.hpp"
 #include "topocoll/core/error.hpp"
 
@@ -14,6 +16,29 @@ using topocoll::testing::require_valid;
 namespace {
 
 std::vector<CellId> betti(const Complex& c) { return c.betti(); }
+
+void require_same(const View& a, const View& b) {
+  const int D = a.dimension();
+  REQUIRE(a.counts() == b.counts());
+  for (int d = 1; d <= D; ++d) REQUIRE(a.faces(d) == b.faces(d));
+  for (int d = 0; d < D; ++d) REQUIRE(a.cofaces(d) == b.cofaces(d));
+  REQUIRE(a.loops() == b.loops());
+  const auto sa = a.top_orientation(), sb = b.top_orientation();
+  REQUIRE(std::vector<std::int8_t>(sa.begin(), sa.end()) == std::vector<std::int8_t>(sb.begin(), sb.end()));
+}
+
+/// Edits with the view cached before, and checks that the view derived from it (the
+/// touched cells read from the map, the others renamed) is the fresh snapshot.
+std::array<std::vector<Index>, 4> edit_checked(Complex& c, const std::function<void(Editor&)>& body) {
+  const std::shared_ptr<const View> before = c.view();
+  const auto old_to_new = c.edit(body);
+  const auto derived = c.backend().view_after_ops(*before, old_to_new, c.topology_version());
+  const std::shared_ptr<const View> fresh = c.copy().view();
+  REQUIRE(derived);
+  require_same(*derived, *fresh);
+  require_same(*c.view(), *fresh);
+  return old_to_new;
+}
 
 CellId find_vertex(const Complex& c, double x, double y, double z) {
   auto px = c.field(0, "px").values<const double>(), py = c.field(0, "py").values<const double>();
@@ -37,7 +62,7 @@ TEST_CASE("edit: split_edge inserts a vertex and a new half") {
   Complex c = sheet(1, 1);
   const CellId e = edge_between(c, find_vertex(c, 0, 0, 0), find_vertex(c, 1, 0, 0));
   REQUIRE(e >= 0);
-  c.edit([&](Editor& ed) {
+  edit_checked(c, [&](Editor& ed) {
     EditCell half;
     const EditCell v = ed.split_edge(ed.cell(1, e), &half);
     REQUIRE(v.dim == 0);
@@ -57,7 +82,7 @@ TEST_CASE("edit: cell division cuts a cube by a face through its middle") {
   Complex c = sheet(1, 1);
   // The four edges along x, their midpoints, and the loop around them.
   const double corners[4][2] = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};  // (y, z) around the x axis
-  c.edit([&](Editor& ed) {
+  edit_checked(c, [&](Editor& ed) {
     std::vector<EditCell> mid;
     for (const auto& yz : corners) {
       const CellId e = edge_between(c, find_vertex(c, 0, yz[0], yz[1]), find_vertex(c, 1, yz[0], yz[1]));
@@ -94,13 +119,13 @@ TEST_CASE("edit: cell division cuts a cube by a face through its middle") {
 TEST_CASE("edit: death removes a volume and keeps its neighbours") {
   SECTION("the middle cube of three") {
     Complex c = sheet(3, 1);
-    c.edit([](Editor& ed) { ed.remove(ed.cell(3, 1)); });
+    edit_checked(c, [](Editor& ed) { ed.remove(ed.cell(3, 1)); });
     require_valid(c, {16, 24, 12, 2});
     REQUIRE(betti(c) == std::vector<CellId>{2, 0, 0, 0});
   }
   SECTION("an end cube") {
     Complex c = sheet(3, 1);
-    c.edit([](Editor& ed) { ed.remove(ed.cell(3, 0)); });
+    edit_checked(c, [](Editor& ed) { ed.remove(ed.cell(3, 0)); });
     require_valid(c, {12, 20, 11, 2});
     REQUIRE(betti(c) == std::vector<CellId>{1, 0, 0, 0});
   }
@@ -116,7 +141,7 @@ TEST_CASE("edit: contracting an interior edge of a grid merges its vertices") {
   const auto ends = g.faces(1, e);
   const double mx = 0.5 * (px[ends[0]] + px[ends[1]]), my = 0.5 * (py[ends[0]] + py[ends[1]]);
   const std::size_t degree = g.cofaces(0, ends[0]).size() + g.cofaces(0, ends[1]).size() - 2;
-  g.edit([&](Editor& ed) { ed.contract(ed.cell(1, e)); });
+  edit_checked(g, [&](Editor& ed) { ed.contract(ed.cell(1, e)); });
   require_valid(g, {8, 11, 4, 0});
   REQUIRE(betti(g) == std::vector<CellId>{1, 0, 0});
   int triangles = 0;
@@ -133,11 +158,18 @@ TEST_CASE("edit: contracting an interior edge of a grid merges its vertices") {
 TEST_CASE("edit: an operation that fails rolls the whole edit back") {
   Complex c = sheet(2, 1);
   REQUIRE_THROWS_AS(c.edit([](Editor& ed) {
-                      ed.remove(ed.cell(3, 0));
+                      ed.remove(ed.cell(3, 1));
                       ed.split_edge(ed.cell(1, 0));
                       ed.remove(ed.cell(2, 999));
                     }),
                     IndexError);
+  require_valid(c, {12, 20, 11, 2});
+  // A cell that went with an earlier removal of the same edit cannot be named.
+  REQUIRE_THROWS_WITH(c.edit([](Editor& ed) {
+                        ed.remove(ed.cell(3, 0));
+                        ed.split_edge(ed.cell(1, 0));
+                      }),
+                      Catch::Matchers::Contains("was removed"));
   require_valid(c, {12, 20, 11, 2});
   SECTION("adjacent vertices of a 2-cell cannot take a chord") {
     Complex t = triangle();
@@ -148,5 +180,44 @@ TEST_CASE("edit: an operation that fails rolls the whole edit back") {
   SECTION("a cell of the wrong dimension") {
     REQUIRE_THROWS_AS(c.edit([](Editor& ed) { ed.split_edge(ed.cell(2, 0)); }), ValueError);
     require_valid(c, {12, 20, 11, 2});
+  }
+}
+
+TEST_CASE("edit: the derived view after many operations in one edit and after several edits") {
+  SECTION("2D: splits, chords, a contraction and a removal on a grid") {
+    Complex g = grid(3, 3);
+    edit_checked(g, [](Editor& ed) {
+      const EditCell m = ed.split_edge(ed.cell(1, 4));
+      const auto vs = ed.vertices_of(ed.cell(2, 0));
+      // A chord from the new vertex (if it is on 2-cell 0) or between opposite corners.
+      if (std::find_if(vs.begin(), vs.end(), [&](EditCell v) { return ed.id(v) == ed.id(m); }) != vs.end()) {
+        for (EditCell v : vs)
+          if (ed.id(v) != ed.id(m)) {
+            try {
+              ed.split_face(ed.cell(2, 0), m, v);
+              break;
+            } catch (const TopologyError&) {
+            }
+          }
+      } else {
+        ed.split_face(ed.cell(2, 0), vs[0], vs[2]);
+      }
+      ed.split_edge(ed.cell(1, 10));
+    });
+    REQUIRE(g.is_valid());
+    edit_checked(g, [](Editor& ed) { ed.remove(ed.cell(2, 8)); });
+    REQUIRE(g.is_valid());
+    CellId interior = -1;
+    for (CellId e = 0; e < g.count(1) && interior < 0; ++e)
+      if (g.cofaces(1, e).size() == 2) interior = e;
+    edit_checked(g, [&](Editor& ed) { ed.contract(ed.cell(1, interior)); });
+    REQUIRE(g.is_valid());
+  }
+  SECTION("3D: a division next to a death") {
+    Complex c = sheet(3, 2);
+    edit_checked(c, [](Editor& ed) { ed.remove(ed.cell(3, 5)); });
+    const CellId e = edge_between(c, find_vertex(c, 0, 0, 0), find_vertex(c, 1, 0, 0));
+    edit_checked(c, [&](Editor& ed) { ed.split_edge(ed.cell(1, e)); });
+    REQUIRE(c.is_valid());
   }
 }
