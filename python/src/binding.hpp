@@ -22,6 +22,7 @@ void bind_io(py::module_& m);
 void bind_dynamics(py::module_& m);
 void bind_pattern(py::module_& m);
 void bind_patch(py::module_& m);
+void bind_scene(py::module_& m);
 
 // Shared by bind_pattern.cpp and bind_patch.cpp (defined in bind_pattern.cpp).
 

@@ -10,4 +10,5 @@ PYBIND11_MODULE(_core, m) {
   topocoll::python::bind_dynamics(m);
   topocoll::python::bind_pattern(m);
   topocoll::python::bind_patch(m);
+  topocoll::python::bind_scene(m);
 }

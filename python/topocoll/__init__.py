@@ -31,6 +31,7 @@ from .builders import (
 )
 from .complex import Complex
 from .dynamics import INTEGRATORS, FoldScene, Mechanics
+from .scene import TubeScene
 from .io import TimeSeriesWriter, from_meshio, load, read_mesh, save
 from . import rules
 from . import patches
@@ -39,6 +40,7 @@ __all__ = [
     "CellRef",
     "Complex",
     "FoldScene",
+    "TubeScene",
     "INTEGRATORS",
     "Mechanics",
     "FieldTypeError",

@@ -1,0 +1,100 @@
+// Binding of the scene module: the flagship tube scene.
+#include "binding.hpp"
+
+namespace topocoll::python {
+
+namespace {
+
+const char* phase_name(TubeScene::Phase p) {
+  switch (p) {
+    case TubeScene::Phase::folding: return "folding";
+    case TubeScene::Phase::closed: return "closed";
+    case TubeScene::Phase::settling: return "settling";
+    case TubeScene::Phase::token: return "token";
+  }
+  return "?";
+}
+
+py::dict energy_dict(const SeamEnergy& e) {
+  py::dict out;
+  out["energy"] = e.total.energy();
+  out["kinetic"] = e.total.kinetic;
+  out["potential"] = e.total.potential;
+  out["seam_potential"] = e.seam_potential;
+  out["seam_kinetic"] = e.seam_kinetic;
+  return out;
+}
+
+py::tuple as_tuple(const std::vector<CellId>& v) {
+  py::tuple t(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) t[i] = v[i];
+  return t;
+}
+
+py::dict summary_dict(const TubeSummary& s, int D) {
+  py::dict out;
+  auto counts = [D](const Counts& n) {
+    py::tuple t(static_cast<std::size_t>(D + 1));
+    for (int d = 0; d <= D; ++d) t[static_cast<std::size_t>(d)] = n[d];
+    return t;
+  };
+  out["closure_step"] = s.closure_step;
+  out["closure_time"] = s.closure_time;
+  out["gap_at_closure"] = s.gap_at_closure;
+  out["merged_pairs"] = s.merged_pairs;
+  out["counts_before"] = counts(s.before);
+  out["counts_after"] = counts(s.after);
+  out["betti_before"] = as_tuple(s.betti_before);
+  out["betti_after"] = as_tuple(s.betti_after);
+  out["valid_after"] = s.valid_after;
+  out["energy_before"] = energy_dict(s.energy_before);
+  out["energy_after"] = energy_dict(s.energy_after);
+  out["energy_change_elsewhere"] = s.energy_change_elsewhere;
+  out["max_energy_rise_after"] = s.max_energy_rise_after;
+  out["energy_settled"] = s.energy_settled;
+  out["token_start"] = s.token_start;
+  out["token_steps"] = s.token_steps;
+  out["token_laps"] = s.token_laps;
+  out["seam_crossings"] = s.seam_crossings;
+  out["token_turns"] = s.token_turns;
+  out["surgery_checks"] = s.surgery_checks;
+  out["seconds"] = py::make_tuple(s.seconds_fold, s.seconds_surgery, s.seconds_after);
+  return out;
+}
+
+}  // namespace
+
+void bind_scene(py::module_& m) {
+  py::class_<TubeOptions>(m, "TubeOptions")
+      .def(py::init<>())
+      .def_readwrite("fold", &TubeOptions::fold)
+      .def_readwrite("max_fold_steps", &TubeOptions::max_fold_steps)
+      .def_readwrite("check_every", &TubeOptions::check_every)
+      .def_readwrite("settle_steps", &TubeOptions::settle_steps)
+      .def_readwrite("laps", &TubeOptions::laps)
+      .def_readwrite("mechanics_per_token_step", &TubeOptions::mechanics_per_token_step);
+  py::class_<TubeScene>(m, "TubeScene")
+      .def(py::init<const TubeOptions&>(), py::arg("options"))
+      .def_property_readonly("complex", py::overload_cast<>(&TubeScene::complex), py::return_value_policy::reference_internal)
+      .def_property_readonly("mechanics", py::overload_cast<>(&TubeScene::mechanics),
+                             py::return_value_policy::reference_internal)
+      .def("run", [](TubeScene& scene, py::object frame, std::int64_t every) {
+        TubeScene::Frame f;
+        // Frames are where Ctrl-C is noticed; without a callback, a check alone.
+        f = [frame](const TubeScene& s, TubeScene::Phase p) {
+          py::gil_scoped_acquire gil;
+          if (!frame.is_none()) frame(phase_name(p), s.mechanics().steps(), s.mechanics().time());
+          if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+        };
+        TubeSummary s;
+        {
+          py::gil_scoped_release release;
+          s = scene.run(f, every);
+        }
+        py::dict out = summary_dict(s, scene.options().fold.dimension);
+        out["text"] = describe(s, scene.options());
+        return out;
+      }, py::arg("frame"), py::arg("every"));
+}
+
+}  // namespace topocoll::python

@@ -1,0 +1,85 @@
+"""The flagship scene end to end: fold, surgery, mechanics on the tube, a token round it."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Optional
+
+from . import _core
+from .complex import Complex
+from .dynamics import Mechanics, _integrator_options
+
+__all__ = ["TubeScene"]
+
+
+class TubeScene:
+    """A sheet of ``nx x ny`` cubes (``dimension=2``: a row of ``nx`` Odell squares)
+    folds by apical contraction; the paper's surgery patch, tried every
+    ``check_every`` steps, merges the facing end faces once all their vertex pairs
+    are closer than ``epsilon * a``, so the sheet becomes a closed tube (a ring);
+    the mechanics goes on for ``settle_steps``; then the paper's token runs
+    ``laps`` times round row ``j = 0`` of the tube, across the former seam.
+
+    ``run()`` returns the summary as a dict: ``closure_step``, ``closure_time``,
+    ``gap_at_closure``, ``merged_pairs``, ``counts_before``/``counts_after``
+    (tuples), ``betti_before``/``betti_after``, ``valid_after``,
+    ``energy_before``/``energy_after`` (dicts with ``energy``, ``kinetic``,
+    ``potential``, ``seam_potential``, ``seam_kinetic``),
+    ``energy_change_elsewhere``, ``max_energy_rise_after``, ``energy_settled``,
+    ``token_start``, ``token_steps``, ``token_laps``, ``seam_crossings``,
+    ``token_turns``, ``surgery_checks``, ``seconds`` (fold, surgery, after) and
+    ``text`` (the summary as the CLI prints it).
+    """
+
+    def __init__(
+        self,
+        nx: int = 20,
+        ny: int = 2,
+        *,
+        dimension: int = 3,
+        a: float = 1.0,
+        k: float = 10.0,
+        mu: float = 2.0,
+        m: float = 1.0,
+        ramp_time: float = 50.0,
+        epsilon: float = 0.05,
+        drag: float = 0.0,
+        integrator: str = "paper_euler",
+        dt: float = 0.01,
+        threads: int = 0,
+        max_fold_steps: int = 1_000_000,
+        check_every: int = 1,
+        settle_steps: int = 1000,
+        laps: int = 1,
+        mechanics_per_token_step: int = 1,
+        **integrator_options: Any,
+    ):
+        f = _core.FoldOptions()
+        f.dimension, f.nx, f.ny = int(dimension), int(nx), int(ny)
+        f.a, f.k, f.mu, f.m = float(a), float(k), float(mu), float(m)
+        f.ramp_time, f.epsilon, f.drag = float(ramp_time), float(epsilon), float(drag)
+        f.integrator = _integrator_options(integrator, dt, **integrator_options)
+        f.threads = int(threads)
+        o = _core.TubeOptions()
+        o.fold = f
+        o.max_fold_steps, o.check_every = int(max_fold_steps), int(check_every)
+        o.settle_steps, o.laps = int(settle_steps), int(laps)
+        o.mechanics_per_token_step = int(mechanics_per_token_step)
+        self._s = _core.TubeScene(o)
+        self._complex = Complex(self._s.complex)
+        self._mechanics = Mechanics._wrap(self._s.mechanics, self._complex)
+
+    @property
+    def complex(self) -> Complex:
+        """The sheet, then the tube (its topology changes at the surgery)."""
+        return self._complex
+
+    @property
+    def mechanics(self) -> Mechanics:
+        return self._mechanics
+
+    def run(self, frame: Optional[Callable[[str, int, float], Any]] = None, every: int = 100) -> dict[str, Any]:
+        """Runs the scene once. ``frame(phase, step, time)`` is called every ``every``
+        mechanics steps, right after the surgery (phase ``"closed"``) and at the end;
+        phases are ``"folding"``, ``"closed"``, ``"settling"``, ``"token"``. Ctrl-C
+        stops the run at the next frame (KeyboardInterrupt)."""
+        return dict(self._s.run(frame, int(every)))
