@@ -38,18 +38,27 @@ py::dict summary_dict(const TubeSummary& s, int D) {
     for (int d = 0; d <= D; ++d) t[static_cast<std::size_t>(d)] = n[d];
     return t;
   };
+  py::list merges;
+  for (const MergeEvent& e : s.merges) {
+    py::dict m;
+    m["step"] = e.step;
+    m["time"] = e.time;
+    m["pairs"] = e.pairs;
+    m["gap"] = e.gap;
+    m["before"] = energy_dict(e.before);
+    m["after"] = energy_dict(e.after);
+    m["elsewhere"] = e.elsewhere;
+    merges.append(m);
+  }
   out["closure_step"] = s.closure_step;
   out["closure_time"] = s.closure_time;
-  out["gap_at_closure"] = s.gap_at_closure;
   out["merged_pairs"] = s.merged_pairs;
+  out["merges"] = merges;
   out["counts_before"] = counts(s.before);
   out["counts_after"] = counts(s.after);
   out["betti_before"] = as_tuple(s.betti_before);
   out["betti_after"] = as_tuple(s.betti_after);
   out["valid_after"] = s.valid_after;
-  out["energy_before"] = energy_dict(s.energy_before);
-  out["energy_after"] = energy_dict(s.energy_after);
-  out["energy_change_elsewhere"] = s.energy_change_elsewhere;
   out["max_energy_rise_after"] = s.max_energy_rise_after;
   out["energy_settled"] = s.energy_settled;
   out["token_start"] = s.token_start;
@@ -58,7 +67,7 @@ py::dict summary_dict(const TubeSummary& s, int D) {
   out["seam_crossings"] = s.seam_crossings;
   out["token_turns"] = s.token_turns;
   out["surgery_checks"] = s.surgery_checks;
-  out["seconds"] = py::make_tuple(s.seconds_fold, s.seconds_surgery, s.seconds_after);
+  out["seconds"] = py::make_tuple(s.seconds_fold, s.seconds_after);
   return out;
 }
 

@@ -19,15 +19,16 @@ class TubeScene:
     the mechanics goes on for ``settle_steps``; then the paper's token runs
     ``laps`` times round row ``j = 0`` of the tube, across the former seam.
 
-    ``run()`` returns the summary as a dict: ``closure_step``, ``closure_time``,
-    ``gap_at_closure``, ``merged_pairs``, ``counts_before``/``counts_after``
+    ``run()`` returns the summary as a dict: ``closure_step`` (-1: not closed),
+    ``closure_time``, ``merged_pairs``, ``merges`` (one dict per firing of the
+    surgery: ``step``, ``time``, ``pairs``, ``gap``, ``before``/``after`` energies —
+    dicts with ``energy``, ``kinetic``, ``potential``, ``seam_potential``,
+    ``seam_kinetic`` — and ``elsewhere``), ``counts_before``/``counts_after``
     (tuples), ``betti_before``/``betti_after``, ``valid_after``,
-    ``energy_before``/``energy_after`` (dicts with ``energy``, ``kinetic``,
-    ``potential``, ``seam_potential``, ``seam_kinetic``),
-    ``energy_change_elsewhere``, ``max_energy_rise_after``, ``energy_settled``,
-    ``token_start``, ``token_steps``, ``token_laps``, ``seam_crossings``,
-    ``token_turns``, ``surgery_checks``, ``seconds`` (fold, surgery, after) and
-    ``text`` (the summary as the CLI prints it).
+    ``max_energy_rise_after``, ``energy_settled``, ``token_start``, ``token_steps``,
+    ``token_laps``, ``seam_crossings``, ``token_turns``, ``surgery_checks``,
+    ``seconds`` (fold with the surgery, after) and ``text`` (the summary as the CLI
+    prints it).
     """
 
     def __init__(
@@ -79,7 +80,8 @@ class TubeScene:
 
     def run(self, frame: Optional[Callable[[str, int, float], Any]] = None, every: int = 100) -> dict[str, Any]:
         """Runs the scene once. ``frame(phase, step, time)`` is called every ``every``
-        mechanics steps, right after the surgery (phase ``"closed"``) and at the end;
+        mechanics steps, right after each firing of the surgery (phase ``"closed"``)
+        and at the end;
         phases are ``"folding"``, ``"closed"``, ``"settling"``, ``"token"``. Ctrl-C
         stops the run at the next frame (KeyboardInterrupt)."""
         return dict(self._s.run(frame, int(every)))

@@ -12,6 +12,7 @@
 #include <map>
 #include <mutex>
 #include <numeric>
+#include <optional>
 #include <sstream>
 #include <unordered_map>
 
@@ -525,6 +526,70 @@ thread_local std::vector<Index>* Search::out_ = nullptr;
 
 }  // namespace
 
+namespace {
+
+/// +1 if the loop of vertices runs from u to v, -1 if from v to u (0: not adjacent).
+int direction(std::span<const Index> loop, Index u, Index v) {
+  const std::size_t n = loop.size();
+  for (std::size_t i = 0; i < n; ++i)
+    if (loop[i] == u) {
+      if (loop[(i + 1) % n] == v) return 1;
+      if (loop[(i + n - 1) % n] == v) return -1;
+    }
+  return 0;
+}
+
+/// The matches whose merges the map can make as listed. Sewing glues two boundary
+/// (D-1)-cells turning opposite ways, as their D-cells see them (a 2D component can be
+/// turned over first); a pairing whose lists turn the same way would glue them with a
+/// twist (two sheets that went through each other), which an orientable map cannot
+/// hold: such matches are dropped, so that a predicate that accepts the geometry does
+/// not make the sewing pair other vertices than it checked.
+PatchMatches realizable_merges(const CompiledPatchData& p, Complex& complex, PatchMatches all) {
+  std::vector<const CompiledOp*> merges;
+  for (const auto& op : p.ops)
+    if (op.kind == PatchOp::Kind::merge) merges.push_back(&op);
+  if (merges.empty() || all.size() == 0) return all;
+  const auto view = complex.view();
+  const int D = p.dimension;
+  std::optional<Components> parts;  // 2D: separate pieces may be turned over
+  PatchMatches kept;
+  kept.clauses = all.clauses;
+  for (std::size_t m = 0; m < all.size(); ++m) {
+    const auto cells = all.match(m);
+    bool ok = true;
+    for (const CompiledOp* op : merges) {
+      int dir[2] = {0, 0};
+      Index piece[2] = {0, 0};
+      for (int side = 0; side < 2; ++side) {
+        const auto& clause = p.clauses[static_cast<std::size_t>(op->operands[static_cast<std::size_t>(side)])];
+        const Index cell = cells[static_cast<std::size_t>(op->operands[static_cast<std::size_t>(side)])];
+        const Index u = cells[static_cast<std::size_t>(clause.ordered[0])], v = cells[static_cast<std::size_t>(clause.ordered[1])];
+        if (D == 3) {
+          dir[side] = direction(view->loops().row(static_cast<std::size_t>(cell)), u, v);
+        } else {
+          // An edge's direction in the loop of its one 2-cell.
+          const auto cof = view->cofaces(1).row(static_cast<std::size_t>(cell));
+          if (cof.size() != 1) continue;
+          dir[side] = direction(view->loops().row(static_cast<std::size_t>(cof[0])), u, v);
+          piece[side] = u;
+        }
+      }
+      if (dir[0] == 0 || dir[1] == 0 || dir[0] != dir[1]) continue;
+      if (D == 2) {
+        if (!parts) parts = complex.components();
+        if (parts->vertex_label[static_cast<std::size_t>(piece[0])] != parts->vertex_label[static_cast<std::size_t>(piece[1])])
+          continue;
+      }
+      ok = false;
+    }
+    if (ok) kept.cells.insert(kept.cells.end(), cells.begin(), cells.end());
+  }
+  return kept;
+}
+
+}  // namespace
+
 PatchMatches match_patch(const CompiledPatchData& p, const Binding& b, Complex& complex, int threads,
                          std::vector<std::string>* plan) {
   const Search search(p, b, complex, plan != nullptr);
@@ -565,6 +630,7 @@ PatchMatches match_patch(const CompiledPatchData& p, const Binding& b, Complex& 
       if (keep[m]) kept.cells.insert(kept.cells.end(), all.match(m).begin(), all.match(m).end());
     all = std::move(kept);
   }
+  all = realizable_merges(p, complex, std::move(all));
   if (p.predicate_function) {
     PatchMatches kept;
     kept.clauses = K;

@@ -55,7 +55,10 @@ SeamEnergy TubeScene::energy(const std::vector<Index>& seam) const {
   }
   const Column* mass = c.fields(0).find(mechanics().options().springs.mass_field);
   std::vector<std::uint8_t> on(static_cast<std::size_t>(c.count(0)), 0);
-  for (Index x : seam) on[static_cast<std::size_t>(x)] = 1;
+  for (Index x : seam) {
+    TC_REQUIRE(x >= 0 && x < c.count(0), std::logic_error, "internal error: seam vertex " << x << " of " << c.count(0));
+    on[static_cast<std::size_t>(x)] = 1;
+  }
   for (Index x : seam) {
     const auto i = static_cast<std::size_t>(x);
     const double m = mass ? mass->values<const double>()[i] : mechanics().options().springs.mass;
@@ -96,28 +99,6 @@ Index track_cell(const FoldOptions& o, CellId i) {
 
 }  // namespace
 
-std::vector<Index> TubeScene::seam_after() const {
-  // The merged (D-1)-cells are those the D-cells on both sides of the seam share.
-  const Complex& c = complex();
-  const int D = c.dimension();
-  const FoldOptions& o = options_.fold;
-  std::set<Index> vertices;
-  for (CellId j = 0; j < (D == 3 ? o.ny : 1); ++j) {
-    const auto a = c.faces(D, static_cast<CellId>(track_cell(o, o.nx - 1) + j));
-    const auto b = c.faces(D, static_cast<CellId>(track_cell(o, 0) + j));
-    for (Index f : a)
-      if (std::find(b.begin(), b.end(), f) != b.end()) {
-        if (D == 3) {
-          for (Index e : c.faces(2, f))
-            for (Index v : c.faces(1, e)) vertices.insert(v);
-        } else {
-          for (Index v : c.faces(1, f)) vertices.insert(v);
-        }
-      }
-  }
-  return {vertices.begin(), vertices.end()};
-}
-
 TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
   TC_REQUIRE(!ran_, ValueError, "TubeScene::run: the scene has run already (make a new one)");
   TC_REQUIRE(every >= 1, ValueError, "TubeScene::run: every = " << every << " must be >= 1");
@@ -129,55 +110,74 @@ TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
   const pattern::CompiledPatch surgery(pattern::models::surgery(D, o.epsilon * o.a), c);
   ApplyOptions patch_options;
   patch_options.threads = o.threads;
+  const std::int64_t expected = D == 3 ? o.ny : 1;
+  s.before = c.counts();
+  s.betti_before = c.betti();
 
-  // Fold until the surgery has a match (it is only tried every check_every steps).
+  // Fold; whenever the surgery has matches (it is tried every check_every steps),
+  // merge them, until every pair of end cells is merged.
   auto t0 = std::chrono::steady_clock::now();
-  {
+  const int corners = D == 3 ? 4 : 2;
+  while (s.merged_pairs < expected && mechanics().steps() < options_.max_fold_steps) {
+    pattern::PatchMatches found;
     Mechanics::Run run;
-    run.max_steps = options_.max_fold_steps;
+    run.max_steps = options_.max_fold_steps - mechanics().steps();
     run.stop = [&](const Mechanics& m) {
       if (m.steps() % options_.check_every != 0) return false;
       ++s.surgery_checks;
-      return surgery.match(c, {}, o.threads).size() > 0;
+      found = surgery.match(c, {}, o.threads);
+      return found.size() > 0;
     };
     run.every = every;
     if (frame) run.progress = [&](const Mechanics&) { frame(*this, Phase::folding); };
     mechanics().run(run);
+    if (found.size() == 0) break;
+    // The seam: the corners of the matched end cells (clauses f1, f2, a1, b1, a2, ...).
+    MergeEvent ev;
+    ev.step = mechanics().steps();
+    ev.time = mechanics().time();
+    std::vector<Index> seam;
+    const auto px = c.field(0, "px").values<const double>(), py = c.field(0, "py").values<const double>();
+    const auto pz = D == 3 ? c.field(0, "pz").values<const double>() : std::span<const double>{};
+    for (std::size_t m = 0; m < found.size(); ++m) {
+      const auto cells = found.match(m);
+      for (int i = 0; i < corners; ++i) {
+        const auto a = static_cast<std::size_t>(cells[static_cast<std::size_t>(2 + 2 * i)]);
+        const auto b = static_cast<std::size_t>(cells[static_cast<std::size_t>(3 + 2 * i)]);
+        seam.push_back(static_cast<Index>(a));
+        seam.push_back(static_cast<Index>(b));
+        const double dz = D == 3 ? pz[a] - pz[b] : 0.0;
+        ev.gap = std::max(ev.gap, std::sqrt((px[a] - px[b]) * (px[a] - px[b]) + (py[a] - py[b]) * (py[a] - py[b]) + dz * dz) / o.a);
+      }
+    }
+    std::sort(seam.begin(), seam.end());
+    seam.erase(std::unique(seam.begin(), seam.end()), seam.end());
+    ev.before = energy(seam);
+    const ApplyResult r = apply(c, surgery, patch_options);
+    ev.pairs = r.applied[0];
+    std::vector<Index> merged;
+    for (Index v : seam) merged.push_back(r.renamed[0][static_cast<std::size_t>(v)]);
+    std::sort(merged.begin(), merged.end());
+    merged.erase(std::unique(merged.begin(), merged.end()), merged.end());
+    ev.after = energy(merged);
+    ev.elsewhere = (ev.after.total.energy() - ev.before.total.energy()) -
+                   ((ev.after.seam_potential + ev.after.seam_kinetic) - (ev.before.seam_potential + ev.before.seam_kinetic));
+    s.merged_pairs += ev.pairs;
+    s.merges.push_back(ev);
+    if (frame) frame(*this, Phase::closed);
   }
-  s.seconds_fold = seconds_since(t0);
-
-  // The surgery.
-  t0 = std::chrono::steady_clock::now();
-  s.before = c.counts();
-  s.betti_before = c.betti();
-  std::vector<Index> seam_before;
-  for (auto [u, v] : fold_->end_pairs()) {
-    seam_before.push_back(u);
-    seam_before.push_back(v);
-  }
-  s.gap_at_closure = fold_->gap() / o.a;
-  s.energy_before = energy(seam_before);
-  s.merged_pairs = apply(c, surgery, patch_options).applied[0];
   s.after = c.counts();
   s.betti_after = c.betti();
   s.valid_after = c.is_valid();
-  s.seconds_surgery = seconds_since(t0);
-  if (s.merged_pairs == 0) {
-    s.seconds_after = 0;
-    return s;  // did not close within max_fold_steps
-  }
-  s.closure_step = mechanics().steps();
-  s.closure_time = mechanics().time();
-  s.energy_after = energy(seam_after());
-  s.energy_change_elsewhere = (s.energy_after.total.energy() - s.energy_before.total.energy()) -
-                              ((s.energy_after.seam_potential + s.energy_after.seam_kinetic) -
-                               (s.energy_before.seam_potential + s.energy_before.seam_kinetic));
-  if (frame) frame(*this, Phase::closed);
+  s.seconds_fold = seconds_since(t0);
+  if (s.merged_pairs < expected) return s;  // did not close within max_fold_steps
+  s.closure_step = s.merges.back().step;
+  s.closure_time = s.merges.back().time;
 
   // The mechanics goes on on the tube.
   t0 = std::chrono::steady_clock::now();
   {
-    double last = s.energy_after.total.energy();
+    double last = mechanics().diagnostics().energy();
     Mechanics::Run run;
     run.max_steps = options_.settle_steps;
     run.stop = [&](const Mechanics& m) {
@@ -255,30 +255,35 @@ std::string describe(const TubeSummary& s, const TubeOptions& o) {
     return c.str();
   };
   const int D = o.fold.dimension;
+  const char* cells = D == 3 ? "faces" : "edges";
+  for (const MergeEvent& e : s.merges) {
+    out << "surgery: merged " << e.pairs << " pair" << (e.pairs == 1 ? "" : "s") << " of end " << cells << " after step "
+        << e.step << " (t = " << e.time << "), largest vertex-pair distance " << e.gap << " a < epsilon "
+        << o.fold.epsilon << " a\n";
+    const double dE = e.after.total.energy() - e.before.total.energy();
+    out << "  energy " << e.before.total.energy() << " -> " << e.after.total.energy() << " (change " << dE
+        << "): the seam's springs " << e.before.seam_potential << " -> " << e.after.seam_potential
+        << ", its kinetic energy " << e.before.seam_kinetic << " -> " << e.after.seam_kinetic << ", elsewhere "
+        << e.elsewhere << "\n";
+  }
   if (s.closure_step < 0) {
-    out << "the sheet did not close within " << o.max_fold_steps << " steps (" << s.surgery_checks
-        << " surgery checks)\n";
+    out << "the sheet did not close within " << o.max_fold_steps << " steps (" << s.merged_pairs << " of "
+        << (D == 3 ? o.fold.ny : 1) << " pairs merged, " << s.surgery_checks << " surgery checks)\n";
+    out << "now:    " << counts(s.after, D) << ", Betti " << betti(s.betti_after) << "\n";
     return out.str();
   }
-  out << "closure: the surgery merged " << s.merged_pairs << " pair" << (s.merged_pairs == 1 ? "" : "s")
-      << " of end " << (D == 3 ? "faces" : "edges") << " after step " << s.closure_step << " (t = " << s.closure_time
-      << "), end-pair gap " << s.gap_at_closure << " a < epsilon " << o.fold.epsilon << " a\n";
+  out << "closure: the tube closed after step " << s.closure_step << " (t = " << s.closure_time << ")\n";
   out << "before: " << counts(s.before, D) << ", Betti " << betti(s.betti_before) << "\n";
   out << "after:  " << counts(s.after, D) << ", Betti " << betti(s.betti_after) << ", "
       << (s.valid_after ? "valid" : "INVALID") << "\n";
-  const double dE = s.energy_after.total.energy() - s.energy_before.total.energy();
-  out << "energy: " << s.energy_before.total.energy() << " before the merge, " << s.energy_after.total.energy()
-      << " after (change " << dE << "): the seam's springs " << s.energy_before.seam_potential << " -> "
-      << s.energy_after.seam_potential << ", its kinetic energy " << s.energy_before.seam_kinetic << " -> "
-      << s.energy_after.seam_kinetic << ", elsewhere " << s.energy_change_elsewhere << "\n";
-  out << "after the merge: largest energy rise per step " << s.max_energy_rise_after << ", energy "
+  out << "after the closure: largest energy rise per step " << s.max_energy_rise_after << ", energy "
       << s.energy_settled << " after " << o.settle_steps << " steps\n";
   out << "token: " << s.token_steps << " moves from cell " << s.token_start << ", " << s.seam_crossings
       << " crossing" << (s.seam_crossings == 1 ? "" : "s") << " of the former seam, " << s.token_laps << " lap"
       << (s.token_laps == 1 ? "" : "s") << " back to its start, " << s.token_turns << " turn"
       << (s.token_turns == 1 ? "" : "s") << "\n";
-  out << "time: fold " << s.seconds_fold << " s (" << s.surgery_checks << " surgery checks), surgery "
-      << s.seconds_surgery << " s, after " << s.seconds_after << " s\n";
+  out << "time: fold and surgery " << s.seconds_fold << " s (" << s.surgery_checks << " surgery checks), after "
+      << s.seconds_after << " s\n";
   return out.str();
 }
 

@@ -76,6 +76,9 @@ class PatchStepper {
     return static_cast<std::int64_t>(chosen.size());
   }
 
+  /// The renaming of the last commit that changed the topology (see ApplyResult).
+  const std::array<std::vector<Index>, 4>& renamed() const { return renamed_; }
+
  private:
   /// A maximal set of matches sharing no cell of a clause that is not kept, greedy
   /// in an order hashed from the seed, the step and each match's cells.
@@ -135,11 +138,15 @@ class PatchStepper {
 
   void commit(const PatchMatches& all, const std::vector<std::size_t>& chosen, const std::vector<Staged>& staged) {
     const std::size_t K = d_.clauses.size();
+    renamed_ = {};
     bool merges = false, others = false;
     for (const auto& op : d_.ops) {
       if (op.kind == PatchOp::Kind::merge) merges = true;
       else if (op.kind != PatchOp::Kind::set) others = true;
     }
+    std::array<std::vector<Index>, 4> renamed;
+    std::array<std::size_t, 4> before{};
+    for (int d = 0; d <= c_.dimension(); ++d) before[static_cast<std::size_t>(d)] = static_cast<std::size_t>(c_.count(d));
     // Two edits in one step: only their snapshot makes the step atomic.
     std::unique_ptr<Complex> saved;
     if (merges && others) saved = std::make_unique<Complex>(c_.copy());
@@ -161,6 +168,7 @@ class PatchStepper {
                              cell[r][static_cast<std::size_t>(a.ordered[0])], cell[r][static_cast<std::size_t>(b.ordered[0])]});
           }
         const auto map = c_.sew(pairs);
+        renamed = map;
         for (auto& row : cell)
           for (std::size_t k = 0; k < K; ++k) row[k] = map[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(row[k])];
       }
@@ -183,6 +191,16 @@ class PatchStepper {
             for (std::size_t x = 0; x < d_.created.size(); ++x) made[r][x] = ed.alive(made_h[r][x]) ? ed.id(made_h[r][x]) : -1;
           }
         });
+        for (int d = 0; d < 4; ++d) {
+          auto& total = renamed[static_cast<std::size_t>(d)];
+          const auto& step = map[static_cast<std::size_t>(d)];
+          if (total.empty()) {
+            // The cells before this step are the first rows of the edit.
+            total.assign(step.begin(), step.begin() + std::min(step.size(), before[static_cast<std::size_t>(d)]));
+          } else {
+            for (Index& x : total) x = x >= 0 ? step[static_cast<std::size_t>(x)] : -1;
+          }
+        }
         for (std::size_t r = 0; r < chosen.size(); ++r) {
           for (std::size_t k = 0; k < K; ++k)
             cell[r][k] = cell[r][k] >= 0 ? map[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(cell[r][k])] : -1;
@@ -199,6 +217,7 @@ class PatchStepper {
         Column& col = c_.fields(v.dim).get(name_of(v.slot));
         write(col, static_cast<std::size_t>(id), v);
       }
+      if (merges || others) renamed_ = std::move(renamed);
     } catch (...) {
       if (saved) c_ = std::move(*saved);
       throw;
@@ -396,6 +415,7 @@ class PatchStepper {
   const CompiledPatch& p_;
   const CompiledPatchData& d_;
   const ApplyOptions& o_;
+  std::array<std::vector<Index>, 4> renamed_;
 };
 
 }  // namespace
@@ -413,6 +433,7 @@ ApplyResult apply(Complex& complex, const CompiledPatch& patch, const ApplyOptio
   for (std::int64_t k = 0; k < o.iterations; ++k) {
     const std::int64_t n = stepper.step(o.first_step + k, &result.time);
     result.applied[0] += n;
+    if (n > 0 && !stepper.renamed()[0].empty()) result.renamed = stepper.renamed();
     ++result.steps;
     result.fixpoint = n == 0;
     if (result.fixpoint && !o.until_fixpoint) result.steps = o.iterations;

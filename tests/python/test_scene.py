@@ -17,8 +17,8 @@ def test_the_sheet_closes_into_a_tube_and_the_token_goes_round():
     assert scene.complex.counts == (120, 260, 180, 40)
     assert scene.complex.is_valid()
     assert s["token_laps"] == 1 and s["seam_crossings"] == 1 and s["token_turns"] == 0
-    assert s["gap_at_closure"] < 0.05
-    assert s["max_energy_rise_after"] <= 1e-12 * s["energy_before"]["energy"]
+    assert len(s["merges"]) == 1 and s["merges"][0]["pairs"] == 2 and s["merges"][0]["gap"] < 0.05
+    assert s["max_energy_rise_after"] <= 1e-12 * s["merges"][0]["before"]["energy"]
     assert "closed" in phases and phases[0] == "folding" and phases[-1] == "token"
     assert "Betti (1,1,0,0)" in s["text"]
 

@@ -1,10 +1,11 @@
 #pragma once
 // The flagship scene, end to end: the sheet of cubes (or the row of Odell squares)
 // folds by apical contraction (FoldScene); the paper's surgery patch, tried every
-// `check_every` steps, merges the facing end faces once all their vertex pairs are
-// closer than epsilon a, so the sheet becomes a closed tube (a ring in 2D); the
-// mechanics goes on on the new topology; then the paper's token transformation runs
-// along a row of volumes, crosses the former seam and comes back to its start.
+// `check_every` steps, merges facing end faces whose vertex pairs are all closer than
+// epsilon a — all at once when the ends meet square, row by row like a zipper when they
+// do not — until the sheet is a closed tube (a ring in 2D); the mechanics goes on on
+// the new topology; then the paper's token transformation runs along a row of volumes,
+// crosses the former seam and comes back to its start.
 //
 // The surgery decides when it fires: the scene only says how often it is tried (a
 // match costs about as much as a mechanics step on the 20x2 sheet). The token's track
@@ -32,30 +33,40 @@ struct TubeOptions {
   void validate() const;
 };
 
-/// Energies at one instant, and the part of the seam (the vertices of the two
-/// facing end faces, and the springs between them).
+/// Energies at one instant, and the part of the seam (the vertices of the facing
+/// end cells being merged, and the springs between them).
 struct SeamEnergy {
   Diagnostics total;
   double seam_potential = 0;  ///< springs with both ends on the seam
   double seam_kinetic = 0;    ///< vertices of the seam
 };
 
-struct TubeSummary {
-  std::int64_t closure_step = -1;  ///< the mechanics step after which the surgery merged (-1: never)
-  double closure_time = 0;
-  double gap_at_closure = 0;       ///< the largest end-pair distance just before the merge, in units of a
-  std::int64_t merged_pairs = 0;   ///< pairs of facing (D-1)-cells the surgery merged
-  Counts before{}, after{};
-  std::vector<CellId> betti_before, betti_after;
-  bool valid_after = false;
-  SeamEnergy energy_before, energy_after;  ///< just before and just after the merge
+/// One firing of the surgery: the pairs of facing end cells it merged at once.
+struct MergeEvent {
+  std::int64_t step = 0;  ///< the mechanics step after which it fired
+  double time = 0;
+  std::int64_t pairs = 0;  ///< pairs of (D-1)-cells merged
+  double gap = 0;          ///< the largest distance of the vertex pairs merged, in units of a
+  SeamEnergy before, after;
   /// The energy change the merge does not explain by the seam itself (its springs
   /// merged, its vertices averaged): the springs with one end on the seam, whose
   /// length changes by less than epsilon a.
-  double energy_change_elsewhere = 0;
-  /// After the merge: the largest rise of the total energy from one step to the next
-  /// (the damped springs at constant rest lengths only lose energy), and the energy
-  /// at the end of the settling.
+  double elsewhere = 0;
+};
+
+struct TubeSummary {
+  /// The step after which the last pair of end cells merged, closing the tube (-1:
+  /// it did not close within max_fold_steps).
+  std::int64_t closure_step = -1;
+  double closure_time = 0;
+  std::int64_t merged_pairs = 0;   ///< pairs merged in all (ny for a closed 3D tube, 1 in 2D)
+  std::vector<MergeEvent> merges;  ///< the surgery's firings, in order (one when the ends meet at once)
+  Counts before{}, after{};        ///< before the first merge, after the last
+  std::vector<CellId> betti_before, betti_after;
+  bool valid_after = false;
+  /// After the closure: the largest rise of the total energy from one step to the
+  /// next (the damped springs at constant rest lengths only lose energy), and the
+  /// energy at the end of the settling.
   double max_energy_rise_after = 0;
   double energy_settled = 0;
   std::int64_t token_start = -1;   ///< the D-cell the token starts on
@@ -63,7 +74,7 @@ struct TubeSummary {
   std::int64_t token_laps = 0;     ///< returns to the start cell, moving forward
   std::int64_t seam_crossings = 0; ///< moves across the former seam (from cell nx - 1 to 0 of the track)
   std::int64_t token_turns = 0;    ///< times the token turned back (an open end): 0 on a closed tube
-  double seconds_fold = 0, seconds_surgery = 0, seconds_after = 0;
+  double seconds_fold = 0, seconds_after = 0;  ///< folding with the surgery; after the closure
   std::int64_t surgery_checks = 0;  ///< times the surgery was tried
 };
 
@@ -83,8 +94,9 @@ class TubeScene {
 
   /// Where the scene is when a frame is taken.
   enum class Phase { folding, closed, settling, token };
-  /// Called every `every` mechanics steps, right after the surgery, and at the end;
-  /// it may throw to stop the run (the exception propagates).
+  /// Called every `every` mechanics steps, right after each firing of the surgery
+  /// (Phase::closed), and at the end; it may throw to stop the run (the exception
+  /// propagates).
   using Frame = std::function<void(const TubeScene&, Phase)>;
 
   /// Runs the whole scene; a second call throws.
@@ -92,7 +104,6 @@ class TubeScene {
 
  private:
   SeamEnergy energy(const std::vector<Index>& seam) const;
-  std::vector<Index> seam_after() const;
   void token_lap_run(TubeSummary& s, const Frame& frame, std::int64_t every);
 
   TubeOptions options_;

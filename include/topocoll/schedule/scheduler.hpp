@@ -50,6 +50,10 @@ struct ApplyResult {
   bool fixpoint = false;              ///< the last step found no match
   std::vector<std::int64_t> applied;  ///< matches rewritten, per rule
   double time = 0;                    ///< gillespie: the simulated time elapsed
+  /// Patches: the new id of every d-cell of the complex as it was before the last
+  /// step that changed the topology (-1: removed; merged cells share their
+  /// survivor's). Empty if no step did.
+  std::array<std::vector<Index>, 4> renamed;
 };
 
 /// Applies `t` (compiled against this complex's fields) to `complex`.

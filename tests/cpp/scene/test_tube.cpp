@@ -46,7 +46,10 @@ TEST_CASE("tube scene: the 20x2 sheet closes into a tube and the token goes roun
   REQUIRE(first > 0);
   REQUIRE(s.closure_step >= first);
   REQUIRE(s.closure_step < first + o.check_every);
-  REQUIRE(s.gap_at_closure < o.fold.epsilon);
+  // Both pairs of end faces at once: the ends meet square.
+  REQUIRE(s.merges.size() == 1);
+  REQUIRE(s.merges[0].gap < o.fold.epsilon);
+  REQUIRE(s.merges[0].pairs == 2);
   REQUIRE(s.merged_pairs == 2);
   REQUIRE(s.before == Counts{126, 267, 182, 40});
   REQUIRE(s.after == Counts{120, 260, 180, 40});
@@ -59,14 +62,17 @@ TEST_CASE("tube scene: the 20x2 sheet closes into a tube and the token goes roun
   // The merge removes the duplicated seam springs and averages the seam's vertices;
   // what it changes elsewhere (the springs with one end on the seam) is small, and
   // the damped springs only lose energy afterwards.
-  const double E = s.energy_before.total.energy();
+  const MergeEvent& m = s.merges[0];
+  const double E = m.before.total.energy();
   REQUIRE(E > 0);
-  INFO("energy before " << E << ", after " << s.energy_after.total.energy() << ", elsewhere "
-                        << s.energy_change_elsewhere);
-  REQUIRE(std::abs(s.energy_change_elsewhere) < 0.05 * E);
-  REQUIRE(s.energy_after.total.energy() <= E);
+  INFO("energy before " << E << ", after " << m.after.total.energy() << ", elsewhere " << m.elsewhere);
+  REQUIRE(std::abs(m.elsewhere) < 0.05 * E);
+  REQUIRE(m.after.total.energy() <= E);
+  // The seam's vertices meet moving towards each other: averaging their velocities
+  // takes most of their kinetic energy.
+  REQUIRE(m.after.seam_kinetic < m.before.seam_kinetic);
   REQUIRE(s.max_energy_rise_after <= 1e-12 * E);
-  REQUIRE(s.energy_settled < s.energy_after.total.energy());
+  REQUIRE(s.energy_settled < m.after.total.energy());
   // One lap: 20 moves, one across the seam, back at the start, no turn.
   REQUIRE(s.token_steps == 20);
   REQUIRE(s.seam_crossings == 1);
@@ -101,7 +107,8 @@ TEST_CASE("tube scene: the same run on 1 and 2 threads") {
   TubeScene sa(a), sb(b);
   const TubeSummary ra = sa.run(), rb = sb.run();
   REQUIRE(ra.closure_step == rb.closure_step);
-  REQUIRE(ra.energy_after.total.energy() == rb.energy_after.total.energy());
+  REQUIRE(ra.merges.size() == rb.merges.size());
+  REQUIRE(ra.merges[0].after.total.energy() == rb.merges[0].after.total.energy());
   REQUIRE(positions(sa.complex()) == positions(sb.complex()));
 }
 

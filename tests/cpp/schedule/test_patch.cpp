@@ -156,6 +156,32 @@ TEST_CASE("surgery: one pair at a time (sequential, gillespie) closes the tube t
   }
 }
 
+TEST_CASE("surgery: end faces that meet with a twist are not merged") {
+  // The x = nx end mirrored in y: its faces lie on the x = 0 ones, but pairing their
+  // vertices as they lie would glue the sheet with a twist (it went through itself);
+  // the sewing, which turns the two loops opposite ways, would pair others.
+  Complex c = curled_sheet(20, 2);
+  auto py = c.field(0, "py").values<double>();
+  for (CellId v = 0; v < c.count(0); ++v)
+    if (v >= (20 * 3) * 2) py[v] = 2.0 - py[v];
+  const CompiledPatch s(models::surgery(3, 0.05), c);
+  REQUIRE(s.match(c, {}, 1).size() == 0);
+  REQUIRE(run(c, s, 2).applied[0] == 0);
+  require_valid(c, {126, 267, 182, 40});
+  SECTION("2D: a row bent with a twist (a Mobius strip) is not merged either") {
+    Complex r = curled_row(12);
+    auto ry = r.field(0, "py").values<double>();
+    auto rx = r.field(0, "px").values<double>();
+    // Swap the two vertices of the x = nx end edge.
+    const CellId a = 12 * 2, b = 12 * 2 + 1;
+    std::swap(rx[a], rx[b]);
+    std::swap(ry[a], ry[b]);
+    const CompiledPatch s2(models::surgery(2, 0.05), r);
+    REQUIRE(s2.match(r, {}, 1).size() == 0);
+    require_valid(r, {26, 37, 12, 0});
+  }
+}
+
 TEST_CASE("surgery: a flat or half-open sheet does not merge") {
   Complex c = sheet(20, 2);
   REQUIRE(run(c, CompiledPatch(models::surgery(3, 0.05), c), 2).applied[0] == 0);
