@@ -18,6 +18,7 @@ void Backend::end_ops() {}
 Backend::Slot Backend::cell_slot(int, Index) { unsupported("local operations"); }
 Index Backend::slot_id(int, Slot) const { unsupported("local operations"); }
 bool Backend::slot_alive(Slot) const { unsupported("local operations"); }
+std::vector<CellId> Backend::face_vertex_ids(Slot) const { unsupported("local operations"); }
 std::pair<Backend::Slot, Backend::Slot> Backend::split_edge(Slot) { unsupported("split_edge"); }
 std::pair<Backend::Slot, Backend::Slot> Backend::split_face(Slot, Slot, Slot) { unsupported("split_face"); }
 std::pair<Backend::Slot, Backend::Slot> Backend::split_volume(Slot, std::span<const Slot>) { unsupported("split_volume"); }

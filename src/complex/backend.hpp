@@ -70,6 +70,7 @@ class Backend {
   virtual Index slot_id(int d, Slot s) const;
   /// False once the operations removed every dart the slot could name.
   virtual bool slot_alive(Slot s) const;
+  virtual std::vector<CellId> face_vertex_ids(Slot face) const;
   /// Inserts a vertex in the edge: returns (the new vertex, the edge's new half).
   virtual std::pair<Slot, Slot> split_edge(Slot edge);
   /// Inserts an edge from vertex a to vertex b across the 2-cell (both on its

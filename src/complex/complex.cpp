@@ -346,6 +346,10 @@ void Editor::remove(EditCell c) { backend_.remove(checked(c, -1, "remove").dim, 
 
 void Editor::contract(EditCell edge) { backend_.contract_edge(checked(edge, 1, "contract").slot); }
 
+std::vector<CellId> Editor::vertex_ids_of(EditCell face) const {
+  return backend_.face_vertex_ids(checked(face, 2, "vertex_ids_of").slot);
+}
+
 std::vector<EditCell> Editor::vertices_of(EditCell face) {
   std::vector<EditCell> out;
   for (detail::Backend::Slot s : backend_.face_vertices(checked(face, 2, "vertices_of").slot)) out.push_back({0, s});

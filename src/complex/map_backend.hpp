@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <tuple>
+#include <unordered_map>
 #include <vector>
 
 #include "complex/backend.hpp"
@@ -522,6 +523,7 @@ template <int D> class MapBackend final : public Backend {
   void begin_ops(EditSink& sink) override {
     sink_ = &sink;
     slots_.clear();
+    slot_of_dart_.clear();
     touched_.clear();
     const Counts n = counts();
     for (int d = 0; d <= D; ++d) dart_of_[d] = darts_by_id_dim(d, n[d]);
@@ -534,6 +536,7 @@ template <int D> class MapBackend final : public Backend {
     remove_split_hooks();
     sink_ = nullptr;
     slots_.clear();
+    slot_of_dart_.clear();
     dart_cache_valid_ = false;
   }
 
@@ -657,12 +660,16 @@ template <int D> class MapBackend final : public Backend {
     TC_REQUIRE(ok, TopologyError,
                "Complex::edit: remove: " << d << "-cell " << id << " cannot be removed (more than two "
                                          << d + 1 << "-cells meet on it)");
+    std::vector<Dart> going;
     switch (d) {
-      case 0: touch<0>(x); break;
-      case 1: touch<1>(x); break;
-      case 2: touch<2>(x); break;
+      case 0: touch<0>(x); going = darts_of<0>(x); break;
+      case 1: touch<1>(x); going = darts_of<1>(x); break;
+      case 2: touch<2>(x); going = darts_of<2>(x); break;
       default:
-        if constexpr (D == 3) touch<3>(x);
+        if constexpr (D == 3) {
+          touch<3>(x);
+          going = darts_of<3>(x);
+        }
         break;
     }
     switch (d) {
@@ -673,7 +680,7 @@ template <int D> class MapBackend final : public Backend {
         if constexpr (D == 3) map_.template remove_cell<3>(x);
         break;
     }
-    kill_dead_slots();
+    kill_slots_of(going);
   }
 
   void contract_edge(Slot edge) override {
@@ -682,8 +689,20 @@ template <int D> class MapBackend final : public Backend {
     TC_REQUIRE(map_.template is_contractible<1>(x), TopologyError,
                "Complex::edit: contract: edge " << id << " cannot be contracted");
     touch<1>(x);
+    const std::vector<Dart> going = darts_of<1>(x);
     map_.template contract_cell<1>(x);
-    kill_dead_slots();
+    kill_slots_of(going);
+  }
+
+  std::vector<CellId> face_vertex_ids(Slot face) const override {
+    std::vector<CellId> out;
+    const Dart f = dart(face);
+    Dart x = f;
+    do {
+      out.push_back(vertex_id(x));
+      x = m().template beta<1>(x);
+    } while (x != f);
+    return out;
   }
 
   std::vector<Slot> face_vertices(Slot face) override {
@@ -852,9 +871,18 @@ template <int D> class MapBackend final : public Backend {
                TopologyError, "Complex::edit: a cell handle that an earlier operation removed");
     return slots_[static_cast<std::size_t>(s)];
   }
+  /// The slot of a dart: one per dart, however often it is asked for.
   Slot keep(Dart d) {
-    slots_.push_back(d);
-    return static_cast<Slot>(slots_.size()) - 1;
+    const auto [it, made] = slot_of_dart_.try_emplace(&*d, static_cast<Slot>(slots_.size()));
+    if (made) slots_.push_back(d);
+    return it->second;
+  }
+
+  template <int i> std::vector<Dart> darts_of(Dart x) {
+    std::vector<Dart> out;
+    for (auto it = map_.template darts_of_cell<i>(x).begin(); it != map_.template darts_of_cell<i>(x).end(); ++it)
+      out.push_back(it);
+    return out;
   }
   Index face_id(Dart d) const { return m().template attribute<2>(d)->info(); }
   Index cell_id(int d, Dart x) const {
@@ -892,9 +920,17 @@ template <int D> class MapBackend final : public Backend {
   }
 
   /// After a removal: slots whose dart is gone cannot be used.
-  void kill_dead_slots() {
-    for (Dart& d : slots_)
-      if (d != Map::null_handle && !map_.is_dart_used(d)) d = Map::null_handle;
+  /// `going` are the darts of the cell an operation removed (looked up before it):
+  /// the slots on them cannot be used (found through the index, not a scan of every
+  /// slot: a removal costs its own darts, not the edit's slots).
+  void kill_slots_of(const std::vector<Dart>& going) {
+    for (Dart g : going) {
+      if (map_.is_dart_used(g)) continue;
+      if (const auto it = slot_of_dart_.find(&*g); it != slot_of_dart_.end()) {
+        slots_[static_cast<std::size_t>(it->second)] = Map::null_handle;
+        slot_of_dart_.erase(it);
+      }
+    }
   }
 
   void install_split_hooks(EditSink& sink) {
@@ -919,6 +955,7 @@ template <int D> class MapBackend final : public Backend {
   bool reoriented_ = false;
   std::vector<Dart> touched_;  // darts of the cells the local operations changed (and of their other sides)
   std::vector<Dart> slots_;
+  std::unordered_map<const void*, Slot> slot_of_dart_;  // the slot of each dart, by its address
   std::array<std::vector<Dart>, 4> dart_of_;
 };
 

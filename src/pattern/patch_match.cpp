@@ -171,6 +171,18 @@ class Search {
       if (!wanted[static_cast<std::size_t>(dim)].empty())
         centroid_[static_cast<std::size_t>(dim)] = centroids(complex, dim, wanted[static_cast<std::size_t>(dim)]);
     make_plan();
+    // The incidence relations the search reads, fetched once: View::incident takes
+    // the view's cache mutex, which the workers would otherwise contend for.
+    for (const auto& r : p.relations)
+      if (r.kind == PatchRelation::Kind::incident) {
+        const int lo = p.clauses[static_cast<std::size_t>(r.lower)].dim, up = p.clauses[static_cast<std::size_t>(r.upper)].dim;
+        relations_[static_cast<std::size_t>(up)][static_cast<std::size_t>(lo)] = &view_->incident(up, lo);
+      }
+    for (const Step& s : plan_.steps)
+      if (s.kind == Step::Kind::incident) {
+        const int from = p.clauses[static_cast<std::size_t>(s.from)].dim, to = p.clauses[static_cast<std::size_t>(s.clause)].dim;
+        relations_[static_cast<std::size_t>(from)][static_cast<std::size_t>(to)] = &view_->incident(from, to);
+      }
   }
 
   const Plan& plan() const { return plan_; }
@@ -335,8 +347,10 @@ class Search {
     }
   }
 
+  const Csr& relation(int from, int to) const { return *relations_[static_cast<std::size_t>(from)][static_cast<std::size_t>(to)]; }
+
   bool incident(int lower_dim, Index lower, int upper_dim, Index upper) const {
-    const auto row = view_->incident(upper_dim, lower_dim).row(static_cast<std::size_t>(upper));
+    const auto row = relation(upper_dim, lower_dim).row(static_cast<std::size_t>(upper));
     return std::binary_search(row.begin(), row.end(), lower);
   }
 
@@ -405,7 +419,7 @@ class Search {
       }
       case Step::Kind::incident: {
         const auto& from = p_.clauses[static_cast<std::size_t>(step.from)];
-        const auto row = view_->incident(from.dim, c.dim).row(static_cast<std::size_t>(bound[static_cast<std::size_t>(step.from)]));
+        const auto row = relation(from.dim, c.dim).row(static_cast<std::size_t>(bound[static_cast<std::size_t>(step.from)]));
         const std::vector<Index> cands(row.begin(), row.end());  // descend may not hold views' spans across binds
         for (Index x : cands) each(x);
         return;
@@ -512,6 +526,7 @@ class Search {
   bool describe_;  // the plan's lines for explain(); formatting them costs more than a small match
   std::shared_ptr<const View> view_;
   std::vector<std::vector<std::uint8_t>> masks_;
+  std::array<std::array<const Csr*, 4>, 4> relations_{};  // incident(from, to), fetched by the constructor
   std::vector<std::vector<int>> rivals_;        // per clause: the clauses it may not share a cell with
   std::vector<std::vector<int>> relations_of_;  // per clause: the relations it takes part in
   std::vector<std::size_t> counts_;

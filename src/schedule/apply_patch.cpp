@@ -297,11 +297,7 @@ class PatchStepper {
   void partition(Editor& ed, const pattern::detail::CompiledOp& op, Resolve& resolve, Created& created) const {
     const std::string where = "patch '" + p_.source().name + "', partition";
     std::vector<EditCell> pieces{resolve(op.operands[0])};
-    auto vertex_ids = [&](EditCell face) {
-      std::vector<CellId> ids;
-      for (EditCell v : ed.vertices_of(face)) ids.push_back(ed.id(v));
-      return ids;
-    };
+    auto vertex_ids = [&](EditCell face) { return ed.vertex_ids_of(face); };
     const std::vector<CellId> boundary = vertex_ids(pieces[0]);
     auto on_boundary_edge = [&](CellId a, CellId b) {
       for (std::size_t i = 0; i < boundary.size(); ++i) {

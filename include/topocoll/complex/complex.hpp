@@ -68,6 +68,8 @@ class Editor {
   void contract(EditCell edge);
   /// The vertices around a 2-cell, in loop order.
   std::vector<EditCell> vertices_of(EditCell face);
+  /// Their ids (rows during the edit), without taking handles.
+  std::vector<CellId> vertex_ids_of(EditCell face) const;
   Values& values() { return values_; }
 
  private:
