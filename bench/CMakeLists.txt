@@ -13,3 +13,6 @@ topocoll_bench(bench_build bench_build.cpp)
 target_link_libraries(bench_build PRIVATE CGAL::CGAL)  # it builds raw CGAL maps
 topocoll_bench(bench_work_precision bench_work_precision.cpp)
 topocoll_bench(bench_pattern bench_pattern.cpp)
+topocoll_bench(bench_patch bench_patch.cpp)
+target_link_libraries(bench_patch PRIVATE CGAL::CGAL)  # the raw CGAL sewing baseline
+topocoll_bench(bench_scene bench_scene.cpp)

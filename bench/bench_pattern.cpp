@@ -29,25 +29,6 @@ using namespace topocoll::pattern;
 
 namespace {
 
-std::vector<std::pair<CellId, CellId>> parse_sizes(const std::string& text) {
-  std::vector<std::pair<CellId, CellId>> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    const auto x = item.find('x');
-    out.emplace_back(std::stoll(item.substr(0, x)), std::stoll(item.substr(x + 1)));
-  }
-  return out;
-}
-
-std::vector<int> parse_ints(const std::string& text) {
-  std::vector<int> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) out.push_back(std::stoi(item));
-  return out;
-}
-
 // -- Token ---------------------------------------------------------------------------
 
 /// Microseconds per token step on sheet(nx, ny): row j = 0 is the track.
@@ -293,7 +274,7 @@ int main(int argc, char** argv) {
     else if (a == "--naive") naive_n = std::stoll(next());
     else if (a == "--springs") spring_n = std::stoll(next());
     else if (a == "--repeats") repeats = std::stoi(next());
-    else if (a == "--threads") threads = parse_ints(next());
+    else if (a == "--threads") threads = bench::parse_ints(next());
     else {
       std::fprintf(stderr, "usage: bench_pattern [--token 20x2,...] [--life N] [--naive N] [--springs N] [--repeats R] [--threads 1,2]\n");
       return 2;
@@ -303,7 +284,7 @@ int main(int argc, char** argv) {
   std::printf("== token: one step (one apply call), 1 thread; median of %d runs\n", repeats);
   std::printf("%-12s %10s %12s %12s %8s\n", "sheet", "volumes", "us/step", "vs smallest", "goal");
   double smallest = 0;
-  for (auto [nx, ny] : parse_sizes(token_sizes)) {
+  for (auto [nx, ny] : bench::parse_sizes(token_sizes)) {
     const int steps = 4000;
     const double us = medians(repeats, 1, [&] { return std::vector<double>{token_step_us(nx, ny, steps)}; })[0];
     if (smallest == 0) smallest = us;

@@ -6,12 +6,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace bench {
@@ -69,6 +72,27 @@ inline Sample median_of(int repeats, const std::function<double()>& work) {
     m.push_back(s.peak_bytes);
   }
   return {median(t), median(m)};
+}
+
+/// "20x2,100x10" as (nx, ny) pairs.
+inline std::vector<std::pair<std::int64_t, std::int64_t>> parse_sizes(const std::string& text) {
+  std::vector<std::pair<std::int64_t, std::int64_t>> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const auto x = item.find('x');
+    out.emplace_back(std::stoll(item.substr(0, x)), std::stoll(item.substr(x + 1)));
+  }
+  return out;
+}
+
+/// "1,2" as integers.
+inline std::vector<int> parse_ints(const std::string& text) {
+  std::vector<int> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) out.push_back(std::stoi(item));
+  return out;
 }
 
 template <class F> double seconds_of(F&& f) {

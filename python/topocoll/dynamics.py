@@ -224,6 +224,20 @@ class Mechanics:
         return self._m.spring_arrays()
 
 
+def _fold_options(
+    nx: int, ny: int, dimension: int, a: float, k: float, mu: float, m: float, ramp_time: float, epsilon: float,
+    drag: float, integrator: str, dt: float, threads: int, integrator_options: dict[str, Any],
+) -> Any:
+    """The C++ FoldOptions of FoldScene's and TubeScene's keyword arguments."""
+    o = _core.FoldOptions()
+    o.dimension, o.nx, o.ny = int(dimension), int(nx), int(ny)
+    o.a, o.k, o.mu, o.m = float(a), float(k), float(mu), float(m)
+    o.ramp_time, o.epsilon, o.drag = float(ramp_time), float(epsilon), float(drag)
+    o.integrator = _integrator_options(integrator, dt, **integrator_options)
+    o.threads = int(threads)
+    return o
+
+
 class FoldScene:
     """The flagship scene: a sheet of ``nx x ny`` cubes (or, ``dimension=2``, a row of
     ``nx`` Odell squares) curls by apical contraction until its ends meet.
@@ -251,12 +265,8 @@ class FoldScene:
         threads: int = 0,
         **integrator_options: Any,
     ):
-        o = _core.FoldOptions()
-        o.dimension, o.nx, o.ny = int(dimension), int(nx), int(ny)
-        o.a, o.k, o.mu, o.m = float(a), float(k), float(mu), float(m)
-        o.ramp_time, o.epsilon, o.drag = float(ramp_time), float(epsilon), float(drag)
-        o.integrator = _integrator_options(integrator, dt, **integrator_options)
-        o.threads = int(threads)
+        o = _fold_options(nx, ny, dimension, a, k, mu, m, ramp_time, epsilon, drag, integrator, dt, threads,
+                          integrator_options)
         self._f = _core.FoldScene(o)
         self._complex = Complex(self._f.complex)
         self._mechanics = Mechanics._wrap(self._f.mechanics, self._complex)

@@ -6,7 +6,7 @@ from typing import Any, Callable, Optional
 
 from . import _core
 from .complex import Complex
-from .dynamics import Mechanics, _integrator_options
+from .dynamics import Mechanics, _fold_options
 
 __all__ = ["TubeScene"]
 
@@ -54,14 +54,9 @@ class TubeScene:
         mechanics_per_token_step: int = 1,
         **integrator_options: Any,
     ):
-        f = _core.FoldOptions()
-        f.dimension, f.nx, f.ny = int(dimension), int(nx), int(ny)
-        f.a, f.k, f.mu, f.m = float(a), float(k), float(mu), float(m)
-        f.ramp_time, f.epsilon, f.drag = float(ramp_time), float(epsilon), float(drag)
-        f.integrator = _integrator_options(integrator, dt, **integrator_options)
-        f.threads = int(threads)
         o = _core.TubeOptions()
-        o.fold = f
+        o.fold = _fold_options(nx, ny, dimension, a, k, mu, m, ramp_time, epsilon, drag, integrator, dt, threads,
+                               integrator_options)
         o.max_fold_steps, o.check_every = int(max_fold_steps), int(check_every)
         o.settle_steps, o.laps = int(settle_steps), int(laps)
         o.mechanics_per_token_step = int(mechanics_per_token_step)

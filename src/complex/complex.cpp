@@ -188,6 +188,16 @@ std::string Complex::validation_report() const {
 
 bool Complex::is_valid() const { return validation_report().empty(); }
 
+std::shared_ptr<const View> Complex::cached_view() const {
+  std::lock_guard lock(view_mutex_);
+  return view_;
+}
+
+void Complex::adopt_view(std::shared_ptr<const View> view) {
+  std::lock_guard lock(view_mutex_);
+  view_ = std::move(view);
+}
+
 void Complex::topology_changed() {
   ++topology_version_;
   std::lock_guard lock(view_mutex_);
@@ -219,11 +229,7 @@ std::array<std::vector<Index>, 4> Complex::sew(std::span<const SewPair> pairs) {
     }
     return identity;
   }
-  std::shared_ptr<const View> before;
-  {
-    std::lock_guard lock(view_mutex_);
-    before = view_;
-  }
+  const std::shared_ptr<const View> before = cached_view();
   values_.begin_edit();
   detail::EditTracker tracker(values_);
   try {
@@ -236,11 +242,8 @@ std::array<std::vector<Index>, 4> Complex::sew(std::span<const SewPair> pairs) {
   auto old_to_new = finish_edit(tracker);
   // Sewing only identifies cells: the new view follows from the old one by renaming
   // (O(cells) array work, no walk over the darts).
-  if (before && !backend_->sew_reoriented()) {
-    std::shared_ptr<const View> derived = detail::view_after_identification(*before, old_to_new, counts(), topology_version_);
-    std::lock_guard lock(view_mutex_);
-    view_ = std::move(derived);
-  }
+  if (before && !backend_->sew_reoriented())
+    adopt_view(detail::view_after_identification(*before, old_to_new, counts(), topology_version_));
   return old_to_new;
 }
 
@@ -280,11 +283,7 @@ std::array<std::vector<Index>, 4> Complex::edit(const std::function<void(Editor&
   // nothing of the earlier ones, so the edit works on the state it can go back to.
   std::unique_ptr<detail::Backend> saved_backend = backend_->clone();
   Values saved_values = values_.clone();
-  std::shared_ptr<const View> before;
-  {
-    std::lock_guard lock(view_mutex_);
-    before = view_;
-  }
+  const std::shared_ptr<const View> before = cached_view();
   values_.begin_edit();
   detail::EditTracker tracker(values_);
   try {
@@ -300,11 +299,7 @@ std::array<std::vector<Index>, 4> Complex::edit(const std::function<void(Editor&
   auto old_to_new = finish_edit(tracker);
   // The cells the operations touched are read from the map again, the others only
   // renamed: no walk over every dart.
-  if (before) {
-    std::shared_ptr<const View> derived = backend_->view_after_ops(*before, old_to_new, topology_version_);
-    std::lock_guard lock(view_mutex_);
-    view_ = std::move(derived);
-  }
+  if (before) adopt_view(backend_->view_after_ops(*before, old_to_new, topology_version_));
   return old_to_new;
 }
 

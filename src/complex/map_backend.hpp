@@ -17,6 +17,7 @@
 #include "complex/backend.hpp"
 #include "complex/dart_plan.hpp"
 #include "core/check.hpp"
+#include "view/loops.hpp"
 #include "topocoll/complex/complex.hpp"
 
 namespace topocoll::detail {
@@ -215,9 +216,7 @@ template <int D> class MapBackend final : public Backend {
     } else {
       // The incidence sign of (2-cell, edge): +1 when the loop runs the edge from
       // its first (smaller) vertex to its second.
-      sign.resize(loops.indices.size());
-      for (std::size_t k = 0; k < loops.indices.size(); ++k)
-        sign[k] = edges.indices[2 * static_cast<std::size_t>(loops.indices[k])] == loop_vertices.indices[k] ? 1 : -1;
+      sign = loop_signs(edges, loops, loop_vertices);
     }
     view->finish();
     return view;
@@ -317,9 +316,7 @@ template <int D> class MapBackend final : public Backend {
         vs.resize(rv.size());
         for (std::size_t k = 0; k < re.size(); ++k)
           if (!renamed(1, re[k], es[k]) || !renamed(0, rv[k], vs[k])) return nullptr;
-        const auto k = std::min_element(es.begin(), es.end()) - es.begin();
-        std::rotate(es.begin(), es.begin() + k, es.end());
-        std::rotate(vs.begin(), vs.begin() + k, vs.end());
+        rotate_to_smallest(es, vs);
       }
       loops.push_row(es);
       loop_vertices.push_row(vs);
@@ -366,9 +363,7 @@ template <int D> class MapBackend final : public Backend {
         vols.push_row(ids);
       }
     } else {
-      sign.resize(loops.indices.size());
-      for (std::size_t k = 0; k < loops.indices.size(); ++k)
-        sign[k] = edges.indices[2 * static_cast<std::size_t>(loops.indices[k])] == loop_vertices.indices[k] ? 1 : -1;
+      sign = loop_signs(edges, loops, loop_vertices);
     }
     view->finish();
     return view;

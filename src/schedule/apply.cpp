@@ -7,6 +7,7 @@
 
 #include "core/check.hpp"
 #include "core/parallel.hpp"
+#include "schedule/random.hpp"
 #include "core/scratch.hpp"
 #include "pattern/compiled_rule.hpp"
 #include "topocoll/complex/complex.hpp"
@@ -39,18 +40,9 @@ Strategy parse_strategy(std::string_view text) {
 
 namespace {
 
-/// splitmix64: a counter-based stream, so random choices depend on (seed, step,
-/// purpose) only, never on threads or enumeration order.
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-std::uint64_t draw(std::uint64_t seed, std::int64_t step, std::uint64_t purpose) {
-  return mix(mix(mix(seed) ^ static_cast<std::uint64_t>(step)) ^ purpose);
-}
-double uniform(std::uint64_t bits) { return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53; }  // (0, 1)
+using topocoll::detail::draw;
+using topocoll::detail::mix;
+using topocoll::detail::uniform;
 
 constexpr std::size_t batch_rows = 512;
 

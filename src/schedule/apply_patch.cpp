@@ -9,6 +9,7 @@
 
 #include "core/check.hpp"
 #include "core/parallel.hpp"
+#include "schedule/random.hpp"
 #include "pattern/compiled_patch_data.hpp"
 #include "topocoll/complex/complex.hpp"
 #include "topocoll/schedule/scheduler.hpp"
@@ -26,16 +27,9 @@ using pattern::detail::Store;
 
 namespace {
 
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-std::uint64_t draw(std::uint64_t seed, std::int64_t step, std::uint64_t purpose) {
-  return mix(mix(mix(seed) ^ static_cast<std::uint64_t>(step)) ^ purpose);
-}
-double uniform(std::uint64_t bits) { return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53; }
+using topocoll::detail::draw;
+using topocoll::detail::mix;
+using topocoll::detail::uniform;
 
 /// A staged value: written to the cell `target` of match `match` after the step.
 struct Staged {

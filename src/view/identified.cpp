@@ -3,19 +3,9 @@
 
 #include <algorithm>
 
+#include "view/loops.hpp"
+
 namespace topocoll::detail {
-
-namespace {
-
-/// Turns a 2-cell's loop (edges and the vertices they start at) to start at its
-/// smallest edge id, the canonical start.
-void rotate_to_smallest(std::vector<Index>& edges, std::vector<Index>& vertices) {
-  const auto k = std::min_element(edges.begin(), edges.end()) - edges.begin();
-  std::rotate(edges.begin(), edges.begin() + k, edges.end());
-  std::rotate(vertices.begin(), vertices.begin() + k, vertices.end());
-}
-
-}  // namespace
 
 std::unique_ptr<View> view_after_identification(const View& old, const std::array<std::vector<Index>, 4>& old_to_new,
                                                 const Counts& counts, std::uint64_t version) {
@@ -120,10 +110,7 @@ std::unique_ptr<View> view_after_identification(const View& old, const std::arra
       vols.push_row(ids);
     }
   } else {
-    // The sign of (2-cell, edge): +1 when the loop runs the edge from its smaller vertex.
-    sign.resize(loops.indices.size());
-    for (std::size_t k = 0; k < loops.indices.size(); ++k)
-      sign[k] = edges.indices[2 * static_cast<std::size_t>(loops.indices[k])] == loop_vertices.indices[k] ? 1 : -1;
+    sign = loop_signs(edges, loops, loop_vertices);
   }
   view->finish();
   return view;

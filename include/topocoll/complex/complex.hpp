@@ -180,6 +180,10 @@ class Complex {
   Complex(std::unique_ptr<detail::Backend> backend, Values values, int embedding_dim);
   void check_cell(int d, CellId c, const char* where) const;
   void topology_changed();
+  /// The view if one is built (none is built here).
+  std::shared_ptr<const View> cached_view() const;
+  /// Installs a view derived after an edit (null: the next view() snapshots).
+  void adopt_view(std::shared_ptr<const View> view);
   std::array<std::vector<Index>, 4> finish_edit(const detail::EditTracker& tracker);
 
   std::unique_ptr<detail::Backend> backend_;

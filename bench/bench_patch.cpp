@@ -1,0 +1,666 @@
+// Patch transformations (rewriting the topology itself):
+//  1. the paper's surgery on sheets curled onto a cylinder until their two end faces
+//     coincide: apply(surgery) per merged face pair, split into matching
+//     (CompiledPatch::match alone) and the commit (Complex::sew of the same pairs),
+//     beside raw CGAL sewing the same facing darts of the same map type with sew<3>
+//     (and, for scale, raw CGAL finding the facing faces by their points first);
+//  2. Sierpinski generations from one triangle: the time of each refine level and the
+//     peak memory of a process that has run that many generations;
+//  3. Loop subdivision of the icosahedron: per level, time and faces created per
+//     second on 1 and 2 threads;
+//  4. where a refine level spends its time (before rules, compiling, matching,
+//     committing each patch, after rules, rebuilding the view);
+// The flagship scene end to end is bench_scene.cpp (the scene module's bench).
+//
+//   bench_patch [--repeats N] [--sizes 20x2,100x10,316x316,1000x100] [--generations 14]
+//               [--levels 8] [--threads 1,2] [--limit-seconds 120] [--limit-gb 12]
+//               [--only surgery,sierpinski,loop,phases]
+#include <sys/resource.h>
+#include <sys/utsname.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "complex/map_backend.hpp"
+#include "measure.hpp"
+#include "topocoll/complex/builders.hpp"
+#include "topocoll/pattern/compiled.hpp"
+#include "topocoll/pattern/compiled_patch.hpp"
+#include "topocoll/pattern/models.hpp"
+#include "topocoll/schedule/scheduler.hpp"
+
+using namespace topocoll;
+using namespace topocoll::pattern;
+using Map = topocoll::detail::Lcc<3>;
+using Dart = Map::Dart_handle;
+
+namespace {
+
+/// Peak resident memory of this process (VmHWM), bytes.
+double peak_rss_bytes() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) * 1024.0;
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) * 1024.0;
+}
+
+// -- Children ------------------------------------------------------------------------
+
+struct ChildLimits {
+  int seconds = 0;        ///< 0: none (SIGALRM kills the child after this)
+  double bytes = 0;       ///< 0: none (RLIMIT_AS: allocations fail beyond this)
+};
+
+/// The numbers a child returned, or why it did not.
+struct ChildResult {
+  std::vector<double> values;
+  std::string failure;  ///< empty: it worked
+};
+
+/// Runs `f` in a forked child (so that its peak memory is its own) under `limits`.
+template <class F> ChildResult in_child(const ChildLimits& limits, F&& f) {
+  int fds[2];
+  if (pipe(fds) != 0) throw std::runtime_error("pipe failed");
+  std::fflush(stdout);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(fds[0]);
+    if (limits.bytes > 0) {
+      rlimit r{static_cast<rlim_t>(limits.bytes), static_cast<rlim_t>(limits.bytes)};
+      setrlimit(RLIMIT_AS, &r);
+    }
+    if (limits.seconds > 0) alarm(static_cast<unsigned>(limits.seconds));
+    std::vector<double> v;
+    try {
+      v = f();
+    } catch (const std::bad_alloc&) {
+      _exit(3);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "measurement failed: %s\n", e.what());
+      _exit(4);
+    }
+    const std::size_t n = v.size();
+    if (write(fds[1], &n, sizeof n) != sizeof n) _exit(2);
+    if (n && write(fds[1], v.data(), n * sizeof(double)) != static_cast<ssize_t>(n * sizeof(double))) _exit(2);
+    _exit(0);
+  }
+  close(fds[1]);
+  ChildResult out;
+  std::size_t n = 0;
+  auto got = read(fds[0], &n, sizeof n);
+  if (got == sizeof n) {
+    out.values.resize(n);
+    std::size_t at = 0;
+    while (at < n * sizeof(double)) {
+      const auto r = read(fds[0], reinterpret_cast<char*>(out.values.data()) + at, n * sizeof(double) - at);
+      if (r <= 0) break;
+      at += static_cast<std::size_t>(r);
+    }
+    if (at != n * sizeof(double)) out.failure = "short read";
+  }
+  close(fds[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (WIFSIGNALED(status)) {
+    const int s = WTERMSIG(status);
+    out.failure = s == SIGALRM ? "stopped by its time limit (--limit-seconds " + std::to_string(limits.seconds) + ")"
+                  : s == SIGKILL ? "killed (SIGKILL: out of memory?)"
+                                 : std::string("killed by signal ") + strsignal(s);
+  } else if (WIFEXITED(status) && WEXITSTATUS(status) == 3) {
+    out.failure = "out of memory (an allocation failed under --limit-gb)";
+  } else if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    out.failure = "failed (exit " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + ")";
+  } else if (got != sizeof n && out.failure.empty()) {
+    out.failure = "no result";
+  }
+  return out;
+}
+
+/// Median, element by element, of `repeats` child runs; failure: the first one.
+template <class F> ChildResult medians(int repeats, const ChildLimits& limits, F&& f) {
+  std::vector<std::vector<double>> runs;
+  for (int r = 0; r < repeats; ++r) {
+    ChildResult c = in_child(limits, f);
+    if (!c.failure.empty()) return c;
+    runs.push_back(std::move(c.values));
+  }
+  ChildResult out;
+  for (std::size_t i = 0; i < runs[0].size(); ++i) {
+    std::vector<double> v;
+    for (const auto& run : runs) v.push_back(run[i]);
+    out.values.push_back(bench::median(v));
+  }
+  return out;
+}
+
+// -- 1. Surgery ----------------------------------------------------------------------
+
+/// sheet(nx, ny) with its vertices on the cylinder of the closed ring (the end faces
+/// x = 0 and x = nx coincide).
+Complex curled_sheet(CellId nx, CellId ny) {
+  Complex c = sheet(nx, ny);
+  auto px = c.field(0, "px").values<double>(), py = c.field(0, "py").values<double>(),
+       pz = c.field(0, "pz").values<double>();
+  for (CellId i = 0; i <= nx; ++i)
+    for (CellId j = 0; j <= ny; ++j)
+      for (int k = 0; k < 2; ++k) {
+        const auto w = wedge_position(i, j, k, nx, 1.0);
+        const auto v = static_cast<std::size_t>((i * (ny + 1) + j) * 2 + k);
+        px[v] = w[0];
+        py[v] = w[1];
+        pz[v] = w[2];
+      }
+  c.sync_map_points();
+  return c;
+}
+
+/// Raw CGAL: the sheet as bench_build builds it (make_hexahedron + sew<3> on shared
+/// faces, one id attribute per cell), in the flat geometry that keys its faces.
+void raw_cgal_sheet(CellId nx, CellId ny, Map& map) {
+  using Point = Map::Point;
+  auto key_of = [&](Dart d) {
+    std::array<std::int64_t, 4> k;
+    int i = 0;
+    for (auto it = map.darts_of_orbit<1>(d).begin(); it != map.darts_of_orbit<1>(d).end(); ++it) {
+      const Point& p = map.point(it);
+      k[static_cast<std::size_t>(i++)] = (static_cast<std::int64_t>(p.x()) * (ny + 1) + static_cast<std::int64_t>(p.y())) * 2 +
+                                         static_cast<std::int64_t>(p.z());
+    }
+    std::sort(k.begin(), k.end());
+    return (((k[0] * 2654435761LL) ^ k[1]) * 40503LL ^ k[2]) * 97LL ^ k[3];
+  };
+  std::unordered_map<std::int64_t, Dart> open_faces;
+  open_faces.reserve(static_cast<std::size_t>(3 * nx * ny));
+  for (CellId i = 0; i < nx; ++i)
+    for (CellId j = 0; j < ny; ++j) {
+      const double x = double(i), y = double(j);
+      Dart d = map.make_hexahedron(Point(x, y, 0), Point(x + 1, y, 0), Point(x + 1, y + 1, 0), Point(x, y + 1, 0),
+                                   Point(x, y + 1, 1), Point(x, y, 1), Point(x + 1, y, 1), Point(x + 1, y + 1, 1));
+      for (auto f = map.one_dart_per_incident_cell<2, 3>(d).begin(); f != map.one_dart_per_incident_cell<2, 3>(d).end(); ++f) {
+        Dart face = f;
+        const std::int64_t key = key_of(face);
+        auto it = open_faces.find(key);
+        if (it == open_faces.end()) {
+          open_faces.emplace(key, face);
+          continue;
+        }
+        Dart d2 = it->second;
+        while (map.point(map.beta<1>(d2)) != map.point(face)) d2 = map.beta<1>(d2);
+        map.sew<3>(face, d2);
+        open_faces.erase(it);
+      }
+    }
+  Index next = 0;
+  for (auto it = map.one_dart_per_cell<1>().begin(); it != map.one_dart_per_cell<1>().end(); ++it) {
+    auto a = map.create_attribute<1>();
+    a->info() = next++;
+    map.set_attribute<1>(it, a);
+  }
+  next = 0;
+  for (auto it = map.one_dart_per_cell<2>().begin(); it != map.one_dart_per_cell<2>().end(); ++it) {
+    auto a = map.create_attribute<2>();
+    a->info() = next++;
+    map.set_attribute<2>(it, a);
+  }
+  next = 0;
+  for (auto it = map.one_dart_per_cell<3>().begin(); it != map.one_dart_per_cell<3>().end(); ++it) {
+    auto a = map.create_attribute<3>();
+    a->info() = next++;
+    map.set_attribute<3>(it, a);
+  }
+  next = 0;
+  for (auto it = map.attributes<0>().begin(); it != map.attributes<0>().end(); ++it) it->info() = next++;
+}
+
+/// Moves the raw map's points (flat, x = i) onto the same cylinder as curled_sheet.
+void curl_raw(Map& map, CellId nx) {
+  for (auto it = map.attributes<0>().begin(); it != map.attributes<0>().end(); ++it) {
+    const auto& p = it->point();
+    const auto w = wedge_position(static_cast<CellId>(std::lround(p.x())), static_cast<CellId>(std::lround(p.y())),
+                                  static_cast<int>(std::lround(p.z())), nx, 1.0);
+    it->point() = Map::Point(w[0], w[1], w[2]);
+  }
+}
+
+/// Raw CGAL: the facing dart pairs of the end faces (x = 0 with x = nx), found on the
+/// flat map, ready for sew<3>(d1, d2) (origin of d1 where d2 ends).
+std::vector<std::pair<Dart, Dart>> raw_end_pairs(Map& map, CellId nx) {
+  std::unordered_map<std::int64_t, Dart> at_nx;  // key: (y, z) of a dart's origin on the x = nx face
+  std::vector<Dart> at_0;
+  auto on_plane = [&](Dart d, double x) {
+    for (auto it = map.darts_of_orbit<1>(d).begin(); it != map.darts_of_orbit<1>(d).end(); ++it)
+      if (map.point(it).x() != x) return false;
+    return true;
+  };
+  for (auto it = map.one_dart_per_cell<2>().begin(); it != map.one_dart_per_cell<2>().end(); ++it) {
+    Dart d = it;
+    if (!map.is_free<3>(d)) continue;
+    if (on_plane(d, 0)) at_0.push_back(d);
+    else if (on_plane(d, double(nx)))
+      for (auto x = map.darts_of_orbit<1>(d).begin(); x != map.darts_of_orbit<1>(d).end(); ++x) {
+        const auto& p = map.point(map.beta<1>(x));  // where the dart ends
+        at_nx.emplace(std::llround(p.y()) * 2 + std::llround(p.z()), x);
+      }
+  }
+  std::vector<std::pair<Dart, Dart>> out;
+  for (Dart d : at_0) {
+    const auto& p = map.point(d);
+    out.emplace_back(d, at_nx.at(std::llround(p.y()) * 2 + std::llround(p.z())));
+  }
+  return out;
+}
+
+/// Raw CGAL doing the search too: every 3-free 2-cell keyed by its rounded points
+/// (at the surgery's epsilon), equal keys sewn. Returns the pairs sewn.
+std::size_t raw_find_and_sew(Map& map, double epsilon) {
+  auto cell = [&](double x) { return std::llround(x / epsilon); };
+  auto vkey = [&](const Map::Point& p) {
+    return (static_cast<std::uint64_t>(cell(p.x())) * 73856093u) ^ (static_cast<std::uint64_t>(cell(p.y())) * 19349663u) ^
+           (static_cast<std::uint64_t>(cell(p.z())) * 83492791u);
+  };
+  std::unordered_map<std::uint64_t, Dart> open;
+  std::vector<std::pair<Dart, Dart>> plan;
+  for (auto it = map.one_dart_per_cell<2>().begin(); it != map.one_dart_per_cell<2>().end(); ++it) {
+    Dart d = it;
+    if (!map.is_free<3>(d)) continue;
+    std::array<std::uint64_t, 4> k{};
+    int i = 0;
+    for (auto x = map.darts_of_orbit<1>(d).begin(); x != map.darts_of_orbit<1>(d).end() && i < 4; ++x) k[static_cast<std::size_t>(i++)] = vkey(map.point(x));
+    std::sort(k.begin(), k.end());
+    const std::uint64_t key = ((k[0] * 0x9E3779B97F4A7C15ull) ^ k[1]) * 0xBF58476D1CE4E5B9ull ^ (k[2] * 31 + k[3]);
+    auto [at, fresh] = open.emplace(key, d);
+    if (fresh) continue;
+    // Pair the darts by their points: d's origin is where the partner ends.
+    Dart d2 = at->second;
+    const auto& o = map.point(d);
+    auto close = [&](const Map::Point& a, const Map::Point& b) {
+      return CGAL::squared_distance(a, b) < epsilon * epsilon;
+    };
+    int guard = 0;
+    while (!close(map.point(map.beta<1>(d2)), o) && guard++ < 4) d2 = map.beta<1>(d2);
+    plan.emplace_back(d, d2);
+    open.erase(at);
+  }
+  for (auto [a, b] : plan) map.sew<3>(a, b);
+  return plan.size();
+}
+
+struct SurgeryRow {
+  double view_build = 0, match = 0, apply = 0, sew = 0, view_after = 0, cgal_sew = 0, cgal_find_sew = 0;
+};
+
+/// Every surgery measurement on sheet(nx, ny), once; seconds per call.
+std::vector<double> surgery_once(const Complex& curled, CellId nx, CellId ny, double epsilon) {
+  const Patch surgery = models::surgery(3, epsilon);
+  ApplyOptions o;
+  o.threads = 1;
+  SurgeryRow r;
+  {
+    // Warm-up (not timed): the first topology edit of a fresh process pays its heap's page faults.
+    Complex c = curled.copy();
+    apply(c, CompiledPatch(surgery, c), o);
+  }
+  // The pairs apply commits, as Complex::sew pairs (one per face pair).
+  std::vector<SewPair> pairs;
+  {
+    Complex c = curled.copy();
+    const CompiledPatch p(surgery, c);
+    r.view_build = bench::seconds_of([&] { c.view(); });
+    PatchMatches m;
+    r.match = bench::seconds_of([&] { m = p.match(c, {}, 1); });
+    std::vector<std::pair<Index, Index>> seen;
+    for (std::size_t k = 0; k < m.size(); ++k) {
+      const auto cells = m.match(k);  // f1, f2, a1, b1, ...
+      const std::pair<Index, Index> key{std::min(cells[0], cells[1]), std::max(cells[0], cells[1])};
+      if (std::find(seen.begin(), seen.end(), key) != seen.end()) continue;
+      seen.push_back(key);
+      pairs.push_back({cells[0], cells[1], cells[2], cells[3]});
+    }
+    if (static_cast<CellId>(pairs.size()) != ny)
+      throw std::runtime_error("surgery found " + std::to_string(pairs.size()) + " face pairs, expected " + std::to_string(ny));
+  }
+  {
+    Complex c = curled.copy();
+    const CompiledPatch p(surgery, c);
+    c.view();
+    ApplyResult res;
+    r.apply = bench::seconds_of([&] { res = apply(c, p, o); });
+    r.view_after = bench::seconds_of([&] { c.view(); });
+    if (res.applied[0] != ny) throw std::runtime_error("surgery merged " + std::to_string(res.applied[0]) + " pairs");
+    const Counts n = c.counts();
+    // The closed ring: closed_ring_of_cubes(nx, ny)'s counts.
+    if (n[0] != 2 * nx * (ny + 1) || n[2] != 2 * nx * ny + nx * (ny + 1) + nx * ny || n[3] != nx * ny || !c.is_valid())
+      throw std::runtime_error("the surgery did not close the sheet into the ring");
+  }
+  {
+    Complex c = curled.copy();
+    c.view();
+    r.sew = bench::seconds_of([&] { c.sew(pairs); });
+    if (c.count(0) != 2 * nx * (ny + 1)) throw std::runtime_error("Complex::sew did not close the ring");
+  }
+  {
+    // Each raw map lives only in its own block: at 1000x1000 one is ~2 GB.
+    Map flat;
+    raw_cgal_sheet(nx, ny, flat);
+    const auto darts = raw_end_pairs(flat, nx);
+    if (static_cast<CellId>(darts.size()) != ny) throw std::runtime_error("raw: wrong number of end faces");
+    for (auto [a, b] : darts)
+      if (!flat.is_sewable<3>(a, b)) throw std::runtime_error("raw: end faces not sewable");
+    curl_raw(flat, nx);
+    r.cgal_sew = bench::seconds_of([&] {
+      for (auto [a, b] : darts) flat.sew<3>(a, b);
+    });
+    if (static_cast<CellId>(flat.number_of_attributes<0>()) != 2 * nx * (ny + 1)) throw std::runtime_error("raw sew: wrong vertex count");
+  }
+  {
+    Map again;
+    raw_cgal_sheet(nx, ny, again);
+    curl_raw(again, nx);
+    std::size_t sewn = 0;
+    r.cgal_find_sew = bench::seconds_of([&] { sewn = raw_find_and_sew(again, epsilon); });
+    if (static_cast<CellId>(sewn) != ny || static_cast<CellId>(again.number_of_attributes<0>()) != 2 * nx * (ny + 1))
+      throw std::runtime_error("raw find+sew: wrong result");
+  }
+  return {r.view_build, r.match, r.apply, r.sew, r.view_after, r.cgal_sew, r.cgal_find_sew};
+}
+
+/// surgery_once `inner` times in this process (each on fresh copies); medians.
+std::vector<double> surgery_medians(CellId nx, CellId ny, double epsilon, int inner) {
+  const Complex curled = curled_sheet(nx, ny);
+  std::vector<std::vector<double>> runs;
+  for (int i = 0; i < inner; ++i) runs.push_back(surgery_once(curled, nx, ny, epsilon));
+  std::vector<double> out;
+  for (std::size_t k = 0; k < runs[0].size(); ++k) {
+    std::vector<double> v;
+    for (const auto& r : runs) v.push_back(r[k]);
+    out.push_back(bench::median(v));
+  }
+  return out;
+}
+
+void surgery_table(const std::vector<std::pair<CellId, CellId>>& sizes, int repeats, const ChildLimits& limits) {
+  std::printf("== 1. surgery: sheet nx x ny curled onto the ring's cylinder (end faces x = 0 and x = nx coincide),\n");
+  std::printf("   apply(surgery(3, 0.05)) merges the ny facing face pairs in one step; 1 thread; microseconds per\n");
+  std::printf("   merged face pair; medians of %d processes (below 2e4 cubes each takes the median of 2e4/cubes runs,\n", repeats);
+  std::printf("   at most 15), every run on fresh copies with their view built (not timed).\n");
+  std::printf("   view-bld = building the view of the fresh copy (before apply, not in it); match = CompiledPatch::match\n");
+  std::printf("   alone; sew = Complex::sew of the same pairs, the commit (CGAL sew<3>, merge hooks, renumbering,\n");
+  std::printf("   values); apply = the whole apply call; view-aft = c.view() after the apply (about 0: the commit\n");
+  std::printf("   derives the new view itself, inside sew and apply).\n");
+  std::printf("   CGAL sew<3>: raw CGAL, same LCC<3,3> type and id attributes, sew<3> on the same facing darts\n");
+  std::printf("   (found before the timer); CGAL find+sew: raw CGAL hashing every boundary face by its rounded\n");
+  std::printf("   points first (the search the patch does), then sew<3>.\n");
+  std::printf("%-10s %6s | %9s %9s %9s %9s %9s | %9s %9s | %8s %8s %8s | %s\n", "sheet", "pairs", "view-bld", "match",
+              "sew", "apply", "view-aft", "CGAL sew", "find+sew", "apply/C", "sew/C", "apply/fs", "goal: apply/C <= 2x");
+  for (auto [nx, ny] : sizes) {
+    const double cubes = double(nx) * double(ny);
+    const int reps = cubes > 2e5 ? std::max(1, std::min(repeats, 3)) : std::max(repeats, 3);
+    const int inner = static_cast<int>(std::clamp(2e4 / cubes, 1.0, 15.0));
+    const ChildResult c = medians(reps, limits, [&] { return surgery_medians(nx, ny, 0.05, inner); });
+    const std::string name = std::to_string(nx) + "x" + std::to_string(ny);
+    if (!c.failure.empty()) {
+      std::printf("%-10s %6lld | %s\n", name.c_str(), static_cast<long long>(ny), c.failure.c_str());
+      continue;
+    }
+    const auto& v = c.values;  // view_build, match, apply, sew, view_after, cgal_sew, cgal_find_sew
+    const double us = 1e6 / double(ny);
+    std::printf("%-10s %6lld | %9.2f %9.2f %9.2f %9.2f %9.2f | %9.3f %9.2f | %7.0fx %7.0fx %7.1fx | %s\n", name.c_str(),
+                static_cast<long long>(ny), v[0] * us, v[1] * us, v[3] * us, v[2] * us, v[4] * us, v[5] * us, v[6] * us,
+                v[2] / v[5], v[3] / v[5], v[2] / v[6], v[2] / v[5] <= 2 ? "met" : "NOT met");
+    std::fflush(stdout);
+  }
+  std::printf("   apply/C = apply / CGAL sew, sew/C = Complex::sew / CGAL sew, apply/fs = apply / CGAL find+sew;\n");
+  std::printf("   apply is about match + sew (binding, choosing the non-overlapping matches and staging are small).\n");
+}
+
+// -- 2. Sierpinski -------------------------------------------------------------------
+
+/// Generation g in a process of its own: g - 1 levels untimed, then level g timed
+/// (limited to `limit` seconds from its start). Returns {seconds, peak RSS bytes,
+/// faces, vertices, memory_bytes of the complex}.
+std::vector<double> sierpinski_generation(int g, int limit) {
+  Complex c = triangle();
+  const auto scheme = models::sierpinski(2);
+  models::refine(c, scheme, g - 1, 1);
+  if (limit > 0) alarm(static_cast<unsigned>(limit));
+  const double s = bench::seconds_of([&] { models::refine(c, scheme, 1, 1); });
+  alarm(0);
+  return {s, peak_rss_bytes(), double(c.count(2)), double(c.count(0)), double(c.memory_bytes())};
+}
+
+/// Returns the largest generation up to 12 whose level ran in at most 10 s (for the phases).
+int sierpinski_table(int generations, int repeats, const ChildLimits& limits) {
+  std::printf("\n== 2. Sierpinski: models::refine(triangle(), sierpinski(2), 1 level), 1 thread; generation g runs in a\n");
+  std::printf("   process of its own (g - 1 levels untimed, then level g timed, stopped after %d s); peak = that\n",
+              limits.seconds);
+  std::printf("   process's VmHWM; time: median of %d runs (1 run once a level takes > 2 s); cumulative = the sum\n", repeats);
+  std::printf("   of the level times; complex MB = Complex::memory_bytes after the level.\n");
+  std::printf("%4s %10s %10s | %10s %10s %9s | %10s %10s\n", "gen", "triangles", "vertices", "level s", "cumul. s",
+              "us/tri", "peak MB", "complex MB");
+  double cumulative = 0, at12 = -1, peak_last = 0, previous = 0;
+  int last = 0, for_phases = 1;
+  // The preparation (earlier levels) is bounded by what already ran; the timed level by limits.seconds.
+  ChildLimits whole = limits;
+  for (int g = 1; g <= generations; ++g) {
+    const int reps = previous > 2 ? 1 : repeats;
+    whole.seconds = limits.seconds > 0 ? limits.seconds + 2 * static_cast<int>(cumulative) + 10 : 0;
+    const ChildResult c = medians(reps, whole, [&] { return sierpinski_generation(g, limits.seconds); });
+    if (!c.failure.empty()) {
+      const bool timed_out = c.failure.rfind("stopped by its time limit", 0) == 0;
+      std::printf("%4d  %s (it would have %.0f triangles); stopping: the largest generation that ran is %d\n", g,
+                  timed_out ? ("the level did not finish within " + std::to_string(limits.seconds) + " s").c_str()
+                            : c.failure.c_str(),
+                  std::pow(3.0, g), g - 1);
+      break;
+    }
+    const auto& v = c.values;
+    cumulative += v[0];
+    previous = v[0];
+    if (g == 12) at12 = cumulative;
+    last = g;
+    if (g <= 12 && v[0] <= 10) for_phases = g;
+    peak_last = v[1];
+    std::printf("%4d %10.0f %10.0f | %10.4f %10.4f %9.3f | %10.1f %10.1f\n", g, v[2], v[3], v[0], cumulative,
+                1e6 * v[0] / v[2], v[1] / 1e6, v[4] / 1e6);
+    std::fflush(stdout);
+  }
+  if (at12 >= 0)
+    std::printf("goal: generations 1..12 in <= 0.5 s: %.3f s, %s\n", at12, at12 <= 0.5 ? "met" : "NOT met");
+  else if (generations >= 12)
+    std::printf("goal: generations 1..12 in <= 0.5 s: NOT met (generation 12 did not run; 1..%d took %.1f s)\n", last,
+                cumulative);
+  if (last >= 14)
+    std::printf("goal: 14 generations within 4 GB: peak %.2f GB, %s\n", peak_last / 1e9, peak_last <= 4e9 ? "met" : "NOT met");
+  else if (generations >= 14)
+    std::printf("goal: 14 generations within 4 GB: NOT met (the largest generation that ran is %d)\n", last);
+  return for_phases;
+}
+
+// -- 3. Loop subdivision -------------------------------------------------------------
+
+/// All levels in one process; per level {seconds, faces after}, then the peak RSS.
+std::vector<double> loop_levels(int levels, int threads) {
+  Complex c = icosahedron();
+  const auto scheme = models::loop_subdivision();
+  std::vector<double> out;
+  for (int l = 1; l <= levels; ++l) {
+    out.push_back(bench::seconds_of([&] { models::refine(c, scheme, 1, threads); }));
+    out.push_back(double(c.count(2)));
+  }
+  if (c.count(2) != 20 * (CellId(1) << (2 * levels))) throw std::runtime_error("loop: wrong face count");
+  out.push_back(peak_rss_bytes());
+  return out;
+}
+
+void loop_table(int levels, const std::vector<int>& threads, int repeats, const ChildLimits& limits) {
+  std::printf("\n== 3. Loop subdivision of icosahedron(): models::refine one level at a time; faces created = faces\n");
+  std::printf("   after - faces before (each triangle becomes 4); medians of %d runs, each in its own process.\n", repeats);
+  std::vector<std::vector<double>> runs;
+  std::vector<std::string> failures;
+  for (int t : threads) {
+    const ChildResult c = medians(repeats, limits, [&] { return loop_levels(levels, t); });
+    failures.push_back(c.failure);
+    runs.push_back(c.values);
+  }
+  std::printf("%5s %10s", "level", "faces");
+  for (int t : threads) std::printf(" | %9s %12s", ("s " + std::to_string(t) + "t").c_str(), "created/s");
+  if (threads.size() >= 2) std::printf(" | %7s", "speedup");
+  std::printf("\n");
+  for (int l = 1; l <= levels; ++l) {
+    const double faces = 20.0 * std::pow(4.0, l), created = faces - faces / 4;
+    std::printf("%5d %10.0f", l, faces);
+    for (std::size_t k = 0; k < threads.size(); ++k) {
+      if (!failures[k].empty()) {
+        std::printf(" | %22s", failures[k].c_str());
+        continue;
+      }
+      const double s = runs[k][static_cast<std::size_t>(2 * (l - 1))];
+      std::printf(" | %9.4f %12.3g", s, created / s);
+    }
+    if (threads.size() >= 2 && failures[0].empty() && failures[1].empty())
+      std::printf(" | %6.2fx", runs[0][static_cast<std::size_t>(2 * (l - 1))] / runs[1][static_cast<std::size_t>(2 * (l - 1))]);
+    std::printf("\n");
+  }
+  std::printf("%16s", "total / peak");
+  for (std::size_t k = 0; k < threads.size(); ++k) {
+    if (!failures[k].empty()) continue;
+    double total = 0;
+    for (int l = 1; l <= levels; ++l) total += runs[k][static_cast<std::size_t>(2 * (l - 1))];
+    std::printf(" | %8.3fs %9.0f MB", total, runs[k].back() / 1e6);
+  }
+  std::printf("\n");
+}
+
+// -- 4. Where a refine level spends its time -----------------------------------------
+
+/// models::refine's level, phase by phase (the same calls; the matching of each patch
+/// is timed once alone, before its apply, which matches again).
+/// Returns {before, compile edges, match edges, apply edges, view, compile faces,
+/// match faces, apply faces, view, after, total (the sum without the lone matches)}.
+std::vector<double> refine_phases(Complex& c, const models::Subdivision& scheme, int threads) {
+  ApplyOptions o;
+  o.threads = threads;
+  std::vector<double> t(11, 0.0);
+  t[0] = bench::seconds_of([&] {
+    for (const Transformation& r : scheme.before) apply(c, CompiledTransformation(r, c), o);
+  });
+  std::unique_ptr<CompiledPatch> edges, faces;
+  t[1] = bench::seconds_of([&] { edges = std::make_unique<CompiledPatch>(scheme.edges, c); });
+  t[2] = bench::seconds_of([&] { edges->match(c, {}, threads); });
+  t[3] = bench::seconds_of([&] { apply(c, *edges, o); });
+  t[4] = bench::seconds_of([&] { c.view(); });
+  t[5] = bench::seconds_of([&] { faces = std::make_unique<CompiledPatch>(scheme.faces, c); });
+  t[6] = bench::seconds_of([&] { faces->match(c, {}, threads); });
+  t[7] = bench::seconds_of([&] { apply(c, *faces, o); });
+  t[8] = bench::seconds_of([&] { c.view(); });
+  t[9] = bench::seconds_of([&] {
+    for (const Transformation& r : scheme.after) apply(c, CompiledTransformation(r, c), o);
+  });
+  t[10] = t[0] + t[1] + t[3] + t[4] + t[5] + t[7] + t[8] + t[9];
+  return t;
+}
+
+void phases_table(int sierpinski_level, int loop_level, int threads, int repeats, const ChildLimits& limits) {
+  std::printf("\n== 4. where one refine level goes, %d thread%s (ms; medians of %d runs, each in its own process):\n",
+              threads, threads > 1 ? "s" : "", repeats);
+  std::printf("   before/after = the scheme's vertex rules; the edges patch puts a vertex in every edge, the faces\n");
+  std::printf("   patch cuts every 2-cell; match = CompiledPatch::match alone (apply then matches again, so the\n");
+  std::printf("   commit is roughly apply - match); view = the first c.view() after the patch (0 where the commit\n");
+  std::printf("   derived the new view itself); level = the sum of the columns but the lone matches.\n");
+  const char* names[11] = {"before", "compile E", "match E", "apply E", "view E", "compile F", "match F", "apply F",
+                           "view F", "after", "level"};
+  std::printf("%-22s", "level");
+  for (const char* n : names) std::printf(" %9s", n);
+  std::printf("\n");
+  auto row = [&](const std::string& label, auto make, const models::Subdivision& scheme, int level) {
+    const ChildResult c = medians(repeats, limits, [&] {
+      Complex x = make();
+      models::refine(x, scheme, level - 1, threads);
+      return refine_phases(x, scheme, threads);
+    });
+    std::printf("%-22s", label.c_str());
+    if (!c.failure.empty()) {
+      std::printf(" %s\n", c.failure.c_str());
+      return;
+    }
+    for (double v : c.values) std::printf(" %9.2f", 1e3 * v);
+    std::printf("\n");
+    std::fflush(stdout);
+  };
+  row("sierpinski gen " + std::to_string(sierpinski_level), [] { return triangle(); }, models::sierpinski(2), sierpinski_level);
+  row("loop level " + std::to_string(loop_level), [] { return icosahedron(); }, models::loop_subdivision(), loop_level);
+}
+
+std::string machine() {
+  std::string model = "unknown CPU";
+  std::ifstream cpu("/proc/cpuinfo");
+  for (std::string line; std::getline(cpu, line);)
+    if (line.rfind("model name", 0) == 0) {
+      model = line.substr(line.find(':') + 2);
+      break;
+    }
+  utsname u{};
+  uname(&u);
+  char date[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(date, sizeof date, "%Y-%m-%d %H:%M", std::localtime(&now));
+  return std::string(date) + ", " + u.nodename + ": " + model + ", " + std::to_string(sysconf(_SC_NPROCESSORS_ONLN)) +
+         " cores, " + std::to_string(static_cast<long long>(sysconf(_SC_PHYS_PAGES) * sysconf(_SC_PAGE_SIZE) / (1 << 20))) +
+         " MB";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string sizes = "20x2,100x10,316x316,1000x100";
+  int repeats = 5, generations = 14, levels = 8;
+  std::vector<int> threads{1, 2};
+  ChildLimits limits{120, 12e9};
+  std::string only = "surgery,sierpinski,loop,phases";
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) throw std::runtime_error("missing value after " + a);
+      return argv[++i];
+    };
+    if (a == "--sizes") sizes = next();
+    else if (a == "--repeats") repeats = std::stoi(next());
+    else if (a == "--generations") generations = std::stoi(next());
+    else if (a == "--levels") levels = std::stoi(next());
+    else if (a == "--threads") threads = bench::parse_ints(next());
+    else if (a == "--limit-seconds") limits.seconds = std::stoi(next());
+    else if (a == "--limit-gb") limits.bytes = std::stod(next()) * 1e9;
+    else if (a == "--only") only = next();
+    else {
+      std::fprintf(stderr,
+                   "usage: bench_patch [--repeats N] [--sizes 20x2,...] [--generations N] [--levels N] [--threads 1,2]\n"
+                   "                   [--limit-seconds S] [--limit-gb G] [--only surgery,sierpinski,loop,phases]\n");
+      return 2;
+    }
+  }
+  auto wanted = [&](const char* part) { return ("," + only + ",").find(std::string(",") + part + ",") != std::string::npos; };
+  std::printf("bench_patch, %s\n", machine().c_str());
+  std::printf("(each measurement in a child process limited to %d s and %.0f GB of address space)\n\n", limits.seconds,
+              limits.bytes / 1e9);
+  if (wanted("surgery")) surgery_table(bench::parse_sizes(sizes), repeats, limits);
+  int sierpinski_ran = std::min(generations, 12);  // the generation the phases show
+  if (wanted("sierpinski")) sierpinski_ran = sierpinski_table(generations, repeats, limits);
+  if (wanted("loop")) loop_table(levels, threads, std::min(repeats, 3), limits);
+  if (wanted("phases")) phases_table(std::max(sierpinski_ran, 1), std::min(levels, 7), 1, std::min(repeats, 3), limits);
+
+  return 0;
+}
