@@ -12,77 +12,12 @@
 
 #include "complex/map_backend.hpp"
 #include "measure.hpp"
+#include "raw_cgal.hpp"
 #include "topocoll/complex/builders.hpp"
 
 using namespace topocoll;
 using Map = detail::Lcc<3>;
 using Dart = Map::Dart_handle;
-
-namespace {
-
-/// The raw CGAL way. Returns the number of darts (to keep the work observable).
-std::size_t raw_cgal_sheet(CellId nx, CellId ny, Map& map) {
-  using Point = Map::Point;
-  // A face is identified by the integer coordinates of its corners.
-  auto key_of = [&](Dart d) {
-    std::array<std::int64_t, 4> k;
-    int i = 0;
-    for (auto it = map.darts_of_orbit<1>(d).begin(); it != map.darts_of_orbit<1>(d).end(); ++it) {
-      const Point& p = map.point(it);
-      k[static_cast<std::size_t>(i++)] = (static_cast<std::int64_t>(p.x()) * (ny + 1) + static_cast<std::int64_t>(p.y())) * 2 +
-                                         static_cast<std::int64_t>(p.z());
-    }
-    std::sort(k.begin(), k.end());
-    return (((k[0] * 2654435761LL) ^ k[1]) * 40503LL ^ k[2]) * 97LL ^ k[3];
-  };
-  std::unordered_map<std::int64_t, Dart> open_faces;
-  open_faces.reserve(static_cast<std::size_t>(3 * nx * ny));
-  for (CellId i = 0; i < nx; ++i)
-    for (CellId j = 0; j < ny; ++j) {
-      const double x = double(i), y = double(j);
-      Dart d = map.make_hexahedron(Point(x, y, 0), Point(x + 1, y, 0), Point(x + 1, y + 1, 0), Point(x, y + 1, 0),
-                                   Point(x, y + 1, 1), Point(x, y, 1), Point(x + 1, y, 1), Point(x + 1, y + 1, 1));
-      for (auto f = map.one_dart_per_incident_cell<2, 3>(d).begin(); f != map.one_dart_per_incident_cell<2, 3>(d).end(); ++f) {
-        Dart face = f;
-        const std::int64_t key = key_of(face);
-        auto it = open_faces.find(key);
-        if (it == open_faces.end()) {
-          open_faces.emplace(key, face);
-          continue;
-        }
-        // sew<3>(d1, d2) needs the origin of d1 where d2 ends.
-        Dart other = it->second;
-        Dart d2 = other;
-        while (map.point(map.beta<1>(d2)) != map.point(face)) d2 = map.beta<1>(d2);
-        map.sew<3>(face, d2);
-        open_faces.erase(it);
-      }
-    }
-  // The same attributes as topocoll's map: an id on every edge, face and volume.
-  Index next = 0;
-  for (auto it = map.one_dart_per_cell<1>().begin(); it != map.one_dart_per_cell<1>().end(); ++it) {
-    auto a = map.create_attribute<1>();
-    a->info() = next++;
-    map.set_attribute<1>(it, a);
-  }
-  next = 0;
-  for (auto it = map.one_dart_per_cell<2>().begin(); it != map.one_dart_per_cell<2>().end(); ++it) {
-    auto a = map.create_attribute<2>();
-    a->info() = next++;
-    map.set_attribute<2>(it, a);
-  }
-  next = 0;
-  for (auto it = map.one_dart_per_cell<3>().begin(); it != map.one_dart_per_cell<3>().end(); ++it) {
-    auto a = map.create_attribute<3>();
-    a->info() = next++;
-    map.set_attribute<3>(it, a);
-  }
-  next = 0;
-  for (auto it = map.attributes<0>().begin(); it != map.attributes<0>().end(); ++it) it->info() = next++;
-  return map.number_of_darts();
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   int repeats = 3;
@@ -118,7 +53,7 @@ int main(int argc, char** argv) {
     const bench::Sample raw = bench::median_of(reps, [&] {
       return bench::seconds_of([&] {
         Map map;
-        if (raw_cgal_sheet(nx, ny, map) != static_cast<std::size_t>(24 * nx * ny)) std::abort();
+        if (bench::raw_cgal_sheet(nx, ny, map, false) != static_cast<std::size_t>(24 * nx * ny)) std::abort();
         const auto cells = map.count_all_cells();  // the same complex as topocoll's
         if (static_cast<CellId>(cells[0]) != 2 * (nx + 1) * (ny + 1) ||
             static_cast<CellId>(cells[2]) != 2 * nx * ny + nx * (ny + 1) + (nx + 1) * ny)

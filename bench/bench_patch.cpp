@@ -34,6 +34,7 @@
 
 #include "complex/map_backend.hpp"
 #include "measure.hpp"
+#include "raw_cgal.hpp"
 #include "topocoll/complex/builders.hpp"
 #include "topocoll/pattern/compiled.hpp"
 #include "topocoll/pattern/compiled_patch.hpp"
@@ -168,64 +169,6 @@ Complex curled_sheet(CellId nx, CellId ny) {
   return c;
 }
 
-/// Raw CGAL: the sheet as bench_build builds it (make_hexahedron + sew<3> on shared
-/// faces, one id attribute per cell), in the flat geometry that keys its faces.
-void raw_cgal_sheet(CellId nx, CellId ny, Map& map) {
-  using Point = Map::Point;
-  auto key_of = [&](Dart d) {
-    std::array<std::int64_t, 4> k;
-    int i = 0;
-    for (auto it = map.darts_of_orbit<1>(d).begin(); it != map.darts_of_orbit<1>(d).end(); ++it) {
-      const Point& p = map.point(it);
-      k[static_cast<std::size_t>(i++)] = (static_cast<std::int64_t>(p.x()) * (ny + 1) + static_cast<std::int64_t>(p.y())) * 2 +
-                                         static_cast<std::int64_t>(p.z());
-    }
-    std::sort(k.begin(), k.end());
-    return (((k[0] * 2654435761LL) ^ k[1]) * 40503LL ^ k[2]) * 97LL ^ k[3];
-  };
-  std::unordered_map<std::int64_t, Dart> open_faces;
-  open_faces.reserve(static_cast<std::size_t>(3 * nx * ny));
-  for (CellId i = 0; i < nx; ++i)
-    for (CellId j = 0; j < ny; ++j) {
-      const double x = double(i), y = double(j);
-      Dart d = map.make_hexahedron(Point(x, y, 0), Point(x + 1, y, 0), Point(x + 1, y + 1, 0), Point(x, y + 1, 0),
-                                   Point(x, y + 1, 1), Point(x, y, 1), Point(x + 1, y, 1), Point(x + 1, y + 1, 1));
-      for (auto f = map.one_dart_per_incident_cell<2, 3>(d).begin(); f != map.one_dart_per_incident_cell<2, 3>(d).end(); ++f) {
-        Dart face = f;
-        const std::int64_t key = key_of(face);
-        auto it = open_faces.find(key);
-        if (it == open_faces.end()) {
-          open_faces.emplace(key, face);
-          continue;
-        }
-        Dart d2 = it->second;
-        while (map.point(map.beta<1>(d2)) != map.point(face)) d2 = map.beta<1>(d2);
-        map.sew<3>(face, d2);
-        open_faces.erase(it);
-      }
-    }
-  Index next = 0;
-  for (auto it = map.one_dart_per_cell<1>().begin(); it != map.one_dart_per_cell<1>().end(); ++it) {
-    auto a = map.create_attribute<1>();
-    a->info() = next++;
-    map.set_attribute<1>(it, a);
-  }
-  next = 0;
-  for (auto it = map.one_dart_per_cell<2>().begin(); it != map.one_dart_per_cell<2>().end(); ++it) {
-    auto a = map.create_attribute<2>();
-    a->info() = next++;
-    map.set_attribute<2>(it, a);
-  }
-  next = 0;
-  for (auto it = map.one_dart_per_cell<3>().begin(); it != map.one_dart_per_cell<3>().end(); ++it) {
-    auto a = map.create_attribute<3>();
-    a->info() = next++;
-    map.set_attribute<3>(it, a);
-  }
-  next = 0;
-  for (auto it = map.attributes<0>().begin(); it != map.attributes<0>().end(); ++it) it->info() = next++;
-}
-
 /// Moves the raw map's points (flat, x = i) onto the same cylinder as curled_sheet.
 void curl_raw(Map& map, CellId nx) {
   for (auto it = map.attributes<0>().begin(); it != map.attributes<0>().end(); ++it) {
@@ -355,7 +298,7 @@ std::vector<double> surgery_once(const Complex& curled, CellId nx, CellId ny, do
   {
     // Each raw map lives only in its own block: at 1000x1000 one is ~2 GB.
     Map flat;
-    raw_cgal_sheet(nx, ny, flat);
+    bench::raw_cgal_sheet(nx, ny, flat, true);
     const auto darts = raw_end_pairs(flat, nx);
     if (static_cast<CellId>(darts.size()) != ny) throw std::runtime_error("raw: wrong number of end faces");
     for (auto [a, b] : darts)
@@ -368,7 +311,7 @@ std::vector<double> surgery_once(const Complex& curled, CellId nx, CellId ny, do
   }
   {
     Map again;
-    raw_cgal_sheet(nx, ny, again);
+    bench::raw_cgal_sheet(nx, ny, again, true);
     curl_raw(again, nx);
     std::size_t sewn = 0;
     r.cgal_find_sew = bench::seconds_of([&] { sewn = raw_find_and_sew(again, epsilon); });

@@ -353,14 +353,7 @@ template <int D> class MapBackend final : public Backend {
             row.emplace_back(s, old_sign[begin + k]);
           }
         }
-        std::sort(row.begin(), row.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-        ids.clear();
-        for (const auto& [s, o] : row) {
-          if (!ids.empty() && ids.back() == s) return nullptr;
-          ids.push_back(s);
-          sign.push_back(o);
-        }
-        vols.push_row(ids);
+        if (!push_volume_row(row, vols, sign, ids)) return nullptr;
       }
     } else {
       sign = loop_signs(edges, loops, loop_vertices);

@@ -100,14 +100,7 @@ std::unique_ptr<View> view_after_identification(const View& old, const std::arra
         const Index from = seen_from[static_cast<std::size_t>(s)];
         row.emplace_back(s, from < 0 ? old_sign[begin + k] : static_cast<std::int8_t>(from == static_cast<Index>(c) ? 1 : -1));
       }
-      std::sort(row.begin(), row.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-      ids.clear();
-      for (const auto& [s, o] : row) {
-        if (!ids.empty() && ids.back() == s) return nullptr;
-        ids.push_back(s);
-        sign.push_back(o);
-      }
-      vols.push_row(ids);
+      if (!push_volume_row(row, vols, sign, ids)) return nullptr;
     }
   } else {
     sign = loop_signs(edges, loops, loop_vertices);
