@@ -41,10 +41,14 @@ int main(int argc, char** argv) {
     f.ny = ny;
     f.threads = threads;
     std::int64_t fold_closure = 0;
-    const double fold = bench::median_of(repeats, [&] {
-                          FoldScene scene(f);
-                          return bench::seconds_of([&] { scene.run_until_closed(1000000); });
-                        }).seconds;
+    // In this process (no memory is measured): a forked child runs these 20-40%
+    // slower on the VM, the first touches of its pages.
+    std::vector<double> times;
+    for (int r = 0; r < repeats; ++r) {
+      FoldScene scene(f);
+      times.push_back(bench::seconds_of([&] { scene.run_until_closed(1000000); }));
+    }
+    const double fold = bench::median(times);
     {
       FoldScene scene(f);
       fold_closure = scene.run_until_closed(1000000);
@@ -54,10 +58,12 @@ int main(int argc, char** argv) {
       o.fold = f;
       o.check_every = every;
       TubeSummary s;
-      const double t = bench::median_of(repeats, [&] {
-                         TubeScene scene(o);
-                         return bench::seconds_of([&] { scene.run(); });
-                       }).seconds;
+      times.clear();
+      for (int r = 0; r < repeats; ++r) {
+        TubeScene scene(o);
+        times.push_back(bench::seconds_of([&] { scene.run(); }));
+      }
+      const double t = bench::median(times);
       {
         TubeScene scene(o);
         s = scene.run();

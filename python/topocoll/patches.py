@@ -285,7 +285,7 @@ class Patch:
 
     def near(self, a: CellName, b: CellName, radius: float) -> None:
         """The centroids of clauses a and b (the means of their vertices' px, py[, pz])
-        are within ``radius``: the matcher finds such pairs with a spatial grid."""
+        are within ``radius``: the matcher finds such pairs from the cells sorted by x."""
         where = f"patch '{self.name}', near"
         self._near.append((self._name_of(a, where), self._name_of(b, where), float(radius)))
 

@@ -226,6 +226,10 @@ Patch surgery(int dimension, double epsilon, int corners) {
   }
   p.predicate = close;
   p.near.push_back({"f1", "f2", epsilon});
+  // The corner pairs too: checked as soon as the lists bind them, these prune the
+  // rotations of f2's list that do not pair its corners with f1's (the predicate, over
+  // complete matches only, decides exactly).
+  for (int i = 0; i < k; ++i) p.near.push_back({"a" + std::to_string(i + 1), "b" + std::to_string(i + 1), epsilon});
   p.rhs.push_back(merge("f1", "f2"));
   return p;
 }

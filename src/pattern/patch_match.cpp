@@ -2,8 +2,8 @@
 // constraints (dimension, record type, test, boundary), evaluated column-wise; then
 // a backtracking search from each candidate of the anchor clause, binding the other
 // clauses through the incidence views (faces, cofaces, incident cells), the cyclic
-// lists of 2-cells and edges (every rotation and direction), and a spatial grid for
-// `near` constraints. Workers take contiguous ranges of anchor candidates and their
+// lists of 2-cells and edges (every rotation and direction), and the pairs within reach
+// for `near` constraints (found once per match call from the cells sorted by x). Workers take contiguous ranges of anchor candidates and their
 // matches are joined in order: the result does not depend on the thread count.
 #include <algorithm>
 #include <bit>
@@ -55,72 +55,37 @@ std::vector<std::array<double, 3>> centroids(Complex& complex, int dim, const st
   return out;
 }
 
-/// A uniform grid over centroids for queries of radius r, cell size 2r: the occupied buckets in an open-
-/// addressing table (a probe is a multiply and a few compares).
-class Grid {
- public:
-  Grid(const std::vector<std::array<double, 3>>& points, const std::vector<std::uint8_t>& mask, double r) : inv_h_(0.5 / r) {
-    std::vector<std::pair<std::uint64_t, Index>> keyed;
-    for (std::size_t i = 0; i < points.size(); ++i)
-      if (mask[i]) keyed.emplace_back(key(cell_of(points[i])), static_cast<Index>(i));
-    std::sort(keyed.begin(), keyed.end());
-    std::size_t size = 16;
-    while (size < 2 * keyed.size()) size *= 2;
-    shift_ = 64 - static_cast<int>(std::countr_zero(size));
-    slots_.assign(size, Slot{});
-    ids_.reserve(keyed.size());
-    for (std::size_t i = 0; i < keyed.size();) {
-      std::size_t j = i;
-      while (j < keyed.size() && keyed[j].first == keyed[i].first) ids_.push_back(keyed[j++].second);
-      std::size_t at = probe_start(keyed[i].first);
-      while (slots_[at].end != 0) at = (at + 1) & (size - 1);
-      slots_[at] = {keyed[i].first, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j)};
-      i = j;
+/// For each `from` cell (where from_mask is set), the `to` cells (where to_mask is
+/// set) whose centroids are within r, by increasing id: the to-cells sorted by x once,
+/// each from-cell's window found by binary search, then the exact distance.
+Csr near_pairs(const std::vector<std::array<double, 3>>& from, const std::vector<std::uint8_t>& from_mask,
+               const std::vector<std::array<double, 3>>& to, const std::vector<std::uint8_t>& to_mask, double r,
+               bool exclude_self) {
+  std::vector<std::pair<double, Index>> by_x;
+  for (std::size_t i = 0; i < to.size(); ++i)
+    if (to_mask[i]) by_x.emplace_back(to[i][0], static_cast<Index>(i));
+  std::sort(by_x.begin(), by_x.end());
+  Csr out;
+  out.offsets.assign(from.size() + 1, 0);
+  std::vector<Index> row;
+  for (std::size_t a = 0; a < from.size(); ++a) {
+    if (from_mask[a]) {
+      row.clear();
+      const auto& p = from[a];
+      auto it = std::lower_bound(by_x.begin(), by_x.end(), std::pair<double, Index>{p[0] - r, -1});
+      for (; it != by_x.end() && it->first <= p[0] + r; ++it) {
+        const auto& q = to[static_cast<std::size_t>(it->second)];
+        const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
+        if (dx * dx + dy * dy + dz * dz <= r * r && !(exclude_self && it->second == static_cast<Index>(a)))
+          row.push_back(it->second);
+      }
+      std::sort(row.begin(), row.end());
+      out.indices.insert(out.indices.end(), row.begin(), row.end());
     }
+    out.offsets[a + 1] = static_cast<std::int64_t>(out.indices.size());
   }
-  /// Visits the candidates within r of p (a superset), in a fixed order: buckets
-  /// are 2r wide, so [p - r, p + r] meets p's bucket and the one on the side of p
-  /// nearer its edge, on each axis: 8 buckets, each by increasing id (a point is in
-  /// one bucket: no repeats).
-  template <class Visit> void around(const std::array<double, 3>& p, Visit&& visit) const {
-    const auto c = cell_of(p);
-    std::array<long, 3> side;
-    for (int a = 0; a < 3; ++a)
-      side[static_cast<std::size_t>(a)] = p[static_cast<std::size_t>(a)] * inv_h_ - static_cast<double>(c[static_cast<std::size_t>(a)]) < 0.5 ? -1 : 1;
-    for (long dx : {0L, side[0]})
-      for (long dy : {0L, side[1]})
-        for (long dz : {0L, side[2]}) {
-          const std::uint64_t k = key({c[0] + dx, c[1] + dy, c[2] + dz});
-          for (std::size_t at = probe_start(k); slots_[at].end != 0; at = (at + 1) & (slots_.size() - 1))
-            if (slots_[at].key == k) {
-              for (std::uint32_t x = slots_[at].begin; x < slots_[at].end; ++x) visit(ids_[x]);
-              break;
-            }
-        }
-  }
-
- private:
-  struct Slot {
-    std::uint64_t key = 0;
-    std::uint32_t begin = 0, end = 0;  // end == 0: empty (an occupied bucket holds at least one id)
-  };
-  std::array<long, 3> cell_of(const std::array<double, 3>& p) const {
-    return {static_cast<long>(std::floor(p[0] * inv_h_)), static_cast<long>(std::floor(p[1] * inv_h_)),
-            static_cast<long>(std::floor(p[2] * inv_h_))};
-  }
-  // Cell coordinates packed 21 bits each (wrapping far outside +-10^6 buckets only
-  // merges buckets, which the exact distance check then sorts out).
-  static std::uint64_t key(const std::array<long, 3>& c) {
-    const std::uint64_t m = (1u << 21) - 1;
-    return (static_cast<std::uint64_t>(c[0]) & m) | ((static_cast<std::uint64_t>(c[1]) & m) << 21) |
-           ((static_cast<std::uint64_t>(c[2]) & m) << 42);
-  }
-  std::size_t probe_start(std::uint64_t k) const { return static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ull) >> shift_); }
-  double inv_h_;
-  int shift_ = 60;
-  std::vector<Slot> slots_;
-  std::vector<Index> ids_;
-};
+  return out;
+}
 
 /// How a clause's cell is found once the clauses before it are bound.
 struct Step {
@@ -179,6 +144,17 @@ class Search {
         relations_[static_cast<std::size_t>(up)][static_cast<std::size_t>(lo)] = &view_->incident(up, lo);
       }
     for (const Step& s : plan_.steps)
+      if (s.kind == Step::Kind::near) {
+        const auto df = static_cast<std::size_t>(p.clauses[static_cast<std::size_t>(s.from)].dim);
+        const auto dt = static_cast<std::size_t>(p.clauses[static_cast<std::size_t>(s.clause)].dim);
+        // Two clauses that must bind distinct cells: a cell is not its own partner
+        // (so an anchor with no other cell in reach is skipped altogether).
+        const auto& rivals = rivals_[static_cast<std::size_t>(s.clause)];
+        const bool distinct = df == dt && std::find(rivals.begin(), rivals.end(), s.from) != rivals.end();
+        near_[{s.from, s.clause}] = near_pairs(centroid_[df], masks_[static_cast<std::size_t>(s.from)], centroid_[dt],
+                                               masks_[static_cast<std::size_t>(s.clause)], s.radius, distinct);
+      }
+    for (const Step& s : plan_.steps)
       if (s.kind == Step::Kind::incident) {
         const int from = p.clauses[static_cast<std::size_t>(s.from)].dim, to = p.clauses[static_cast<std::size_t>(s.clause)].dim;
         relations_[static_cast<std::size_t>(from)][static_cast<std::size_t>(to)] = &view_->incident(from, to);
@@ -189,9 +165,14 @@ class Search {
   /// Candidates of the anchor clause, in increasing id order.
   std::vector<Index> anchors() const {
     std::vector<Index> out;
-    const auto& m = masks_[static_cast<std::size_t>(plan_.steps[0].clause)];
+    const int anchor = plan_.steps[0].clause;
+    const auto& m = masks_[static_cast<std::size_t>(anchor)];
+    // When the next step looks near the anchor, an anchor with no cell in reach is no start.
+    const Csr* reach = plan_.steps.size() > 1 && plan_.steps[1].kind == Step::Kind::near && plan_.steps[1].from == anchor
+                           ? &near_.at({anchor, plan_.steps[1].clause})
+                           : nullptr;
     for (std::size_t c = 0; c < m.size(); ++c)
-      if (m[c]) out.push_back(static_cast<Index>(c));
+      if (m[c] && (!reach || reach->row_size(c) > 0)) out.push_back(static_cast<Index>(c));
     return out;
   }
 
@@ -259,8 +240,8 @@ class Search {
     plan_.steps.push_back({Step::Kind::scan, anchor, -1, 0});
     bound[static_cast<std::size_t>(anchor)] = 1;
     // Lists are expanded lazily: a list step multiplies the partial matches by its
-    // rotations and directions, a spatial-grid step by the few cells within reach,
-    // so the grid goes first and the lists bind on the fewer partial matches left.
+    // rotations and directions, a near step by the few cells within reach, so the
+    // near steps go first and the lists bind on the fewer partial matches left.
     std::vector<int> pending{anchor};
     while (std::count(bound.begin(), bound.end(), 1) < static_cast<std::ptrdiff_t>(K)) {
       Step best{Step::Kind::scan, -1, -1, 0};
@@ -269,6 +250,8 @@ class Search {
         for (int side = 0; side < 2; ++side) {
           const int from = side ? r.lower : r.upper, to = side ? r.upper : r.lower;
           if (!bound[static_cast<std::size_t>(from)] || bound[static_cast<std::size_t>(to)]) continue;
+          // A clause a pending list will bind is bound by it; the relation then checks it.
+          if (listed_by_pending(to, pending)) continue;
           const int my = r.kind == PatchRelation::Kind::near ? 0 : 2;
           if (my < rank) {
             rank = my;
@@ -301,7 +284,7 @@ class Search {
           break;
         case Step::Kind::near:
           l << c.name << ": the " << c.dim << "-cells within " << best.radius << " of "
-            << p_.clauses[static_cast<std::size_t>(best.from)].name << " (spatial grid)";
+            << p_.clauses[static_cast<std::size_t>(best.from)].name << " (cells sorted by x)";
           break;
         default: l << c.name << ": every " << c.dim << "-cell passing its constraints (" << counts_[static_cast<std::size_t>(best.clause)] << ")"; break;
       }
@@ -315,6 +298,15 @@ class Search {
     for (int k : pending)
       if (has_lists(k)) expand(k, bound, pending);
     if (describe_) plan_.lines.push_back("checks: masks first (record type, test, boundary), then incidences and distances as soon as both ends are bound, the predicate last");
+  }
+
+  bool listed_by_pending(int clause, const std::vector<int>& pending) const {
+    for (int k : pending) {
+      const auto& c = p_.clauses[static_cast<std::size_t>(k)];
+      for (const auto* list : {&c.ordered, &c.ordered2, &c.faces_set, &c.cofaces_set})
+        if (std::find(list->begin(), list->end(), clause) != list->end()) return true;
+    }
+    return false;
   }
 
   bool has_lists(int k) const {
@@ -419,16 +411,13 @@ class Search {
       }
       case Step::Kind::incident: {
         const auto& from = p_.clauses[static_cast<std::size_t>(step.from)];
-        const auto row = relation(from.dim, c.dim).row(static_cast<std::size_t>(bound[static_cast<std::size_t>(step.from)]));
-        const std::vector<Index> cands(row.begin(), row.end());  // descend may not hold views' spans across binds
-        for (Index x : cands) each(x);
+        // The relation is the view's, which outlives the search: its rows stay put.
+        for (Index x : relation(from.dim, c.dim).row(static_cast<std::size_t>(bound[static_cast<std::size_t>(step.from)]))) each(x);
         return;
       }
       case Step::Kind::near: {
-        const auto& from = p_.clauses[static_cast<std::size_t>(step.from)];
-        const Grid& grid = grid_for(step.clause, step.radius);
-        grid.around(centroid_[static_cast<std::size_t>(from.dim)][static_cast<std::size_t>(bound[static_cast<std::size_t>(step.from)])],
-                    each);
+        for (Index x : near_.at({step.from, step.clause}).row(static_cast<std::size_t>(bound[static_cast<std::size_t>(step.from)])))
+          each(x);
         return;
       }
       case Step::Kind::lists: lists(bound, s, step.clause); return;
@@ -510,15 +499,7 @@ class Search {
     go(0);
   }
 
-  const Grid& grid_for(int clause, double radius) const {
-    std::lock_guard lock(grid_mutex_);
-    auto& g = grids_[clause];
-    if (!g) {
-      const int dim = p_.clauses[static_cast<std::size_t>(clause)].dim;
-      g = std::make_unique<Grid>(centroid_[static_cast<std::size_t>(dim)], masks_[static_cast<std::size_t>(clause)], radius);
-    }
-    return *g;
-  }
+
 
   const CompiledPatchData& p_;
   const Binding& b_;
@@ -532,8 +513,7 @@ class Search {
   std::vector<std::size_t> counts_;
   std::array<std::vector<std::array<double, 3>>, 4> centroid_;
   Plan plan_;
-  mutable std::mutex grid_mutex_;
-  mutable std::map<int, std::unique_ptr<Grid>> grids_;
+  std::map<std::pair<int, int>, Csr> near_;  // (from clause, to clause) of the plan's near steps
   static thread_local std::vector<Index>* out_;
 };
 
@@ -612,7 +592,6 @@ PatchMatches match_patch(const CompiledPatchData& p, const Binding& b, Complex& 
   const std::vector<Index> anchors = search.anchors();
   const auto K = static_cast<int>(p.clauses.size());
   if (p.predicate_function) threads = 1;  // user code: not assumed thread-safe
-  // Grids are built on first use; build them here so that workers only read them.
   std::vector<std::vector<Index>> found(topocoll::detail::chunks(anchors.size(), threads));
   topocoll::detail::parallel_chunks(anchors.size(), threads, [&](std::size_t chunk, std::size_t lo, std::size_t hi) {
     std::vector<Index> bound(p.clauses.size(), -1);

@@ -46,7 +46,7 @@ struct Incidence {
 };
 
 /// The centroids (the mean of their vertices' positions px, py[, pz]) of two
-/// clauses are within `radius`: the planner finds such pairs with a spatial grid
+/// clauses are within `radius`: the planner finds such pairs from the cells sorted by x
 /// instead of trying every pair.
 struct Near {
   std::string a, b;
