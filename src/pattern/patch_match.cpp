@@ -9,7 +9,9 @@
 #include <bit>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <numeric>
 #include <optional>
@@ -55,9 +57,78 @@ std::vector<std::array<double, 3>> centroids(Complex& complex, int dim, const st
   return out;
 }
 
+/// A uniform grid over centroids for queries of radius r, cell size 2r: the occupied
+/// buckets in an open-addressing table (a probe is a multiply and a few compares).
+class Grid {
+ public:
+  Grid(const std::vector<std::array<double, 3>>& points, const std::vector<std::uint8_t>& mask, double r) : inv_h_(0.5 / r) {
+    std::vector<std::pair<std::uint64_t, Index>> keyed;
+    for (std::size_t i = 0; i < points.size(); ++i)
+      if (mask[i]) keyed.emplace_back(key(cell_of(points[i])), static_cast<Index>(i));
+    std::sort(keyed.begin(), keyed.end());
+    std::size_t size = 16;
+    while (size < 2 * keyed.size()) size *= 2;
+    shift_ = 64 - static_cast<int>(std::countr_zero(size));
+    slots_.assign(size, Slot{});
+    ids_.reserve(keyed.size());
+    for (std::size_t i = 0; i < keyed.size();) {
+      std::size_t j = i;
+      while (j < keyed.size() && keyed[j].first == keyed[i].first) ids_.push_back(keyed[j++].second);
+      std::size_t at = probe_start(keyed[i].first);
+      while (slots_[at].end != 0) at = (at + 1) & (size - 1);
+      slots_[at] = {keyed[i].first, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j)};
+      i = j;
+    }
+  }
+  /// Visits the candidates within r of p (a superset), in a fixed order: buckets
+  /// are 2r wide, so [p - r, p + r] meets p's bucket and the one on the side of p
+  /// nearer its edge, on each axis: 8 buckets, each by increasing id (a point is in
+  /// one bucket: no repeats).
+  template <class Visit> void around(const std::array<double, 3>& p, Visit&& visit) const {
+    const auto c = cell_of(p);
+    std::array<long, 3> side;
+    for (int a = 0; a < 3; ++a)
+      side[static_cast<std::size_t>(a)] = p[static_cast<std::size_t>(a)] * inv_h_ - static_cast<double>(c[static_cast<std::size_t>(a)]) < 0.5 ? -1 : 1;
+    for (long dx : {0L, side[0]})
+      for (long dy : {0L, side[1]})
+        for (long dz : {0L, side[2]}) {
+          const std::uint64_t k = key({c[0] + dx, c[1] + dy, c[2] + dz});
+          for (std::size_t at = probe_start(k); slots_[at].end != 0; at = (at + 1) & (slots_.size() - 1))
+            if (slots_[at].key == k) {
+              for (std::uint32_t x = slots_[at].begin; x < slots_[at].end; ++x) visit(ids_[x]);
+              break;
+            }
+        }
+  }
+
+ private:
+  struct Slot {
+    std::uint64_t key = 0;
+    std::uint32_t begin = 0, end = 0;  // end == 0: empty (an occupied bucket holds at least one id)
+  };
+  std::array<long, 3> cell_of(const std::array<double, 3>& p) const {
+    return {static_cast<long>(std::floor(p[0] * inv_h_)), static_cast<long>(std::floor(p[1] * inv_h_)),
+            static_cast<long>(std::floor(p[2] * inv_h_))};
+  }
+  // Cell coordinates packed 21 bits each (wrapping far outside +-10^6 buckets only
+  // merges buckets, which the exact distance check then sorts out).
+  static std::uint64_t key(const std::array<long, 3>& c) {
+    const std::uint64_t m = (1u << 21) - 1;
+    return (static_cast<std::uint64_t>(c[0]) & m) | ((static_cast<std::uint64_t>(c[1]) & m) << 21) |
+           ((static_cast<std::uint64_t>(c[2]) & m) << 42);
+  }
+  std::size_t probe_start(std::uint64_t k) const { return static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ull) >> shift_); }
+  double inv_h_;
+  int shift_ = 60;
+  std::vector<Slot> slots_;
+  std::vector<Index> ids_;
+};
+
 /// For each `from` cell (where from_mask is set), the `to` cells (where to_mask is
-/// set) whose centroids are within r, by increasing id: the to-cells sorted by x once,
-/// each from-cell's window found by binary search, then the exact distance.
+/// set, other than itself if exclude_self) whose centroids are within r, by increasing
+/// id. Points spread along a line (a sheet's boundary faces sorted by x, a few per
+/// column) are found by a sweep over the to-cells sorted by x; when the x-windows hold
+/// many points (a wide sheet: whole rows share an x), by the grid.
 Csr near_pairs(const std::vector<std::array<double, 3>>& from, const std::vector<std::uint8_t>& from_mask,
                const std::vector<std::array<double, 3>>& to, const std::vector<std::uint8_t>& to_mask, double r,
                bool exclude_self) {
@@ -66,23 +137,43 @@ Csr near_pairs(const std::vector<std::array<double, 3>>& from, const std::vector
     if (to_mask[i]) by_x.emplace_back(to[i][0], static_cast<Index>(i));
   std::sort(by_x.begin(), by_x.end());
   Csr out;
-  out.offsets.assign(from.size() + 1, 0);
   std::vector<Index> row;
-  for (std::size_t a = 0; a < from.size(); ++a) {
-    if (from_mask[a]) {
-      row.clear();
-      const auto& p = from[a];
-      auto it = std::lower_bound(by_x.begin(), by_x.end(), std::pair<double, Index>{p[0] - r, -1});
-      for (; it != by_x.end() && it->first <= p[0] + r; ++it) {
-        const auto& q = to[static_cast<std::size_t>(it->second)];
-        const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
-        if (dx * dx + dy * dy + dz * dz <= r * r && !(exclude_self && it->second == static_cast<Index>(a)))
-          row.push_back(it->second);
+  auto fill = [&](auto&& candidates_of) {
+    out.offsets.assign(from.size() + 1, 0);
+    out.indices.clear();
+    for (std::size_t a = 0; a < from.size(); ++a) {
+      if (from_mask[a]) {
+        row.clear();
+        const auto& p = from[a];
+        auto take = [&](Index x) {
+          const auto& q = to[static_cast<std::size_t>(x)];
+          const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
+          if (dx * dx + dy * dy + dz * dz <= r * r && !(exclude_self && x == static_cast<Index>(a))) row.push_back(x);
+        };
+        if (!candidates_of(p, take)) return false;
+        std::sort(row.begin(), row.end());
+        out.indices.insert(out.indices.end(), row.begin(), row.end());
       }
-      std::sort(row.begin(), row.end());
-      out.indices.insert(out.indices.end(), row.begin(), row.end());
+      out.offsets[a + 1] = static_cast<std::int64_t>(out.indices.size());
     }
-    out.offsets[a + 1] = static_cast<std::int64_t>(out.indices.size());
+    return true;
+  };
+  // The sweep gives up once its windows have held 16 points per cell on average.
+  std::size_t budget = 16 * (from.size() + 1);
+  const bool swept = fill([&](const std::array<double, 3>& p, auto& take) {
+    for (auto it = std::lower_bound(by_x.begin(), by_x.end(), std::pair<double, Index>{p[0] - r, -1});
+         it != by_x.end() && it->first <= p[0] + r; ++it) {
+      if (budget-- == 0) return false;
+      take(it->second);
+    }
+    return true;
+  });
+  if (!swept) {
+    const Grid grid(to, to_mask, r);
+    fill([&](const std::array<double, 3>& p, auto& take) {
+      grid.around(p, take);
+      return true;
+    });
   }
   return out;
 }
