@@ -227,10 +227,17 @@ template <int D> class MapBackend final : public Backend {
   /// its other side); with their neighbours around their 2-cells, which outlive a
   /// contraction or removal of x.
   template <int i> void touch(Dart x) {
-    auto near = [&](Dart y) {
+    // Each dart once (a mark on the calling thread): operations in a row touch the
+    // same cells, and the list would otherwise hold every dart many times.
+    auto record = [&](Dart y) {
+      if (map_.is_marked(y, touched_mark_)) return;
+      map_.mark(y, touched_mark_);
       touched_.push_back(y);
-      touched_.push_back(map_.template beta<0>(y));
-      touched_.push_back(map_.template beta<1>(y));
+    };
+    auto near = [&](Dart y) {
+      record(y);
+      record(map_.template beta<0>(y));
+      record(map_.template beta<1>(y));
     };
     for (auto it = map_.template darts_of_cell<i>(x).begin(); it != map_.template darts_of_cell<i>(x).end(); ++it) {
       const Dart y = it;
@@ -513,6 +520,7 @@ template <int D> class MapBackend final : public Backend {
     slots_.clear();
     slot_of_dart_.clear();
     touched_.clear();
+    touched_mark_ = map_.get_new_mark();
     const Counts n = counts();
     for (int d = 0; d <= D; ++d) dart_of_[d] = darts_by_id_dim(d, n[d]);
     install_merge_hooks(sink);
@@ -520,6 +528,10 @@ template <int D> class MapBackend final : public Backend {
   }
 
   void end_ops() override {
+    // Removed darts took their marks with them; the others give theirs back.
+    for (Dart x : touched_)
+      if (map_.is_dart_used(x) && map_.is_marked(x, touched_mark_)) map_.unmark(x, touched_mark_);
+    map_.free_mark(touched_mark_);
     remove_merge_hooks();
     remove_split_hooks();
     sink_ = nullptr;
@@ -942,6 +954,7 @@ template <int D> class MapBackend final : public Backend {
   EditSink* sink_ = nullptr;
   bool reoriented_ = false;
   std::vector<Dart> touched_;  // darts of the cells the local operations changed (and of their other sides)
+  typename Map::size_type touched_mark_ = 0;
   std::vector<Dart> slots_;
   std::unordered_map<const void*, Slot> slot_of_dart_;  // the slot of each dart, by its address
   std::array<std::vector<Dart>, 4> dart_of_;
