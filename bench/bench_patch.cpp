@@ -10,11 +10,12 @@
 //     second on 1 and 2 threads;
 //  4. where a refine level spends its time (before rules, compiling, matching,
 //     committing each patch, after rules, rebuilding the view);
+//  5. one local edit on the 316x316 sheet beside the copy it keeps for rollback;
 // The flagship scene end to end is bench_scene.cpp (the scene module's bench).
 //
 //   bench_patch [--repeats N] [--sizes 20x2,100x10,316x316,1000x100] [--generations 14]
 //               [--levels 8] [--threads 1,2] [--limit-seconds 120] [--limit-gb 12]
-//               [--only surgery,sierpinski,loop,phases]
+//               [--only surgery,sierpinski,loop,phases,edit]
 #include <sys/resource.h>
 #include <sys/utsname.h>
 #include <sys/wait.h>
@@ -517,6 +518,24 @@ std::vector<double> refine_phases(Complex& c, const models::Subdivision& scheme,
   return t;
 }
 
+/// One local edit on a big sheet: what a commit costs beyond its operation. The
+/// baseline is Complex::copy, the snapshot every edit takes to be able to roll back.
+void edit_table(CellId n, int repeats) {
+  std::printf("== 5. one local edit on sheet(%lld, %lld): Complex::edit removing one volume (death), with the view\n"
+              "   cached before it, beside Complex::copy (the copy the edit keeps to roll back); in-process medians of %d\n",
+              static_cast<long long>(n), static_cast<long long>(n), repeats);
+  std::vector<double> edit, copy;
+  for (int r = 0; r < repeats; ++r) {
+    Complex c = sheet(n, n);
+    c.view();
+    edit.push_back(bench::seconds_of([&] { c.edit([](Editor& ed) { ed.remove(ed.cell(3, 5)); }); }));
+    copy.push_back(bench::seconds_of([&] { const Complex d = c.copy(); }));
+  }
+  const double e = bench::median(edit), k = bench::median(copy);
+  std::printf("cubes %10lld | edit %8.3f s | copy %8.3f s | copy / edit %5.2f | no goal (the cost a local commit should not have)\n\n",
+              static_cast<long long>(n * n), e, k, k / e);
+}
+
 void phases_table(int sierpinski_level, int loop_level, int threads, int repeats, const ChildLimits& limits) {
   std::printf("\n== 4. where one refine level goes, %d thread%s (ms; medians of %d runs, each in its own process):\n",
               threads, threads > 1 ? "s" : "", repeats);
@@ -573,7 +592,7 @@ int main(int argc, char** argv) {
   int repeats = 5, generations = 14, levels = 8;
   std::vector<int> threads{1, 2};
   ChildLimits limits{120, 12e9};
-  std::string only = "surgery,sierpinski,loop,phases";
+  std::string only = "surgery,sierpinski,loop,phases,edit";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -591,7 +610,7 @@ int main(int argc, char** argv) {
     else {
       std::fprintf(stderr,
                    "usage: bench_patch [--repeats N] [--sizes 20x2,...] [--generations N] [--levels N] [--threads 1,2]\n"
-                   "                   [--limit-seconds S] [--limit-gb G] [--only surgery,sierpinski,loop,phases]\n");
+                   "                   [--limit-seconds S] [--limit-gb G] [--only surgery,sierpinski,loop,phases,edit]\n");
       return 2;
     }
   }
@@ -604,6 +623,7 @@ int main(int argc, char** argv) {
   if (wanted("sierpinski")) sierpinski_ran = sierpinski_table(generations, repeats, limits);
   if (wanted("loop")) loop_table(levels, threads, std::min(repeats, 3), limits);
   if (wanted("phases")) phases_table(std::max(sierpinski_ran, 1), std::min(levels, 7), 1, std::min(repeats, 3), limits);
+  if (wanted("edit")) edit_table(316, std::min(repeats, 3));
 
   return 0;
 }

@@ -75,8 +75,8 @@ class TubeScene:
 
     def run(self, frame: Optional[Callable[[str, int, float], Any]] = None, every: int = 100) -> dict[str, Any]:
         """Runs the scene once. ``frame(phase, step, time)`` is called every ``every``
-        mechanics steps, right after each firing of the surgery (phase ``"closed"``)
-        and at the end;
+        mechanics steps while folding and settling, right after each firing of the
+        surgery (phase ``"closed"``), after every move of the token, and at the end;
         phases are ``"folding"``, ``"closed"``, ``"settling"``, ``"token"``. Ctrl-C
         stops the run at the next frame (KeyboardInterrupt)."""
         return dict(self._s.run(frame, int(every)))

@@ -191,13 +191,13 @@ TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
     if (options_.settle_steps > 0) mechanics().run(run);
     s.energy_settled = last;
   }
-  token_lap_run(s, frame, every);
+  token_lap_run(s, frame);
   s.seconds_after = seconds_since(t0);
   if (frame) frame(*this, Phase::token);
   return s;
 }
 
-void TubeScene::token_lap_run(TubeSummary& s, const Frame& frame, std::int64_t every) {
+void TubeScene::token_lap_run(TubeSummary& s, const Frame& frame) {
   Complex& c = complex();
   const FoldOptions& o = options_.fold;
   const int D = o.dimension;
@@ -234,8 +234,7 @@ void TubeScene::token_lap_run(TubeSummary& s, const Frame& frame, std::int64_t e
       run.max_steps = options_.mechanics_per_token_step;
       mechanics().run(run);
     }
-    if (frame && (s.token_steps % std::max<std::int64_t>(1, every / std::max<std::int64_t>(1, options_.mechanics_per_token_step * 100)) == 0))
-      frame(*this, Phase::token);
+    if (frame) frame(*this, Phase::token);
   }
 }
 

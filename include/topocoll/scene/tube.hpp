@@ -94,9 +94,9 @@ class TubeScene {
 
   /// Where the scene is when a frame is taken.
   enum class Phase { folding, closed, settling, token };
-  /// Called every `every` mechanics steps, right after each firing of the surgery
-  /// (Phase::closed), and at the end; it may throw to stop the run (the exception
-  /// propagates).
+  /// Called every `every` mechanics steps while folding and settling, right after
+  /// each firing of the surgery (Phase::closed), after every move of the token, and at
+  /// the end; it may throw to stop the run (the exception propagates).
   using Frame = std::function<void(const TubeScene&, Phase)>;
 
   /// Runs the whole scene; a second call throws.
@@ -104,7 +104,7 @@ class TubeScene {
 
  private:
   SeamEnergy energy(const std::vector<Index>& seam) const;
-  void token_lap_run(TubeSummary& s, const Frame& frame, std::int64_t every);
+  void token_lap_run(TubeSummary& s, const Frame& frame);
 
   TubeOptions options_;
   std::unique_ptr<FoldScene> fold_;
