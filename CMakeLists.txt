@@ -18,7 +18,8 @@ else()
   set(topocoll_is_top OFF)
 endif()
 option(TOPOCOLL_BUILD_TESTS "Build the Catch2 tests" ${topocoll_is_top})
-option(TOPOCOLL_BUILD_EXAMPLES "Build the examples and the CLI" ${topocoll_is_top})
+option(TOPOCOLL_BUILD_EXAMPLES "Build the examples" ${topocoll_is_top})
+option(TOPOCOLL_BUILD_CLI "Build the topocoll command (a pip build installs it as a script)" ON)
 option(TOPOCOLL_BUILD_BENCH "Build the benchmark programs (target: benchmarks)" ${topocoll_is_top})
 if(SKBUILD)
   set(topocoll_python_default ON)
@@ -27,6 +28,23 @@ else()
 endif()
 option(TOPOCOLL_BUILD_PYTHON "Build the Python extension module" ${topocoll_python_default})
 option(TOPOCOLL_USE_CCACHE "Compile through ccache when it is installed" ON)
+option(TOPOCOLL_WERROR "Treat warnings in topocoll's own code as errors (CI)" OFF)
+set(TOPOCOLL_SANITIZE "" CACHE STRING "Sanitizers of a checking build, e.g. address,undefined")
+# A pip build given a build tree of this source (make python) packages that tree's
+# extension module and command instead of compiling every source a second time.
+set(TOPOCOLL_PREBUILT_DIR "" CACHE PATH "A build tree whose Python module and CLI a pip build packages")
+
+if(SKBUILD AND TOPOCOLL_PREBUILT_DIR)
+  file(GLOB topocoll_prebuilt_core "${TOPOCOLL_PREBUILT_DIR}/python/topocoll/_core*${CMAKE_SHARED_MODULE_SUFFIX}")
+  set(topocoll_prebuilt_cli "${TOPOCOLL_PREBUILT_DIR}/topocoll")
+  if(NOT topocoll_prebuilt_core OR NOT EXISTS "${topocoll_prebuilt_cli}")
+    message(FATAL_ERROR "TOPOCOLL_PREBUILT_DIR=${TOPOCOLL_PREBUILT_DIR} has no python/topocoll/_core module "
+                        "or no topocoll command: build it with TOPOCOLL_BUILD_PYTHON=ON first (make build)")
+  endif()
+  install(FILES ${topocoll_prebuilt_core} DESTINATION topocoll)
+  install(PROGRAMS "${topocoll_prebuilt_cli}" DESTINATION "${SKBUILD_SCRIPTS_DIR}")
+  return()
+endif()
 # Kernels use AVX2 and FMA units (x86-64-v3) when this machine runs them. Not
 # -march=native: g++ 12.2 (Debian 12) miscompiles constant vectors when it tunes for
 # AVX-512 CPUs (a std::vector{1, 1, 0, 0} came out {1, 1, 1, 1}); see docs/notes.md.
@@ -51,6 +69,19 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 # IEEE-exact); -ffp-contract=off keeps results identical between the built-in kernels
 # and the same arithmetic written elsewhere (no fused multiply-adds).
 set(topocoll_cxx_flags -Wall -Wextra -Wno-unused-parameter -fno-math-errno -fno-trapping-math -ffp-contract=off)
+if(TOPOCOLL_WERROR)
+  list(APPEND topocoll_cxx_flags -Werror)
+endif()
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # g++ 12 at -O3 reports -Wrestrict falsely inside libstdc++'s `"literal" + std::string`
+  # (GCC bug 105651, fixed in 13).
+  list(APPEND topocoll_cxx_flags -Wno-restrict)
+endif()
+if(TOPOCOLL_SANITIZE)
+  # Everything, the extension module included, is instrumented; a failed check stops the run.
+  add_compile_options(-fsanitize=${TOPOCOLL_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${TOPOCOLL_SANITIZE})
+endif()
 if(TOPOCOLL_X86_64_V3)
   include(CheckCXXSourceRuns)
   set(CMAKE_REQUIRED_FLAGS -march=x86-64-v3)
@@ -92,18 +123,19 @@ set(topocoll_sources
   src/dynamics/forces.cpp
   src/dynamics/implicit_euler.cpp
   src/dynamics/mechanics.cpp
-  src/dynamics/fold.cpp
-  src/dynamics/bandwidth.cpp
-  src/pattern/expr.cpp
-  src/pattern/compile.cpp
-  src/pattern/program.cpp
-  src/pattern/match.cpp
-  src/pattern/models.cpp
-  src/pattern/patch.cpp
-  src/pattern/patch_match.cpp
-  src/schedule/apply.cpp
-  src/schedule/apply_patch.cpp
-  src/scene/tube.cpp
+  src/scene/fold_scene.cpp
+  src/rewrite/expr.cpp
+  src/rewrite/compile/compile_transformation.cpp
+  src/rewrite/eval/evaluator.cpp
+  src/rewrite/match/match_transformation.cpp
+  src/models/transformations.cpp
+  src/models/patches.cpp
+  src/models/subdivision.cpp
+  src/rewrite/compile/compile_patch.cpp
+  src/rewrite/match/match_patch.cpp
+  src/rewrite/apply/apply_transformation.cpp
+  src/rewrite/apply/apply_patch.cpp
+  src/scene/tube_scene.cpp
 )
 
 add_library(topocoll_objects OBJECT ${topocoll_sources})
@@ -162,12 +194,15 @@ if(NOT SKBUILD)
     DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/topocoll)
 endif()
 
-if(TOPOCOLL_BUILD_EXAMPLES)
+if(TOPOCOLL_BUILD_CLI)
+  # Static: the command runs wherever it is installed (a wheel's scripts, a prefix).
   add_executable(topocoll_cli src/cli/main.cpp)
   set_target_properties(topocoll_cli PROPERTIES OUTPUT_NAME topocoll)
-  target_link_libraries(topocoll_cli PRIVATE topocoll)
+  target_link_libraries(topocoll_cli PRIVATE topocoll_static)
   target_compile_options(topocoll_cli PRIVATE ${topocoll_cxx_flags})
-  if(NOT SKBUILD)
+  if(SKBUILD)
+    install(TARGETS topocoll_cli RUNTIME DESTINATION "${SKBUILD_SCRIPTS_DIR}")
+  else()
     install(TARGETS topocoll_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   endif()
 endif()

@@ -1,14 +1,24 @@
 # topocoll — the two commands: `make demo` and `make test` (see README.md).
 # Both install what is missing (scripts/bootstrap.sh), build incrementally and are
-# fast when nothing changed.
+# fast when nothing changed. One CMake build tree serves C++ and Python: `pip install`
+# packages the extension module and the command built there.
 
 BUILD   ?= build/cpp
+SANITIZE_BUILD ?= build/sanitize
 VENV    ?= .venv
 PY      := $(VENV)/bin/python
 OUT     ?= out
 CMAKE_BUILD_TYPE ?= Release
+# ccache keys relative to the checkout: every clone of the repository (a CI clone, a
+# worktree) shares the cache entries of the others.
+export CCACHE_BASEDIR := $(CURDIR)
+export CCACHE_NOHASHDIR := 1
+# Extra CMake arguments, e.g. CMAKE_ARGS=-DTOPOCOLL_WERROR=ON (CI).
+CMAKE_ARGS ?=
+PYTHON_CMAKE_ARGS = -DTOPOCOLL_BUILD_PYTHON=ON -DPython_EXECUTABLE=$(abspath $(PY)) \
+                    -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir)
 
-.PHONY: all demo test bootstrap configure build ctest pytest python bench clean
+.PHONY: all demo test bootstrap configure build ctest pytest python bench check format sanitize clean
 
 all: build
 
@@ -16,7 +26,7 @@ bootstrap:
 	@scripts/bootstrap.sh
 
 $(BUILD)/build.ninja: CMakeLists.txt | bootstrap
-	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=$(CMAKE_BUILD_TYPE)
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=$(CMAKE_BUILD_TYPE) $(PYTHON_CMAKE_ARGS) $(CMAKE_ARGS)
 
 configure: bootstrap $(BUILD)/build.ninja
 
@@ -26,8 +36,9 @@ build: configure
 ctest: build
 	ctest --test-dir $(BUILD) --output-on-failure
 
-python: bootstrap
-	$(PY) -m pip install -q --no-build-isolation .
+# Packages what `build` compiled (no second compilation of the library).
+python: build
+	$(PY) -m pip install -q --no-build-isolation -C cmake.define.TOPOCOLL_PREBUILT_DIR=$(abspath $(BUILD)) .
 
 pytest: python
 	cd tests/python && ../../$(PY) -m pytest -q
@@ -38,6 +49,19 @@ test: build
 
 demo: build
 	$(BUILD)/topocoll demo --out $(OUT)
+
+# The checks CI adds to `make test`: layers, formatting, lint, types.
+check: python
+	scripts/check.sh
+
+# Rewrites the tree with the formatters that `check` verifies.
+format: bootstrap
+	scripts/check.sh --fix
+
+# A Debug build with AddressSanitizer and UndefinedBehaviorSanitizer running ctest
+# and the pytest suite (the extension module instrumented too).
+sanitize: bootstrap
+	scripts/sanitize.sh $(SANITIZE_BUILD)
 
 bench: configure python
 	$(PY) -m pip install -q -r bench/requirements.txt

@@ -16,3 +16,4 @@ topocoll_bench(bench_pattern bench_pattern.cpp)
 topocoll_bench(bench_patch bench_patch.cpp)
 target_link_libraries(bench_patch PRIVATE CGAL::CGAL)  # the raw CGAL sewing baseline
 topocoll_bench(bench_scene bench_scene.cpp)
+topocoll_bench(bench_triad bench_triad.cpp)

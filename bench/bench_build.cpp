@@ -37,10 +37,12 @@ int main(int argc, char** argv) {
       }
     }
   }
-  std::printf("Building the sheet of nx x ny cubes: topocoll::sheet vs raw CGAL (make_hexahedron + sew<3>),\n");
-  std::printf("same LCC type with an id attribute per cell. Medians of %d runs, each in its own process.\n\n", repeats);
-  std::printf("%-10s %9s | %10s %9s %9s | %10s %9s %9s | %6s %6s | %s\n", "sheet", "cubes", "topocoll s", "us/cube",
-              "B/cube", "CGAL s", "us/cube", "B/cube", "t/CGAL", "m/CGAL", "goal (1000x1000)");
+  std::printf(
+      "Building the sheet of nx x ny cubes: topocoll::sheet vs raw CGAL (make_hexahedron + sew<3>),\n");
+  std::printf("same LCC type with an id attribute per cell. Medians of %d runs, each in its own process.\n\n",
+              repeats);
+  std::printf("%-10s %9s | %10s %9s %9s | %10s %9s %9s | %6s %6s | %s\n", "sheet", "cubes", "topocoll s",
+              "us/cube", "B/cube", "CGAL s", "us/cube", "B/cube", "t/CGAL", "m/CGAL", "goal (1000x1000)");
   for (auto [nx, ny] : sizes) {
     const double cubes = double(nx) * double(ny);
     const int reps = cubes > 1e5 ? std::max(1, repeats) : std::max(5, repeats);
@@ -61,10 +63,14 @@ int main(int argc, char** argv) {
       });
     });
     std::printf("%-10s %9.0f | %10.4f %9.3f %9.0f | %10.4f %9.3f %9.0f | %6.2f %6.2f | %s\n",
-                (std::to_string(nx) + "x" + std::to_string(ny)).c_str(), cubes, ours.seconds, 1e6 * ours.seconds / cubes,
-                ours.peak_bytes / cubes, raw.seconds, 1e6 * raw.seconds / cubes, raw.peak_bytes / cubes,
-                ours.seconds / raw.seconds, ours.peak_bytes / raw.peak_bytes,
-                nx * ny >= 1000000 ? (ours.seconds < 10 && ours.peak_bytes < 3e9 && ours.seconds / raw.seconds <= 2 ? "met: <10 s, <3 GB, <=2x CGAL" : "NOT met: <10 s, <3 GB, <=2x CGAL") : "");
+                (std::to_string(nx) + "x" + std::to_string(ny)).c_str(), cubes, ours.seconds,
+                1e6 * ours.seconds / cubes, ours.peak_bytes / cubes, raw.seconds, 1e6 * raw.seconds / cubes,
+                raw.peak_bytes / cubes, ours.seconds / raw.seconds, ours.peak_bytes / raw.peak_bytes,
+                nx * ny >= 1000000
+                    ? (ours.seconds < 10 && ours.peak_bytes < 3e9 && ours.seconds / raw.seconds <= 2
+                           ? "met: <10 s, <3 GB, <=2x CGAL"
+                           : "NOT met: <10 s, <3 GB, <=2x CGAL")
+                    : "");
     std::fflush(stdout);
   }
   return 0;

@@ -1,6 +1,7 @@
 """Game of Life on an n x n grid: topocoll's Life transformation (a neighborsfold
 over the 0-neighbourhood, compiled) on 1 and 2 threads, beside a NumPy step
-(shifted slices of the padded board) and the same step in NumPy on the complex's adjacency (a CSR gather and reduceat: what
+(shifted slices of the padded board) and the same step in NumPy on the complex's
+adjacency (a CSR gather and reduceat: what
 any complex, not only a grid, allows), and a NetworkX step (the same neighbourhood
 as a graph), measured in the same run. All are checked to agree first.
 
@@ -18,7 +19,6 @@ import time
 
 import networkx as nx
 import numpy as np
-
 import topocoll as tc
 
 
@@ -35,8 +35,7 @@ def numpy_step(alive: np.ndarray) -> np.ndarray:
     n = alive.shape[0]
     padded = np.zeros((n + 2, n + 2), dtype=np.uint8)
     padded[1:-1, 1:-1] = alive
-    count = sum(padded[1 + di : n + 1 + di, 1 + dj : n + 1 + dj]
-                for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj)
+    count = sum(padded[1 + di : n + 1 + di, 1 + dj : n + 1 + dj] for di in (-1, 0, 1) for dj in (-1, 0, 1) if di or dj)
     return (count == 3) | (alive & (count == 2))
 
 
@@ -107,7 +106,7 @@ def main() -> None:
     rows = []
     for threads in (1, 2):
         life.apply(g, threads=threads)  # views built once, outside the timing
-        t = median_time(lambda: life.apply(g, args.steps, threads=threads), args.repeats) / args.steps
+        t = median_time(lambda threads=threads: life.apply(g, args.steps, threads=threads), args.repeats) / args.steps
         rows.append((f"topocoll, {threads} thread{'s' if threads > 1 else ''}", n, t, cells / t))
     alive = g.field(2, "alive").reshape(n, n).copy()
     t_numpy = median_time(lambda: numpy_step(alive), args.repeats)
@@ -128,10 +127,12 @@ def main() -> None:
     for name, size, t, rate in rows:
         print(f"{name:28} {size:>6} {t * 1e3:>10.2f} {rate:>16.3g}")
     one, two, numpy_rate, csr_rate, nx_rate = (r[3] for r in rows)
-    print(f"2 threads vs NumPy: {two / numpy_rate:.2f}x on board slices, {two / csr_rate:.2f}x on the adjacency "
-          f"(goal >= 1x); vs NetworkX: {two / nx_rate:.0f}x "
-          f"(goal >= 100x); 1 -> 2 threads: {two / one:.2f}x (goal >= 1.7x); "
-          f"2 threads: {two:.3g} cell-updates/s (goal >= 1e8)")
+    print(
+        f"2 threads vs NumPy: {two / numpy_rate:.2f}x on board slices, {two / csr_rate:.2f}x on the adjacency "
+        f"(goal >= 1x); vs NetworkX: {two / nx_rate:.0f}x "
+        f"(goal >= 100x); 1 -> 2 threads: {two / one:.2f}x (goal >= 1.7x); "
+        f"2 threads: {two:.3g} cell-updates/s (goal >= 1e8)"
+    )
 
 
 if __name__ == "__main__":

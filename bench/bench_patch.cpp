@@ -37,13 +37,13 @@
 #include "measure.hpp"
 #include "raw_cgal.hpp"
 #include "topocoll/complex/builders.hpp"
-#include "topocoll/pattern/compiled.hpp"
-#include "topocoll/pattern/compiled_patch.hpp"
-#include "topocoll/pattern/models.hpp"
-#include "topocoll/schedule/scheduler.hpp"
+#include "topocoll/models/models.hpp"
+#include "topocoll/rewrite/apply.hpp"
+#include "topocoll/rewrite/compiled_patch.hpp"
+#include "topocoll/rewrite/compiled_transformation.hpp"
 
 using namespace topocoll;
-using namespace topocoll::pattern;
+using namespace topocoll::rewrite;
 using Map = topocoll::detail::Lcc<3>;
 using Dart = Map::Dart_handle;
 
@@ -63,8 +63,8 @@ double peak_rss_bytes() {
 // -- Children ------------------------------------------------------------------------
 
 struct ChildLimits {
-  int seconds = 0;        ///< 0: none (SIGALRM kills the child after this)
-  double bytes = 0;       ///< 0: none (RLIMIT_AS: allocations fail beyond this)
+  int seconds = 0;   ///< 0: none (SIGALRM kills the child after this)
+  double bytes = 0;  ///< 0: none (RLIMIT_AS: allocations fail beyond this)
 };
 
 /// The numbers a child returned, or why it did not.
@@ -74,7 +74,8 @@ struct ChildResult {
 };
 
 /// Runs `f` in a forked child (so that its peak memory is its own) under `limits`.
-template <class F> ChildResult in_child(const ChildLimits& limits, F&& f) {
+template <class F>
+ChildResult in_child(const ChildLimits& limits, F&& f) {
   int fds[2];
   if (pipe(fds) != 0) throw std::runtime_error("pipe failed");
   std::fflush(stdout);
@@ -97,7 +98,8 @@ template <class F> ChildResult in_child(const ChildLimits& limits, F&& f) {
     }
     const std::size_t n = v.size();
     if (write(fds[1], &n, sizeof n) != sizeof n) _exit(2);
-    if (n && write(fds[1], v.data(), n * sizeof(double)) != static_cast<ssize_t>(n * sizeof(double))) _exit(2);
+    if (n && write(fds[1], v.data(), n * sizeof(double)) != static_cast<ssize_t>(n * sizeof(double)))
+      _exit(2);
     _exit(0);
   }
   close(fds[1]);
@@ -119,7 +121,8 @@ template <class F> ChildResult in_child(const ChildLimits& limits, F&& f) {
   waitpid(pid, &status, 0);
   if (WIFSIGNALED(status)) {
     const int s = WTERMSIG(status);
-    out.failure = s == SIGALRM ? "stopped by its time limit (--limit-seconds " + std::to_string(limits.seconds) + ")"
+    out.failure = s == SIGALRM
+                      ? "stopped by its time limit (--limit-seconds " + std::to_string(limits.seconds) + ")"
                   : s == SIGKILL ? "killed (SIGKILL: out of memory?)"
                                  : std::string("killed by signal ") + strsignal(s);
   } else if (WIFEXITED(status) && WEXITSTATUS(status) == 3) {
@@ -133,7 +136,8 @@ template <class F> ChildResult in_child(const ChildLimits& limits, F&& f) {
 }
 
 /// Median, element by element, of `repeats` child runs; failure: the first one.
-template <class F> ChildResult medians(int repeats, const ChildLimits& limits, F&& f) {
+template <class F>
+ChildResult medians(int repeats, const ChildLimits& limits, F&& f) {
   std::vector<std::vector<double>> runs;
   for (int r = 0; r < repeats; ++r) {
     ChildResult c = in_child(limits, f);
@@ -174,8 +178,9 @@ Complex curled_sheet(CellId nx, CellId ny) {
 void curl_raw(Map& map, CellId nx) {
   for (auto it = map.attributes<0>().begin(); it != map.attributes<0>().end(); ++it) {
     const auto& p = it->point();
-    const auto w = wedge_position(static_cast<CellId>(std::lround(p.x())), static_cast<CellId>(std::lround(p.y())),
-                                  static_cast<int>(std::lround(p.z())), nx, 1.0);
+    const auto w =
+        wedge_position(static_cast<CellId>(std::lround(p.x())), static_cast<CellId>(std::lround(p.y())),
+                       static_cast<int>(std::lround(p.z())), nx, 1.0);
     it->point() = Map::Point(w[0], w[1], w[2]);
   }
 }
@@ -193,7 +198,8 @@ std::vector<std::pair<Dart, Dart>> raw_end_pairs(Map& map, CellId nx) {
   for (auto it = map.one_dart_per_cell<2>().begin(); it != map.one_dart_per_cell<2>().end(); ++it) {
     Dart d = it;
     if (!map.is_free<3>(d)) continue;
-    if (on_plane(d, 0)) at_0.push_back(d);
+    if (on_plane(d, 0))
+      at_0.push_back(d);
     else if (on_plane(d, double(nx)))
       for (auto x = map.darts_of_orbit<1>(d).begin(); x != map.darts_of_orbit<1>(d).end(); ++x) {
         const auto& p = map.point(map.beta<1>(x));  // where the dart ends
@@ -213,7 +219,8 @@ std::vector<std::pair<Dart, Dart>> raw_end_pairs(Map& map, CellId nx) {
 std::size_t raw_find_and_sew(Map& map, double epsilon) {
   auto cell = [&](double x) { return std::llround(x / epsilon); };
   auto vkey = [&](const Map::Point& p) {
-    return (static_cast<std::uint64_t>(cell(p.x())) * 73856093u) ^ (static_cast<std::uint64_t>(cell(p.y())) * 19349663u) ^
+    return (static_cast<std::uint64_t>(cell(p.x())) * 73856093u) ^
+           (static_cast<std::uint64_t>(cell(p.y())) * 19349663u) ^
            (static_cast<std::uint64_t>(cell(p.z())) * 83492791u);
   };
   std::unordered_map<std::uint64_t, Dart> open;
@@ -223,9 +230,11 @@ std::size_t raw_find_and_sew(Map& map, double epsilon) {
     if (!map.is_free<3>(d)) continue;
     std::array<std::uint64_t, 4> k{};
     int i = 0;
-    for (auto x = map.darts_of_orbit<1>(d).begin(); x != map.darts_of_orbit<1>(d).end() && i < 4; ++x) k[static_cast<std::size_t>(i++)] = vkey(map.point(x));
+    for (auto x = map.darts_of_orbit<1>(d).begin(); x != map.darts_of_orbit<1>(d).end() && i < 4; ++x)
+      k[static_cast<std::size_t>(i++)] = vkey(map.point(x));
     std::sort(k.begin(), k.end());
-    const std::uint64_t key = ((k[0] * 0x9E3779B97F4A7C15ull) ^ k[1]) * 0xBF58476D1CE4E5B9ull ^ (k[2] * 31 + k[3]);
+    const std::uint64_t key =
+        ((k[0] * 0x9E3779B97F4A7C15ull) ^ k[1]) * 0xBF58476D1CE4E5B9ull ^ (k[2] * 31 + k[3]);
     auto [at, fresh] = open.emplace(key, d);
     if (fresh) continue;
     // Pair the darts by their points: d's origin is where the partner ends.
@@ -275,7 +284,8 @@ std::vector<double> surgery_once(const Complex& curled, CellId nx, CellId ny, do
       pairs.push_back({cells[0], cells[1], cells[2], cells[3]});
     }
     if (static_cast<CellId>(pairs.size()) != ny)
-      throw std::runtime_error("surgery found " + std::to_string(pairs.size()) + " face pairs, expected " + std::to_string(ny));
+      throw std::runtime_error("surgery found " + std::to_string(pairs.size()) + " face pairs, expected " +
+                               std::to_string(ny));
   }
   {
     Complex c = curled.copy();
@@ -284,10 +294,12 @@ std::vector<double> surgery_once(const Complex& curled, CellId nx, CellId ny, do
     ApplyResult res;
     r.apply = bench::seconds_of([&] { res = apply(c, p, o); });
     r.view_after = bench::seconds_of([&] { c.view(); });
-    if (res.applied[0] != ny) throw std::runtime_error("surgery merged " + std::to_string(res.applied[0]) + " pairs");
+    if (res.applied[0] != ny)
+      throw std::runtime_error("surgery merged " + std::to_string(res.applied[0]) + " pairs");
     const Counts n = c.counts();
     // The closed ring: closed_ring_of_cubes(nx, ny)'s counts.
-    if (n[0] != 2 * nx * (ny + 1) || n[2] != 2 * nx * ny + nx * (ny + 1) + nx * ny || n[3] != nx * ny || !c.is_valid())
+    if (n[0] != 2 * nx * (ny + 1) || n[2] != 2 * nx * ny + nx * (ny + 1) + nx * ny || n[3] != nx * ny ||
+        !c.is_valid())
       throw std::runtime_error("the surgery did not close the sheet into the ring");
   }
   {
@@ -308,7 +320,8 @@ std::vector<double> surgery_once(const Complex& curled, CellId nx, CellId ny, do
     r.cgal_sew = bench::seconds_of([&] {
       for (auto [a, b] : darts) flat.sew<3>(a, b);
     });
-    if (static_cast<CellId>(flat.number_of_attributes<0>()) != 2 * nx * (ny + 1)) throw std::runtime_error("raw sew: wrong vertex count");
+    if (static_cast<CellId>(flat.number_of_attributes<0>()) != 2 * nx * (ny + 1))
+      throw std::runtime_error("raw sew: wrong vertex count");
   }
   {
     Map again;
@@ -316,7 +329,8 @@ std::vector<double> surgery_once(const Complex& curled, CellId nx, CellId ny, do
     curl_raw(again, nx);
     std::size_t sewn = 0;
     r.cgal_find_sew = bench::seconds_of([&] { sewn = raw_find_and_sew(again, epsilon); });
-    if (static_cast<CellId>(sewn) != ny || static_cast<CellId>(again.number_of_attributes<0>()) != 2 * nx * (ny + 1))
+    if (static_cast<CellId>(sewn) != ny ||
+        static_cast<CellId>(again.number_of_attributes<0>()) != 2 * nx * (ny + 1))
       throw std::runtime_error("raw find+sew: wrong result");
   }
   return {r.view_build, r.match, r.apply, r.sew, r.view_after, r.cgal_sew, r.cgal_find_sew};
@@ -336,20 +350,34 @@ std::vector<double> surgery_medians(CellId nx, CellId ny, double epsilon, int in
   return out;
 }
 
-void surgery_table(const std::vector<std::pair<CellId, CellId>>& sizes, int repeats, const ChildLimits& limits) {
-  std::printf("== 1. surgery: sheet nx x ny curled onto the ring's cylinder (end faces x = 0 and x = nx coincide),\n");
-  std::printf("   apply(surgery(3, 0.05)) merges the ny facing face pairs in one step; 1 thread; microseconds per\n");
-  std::printf("   merged face pair; medians of %d processes (below 2e4 cubes each takes the median of 2e4/cubes runs,\n", repeats);
+void surgery_table(const std::vector<std::pair<CellId, CellId>>& sizes, int repeats,
+                   const ChildLimits& limits) {
+  std::printf(
+      "== 1. surgery: sheet nx x ny curled onto the ring's cylinder (end faces x = 0 and x = nx "
+      "coincide),\n");
+  std::printf(
+      "   apply(surgery(3, 0.05)) merges the ny facing face pairs in one step; 1 thread; microseconds per\n");
+  std::printf(
+      "   merged face pair; medians of %d processes (below 2e4 cubes each takes the median of 2e4/cubes "
+      "runs,\n",
+      repeats);
   std::printf("   at most 15), every run on fresh copies with their view built (not timed).\n");
-  std::printf("   view-bld = building the view of the fresh copy (before apply, not in it); match = CompiledPatch::match\n");
-  std::printf("   alone; sew = Complex::sew of the same pairs, the commit (CGAL sew<3>, merge hooks, renumbering,\n");
-  std::printf("   values); apply = the whole apply call; view-aft = c.view() after the apply (about 0: the commit\n");
+  std::printf(
+      "   view-bld = building the view of the fresh copy (before apply, not in it); match = "
+      "CompiledPatch::match\n");
+  std::printf(
+      "   alone; sew = Complex::sew of the same pairs, the commit (CGAL sew<3>, merge hooks, renumbering,\n");
+  std::printf(
+      "   values); apply = the whole apply call; view-aft = c.view() after the apply (about 0: the commit\n");
   std::printf("   derives the new view itself, inside sew and apply).\n");
-  std::printf("   CGAL sew<3>: raw CGAL, same LCC<3,3> type and id attributes, sew<3> on the same facing darts\n");
-  std::printf("   (found before the timer); CGAL find+sew: raw CGAL hashing every boundary face by its rounded\n");
+  std::printf(
+      "   CGAL sew<3>: raw CGAL, same LCC<3,3> type and id attributes, sew<3> on the same facing darts\n");
+  std::printf(
+      "   (found before the timer); CGAL find+sew: raw CGAL hashing every boundary face by its rounded\n");
   std::printf("   points first (the search the patch does), then sew<3>.\n");
-  std::printf("%-10s %6s | %9s %9s %9s %9s %9s | %9s %9s | %8s %8s %8s | %s\n", "sheet", "pairs", "view-bld", "match",
-              "sew", "apply", "view-aft", "CGAL sew", "find+sew", "apply/C", "sew/C", "apply/fs", "goal: apply/C <= 2x");
+  std::printf("%-10s %6s | %9s %9s %9s %9s %9s | %9s %9s | %8s %8s %8s | %s\n", "sheet", "pairs", "view-bld",
+              "match", "sew", "apply", "view-aft", "CGAL sew", "find+sew", "apply/C", "sew/C", "apply/fs",
+              "goal: apply/C <= 2x");
   for (auto [nx, ny] : sizes) {
     const double cubes = double(nx) * double(ny);
     const int reps = cubes > 2e5 ? std::max(1, std::min(repeats, 3)) : std::max(repeats, 3);
@@ -362,13 +390,17 @@ void surgery_table(const std::vector<std::pair<CellId, CellId>>& sizes, int repe
     }
     const auto& v = c.values;  // view_build, match, apply, sew, view_after, cgal_sew, cgal_find_sew
     const double us = 1e6 / double(ny);
-    std::printf("%-10s %6lld | %9.2f %9.2f %9.2f %9.2f %9.2f | %9.3f %9.2f | %7.0fx %7.0fx %7.1fx | %s\n", name.c_str(),
-                static_cast<long long>(ny), v[0] * us, v[1] * us, v[3] * us, v[2] * us, v[4] * us, v[5] * us, v[6] * us,
-                v[2] / v[5], v[3] / v[5], v[2] / v[6], v[2] / v[5] <= 2 ? "met" : "NOT met");
+    std::printf("%-10s %6lld | %9.2f %9.2f %9.2f %9.2f %9.2f | %9.3f %9.2f | %7.0fx %7.0fx %7.1fx | %s\n",
+                name.c_str(), static_cast<long long>(ny), v[0] * us, v[1] * us, v[3] * us, v[2] * us,
+                v[4] * us, v[5] * us, v[6] * us, v[2] / v[5], v[3] / v[5], v[2] / v[6],
+                v[2] / v[5] <= 2 ? "met" : "NOT met");
     std::fflush(stdout);
   }
-  std::printf("   apply/C = apply / CGAL sew, sew/C = Complex::sew / CGAL sew, apply/fs = apply / CGAL find+sew;\n");
-  std::printf("   apply is about match + sew (binding, choosing the non-overlapping matches and staging are small).\n");
+  std::printf(
+      "   apply/C = apply / CGAL sew, sew/C = Complex::sew / CGAL sew, apply/fs = apply / CGAL find+sew;\n");
+  std::printf(
+      "   apply is about match + sew (binding, choosing the non-overlapping matches and staging are "
+      "small).\n");
 }
 
 // -- 2. Sierpinski -------------------------------------------------------------------
@@ -388,13 +420,18 @@ std::vector<double> sierpinski_generation(int g, int limit) {
 
 /// Returns the largest generation up to 12 whose level ran in at most 10 s (for the phases).
 int sierpinski_table(int generations, int repeats, const ChildLimits& limits) {
-  std::printf("\n== 2. Sierpinski: models::refine(triangle(), sierpinski(2), 1 level), 1 thread; generation g runs in a\n");
-  std::printf("   process of its own (g - 1 levels untimed, then level g timed, stopped after %d s); peak = that\n",
-              limits.seconds);
-  std::printf("   process's VmHWM; time: median of %d runs (1 run once a level takes > 2 s); cumulative = the sum\n", repeats);
+  std::printf(
+      "\n== 2. Sierpinski: models::refine(triangle(), sierpinski(2), 1 level), 1 thread; generation g runs "
+      "in a\n");
+  std::printf(
+      "   process of its own (g - 1 levels untimed, then level g timed, stopped after %d s); peak = that\n",
+      limits.seconds);
+  std::printf(
+      "   process's VmHWM; time: median of %d runs (1 run once a level takes > 2 s); cumulative = the sum\n",
+      repeats);
   std::printf("   of the level times; complex MB = Complex::memory_bytes after the level.\n");
-  std::printf("%4s %10s %10s | %10s %10s %9s | %10s %10s\n", "gen", "triangles", "vertices", "level s", "cumul. s",
-              "us/tri", "peak MB", "complex MB");
+  std::printf("%4s %10s %10s | %10s %10s %9s | %10s %10s\n", "gen", "triangles", "vertices", "level s",
+              "cumul. s", "us/tri", "peak MB", "complex MB");
   double cumulative = 0, at12 = -1, peak_last = 0, previous = 0;
   int last = 0, for_phases = 1;
   // The preparation (earlier levels) is bounded by what already ran; the timed level by limits.seconds.
@@ -405,10 +442,11 @@ int sierpinski_table(int generations, int repeats, const ChildLimits& limits) {
     const ChildResult c = medians(reps, whole, [&] { return sierpinski_generation(g, limits.seconds); });
     if (!c.failure.empty()) {
       const bool timed_out = c.failure.rfind("stopped by its time limit", 0) == 0;
-      std::printf("%4d  %s (it would have %.0f triangles); stopping: the largest generation that ran is %d\n", g,
-                  timed_out ? ("the level did not finish within " + std::to_string(limits.seconds) + " s").c_str()
-                            : c.failure.c_str(),
-                  std::pow(3.0, g), g - 1);
+      std::printf(
+          "%4d  %s (it would have %.0f triangles); stopping: the largest generation that ran is %d\n", g,
+          timed_out ? ("the level did not finish within " + std::to_string(limits.seconds) + " s").c_str()
+                    : c.failure.c_str(),
+          std::pow(3.0, g), g - 1);
       break;
     }
     const auto& v = c.values;
@@ -425,10 +463,12 @@ int sierpinski_table(int generations, int repeats, const ChildLimits& limits) {
   if (at12 >= 0)
     std::printf("goal: generations 1..12 in <= 0.5 s: %.3f s, %s\n", at12, at12 <= 0.5 ? "met" : "NOT met");
   else if (generations >= 12)
-    std::printf("goal: generations 1..12 in <= 0.5 s: NOT met (generation 12 did not run; 1..%d took %.1f s)\n", last,
-                cumulative);
+    std::printf(
+        "goal: generations 1..12 in <= 0.5 s: NOT met (generation 12 did not run; 1..%d took %.1f s)\n", last,
+        cumulative);
   if (last >= 14)
-    std::printf("goal: 14 generations within 4 GB: peak %.2f GB, %s\n", peak_last / 1e9, peak_last <= 4e9 ? "met" : "NOT met");
+    std::printf("goal: 14 generations within 4 GB: peak %.2f GB, %s\n", peak_last / 1e9,
+                peak_last <= 4e9 ? "met" : "NOT met");
   else if (generations >= 14)
     std::printf("goal: 14 generations within 4 GB: NOT met (the largest generation that ran is %d)\n", last);
   return for_phases;
@@ -451,8 +491,12 @@ std::vector<double> loop_levels(int levels, int threads) {
 }
 
 void loop_table(int levels, const std::vector<int>& threads, int repeats, const ChildLimits& limits) {
-  std::printf("\n== 3. Loop subdivision of icosahedron(): models::refine one level at a time; faces created = faces\n");
-  std::printf("   after - faces before (each triangle becomes 4); medians of %d runs, each in its own process.\n", repeats);
+  std::printf(
+      "\n== 3. Loop subdivision of icosahedron(): models::refine one level at a time; faces created = "
+      "faces\n");
+  std::printf(
+      "   after - faces before (each triangle becomes 4); medians of %d runs, each in its own process.\n",
+      repeats);
   std::vector<std::vector<double>> runs;
   std::vector<std::string> failures;
   for (int t : threads) {
@@ -476,7 +520,8 @@ void loop_table(int levels, const std::vector<int>& threads, int repeats, const 
       std::printf(" | %9.4f %12.3g", s, created / s);
     }
     if (threads.size() >= 2 && failures[0].empty() && failures[1].empty())
-      std::printf(" | %6.2fx", runs[0][static_cast<std::size_t>(2 * (l - 1))] / runs[1][static_cast<std::size_t>(2 * (l - 1))]);
+      std::printf(" | %6.2fx", runs[0][static_cast<std::size_t>(2 * (l - 1))] /
+                                   runs[1][static_cast<std::size_t>(2 * (l - 1))]);
     std::printf("\n");
   }
   std::printf("%16s", "total / peak");
@@ -521,9 +566,11 @@ std::vector<double> refine_phases(Complex& c, const models::Subdivision& scheme,
 /// One local edit on a big sheet: what a commit costs beyond its operation. The
 /// baseline is Complex::copy, the snapshot every edit takes to be able to roll back.
 void edit_table(CellId n, int repeats) {
-  std::printf("== 5. one local edit on sheet(%lld, %lld): Complex::edit removing one volume (death), with the view\n"
-              "   cached before it, beside Complex::copy (the copy the edit keeps to roll back); in-process medians of %d\n",
-              static_cast<long long>(n), static_cast<long long>(n), repeats);
+  std::printf(
+      "== 5. one local edit on sheet(%lld, %lld): Complex::edit removing one volume (death), with the view\n"
+      "   cached before it, beside Complex::copy (the copy the edit keeps to roll back); in-process medians "
+      "of %d\n",
+      static_cast<long long>(n), static_cast<long long>(n), repeats);
   std::vector<double> edit, copy;
   for (int r = 0; r < repeats; ++r) {
     Complex c = sheet(n, n);
@@ -532,19 +579,26 @@ void edit_table(CellId n, int repeats) {
     copy.push_back(bench::seconds_of([&] { const Complex d = c.copy(); }));
   }
   const double e = bench::median(edit), k = bench::median(copy);
-  std::printf("cubes %10lld | edit %8.3f s | copy %8.3f s | copy / edit %5.2f | no goal (the cost a local commit should not have)\n\n",
-              static_cast<long long>(n * n), e, k, k / e);
+  std::printf(
+      "cubes %10lld | edit %8.3f s | copy %8.3f s | copy / edit %5.2f | no goal (the cost a local commit "
+      "should not have)\n\n",
+      static_cast<long long>(n * n), e, k, k / e);
 }
 
 void phases_table(int sierpinski_level, int loop_level, int threads, int repeats, const ChildLimits& limits) {
-  std::printf("\n== 4. where one refine level goes, %d thread%s (ms; medians of %d runs, each in its own process):\n",
-              threads, threads > 1 ? "s" : "", repeats);
-  std::printf("   before/after = the scheme's vertex rules; the edges patch puts a vertex in every edge, the faces\n");
-  std::printf("   patch cuts every 2-cell; match = CompiledPatch::match alone (apply then matches again, so the\n");
-  std::printf("   commit is roughly apply - match); view = the first c.view() after the patch (0 where the commit\n");
+  std::printf(
+      "\n== 4. where one refine level goes, %d thread%s (ms; medians of %d runs, each in its own process):\n",
+      threads, threads > 1 ? "s" : "", repeats);
+  std::printf(
+      "   before/after = the scheme's vertex rules; the edges patch puts a vertex in every edge, the "
+      "faces\n");
+  std::printf(
+      "   patch cuts every 2-cell; match = CompiledPatch::match alone (apply then matches again, so the\n");
+  std::printf(
+      "   commit is roughly apply - match); view = the first c.view() after the patch (0 where the commit\n");
   std::printf("   derived the new view itself); level = the sum of the columns but the lone matches.\n");
-  const char* names[11] = {"before", "compile E", "match E", "apply E", "view E", "compile F", "match F", "apply F",
-                           "view F", "after", "level"};
+  const char* names[11] = {"before",  "compile E", "match E", "apply E", "view E", "compile F",
+                           "match F", "apply F",   "view F",  "after",   "level"};
   std::printf("%-22s", "level");
   for (const char* n : names) std::printf(" %9s", n);
   std::printf("\n");
@@ -563,8 +617,12 @@ void phases_table(int sierpinski_level, int loop_level, int threads, int repeats
     std::printf("\n");
     std::fflush(stdout);
   };
-  row("sierpinski gen " + std::to_string(sierpinski_level), [] { return triangle(); }, models::sierpinski(2), sierpinski_level);
-  row("loop level " + std::to_string(loop_level), [] { return icosahedron(); }, models::loop_subdivision(), loop_level);
+  row(
+      "sierpinski gen " + std::to_string(sierpinski_level), [] { return triangle(); }, models::sierpinski(2),
+      sierpinski_level);
+  row(
+      "loop level " + std::to_string(loop_level), [] { return icosahedron(); }, models::loop_subdivision(),
+      loop_level);
 }
 
 std::string machine() {
@@ -580,8 +638,10 @@ std::string machine() {
   char date[32];
   const std::time_t now = std::time(nullptr);
   std::strftime(date, sizeof date, "%Y-%m-%d %H:%M", std::localtime(&now));
-  return std::string(date) + ", " + u.nodename + ": " + model + ", " + std::to_string(sysconf(_SC_NPROCESSORS_ONLN)) +
-         " cores, " + std::to_string(static_cast<long long>(sysconf(_SC_PHYS_PAGES) * sysconf(_SC_PAGE_SIZE) / (1 << 20))) +
+  return std::string(date) + ", " + u.nodename + ": " + model + ", " +
+         std::to_string(sysconf(_SC_NPROCESSORS_ONLN)) + " cores, " +
+         std::to_string(
+             static_cast<long long>(sysconf(_SC_PHYS_PAGES) * sysconf(_SC_PAGE_SIZE) / (1 << 20))) +
          " MB";
 }
 
@@ -599,30 +659,43 @@ int main(int argc, char** argv) {
       if (i + 1 >= argc) throw std::runtime_error("missing value after " + a);
       return argv[++i];
     };
-    if (a == "--sizes") sizes = next();
-    else if (a == "--repeats") repeats = std::stoi(next());
-    else if (a == "--generations") generations = std::stoi(next());
-    else if (a == "--levels") levels = std::stoi(next());
-    else if (a == "--threads") threads = bench::parse_ints(next());
-    else if (a == "--limit-seconds") limits.seconds = std::stoi(next());
-    else if (a == "--limit-gb") limits.bytes = std::stod(next()) * 1e9;
-    else if (a == "--only") only = next();
+    if (a == "--sizes")
+      sizes = next();
+    else if (a == "--repeats")
+      repeats = std::stoi(next());
+    else if (a == "--generations")
+      generations = std::stoi(next());
+    else if (a == "--levels")
+      levels = std::stoi(next());
+    else if (a == "--threads")
+      threads = bench::parse_ints(next());
+    else if (a == "--limit-seconds")
+      limits.seconds = std::stoi(next());
+    else if (a == "--limit-gb")
+      limits.bytes = std::stod(next()) * 1e9;
+    else if (a == "--only")
+      only = next();
     else {
       std::fprintf(stderr,
-                   "usage: bench_patch [--repeats N] [--sizes 20x2,...] [--generations N] [--levels N] [--threads 1,2]\n"
-                   "                   [--limit-seconds S] [--limit-gb G] [--only surgery,sierpinski,loop,phases,edit]\n");
+                   "usage: bench_patch [--repeats N] [--sizes 20x2,...] [--generations N] [--levels N] "
+                   "[--threads 1,2]\n"
+                   "                   [--limit-seconds S] [--limit-gb G] [--only "
+                   "surgery,sierpinski,loop,phases,edit]\n");
       return 2;
     }
   }
-  auto wanted = [&](const char* part) { return ("," + only + ",").find(std::string(",") + part + ",") != std::string::npos; };
+  auto wanted = [&](const char* part) {
+    return ("," + only + ",").find(std::string(",") + part + ",") != std::string::npos;
+  };
   std::printf("bench_patch, %s\n", machine().c_str());
-  std::printf("(each measurement in a child process limited to %d s and %.0f GB of address space)\n\n", limits.seconds,
-              limits.bytes / 1e9);
+  std::printf("(each measurement in a child process limited to %d s and %.0f GB of address space)\n\n",
+              limits.seconds, limits.bytes / 1e9);
   if (wanted("surgery")) surgery_table(bench::parse_sizes(sizes), repeats, limits);
   int sierpinski_ran = std::min(generations, 12);  // the generation the phases show
   if (wanted("sierpinski")) sierpinski_ran = sierpinski_table(generations, repeats, limits);
   if (wanted("loop")) loop_table(levels, threads, std::min(repeats, 3), limits);
-  if (wanted("phases")) phases_table(std::max(sierpinski_ran, 1), std::min(levels, 7), 1, std::min(repeats, 3), limits);
+  if (wanted("phases"))
+    phases_table(std::max(sierpinski_ran, 1), std::min(levels, 7), 1, std::min(repeats, 3), limits);
   if (wanted("edit")) edit_table(316, std::min(repeats, 3));
 
   return 0;

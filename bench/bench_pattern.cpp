@@ -20,12 +20,12 @@
 #include "measure.hpp"
 #include "topocoll/complex/builders.hpp"
 #include "topocoll/dynamics/mechanics.hpp"
-#include "topocoll/pattern/compiled.hpp"
-#include "topocoll/pattern/models.hpp"
-#include "topocoll/schedule/scheduler.hpp"
+#include "topocoll/models/models.hpp"
+#include "topocoll/rewrite/apply.hpp"
+#include "topocoll/rewrite/compiled_transformation.hpp"
 
 using namespace topocoll;
-using namespace topocoll::pattern;
+using namespace topocoll::rewrite;
 
 namespace {
 
@@ -36,7 +36,8 @@ double token_step_us(CellId nx, CellId ny, int steps) {
   Complex c = sheet(nx, ny);
   c.fields(3).add("value", FieldType::symbol());
   auto v = c.field(3, "value").values<std::int32_t>();
-  const std::int32_t cell = c.values().symbols().intern("cell").id, wall = c.values().symbols().intern("wall").id;
+  const std::int32_t cell = c.values().symbols().intern("cell").id,
+                     wall = c.values().symbols().intern("wall").id;
   for (CellId k = 0; k < c.count(3); ++k) v[static_cast<std::size_t>(k)] = k % ny == 0 ? cell : wall;
   c.values().set(3, 0, "value", c.values().symbols().intern("back"));
   c.values().set(3, ny, "value", c.values().symbols().intern("token"));
@@ -77,12 +78,16 @@ class Naive {
     return {out.begin(), out.end()};
   }
 
-  V eval(const Expr& e, Index cell, const std::vector<V>* acc, const std::vector<std::string>* names, Index item) const {
+  V eval(const Expr& e, Index cell, const std::vector<V>* acc, const std::vector<std::string>* names,
+         Index item) const {
     using K = ExprNode::Kind;
     switch (e->kind) {
-      case K::constant: return from(e->value);
-      case K::field: return from(c_.values().get(n_, cell, e->name));
-      case K::item_field: return from(c_.values().get(n_, item, e->name));
+      case K::constant:
+        return from(e->value);
+      case K::field:
+        return from(c_.values().get(n_, cell, e->name));
+      case K::item_field:
+        return from(c_.values().get(n_, item, e->name));
       case K::accumulator: {
         const auto pos = std::find(names->begin(), names->end(), e->name) - names->begin();
         return (*acc)[static_cast<std::size_t>(pos)];
@@ -110,16 +115,26 @@ class Naive {
         const bool real = x.real || y.real;
         switch (e->op) {
           case Op::add:
-            if (real) r = {true, x.as_f() + y.as_f(), 0};
-            else r.i = x.i + y.i;
+            if (real)
+              r = {true, x.as_f() + y.as_f(), 0};
+            else
+              r.i = x.i + y.i;
             return r;
-          case Op::eq: r.i = real ? x.as_f() == y.as_f() : x.i == y.i; return r;
-          case Op::logical_and: r.i = x.i && y.i; return r;
-          case Op::logical_or: r.i = x.i || y.i; return r;
-          default: throw std::runtime_error("naive: operator not supported");
+          case Op::eq:
+            r.i = real ? x.as_f() == y.as_f() : x.i == y.i;
+            return r;
+          case Op::logical_and:
+            r.i = x.i && y.i;
+            return r;
+          case Op::logical_or:
+            r.i = x.i || y.i;
+            return r;
+          default:
+            throw std::runtime_error("naive: operator not supported");
         }
       }
-      default: throw std::runtime_error("naive: expression not supported");
+      default:
+        throw std::runtime_error("naive: expression not supported");
     }
   }
 
@@ -180,7 +195,8 @@ double naive_life_seconds(CellId n) {
   apply(reference, CompiledTransformation(t, reference));
   const auto a = check.field(2, "alive").values<const std::uint8_t>();
   const auto b = reference.field(2, "alive").values<const std::uint8_t>();
-  if (!std::equal(a.begin(), a.end(), b.begin())) throw std::runtime_error("naive and compiled Life disagree");
+  if (!std::equal(a.begin(), a.end(), b.begin()))
+    throw std::runtime_error("naive and compiled Life disagree");
   return bench::seconds_of([&] { naive_step(g, t); });
 }
 
@@ -228,7 +244,8 @@ SpringTimes spring_seconds(CellId n, int threads, int steps) {
 }
 
 /// The median of `repeats` child runs of a measurement returning several numbers.
-template <class F> std::vector<double> medians(int repeats, std::size_t k, F&& f) {
+template <class F>
+std::vector<double> medians(int repeats, std::size_t k, F&& f) {
   std::vector<std::vector<double>> runs(k);
   for (int r = 0; r < repeats; ++r) {
     std::vector<double> got;
@@ -238,7 +255,9 @@ template <class F> std::vector<double> medians(int repeats, std::size_t k, F&& f
     if (pid == 0) {
       close(fds[0]);
       const std::vector<double> v = f();
-      if (write(fds[1], v.data(), v.size() * sizeof(double)) != static_cast<ssize_t>(v.size() * sizeof(double))) _exit(2);
+      if (write(fds[1], v.data(), v.size() * sizeof(double)) !=
+          static_cast<ssize_t>(v.size() * sizeof(double)))
+        _exit(2);
       _exit(0);
     }
     close(fds[1]);
@@ -269,14 +288,22 @@ int main(int argc, char** argv) {
       if (i + 1 >= argc) throw std::runtime_error("missing value after " + a);
       return argv[++i];
     };
-    if (a == "--token") token_sizes = next();
-    else if (a == "--life") life_n = std::stoll(next());
-    else if (a == "--naive") naive_n = std::stoll(next());
-    else if (a == "--springs") spring_n = std::stoll(next());
-    else if (a == "--repeats") repeats = std::stoi(next());
-    else if (a == "--threads") threads = bench::parse_ints(next());
+    if (a == "--token")
+      token_sizes = next();
+    else if (a == "--life")
+      life_n = std::stoll(next());
+    else if (a == "--naive")
+      naive_n = std::stoll(next());
+    else if (a == "--springs")
+      spring_n = std::stoll(next());
+    else if (a == "--repeats")
+      repeats = std::stoi(next());
+    else if (a == "--threads")
+      threads = bench::parse_ints(next());
     else {
-      std::fprintf(stderr, "usage: bench_pattern [--token 20x2,...] [--life N] [--naive N] [--springs N] [--repeats R] [--threads 1,2]\n");
+      std::fprintf(stderr,
+                   "usage: bench_pattern [--token 20x2,...] [--life N] [--naive N] [--springs N] [--repeats "
+                   "R] [--threads 1,2]\n");
       return 2;
     }
   }
@@ -286,42 +313,51 @@ int main(int argc, char** argv) {
   double smallest = 0;
   for (auto [nx, ny] : bench::parse_sizes(token_sizes)) {
     const int steps = 4000;
-    const double us = medians(repeats, 1, [&] { return std::vector<double>{token_step_us(nx, ny, steps)}; })[0];
+    const double us =
+        medians(repeats, 1, [&] { return std::vector<double>{token_step_us(nx, ny, steps)}; })[0];
     if (smallest == 0) smallest = us;
     std::printf("%-12s %10lld %12.2f %11.2fx %8s\n", (std::to_string(nx) + "x" + std::to_string(ny)).c_str(),
                 static_cast<long long>(nx * ny), us, us / smallest, "<= 2x");
     std::fflush(stdout);
   }
 
-  std::printf("\n== Game of Life, %lldx%lld grid (neighborsfold over the 0-neighbourhood); median of %d runs\n",
-              static_cast<long long>(life_n), static_cast<long long>(life_n), repeats);
+  std::printf(
+      "\n== Game of Life, %lldx%lld grid (neighborsfold over the 0-neighbourhood); median of %d runs\n",
+      static_cast<long long>(life_n), static_cast<long long>(life_n), repeats);
   const double cells = static_cast<double>(life_n * life_n);
-  const double naive = medians(std::max(1, repeats / 2), 1, [&] { return std::vector<double>{naive_life_seconds(naive_n)}; })[0];
+  const double naive = medians(std::max(1, repeats / 2), 1,
+                               [&] { return std::vector<double>{naive_life_seconds(naive_n)}; })[0];
   const double naive_rate = static_cast<double>(naive_n * naive_n) / naive;
   std::printf("%-34s %12s %16s %12s\n", "", "ms/step", "cell-updates/s", "vs naive");
-  std::printf("%-34s %12.1f %16.3g %12s\n", ("naive matcher (" + std::to_string(naive_n) + "^2 grid)").c_str(),
-              naive * 1e3, naive_rate, "1x");
+  std::printf("%-34s %12.1f %16.3g %12s\n",
+              ("naive matcher (" + std::to_string(naive_n) + "^2 grid)").c_str(), naive * 1e3, naive_rate,
+              "1x");
   std::vector<double> rates;
   for (int t : threads) {
     const double s = medians(repeats, 1, [&] { return std::vector<double>{life_seconds(life_n, t, 20)}; })[0];
     rates.push_back(cells / s);
-    std::printf("%-34s %12.2f %16.3g %11.0fx\n", ("topocoll, " + std::to_string(t) + " thread" + (t > 1 ? "s" : "")).c_str(),
-                s * 1e3, cells / s, cells / s / naive_rate);
+    std::printf("%-34s %12.2f %16.3g %11.0fx\n",
+                ("topocoll, " + std::to_string(t) + " thread" + (t > 1 ? "s" : "")).c_str(), s * 1e3,
+                cells / s, cells / s / naive_rate);
   }
   if (rates.size() >= 2)
-    std::printf("speed-up 1 -> %d threads: %.2fx (goal >= 1.7x); %d threads: %.3g cell-updates/s (goal >= 1e8)\n",
-                threads[1], rates[1] / rates[0], threads[1], rates[1]);
+    std::printf(
+        "speed-up 1 -> %d threads: %.2fx (goal >= 1.7x); %d threads: %.3g cell-updates/s (goal >= 1e8)\n",
+        threads[1], rates[1] / rates[0], threads[1], rates[1]);
 
-  std::printf("\n== update_spring + integration as transformations vs the built-in paper_euler, sheet %lldx%lld "
-              "(sides only); median of %d runs\n",
-              static_cast<long long>(spring_n), static_cast<long long>(spring_n), repeats);
-  std::printf("%-10s %14s %14s %10s %8s %14s\n", "threads", "rules ms/step", "built-in", "ratio", "goal", "|dpx| after");
+  std::printf(
+      "\n== update_spring + integration as transformations vs the built-in paper_euler, sheet %lldx%lld "
+      "(sides only); median of %d runs\n",
+      static_cast<long long>(spring_n), static_cast<long long>(spring_n), repeats);
+  std::printf("%-10s %14s %14s %10s %8s %14s\n", "threads", "rules ms/step", "built-in", "ratio", "goal",
+              "|dpx| after");
   for (int t : threads) {
     const auto v = medians(repeats, 3, [&] {
       const SpringTimes s = spring_seconds(spring_n, t, 10);
       return std::vector<double>{s.rules, s.builtin, s.difference};
     });
-    std::printf("%-10d %14.2f %14.2f %9.2fx %8s %14.2e\n", t, v[0] * 1e3, v[1] * 1e3, v[0] / v[1], "<= 3x", v[2]);
+    std::printf("%-10d %14.2f %14.2f %9.2fx %8s %14.2e\n", t, v[0] * 1e3, v[1] * 1e3, v[0] / v[1], "<= 3x",
+                v[2]);
   }
   return 0;
 }

@@ -12,8 +12,8 @@
 #include <vector>
 
 #include "measure.hpp"
-#include "topocoll/dynamics/fold.hpp"
-#include "topocoll/scene/tube.hpp"
+#include "topocoll/scene/fold_scene.hpp"
+#include "topocoll/scene/tube_scene.hpp"
 
 using namespace topocoll;
 
@@ -22,19 +22,25 @@ int main(int argc, char** argv) {
   int repeats = 5, threads = 1;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--sizes") sizes = v;
-    else if (k == "--repeats") repeats = std::stoi(v);
-    else if (k == "--check-every") checks = v;
-    else if (k == "--threads") threads = std::stoi(v);
+    if (k == "--sizes")
+      sizes = v;
+    else if (k == "--repeats")
+      repeats = std::stoi(v);
+    else if (k == "--check-every")
+      checks = v;
+    else if (k == "--threads")
+      threads = std::stoi(v);
     else {
       std::fprintf(stderr, "unknown option %s\n", k.c_str());
       return 2;
     }
   }
-  std::printf("flagship scene end to end (fold + surgery + %s settle + one token lap), no output files; medians of %d, %d thread(s)\n",
-              "1000-step", repeats, threads);
-  std::printf("%-8s %-6s %10s %12s %12s %8s %10s %8s %8s  %s\n", "sheet", "check", "closure", "scene [s]", "fold [s]",
-              "ratio", "checks", "firings", "laps", "goal");
+  std::printf(
+      "flagship scene end to end (fold + surgery + %s settle + one token lap), no output files; medians of "
+      "%d, %d thread(s)\n",
+      "1000-step", repeats, threads);
+  std::printf("%-8s %-6s %10s %12s %12s %8s %10s %8s %8s  %s\n", "sheet", "check", "closure", "scene [s]",
+              "fold [s]", "ratio", "checks", "firings", "laps", "goal");
   for (auto [nx, ny] : bench::parse_sizes(sizes)) {
     FoldOptions f;
     f.nx = nx;
@@ -70,11 +76,14 @@ int main(int argc, char** argv) {
       }
       const bool small = nx == 20 && ny == 2;
       std::printf("%-8s %-6d %10lld %12.4f %12.4f %8.2f %10lld %8zu %8lld  %s\n",
-                  (std::to_string(nx) + "x" + std::to_string(ny)).c_str(), every, static_cast<long long>(s.closure_step), t,
-                  fold, t / fold, static_cast<long long>(s.surgery_checks), s.merges.size(),
-                  static_cast<long long>(s.token_laps), small ? (t < 0.2 ? "< 0.2 s: met" : "< 0.2 s: NOT met") : "-");
+                  (std::to_string(nx) + "x" + std::to_string(ny)).c_str(), every,
+                  static_cast<long long>(s.closure_step), t, fold, t / fold,
+                  static_cast<long long>(s.surgery_checks), s.merges.size(),
+                  static_cast<long long>(s.token_laps),
+                  small ? (t < 0.2 ? "< 0.2 s: met" : "< 0.2 s: NOT met") : "-");
     }
-    std::printf("  (the fold alone closes at step %lld by its gap test)\n", static_cast<long long>(fold_closure));
+    std::printf("  (the fold alone closes at step %lld by its gap test)\n",
+                static_cast<long long>(fold_closure));
   }
   return 0;
 }

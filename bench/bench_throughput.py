@@ -20,10 +20,10 @@ from __future__ import annotations
 import argparse
 import gc
 import statistics
+import subprocess
 import time
 
 import numpy as np
-
 import topocoll as tc
 
 FORCE_VERTEX_BYTES, FORCE_SPRING_BYTES = 152, 64
@@ -53,7 +53,9 @@ class NumpyStep:
         fe = f * e  # the force on b; on a it is the opposite
         out = np.empty_like(p)
         for c in range(p.shape[0]):
-            out[c] = np.bincount(self.b, weights=fe[c], minlength=self.n) - np.bincount(self.a, weights=fe[c], minlength=self.n)
+            out[c] = np.bincount(self.b, weights=fe[c], minlength=self.n) - np.bincount(
+                self.a, weights=fe[c], minlength=self.n
+            )
         return out  # unit masses
 
     def step(self) -> None:
@@ -88,17 +90,29 @@ def median_step_seconds(step, repeats: int) -> float:
     return statistics.median(times)
 
 
+def triad_bandwidth(program: str, threads: int) -> float:
+    """The STREAM-like triad's bytes/s, measured by the C++ bench_triad in this run."""
+    out = subprocess.run([program, "40000000", str(threads)], check=True, capture_output=True, text=True)
+    return float(out.stdout)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sizes", default="20,100,316,1000")
+    parser.add_argument("--triad", default="build/cpp/bench/bench_triad", help="the bench_triad program (make bench)")
     parser.add_argument("--schemes", default="paper_euler,euler,symplectic_euler,verlet,rk4,implicit_euler")
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
     schemes = args.schemes.split(",")
-    bandwidth = {t: tc.dynamics.triad_bandwidth(40_000_000, t) for t in (1, 2)}
-    print(f"STREAM-like triad in this run: {bandwidth[1] / 1e9:.1f} GB/s on 1 thread, {bandwidth[2] / 1e9:.1f} GB/s on 2")
+    bandwidth = {t: triad_bandwidth(args.triad, t) for t in (1, 2)}
+    print(
+        f"STREAM-like triad in this run: {bandwidth[1] / 1e9:.1f} GB/s on 1 thread, {bandwidth[2] / 1e9:.1f} GB/s on 2"
+    )
     print("Step times are medians; the fold scene at t = 10 (inside the ramp).\n")
-    header = f"{'sheet':>9} {'scheme':>17} {'thr':>3} {'us/step':>11} {'Mspring/s':>10} {'roofline':>8} {'NumPy us':>11} {'x NumPy':>8} {'2t/1t':>6}"
+    header = (
+        f"{'sheet':>9} {'scheme':>17} {'thr':>3} {'us/step':>11} {'Mspring/s':>10} {'roofline':>8}"
+        f" {'NumPy us':>11} {'x NumPy':>8} {'2t/1t':>6}"
+    )
     print(header)
     summary = {}
     for n in sizes:
@@ -111,11 +125,21 @@ def main() -> None:
             per_thread = {}
             numpy_us = None
             for threads in (1, 2):
-                m = tc.Mechanics(c, scheme, 0.01, k=10.0, mu=2.0, rest=1.0, rest_end="L0_target", ramp_time=50.0,
-                                 threads=threads, cg_max_iterations=1000)
+                m = tc.Mechanics(
+                    c,
+                    scheme,
+                    0.01,
+                    k=10.0,
+                    mu=2.0,
+                    rest=1.0,
+                    rest_end="L0_target",
+                    ramp_time=50.0,
+                    threads=threads,
+                    cg_max_iterations=1000,
+                )
                 springs = m.springs
                 if n == 20:  # the call from Python costs about a microsecond: time many steps at once
-                    seconds = median_step_seconds(lambda: m.run(100), 5) / 100
+                    seconds = median_step_seconds(lambda m=m: m.run(100), 5) / 100
                 else:
                     m.step()
                     seconds = median_step_seconds(m.step, repeats)
@@ -129,14 +153,20 @@ def main() -> None:
             for threads in (1, 2):
                 seconds = per_thread[threads]
                 if scheme in UPDATE_BYTES:
-                    step_bytes = FORCES_PER_STEP[scheme] * (FORCE_VERTEX_BYTES * vertices + FORCE_SPRING_BYTES * springs) + UPDATE_BYTES[scheme] * vertices
+                    step_bytes = (
+                        FORCES_PER_STEP[scheme] * (FORCE_VERTEX_BYTES * vertices + FORCE_SPRING_BYTES * springs)
+                        + UPDATE_BYTES[scheme] * vertices
+                    )
                     roofline = f"{step_bytes / bandwidth[threads] / seconds:7.0%}"
                 else:
                     roofline = "   -"
                 versus = f"{numpy_us / (1e6 * seconds):8.1f}" if numpy_us and threads == 2 else ""
                 speedup = f"{per_thread[1] / per_thread[2]:6.2f}" if threads == 2 else ""
                 nump = f"{numpy_us:11.0f}" if numpy_us and threads == 1 else ""
-                print(f"{f'{n}x{ny}':>9} {scheme:>17} {threads:>3} {1e6 * seconds:11.1f} {springs / seconds / 1e6:10.1f} {roofline:>8} {nump:>11} {versus:>8} {speedup:>6}")
+                print(
+                    f"{f'{n}x{ny}':>9} {scheme:>17} {threads:>3} {1e6 * seconds:11.1f}"
+                    f" {springs / seconds / 1e6:10.1f} {roofline:>8} {nump:>11} {versus:>8} {speedup:>6}"
+                )
                 summary[(n, scheme, threads)] = (seconds, roofline)
         del scene, c
         gc.collect()

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "measure.hpp"
-#include "topocoll/dynamics/fold.hpp"
+#include "topocoll/scene/fold_scene.hpp"
 
 using namespace topocoll;
 
@@ -97,18 +97,24 @@ int main(int argc, char** argv) {
   std::string csv = "work_precision.csv";
   int levels = 6, repeats = 3;
   for (int i = 1; i + 1 < argc; ++i) {
-    if (!std::strcmp(argv[i], "--csv")) csv = argv[++i];
-    else if (!std::strcmp(argv[i], "--levels")) levels = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--repeats")) repeats = std::atoi(argv[++i]);
+    if (!std::strcmp(argv[i], "--csv"))
+      csv = argv[++i];
+    else if (!std::strcmp(argv[i], "--levels"))
+      levels = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--repeats"))
+      repeats = std::atoi(argv[++i]);
   }
-  std::printf("Work against precision: the 20x2 fold (k = 10, mu = 2, m = 1, T_ramp = 50) to t = %.0f, one thread.\n", horizon);
-  std::printf("Reference: rk4 with dt = 1e-4. Error: the largest vertex distance to the reference at t = 60;\n");
+  std::printf(
+      "Work against precision: the 20x2 fold (k = 10, mu = 2, m = 1, T_ramp = 50) to t = %.0f, one thread.\n",
+      horizon);
+  std::printf(
+      "Reference: rk4 with dt = 1e-4. Error: the largest vertex distance to the reference at t = 60;\n");
   std::printf("energy error: |E - E_ref| / E_ref. Times are medians of %d runs.\n\n", repeats);
   const Result reference = run(Integrator::rk4, 1e-4, 0, 1);
   std::ofstream out(csv);
   out << "integrator,dt,rtol,steps,seconds,seconds_per_time_unit,error,energy_error\n";
-  std::printf("%-17s %10s %9s %9s %12s %11s %11s\n", "integrator", "dt|rtol", "steps", "time s", "s/time unit",
-              "error", "energy err");
+  std::printf("%-17s %10s %9s %9s %12s %11s %11s\n", "integrator", "dt|rtol", "steps", "time s",
+              "s/time unit", "error", "energy err");
   std::vector<std::pair<std::string, std::vector<std::pair<double, double>>>> curves;
   // dt values divide both the end of the ramp (50) and the horizon (60) exactly.
   const double largest[] = {0.4, 0.2, 0.1, 0.05, 0.025, 0.0125, 0.00625, 0.003125};
@@ -139,17 +145,18 @@ int main(int argc, char** argv) {
       const double error = max_distance(r.positions, reference.positions);
       const double energy_error = std::abs(r.energy - reference.energy) / std::abs(reference.energy);
       std::printf("%-17s %10.3g %9lld %9.4f %12.3e %11.3e %11.3e\n", std::string(name(integrator)).c_str(),
-                  adaptive ? rtol : dt, static_cast<long long>(r.steps), r.seconds, r.seconds / horizon, error,
-                  energy_error);
-      out << name(integrator) << "," << (adaptive ? 0.0 : dt) << "," << rtol << "," << r.steps << "," << r.seconds
-          << "," << r.seconds / horizon << "," << error << "," << energy_error << "\n";
+                  adaptive ? rtol : dt, static_cast<long long>(r.steps), r.seconds, r.seconds / horizon,
+                  error, energy_error);
+      out << name(integrator) << "," << (adaptive ? 0.0 : dt) << "," << rtol << "," << r.steps << ","
+          << r.seconds << "," << r.seconds / horizon << "," << error << "," << energy_error << "\n";
       curve.emplace_back(error, r.seconds / horizon);
       last_error = error;
     }
     curves.emplace_back(std::string(name(integrator)), curve);
   }
-  std::printf("\nAt equal error 1e-4, wall time per simulated time unit (log-log interpolation; a curve\n"
-              "already below 1e-4 at its largest stable dt counts its cheapest run, an upper bound):\n");
+  std::printf(
+      "\nAt equal error 1e-4, wall time per simulated time unit (log-log interpolation; a curve\n"
+      "already below 1e-4 at its largest stable dt counts its cheapest run, an upper bound):\n");
   double paper = std::nan(""), best = std::numeric_limits<double>::infinity();
   std::string best_name;
   for (const auto& [n, c] : curves) {
@@ -165,8 +172,10 @@ int main(int argc, char** argv) {
       best_name = n;
     }
   }
-  std::printf("best: %s, %.0fx faster than paper_euler at error 1e-4 (goal: >= 10x) -> %s\n", best_name.c_str(),
-              paper / best, std::isnan(paper) ? "paper_euler did not reach 1e-4" : (paper / best >= 10 ? "met" : "NOT met"));
+  std::printf(
+      "best: %s, %.0fx faster than paper_euler at error 1e-4 (goal: >= 10x) -> %s\n", best_name.c_str(),
+      paper / best,
+      std::isnan(paper) ? "paper_euler did not reach 1e-4" : (paper / best >= 10 ? "met" : "NOT met"));
   std::printf("CSV: %s (plot: bench/plot_work_precision.py)\n", csv.c_str());
   return 0;
 }

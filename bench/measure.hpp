@@ -6,8 +6,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdint>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <functional>
@@ -53,7 +53,8 @@ inline Sample in_child(const std::function<double()>& work) {
   close(fds[0]);
   int status = 0;
   waitpid(pid, &status, 0);
-  if (got != sizeof s || !WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("the measurement failed");
+  if (got != sizeof s || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("the measurement failed");
   return s;
 }
 
@@ -95,7 +96,8 @@ inline std::vector<int> parse_ints(const std::string& text) {
   return out;
 }
 
-template <class F> double seconds_of(F&& f) {
+template <class F>
+double seconds_of(F&& f) {
   const auto t0 = std::chrono::steady_clock::now();
   f();
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

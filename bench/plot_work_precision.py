@@ -35,4 +35,7 @@ def main(src: str, dst: str) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1] if len(sys.argv) > 1 else "work_precision.csv", sys.argv[2] if len(sys.argv) > 2 else "work_precision.png")
+    main(
+        sys.argv[1] if len(sys.argv) > 1 else "work_precision.csv",
+        sys.argv[2] if len(sys.argv) > 2 else "work_precision.png",
+    )

@@ -16,7 +16,8 @@ using RawMap = topocoll::detail::Lcc<3>;
 /// sew<3> on shared faces (keyed by their corners' integer coordinates: the flat
 /// geometry), then one id attribute per edge, face and volume (and, if asked, ids on
 /// the vertex attributes). Returns the number of darts.
-inline std::size_t raw_cgal_sheet(topocoll::CellId nx, topocoll::CellId ny, RawMap& map, bool number_vertices) {
+inline std::size_t raw_cgal_sheet(topocoll::CellId nx, topocoll::CellId ny, RawMap& map,
+                                  bool number_vertices) {
   using Point = RawMap::Point;
   using Dart = RawMap::Dart_handle;
   using topocoll::CellId;
@@ -26,8 +27,9 @@ inline std::size_t raw_cgal_sheet(topocoll::CellId nx, topocoll::CellId ny, RawM
     int i = 0;
     for (auto it = map.darts_of_orbit<1>(d).begin(); it != map.darts_of_orbit<1>(d).end(); ++it) {
       const Point& p = map.point(it);
-      k[static_cast<std::size_t>(i++)] = (static_cast<std::int64_t>(p.x()) * (ny + 1) + static_cast<std::int64_t>(p.y())) * 2 +
-                                         static_cast<std::int64_t>(p.z());
+      k[static_cast<std::size_t>(i++)] =
+          (static_cast<std::int64_t>(p.x()) * (ny + 1) + static_cast<std::int64_t>(p.y())) * 2 +
+          static_cast<std::int64_t>(p.z());
     }
     std::sort(k.begin(), k.end());
     return (((k[0] * 2654435761LL) ^ k[1]) * 40503LL ^ k[2]) * 97LL ^ k[3];
@@ -37,9 +39,11 @@ inline std::size_t raw_cgal_sheet(topocoll::CellId nx, topocoll::CellId ny, RawM
   for (CellId i = 0; i < nx; ++i)
     for (CellId j = 0; j < ny; ++j) {
       const double x = double(i), y = double(j);
-      Dart d = map.make_hexahedron(Point(x, y, 0), Point(x + 1, y, 0), Point(x + 1, y + 1, 0), Point(x, y + 1, 0),
-                                   Point(x, y + 1, 1), Point(x, y, 1), Point(x + 1, y, 1), Point(x + 1, y + 1, 1));
-      for (auto f = map.one_dart_per_incident_cell<2, 3>(d).begin(); f != map.one_dart_per_incident_cell<2, 3>(d).end(); ++f) {
+      Dart d =
+          map.make_hexahedron(Point(x, y, 0), Point(x + 1, y, 0), Point(x + 1, y + 1, 0), Point(x, y + 1, 0),
+                              Point(x, y + 1, 1), Point(x, y, 1), Point(x + 1, y, 1), Point(x + 1, y + 1, 1));
+      for (auto f = map.one_dart_per_incident_cell<2, 3>(d).begin();
+           f != map.one_dart_per_incident_cell<2, 3>(d).end(); ++f) {
         Dart face = f;
         const std::int64_t key = key_of(face);
         auto it = open_faces.find(key);

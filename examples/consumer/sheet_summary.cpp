@@ -1,4 +1,5 @@
 #include <topocoll/topocoll.hpp>
+
 #include <iostream>
 
 int main(int argc, char** argv) {

@@ -12,7 +12,6 @@ counts and Betti numbers before and after, and the matches rewritten.
 import argparse
 
 import numpy as np
-
 import topocoll as tc
 from topocoll import rules as R
 

@@ -7,15 +7,19 @@
 import argparse
 
 import numpy as np
-
 import topocoll as tc
 from topocoll import rules as R
 
 c = R.var("c")
 neighbours = R.neighborsfold(c, init={"n": 0}, step=lambda acc, item: {"n": acc.n + R.if_(item.alive, 1, 0)})
-life = R.Transformation("life", n=2, p=0, rules=[
-    R.rule([c], [c + {"alive": (neighbours.n == 3) | (c.alive & (neighbours.n == 2))}]),
-])
+life = R.Transformation(
+    "life",
+    n=2,
+    p=0,
+    rules=[
+        R.rule([c], [c + {"alive": (neighbours.n == 3) | (c.alive & (neighbours.n == 2))}]),
+    ],
+)
 
 
 def show(alive: np.ndarray, n: int) -> str:

@@ -9,14 +9,18 @@ keeps going round. Prints the token's column every step.
 import argparse
 
 import numpy as np
-
 import topocoll as tc
 from topocoll import rules as R
 
-token = R.Transformation("token", n=3, p=2, rules=[
-    R.rule(["'back", "'token", "'cell"], ["'cell", "'back", "'token"], name="forward"),
-    R.rule(["'back", "'token"], ["'token", "'back"], name="turn"),
-])
+token = R.Transformation(
+    "token",
+    n=3,
+    p=2,
+    rules=[
+        R.rule(["'back", "'token", "'cell"], ["'cell", "'back", "'token"], name="forward"),
+        R.rule(["'back", "'token"], ["'token", "'back"], name="turn"),
+    ],
+)
 
 
 def lay_track(s: tc.Complex, back: int, ahead: int) -> None:

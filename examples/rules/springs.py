@@ -7,7 +7,6 @@ update_spring, integration), checked against the built-in paper_euler integrator
 import argparse
 
 import numpy as np
-
 import topocoll as tc
 from topocoll import rules as R
 
@@ -18,7 +17,7 @@ def main() -> None:
     args = parser.parse_args()
     s = tc.sheet(6, 2)
     R.models.declare_mechanics_records(s)
-    R.models.init_vertices().apply(s)          # v => v + {m = 1.0, vx = 0.0, ...}
+    R.models.init_vertices().apply(s)  # v => v + {m = 1.0, vx = 0.0, ...}
     R.models.init_edges().apply(s, parameters={"k": 10.0, "mu": 0.5})
     s.field(0, "pz")[:] += 0.1 * np.sin(np.arange(s.count(0)))  # a disturbance
     builtin = s.copy()

@@ -1,8 +1,7 @@
 #include <Python.h>
 
 #include "binding.hpp"
-#include "topocoll/dynamics/bandwidth.hpp"
-#include "topocoll/dynamics/fold.hpp"
+#include "topocoll/scene/fold_scene.hpp"
 
 namespace topocoll::python {
 
@@ -11,8 +10,8 @@ namespace {
 /// Runs with the GIL released; every `every` steps it takes the GIL back, calls the
 /// Python progress callback with the steps done since the last call, and checks for
 /// Ctrl-C (KeyboardInterrupt), which stops the run like any exception the callback raises.
-Mechanics::Run python_run(std::int64_t steps_before, std::int64_t max_steps, double until_time, py::object stop,
-                          py::object progress, std::int64_t every) {
+Mechanics::Run python_run(std::int64_t steps_before, std::int64_t max_steps, double until_time,
+                          py::object stop, py::object progress, std::int64_t every) {
   Mechanics::Run run;
   run.max_steps = max_steps;
   run.until_time = until_time;
@@ -35,7 +34,8 @@ Mechanics::Run python_run(std::int64_t steps_before, std::int64_t max_steps, dou
 
 std::int64_t run_mechanics(Mechanics& m, std::int64_t max_steps, double until_time, py::object stop,
                            py::object progress, std::int64_t every) {
-  const Mechanics::Run run = python_run(m.steps(), max_steps, until_time, std::move(stop), std::move(progress), every);
+  const Mechanics::Run run =
+      python_run(m.steps(), max_steps, until_time, std::move(stop), std::move(progress), every);
   py::gil_scoped_release release;
   return m.run(run);
 }
@@ -48,7 +48,8 @@ py::dict diagnostics(const Diagnostics& d) {
   out["potential"] = d.potential;
   out["energy"] = d.energy();
   out["momentum"] = py::make_tuple(d.momentum[0], d.momentum[1], d.momentum[2]);
-  out["angular_momentum"] = py::make_tuple(d.angular_momentum[0], d.angular_momentum[1], d.angular_momentum[2]);
+  out["angular_momentum"] =
+      py::make_tuple(d.angular_momentum[0], d.angular_momentum[1], d.angular_momentum[2]);
   return out;
 }
 
@@ -83,7 +84,9 @@ void bind_dynamics(py::module_& m) {
       .def_readwrite("mass", &SpringModel::mass)
       .def_readwrite("mass_field", &SpringModel::mass_field)
       .def_readwrite("drag", &SpringModel::drag);
-  py::class_<ExplicitOptions>(m, "ExplicitOptions").def(py::init<>()).def_readwrite("dt", &ExplicitOptions::dt);
+  py::class_<ExplicitOptions>(m, "ExplicitOptions")
+      .def(py::init<>())
+      .def_readwrite("dt", &ExplicitOptions::dt);
   py::class_<ImplicitEulerOptions>(m, "ImplicitEulerOptions")
       .def(py::init<>())
       .def_readwrite("dt", &ImplicitEulerOptions::dt)
@@ -115,10 +118,11 @@ void bind_dynamics(py::module_& m) {
       .def_readwrite("threads", &MechanicsOptions::threads);
 
   py::class_<Mechanics>(m, "Mechanics")
-      .def(py::init<Complex&, MechanicsOptions>(), py::arg("complex"), py::arg("options"), py::keep_alive<1, 2>())
+      .def(py::init<Complex&, MechanicsOptions>(), py::arg("complex"), py::arg("options"),
+           py::keep_alive<1, 2>())
       .def("step", &Mechanics::step, py::call_guard<py::gil_scoped_release>())
-      .def("run", &run_mechanics, py::arg("max_steps"), py::arg("until_time"), py::arg("stop"), py::arg("progress"),
-           py::arg("every"))
+      .def("run", &run_mechanics, py::arg("max_steps"), py::arg("until_time"), py::arg("stop"),
+           py::arg("progress"), py::arg("every"))
       .def_property_readonly("steps", &Mechanics::steps)
       .def_property_readonly("time", &Mechanics::time)
       .def_property_readonly("last_dt", &Mechanics::last_dt)
@@ -177,17 +181,18 @@ void bind_dynamics(py::module_& m) {
       .def("closed", &FoldScene::closed)
       .def("end_pairs", &FoldScene::end_pairs)
       .def("target", &FoldScene::target, py::arg("i"), py::arg("j"), py::arg("k"))
-      .def("run_until_closed", [](FoldScene& f, std::int64_t max_steps, py::object progress, std::int64_t every) {
-        Mechanics::Run run = python_run(f.mechanics().steps(), max_steps, std::numeric_limits<double>::infinity(),
-                                        py::none(), std::move(progress), every);
-        run.stop = [&f](const Mechanics&) { return f.closed(); };
-        py::gil_scoped_release release;
-        f.mechanics().run(run);
-        return f.closed() ? f.mechanics().steps() : std::int64_t{-1};
-      }, py::arg("max_steps"), py::arg("progress"), py::arg("every"));
-
-  m.def("triad_bandwidth", &triad_bandwidth, py::arg("doubles"), py::arg("threads"), py::arg("repeats") = 5,
-        py::call_guard<py::gil_scoped_release>());
+      .def(
+          "run_until_closed",
+          [](FoldScene& f, std::int64_t max_steps, py::object progress, std::int64_t every) {
+            Mechanics::Run run =
+                python_run(f.mechanics().steps(), max_steps, std::numeric_limits<double>::infinity(),
+                           py::none(), std::move(progress), every);
+            run.stop = [&f](const Mechanics&) { return f.closed(); };
+            py::gil_scoped_release release;
+            f.mechanics().run(run);
+            return f.closed() ? f.mechanics().steps() : std::int64_t{-1};
+          },
+          py::arg("max_steps"), py::arg("progress"), py::arg("every"));
 }
 
 }  // namespace topocoll::python

@@ -3,9 +3,12 @@
 namespace topocoll::python {
 
 void bind_io(py::module_& m) {
-  m.def("save", [](const Complex& c, const std::string& path) { save(c, path); }, py::arg("complex"), py::arg("path"),
-        py::call_guard<py::gil_scoped_release>());
-  m.def("load", [](const std::string& path) { return load(path); }, py::arg("path"), py::call_guard<py::gil_scoped_release>());
+  m.def(
+      "save", [](const Complex& c, const std::string& path) { save(c, path); }, py::arg("complex"),
+      py::arg("path"), py::call_guard<py::gil_scoped_release>());
+  m.def(
+      "load", [](const std::string& path) { return load(path); }, py::arg("path"),
+      py::call_guard<py::gil_scoped_release>());
   m.attr("state_format_version") = state_format_version;
   py::class_<TimeSeriesWriter>(m, "TimeSeriesWriter")
       .def(py::init([](const std::string& path, const std::vector<std::pair<int, std::string>>& fields) {

@@ -5,23 +5,27 @@
 #include <Python.h>
 
 #include "binding.hpp"
-#include "topocoll/pattern/compiled_patch.hpp"
-#include "topocoll/pattern/models.hpp"
-#include "topocoll/pattern/patch.hpp"
-#include "topocoll/schedule/scheduler.hpp"
+#include "topocoll/models/models.hpp"
+#include "topocoll/rewrite/apply.hpp"
+#include "topocoll/rewrite/compiled_patch.hpp"
+#include "topocoll/rewrite/patch.hpp"
 
 namespace topocoll::python {
 
 namespace {
 
-using namespace topocoll::pattern;
+using namespace topocoll::rewrite;
 using E = std::shared_ptr<ExprNode>;  // Expr is shared_ptr<const ExprNode>; Python holds shared_ptr<ExprNode>
 
-E wrap(const Expr& e) { return std::const_pointer_cast<ExprNode>(e); }
+E wrap(const Expr& e) {
+  return std::const_pointer_cast<ExprNode>(e);
+}
 
 using Assignments = std::vector<std::pair<std::string, E>>;
 
-std::vector<std::pair<std::string, Expr>> unwrap(const Assignments& a) { return {a.begin(), a.end()}; }
+std::vector<std::pair<std::string, Expr>> unwrap(const Assignments& a) {
+  return {a.begin(), a.end()};
+}
 
 Assignments wrap_all(const std::vector<std::pair<std::string, Expr>>& a) {
   Assignments out;
@@ -46,13 +50,16 @@ void bind_patch(py::module_& m) {
       .def_readwrite("on_boundary", &Clause::on_boundary);
 
   py::class_<Incidence>(m, "Incidence", "lower < upper: clause lower is incident to clause upper.")
-      .def(py::init([](std::string lower, std::string upper) { return Incidence{std::move(lower), std::move(upper)}; }),
+      .def(py::init([](std::string lower, std::string upper) {
+             return Incidence{std::move(lower), std::move(upper)};
+           }),
            py::arg("lower"), py::arg("upper"))
       .def_readwrite("lower", &Incidence::lower)
       .def_readwrite("upper", &Incidence::upper);
 
   py::class_<Near>(m, "Near", "The centroids of clauses a and b are within radius.")
-      .def(py::init([](std::string a, std::string b, double r) { return Near{std::move(a), std::move(b), r}; }),
+      .def(py::init(
+               [](std::string a, std::string b, double r) { return Near{std::move(a), std::move(b), r}; }),
            py::arg("a"), py::arg("b"), py::arg("radius"))
       .def_readwrite("a", &Near::a)
       .def_readwrite("b", &Near::b)
@@ -95,12 +102,14 @@ void bind_patch(py::module_& m) {
   m.def("patch_remove", &remove_cell, py::arg("cell"));
   m.def("patch_contract", &contract, py::arg("edge"));
   m.def(
-      "patch_set", [](std::string cell, const Assignments& values) { return set_values(std::move(cell), unwrap(values)); },
+      "patch_set",
+      [](std::string cell, const Assignments& values) { return set_values(std::move(cell), unwrap(values)); },
       py::arg("cell"), py::arg("values"));
-  m.def("patch_partition", &partition, py::arg("face"), py::arg("polygons"), py::arg("pieces") = std::vector<std::string>{},
-        py::arg("inner") = "");
+  m.def("patch_partition", &partition, py::arg("face"), py::arg("polygons"),
+        py::arg("pieces") = std::vector<std::string>{}, py::arg("inner") = "");
   m.def(
-      "patch_with_values", [](PatchOp o, const Assignments& values) { return with_values(std::move(o), unwrap(values)); },
+      "patch_with_values",
+      [](PatchOp o, const Assignments& values) { return with_values(std::move(o), unwrap(values)); },
       py::arg("op"), py::arg("values"));
 
   py::class_<Patch>(m, "Patch", "A patch transformation (IR).")
@@ -110,13 +119,19 @@ void bind_patch(py::module_& m) {
       .def_readwrite("incidences", &Patch::incidences)
       .def_readwrite("near", &Patch::near)
       .def_property(
-          "predicate", [](const Patch& p) { return wrap(p.predicate); }, [](Patch& p, E e) { p.predicate = e; })
-      .def_property_readonly("has_predicate_function", [](const Patch& p) { return static_cast<bool>(p.predicate_function); })
-      .def("set_predicate_function", [](Patch& p, py::object fn) { p.predicate_function = python_guard(std::move(fn)); },
-           py::arg("function"))
+          "predicate", [](const Patch& p) { return wrap(p.predicate); },
+          [](Patch& p, E e) { p.predicate = e; })
+      .def_property_readonly("has_predicate_function",
+                             [](const Patch& p) { return static_cast<bool>(p.predicate_function); })
+      .def(
+          "set_predicate_function",
+          [](Patch& p, py::object fn) { p.predicate_function = python_guard(std::move(fn)); },
+          py::arg("function"))
       .def_readwrite("rhs", &Patch::rhs)
       .def_readwrite("rate", &Patch::rate)
-      .def("set_parameters", [](Patch& p, const py::dict& d) { p.parameters = parameter_values(d); }, py::arg("parameters"))
+      .def(
+          "set_parameters", [](Patch& p, const py::dict& d) { p.parameters = parameter_values(d); },
+          py::arg("parameters"))
       .def("parameter_names", [](const Patch& p) {
         std::vector<std::string> out;
         for (const auto& [k, v] : p.parameters) out.push_back(k);
@@ -145,11 +160,11 @@ void bind_patch(py::module_& m) {
 
   m.def(
       "apply_patch",
-      [](Complex& c, const CompiledPatch& p, const std::string& strategy, std::int64_t iterations, bool until_fixpoint,
-         std::uint64_t seed, std::int64_t first_step, int threads, const py::dict& parameters, py::object progress,
-         std::int64_t every) {
-        const ApplyOptions o = python_options(strategy, iterations, until_fixpoint, seed, first_step, threads, parameters,
-                                              std::move(progress), every);
+      [](Complex& c, const CompiledPatch& p, const std::string& strategy, std::int64_t iterations,
+         bool until_fixpoint, std::uint64_t seed, std::int64_t first_step, int threads,
+         const py::dict& parameters, py::object progress, std::int64_t every) {
+        const ApplyOptions o = python_options(strategy, iterations, until_fixpoint, seed, first_step, threads,
+                                              parameters, std::move(progress), every);
         ApplyResult r;
         {
           py::gil_scoped_release release;
@@ -157,11 +172,12 @@ void bind_patch(py::module_& m) {
         }
         return result_dict(r);
       },
-      py::arg("complex"), py::arg("patch"), py::arg("strategy"), py::arg("iterations"), py::arg("until_fixpoint"),
-      py::arg("seed"), py::arg("first_step"), py::arg("threads"), py::arg("parameters"), py::arg("progress"),
-      py::arg("every"));
+      py::arg("complex"), py::arg("patch"), py::arg("strategy"), py::arg("iterations"),
+      py::arg("until_fixpoint"), py::arg("seed"), py::arg("first_step"), py::arg("threads"),
+      py::arg("parameters"), py::arg("progress"), py::arg("every"));
 
-  py::class_<models::Subdivision>(m, "Subdivision", "A subdivision scheme: transformations and patches per level.")
+  py::class_<models::Subdivision>(m, "Subdivision",
+                                  "A subdivision scheme: transformations and patches per level.")
       .def_readonly("name", &models::Subdivision::name)
       .def_readonly("before", &models::Subdivision::before)
       .def_readonly("edges", &models::Subdivision::edges)
@@ -184,8 +200,8 @@ void bind_patch(py::module_& m) {
   m.def("model_loop_subdivision", &models::loop_subdivision);
   m.def("model_catmull_clark", &models::catmull_clark);
   m.def("model_sierpinski", &models::sierpinski, py::arg("embedding"));
-  m.def("model_refine", &models::refine, py::arg("complex"), py::arg("scheme"), py::arg("levels"), py::arg("threads"),
-        py::call_guard<py::gil_scoped_release>());
+  m.def("model_refine", &models::refine, py::arg("complex"), py::arg("scheme"), py::arg("levels"),
+        py::arg("threads"), py::call_guard<py::gil_scoped_release>());
 }
 
 }  // namespace topocoll::python

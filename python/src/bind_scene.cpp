@@ -7,10 +7,14 @@ namespace {
 
 const char* phase_name(TubeScene::Phase p) {
   switch (p) {
-    case TubeScene::Phase::folding: return "folding";
-    case TubeScene::Phase::closed: return "closed";
-    case TubeScene::Phase::settling: return "settling";
-    case TubeScene::Phase::token: return "token";
+    case TubeScene::Phase::folding:
+      return "folding";
+    case TubeScene::Phase::closed:
+      return "closed";
+    case TubeScene::Phase::settling:
+      return "settling";
+    case TubeScene::Phase::token:
+      return "token";
   }
   return "?";
 }
@@ -84,26 +88,30 @@ void bind_scene(py::module_& m) {
       .def_readwrite("mechanics_per_token_step", &TubeOptions::mechanics_per_token_step);
   py::class_<TubeScene>(m, "TubeScene")
       .def(py::init<const TubeOptions&>(), py::arg("options"))
-      .def_property_readonly("complex", py::overload_cast<>(&TubeScene::complex), py::return_value_policy::reference_internal)
+      .def_property_readonly("complex", py::overload_cast<>(&TubeScene::complex),
+                             py::return_value_policy::reference_internal)
       .def_property_readonly("mechanics", py::overload_cast<>(&TubeScene::mechanics),
                              py::return_value_policy::reference_internal)
-      .def("run", [](TubeScene& scene, py::object frame, std::int64_t every) {
-        TubeScene::Frame f;
-        // Frames are where Ctrl-C is noticed; without a callback, a check alone.
-        f = [frame](const TubeScene& s, TubeScene::Phase p) {
-          py::gil_scoped_acquire gil;
-          if (!frame.is_none()) frame(phase_name(p), s.mechanics().steps(), s.mechanics().time());
-          if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-        };
-        TubeSummary s;
-        {
-          py::gil_scoped_release release;
-          s = scene.run(f, every);
-        }
-        py::dict out = summary_dict(s, scene.options().fold.dimension);
-        out["text"] = describe(s, scene.options());
-        return out;
-      }, py::arg("frame"), py::arg("every"));
+      .def(
+          "run",
+          [](TubeScene& scene, py::object frame, std::int64_t every) {
+            TubeScene::Frame f;
+            // Frames are where Ctrl-C is noticed; without a callback, a check alone.
+            f = [frame](const TubeScene& s, TubeScene::Phase p) {
+              py::gil_scoped_acquire gil;
+              if (!frame.is_none()) frame(phase_name(p), s.mechanics().steps(), s.mechanics().time());
+              if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+            };
+            TubeSummary s;
+            {
+              py::gil_scoped_release release;
+              s = scene.run(f, every);
+            }
+            py::dict out = summary_dict(s, scene.options().fold.dimension);
+            out["text"] = describe(s, scene.options());
+            return out;
+          },
+          py::arg("frame"), py::arg("every"));
 }
 
 }  // namespace topocoll::python

@@ -5,11 +5,15 @@ namespace topocoll::python {
 py::dtype dtype_of(FieldType type) {
   switch (type.kind()) {
     case FieldKind::float64:
-    case FieldKind::vector: return py::dtype::of<double>();
+    case FieldKind::vector:
+      return py::dtype::of<double>();
     case FieldKind::int64:
-    case FieldKind::cell: return py::dtype::of<std::int64_t>();
-    case FieldKind::boolean: return py::dtype::of<bool>();
-    case FieldKind::symbol: return py::dtype::of<std::int32_t>();
+    case FieldKind::cell:
+      return py::dtype::of<std::int64_t>();
+    case FieldKind::boolean:
+      return py::dtype::of<bool>();
+    case FieldKind::symbol:
+      return py::dtype::of<std::int32_t>();
   }
   return py::dtype::of<double>();
 }
@@ -61,9 +65,12 @@ void bind_values(py::module_& m) {
       .def(py::init<int, CellId>(), py::arg("dim"), py::arg("id"))
       .def_readonly("dim", &CellRef::dim)
       .def_readonly("id", &CellRef::id)
-      .def("__eq__", [](const CellRef& a, py::handle b) { return py::isinstance<CellRef>(b) && a == b.cast<CellRef>(); })
+      .def("__eq__", [](const CellRef& a,
+                        py::handle b) { return py::isinstance<CellRef>(b) && a == b.cast<CellRef>(); })
       .def("__hash__", [](const CellRef& r) { return py::hash(py::make_tuple(r.dim, r.id)); })
-      .def("__repr__", [](const CellRef& r) { return "CellRef(" + std::to_string(r.dim) + ", " + std::to_string(r.id) + ")"; });
+      .def("__repr__", [](const CellRef& r) {
+        return "CellRef(" + std::to_string(r.dim) + ", " + std::to_string(r.id) + ")";
+      });
   m.def("parse_field_type", [](const std::string& s) { return FieldType::parse(s).name(); }, py::arg("name"));
 }
 

@@ -27,14 +27,14 @@ void bind_scene(py::module_& m);
 // Shared by bind_pattern.cpp and bind_patch.cpp (defined in bind_pattern.cpp).
 
 /// A Python callable f(complex, cells: int64 array) -> bool, called with the GIL.
-pattern::GuardFunction python_guard(py::object fn);
+rewrite::GuardFunction python_guard(py::object fn);
 /// Parameter overrides from a dict of Python constants (float, int, bool, CellRef).
 std::map<std::string, Value> parameter_values(const py::dict& d);
 /// Apply options; `progress(n)` gets the steps done since its last call, and is
 /// where Ctrl-C is noticed (KeyboardInterrupt).
 ApplyOptions python_options(const std::string& strategy, std::int64_t iterations, bool until_fixpoint,
-                            std::uint64_t seed, std::int64_t first_step, int threads, const py::dict& parameters,
-                            py::object progress, std::int64_t every);
+                            std::uint64_t seed, std::int64_t first_step, int threads,
+                            const py::dict& parameters, py::object progress, std::int64_t every);
 /// {"steps", "fixpoint", "applied", "time"}.
 py::dict result_dict(const ApplyResult& r);
 
@@ -44,8 +44,8 @@ py::dtype dtype_of(FieldType type);
 
 /// A numpy array over `bytes`, kept alive by `owner` (any shared_ptr).
 template <class Owner>
-py::array share(py::dtype dtype, std::vector<py::ssize_t> shape, const void* bytes, std::shared_ptr<Owner> owner,
-                bool writable = true) {
+py::array share(py::dtype dtype, std::vector<py::ssize_t> shape, const void* bytes,
+                std::shared_ptr<Owner> owner, bool writable = true) {
   auto* holder = new std::shared_ptr<Owner>(std::move(owner));
   py::capsule base(holder, [](void* p) { delete static_cast<std::shared_ptr<Owner>*>(p); });
   py::array a(dtype, shape, {}, bytes, base);

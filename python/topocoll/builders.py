@@ -75,6 +75,8 @@ def from_polygons(points: np.ndarray, offsets: np.ndarray, vertices: np.ndarray)
     """A 2-complex from polygons of any sizes: polygon p is ``vertices[offsets[p]:offsets[p+1]]``."""
     return Complex(
         _core.from_polygons(
-            np.asarray(points, dtype=np.float64), np.asarray(offsets, dtype=np.int64), np.asarray(vertices, dtype=np.int64)
+            np.asarray(points, dtype=np.float64),
+            np.asarray(offsets, dtype=np.int64),
+            np.asarray(vertices, dtype=np.int64),
         )
     )

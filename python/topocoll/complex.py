@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -158,7 +159,7 @@ class Complex:
         """Several sews as one edit: ``pairs`` of ``(a, b, vertex_a, vertex_b)``, ids before the edit."""
         self._c.sew([tuple(int(x) for x in p) for p in pairs])
 
-    def copy(self) -> "Complex":
+    def copy(self) -> Complex:
         """A deep copy (topology and values)."""
         return Complex(self._c.copy())
 

@@ -14,7 +14,7 @@ run with ``KeyboardInterrupt`` at the next such point.
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Optional
+from typing import Any, Callable
 
 import numpy as np
 
@@ -36,13 +36,13 @@ INTEGRATORS: dict[str, int] = {
 def _integrator_options(
     integrator: str,
     dt: float,
-    cg_tolerance: Optional[float] = None,
-    cg_max_iterations: Optional[int] = None,
-    rtol: Optional[float] = None,
-    atol: Optional[float] = None,
-    dt_min: Optional[float] = None,
-    dt_max: Optional[float] = None,
-    fixed_step: Optional[bool] = None,
+    cg_tolerance: float | None = None,
+    cg_max_iterations: int | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    dt_min: float | None = None,
+    dt_max: float | None = None,
+    fixed_step: bool | None = None,
 ) -> Any:
     o = _core.IntegratorOptions()
     o.integrator = _core.parse_integrator(integrator)
@@ -61,7 +61,7 @@ def _integrator_options(
     return o
 
 
-def _run_arguments(steps: Optional[int], until: Optional[float]) -> tuple[int, float]:
+def _run_arguments(steps: int | None, until: float | None) -> tuple[int, float]:
     if steps is not None and (int(steps) != steps or steps < 0):
         raise ValueError(f"steps = {steps} must be a non-negative integer")
     if until is not None and not math.isfinite(until):
@@ -113,13 +113,13 @@ class Mechanics:
         *,
         k: float = 10.0,
         mu: float = 2.0,
-        k_diagonal: Optional[float] = None,
-        mu_diagonal: Optional[float] = None,
+        k_diagonal: float | None = None,
+        mu_diagonal: float | None = None,
         diagonals: bool = True,
-        rest: "float | str" = 1.0,
-        rest_end: "float | str | None" = None,
+        rest: float | str = 1.0,
+        rest_end: float | str | None = None,
         ramp_time: float = 0.0,
-        mass: "float | str" = 1.0,
+        mass: float | str = 1.0,
         drag: float = 0.0,
         threads: int = 0,
         **integrator_options: Any,
@@ -154,7 +154,7 @@ class Mechanics:
         self._m = _core.Mechanics(complex._c, options)
 
     @classmethod
-    def _wrap(cls, core: Any, complex: Complex) -> "Mechanics":
+    def _wrap(cls, core: Any, complex: Complex) -> Mechanics:
         self = cls.__new__(cls)
         self._complex, self._m = complex, core
         return self
@@ -170,11 +170,11 @@ class Mechanics:
 
     def run(
         self,
-        steps: Optional[int] = None,
+        steps: int | None = None,
         *,
-        until: Optional[float] = None,
-        stop: Optional[Callable[[], bool]] = None,
-        progress: Optional[Callable[[int], Any]] = None,
+        until: float | None = None,
+        stop: Callable[[], bool] | None = None,
+        progress: Callable[[int], Any] | None = None,
         every: int = 100,
     ) -> int:
         """Step ``steps`` times, or until time ``until``, or until ``stop()`` is true.
@@ -225,8 +225,20 @@ class Mechanics:
 
 
 def _fold_options(
-    nx: int, ny: int, dimension: int, a: float, k: float, mu: float, m: float, ramp_time: float, epsilon: float,
-    drag: float, integrator: str, dt: float, threads: int, integrator_options: dict[str, Any],
+    nx: int,
+    ny: int,
+    dimension: int,
+    a: float,
+    k: float,
+    mu: float,
+    m: float,
+    ramp_time: float,
+    epsilon: float,
+    drag: float,
+    integrator: str,
+    dt: float,
+    threads: int,
+    integrator_options: dict[str, Any],
 ) -> Any:
     """The C++ FoldOptions of FoldScene's and TubeScene's keyword arguments."""
     o = _core.FoldOptions()
@@ -265,8 +277,9 @@ class FoldScene:
         threads: int = 0,
         **integrator_options: Any,
     ):
-        o = _fold_options(nx, ny, dimension, a, k, mu, m, ramp_time, epsilon, drag, integrator, dt, threads,
-                          integrator_options)
+        o = _fold_options(
+            nx, ny, dimension, a, k, mu, m, ramp_time, epsilon, drag, integrator, dt, threads, integrator_options
+        )
         self._f = _core.FoldScene(o)
         self._complex = Complex(self._f.complex)
         self._mechanics = Mechanics._wrap(self._f.mechanics, self._complex)
@@ -289,17 +302,12 @@ class FoldScene:
         return self._f.closed()
 
     def run_until_closed(
-        self, max_steps: int = 1_000_000, *, progress: Optional[Callable[[int], Any]] = None, every: int = 100
-    ) -> Optional[int]:
+        self, max_steps: int = 1_000_000, *, progress: Callable[[int], Any] | None = None, every: int = 100
+    ) -> int | None:
         """Step until the gap is below epsilon a; returns the closure step, or None."""
         step = self._f.run_until_closed(int(max_steps), progress, int(every))
         return None if step < 0 else step
 
-    def run(self, steps: Optional[int] = None, **kwargs: Any) -> int:
+    def run(self, steps: int | None = None, **kwargs: Any) -> int:
         """As :meth:`Mechanics.run`."""
         return self._mechanics.run(steps, **kwargs)
-
-
-def triad_bandwidth(doubles: int = 20_000_000, threads: int = 0, repeats: int = 5) -> float:
-    """Memory bandwidth in bytes/s from a STREAM-like triad (for rooflines)."""
-    return _core.triad_bandwidth(int(doubles), int(threads), int(repeats))

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import os
-from typing import Any, Iterable
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
@@ -12,7 +13,7 @@ from .builders import from_arrays, from_polygons
 from .complex import Complex
 
 
-def save(complex: Complex, path: "str | os.PathLike[str]") -> None:
+def save(complex: Complex, path: str | os.PathLike[str]) -> None:
     """Save a whole topological collection to HDF5 (layout: docs/format.md).
 
     The file is written under a temporary name and renamed into place, so a
@@ -21,7 +22,7 @@ def save(complex: Complex, path: "str | os.PathLike[str]") -> None:
     _core.save(complex._c, os.fspath(path))
 
 
-def load(path: "str | os.PathLike[str]") -> Complex:
+def load(path: str | os.PathLike[str]) -> Complex:
     """Load a file written by :func:`save`. OSError names the file and dataset at fault."""
     return Complex(_core.load(os.fspath(path)))
 
@@ -40,7 +41,7 @@ class TimeSeriesWriter:
     fields of the vertices and of the cells shown).
     """
 
-    def __init__(self, path: "str | os.PathLike[str]", fields: Iterable[tuple[int, str]] = ()):
+    def __init__(self, path: str | os.PathLike[str], fields: Iterable[tuple[int, str]] = ()):
         self._w = _core.TimeSeriesWriter(os.fspath(path), list(fields))
 
     def write(self, complex: Complex, time: float) -> None:
@@ -63,7 +64,7 @@ class TimeSeriesWriter:
     def xdmf_path(self) -> str:
         return self._w.xdmf_path
 
-    def __enter__(self) -> "TimeSeriesWriter":
+    def __enter__(self) -> TimeSeriesWriter:
         return self
 
     def __exit__(self, kind: Any, value: Any, traceback: Any) -> None:
@@ -129,7 +130,7 @@ def from_meshio(mesh: Any) -> Complex:
     return complex
 
 
-def read_mesh(path: "str | os.PathLike[str]") -> Complex:
+def read_mesh(path: str | os.PathLike[str]) -> Complex:
     """Read any mesh file meshio reads (VTU, MSH, OBJ, ...) into a complex (see :func:`from_meshio`)."""
     try:
         import meshio

@@ -41,7 +41,8 @@ the clause or operation.
 from __future__ import annotations
 
 import functools
-from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any, Callable, Union
 
 import numpy as np
 
@@ -74,13 +75,31 @@ class Clause(_Var):
 
     __slots__ = ("_patch", "_dim", "_keep", "_on_boundary", "_faces", "_vertices", "_cofaces", "_clause_test")
 
-    def __init__(self, patch: "Patch", name: str, dim: int, *, type: str = "", keep: bool = False,
-                 on_boundary: bool = False, faces: Sequence[Any] = (), vertices: Sequence[Any] = (),
-                 cofaces: Sequence[Any] = (), test: Any = None):
+    def __init__(
+        self,
+        patch: Patch,
+        name: str,
+        dim: int,
+        *,
+        type: str = "",
+        keep: bool = False,
+        on_boundary: bool = False,
+        faces: Sequence[Any] = (),
+        vertices: Sequence[Any] = (),
+        cofaces: Sequence[Any] = (),
+        test: Any = None,
+    ):
         super().__init__(name, None, type)
-        for slot, value in (("_patch", patch), ("_dim", dim), ("_keep", keep), ("_on_boundary", on_boundary),
-                            ("_faces", list(faces)), ("_vertices", list(vertices)), ("_cofaces", list(cofaces)),
-                            ("_clause_test", test)):
+        for slot, value in (
+            ("_patch", patch),
+            ("_dim", dim),
+            ("_keep", keep),
+            ("_on_boundary", on_boundary),
+            ("_faces", list(faces)),
+            ("_vertices", list(vertices)),
+            ("_cofaces", list(cofaces)),
+            ("_clause_test", test),
+        ):
             object.__setattr__(self, slot, value)
 
     @property
@@ -94,10 +113,10 @@ class Clause(_Var):
         return self._dim
 
     # a < b: incidence, recorded in the patch.
-    def __lt__(self, other: Any) -> "Incidence":  # type: ignore[override]
+    def __lt__(self, other: Any) -> Incidence:  # type: ignore[override]
         return self._patch._incidence(self, other, "<")
 
-    def __gt__(self, other: Any) -> "Incidence":  # type: ignore[override]
+    def __gt__(self, other: Any) -> Incidence:  # type: ignore[override]
         return self._patch._incidence(other, self, ">")
 
     def __le__(self, other: Any) -> Any:
@@ -107,7 +126,9 @@ class Clause(_Var):
         raise TypeError(f"clause {self._name!r}: incidence is written a > b (or p.face_of(b, a)), not >=")
 
     def __add__(self, fields: Any) -> Any:
-        raise TypeError(f"clause {self._name!r}: a patch sets values with p.set({self._name}, {{...}}), not {self._name} + {{...}}")
+        raise TypeError(
+            f"clause {self._name!r}: a patch sets values with p.set({self._name}, {{...}}), not {self._name} + {{...}}"
+        )
 
     def __invert__(self) -> Any:
         raise TypeError(f"clause {self._name!r}: declare a kept clause (MGS's ~{self._name}) with keep=True")
@@ -144,7 +165,7 @@ class Created:
 
     __slots__ = ("_patch", "_name", "_dim")
 
-    def __init__(self, patch: "Patch", name: str, dim: int):
+    def __init__(self, patch: Patch, name: str, dim: int):
         object.__setattr__(self, "_patch", patch)
         object.__setattr__(self, "_name", name)
         object.__setattr__(self, "_dim", dim)
@@ -156,8 +177,10 @@ class Created:
     def __getattr__(self, name: str) -> Any:
         if name.startswith("__"):
             raise AttributeError(name)
-        raise AttributeError(f"'{self._name}' is made by the right-hand side of patch '{self._patch.name}': "
-                             f"expressions read the matched clauses as they were before the patch, not the cells it makes")
+        raise AttributeError(
+            f"'{self._name}' is made by the right-hand side of patch '{self._patch.name}': "
+            f"expressions read the matched clauses as they were before the patch, not the cells it makes"
+        )
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("cells made by a patch are immutable; give them values with values= or p.set")
@@ -187,7 +210,7 @@ class _Op:
         self.values = values
 
 
-def _fields(values: Optional[Mapping[str, Any]], kwargs: Mapping[str, Any], where: str) -> dict[str, Any]:
+def _fields(values: Mapping[str, Any] | None, kwargs: Mapping[str, Any], where: str) -> dict[str, Any]:
     out: dict[str, Any] = {}
     if values is not None:
         if not isinstance(values, Mapping):
@@ -220,7 +243,7 @@ class Patch:
     :meth:`set`. Then :meth:`compile` and apply, or :meth:`apply` directly.
     """
 
-    def __init__(self, name: str = "patch", *, parameters: Optional[Mapping[str, Any]] = None, rate: float = 1.0):
+    def __init__(self, name: str = "patch", *, parameters: Mapping[str, Any] | None = None, rate: float = 1.0):
         self.name = name
         self.parameters = dict(parameters or {})
         self.rate = float(rate)
@@ -228,15 +251,25 @@ class Patch:
         self._incidences: list[tuple[str, str]] = []
         self._near: list[tuple[str, str, float]] = []
         self._predicates: list[Expr] = []
-        self._predicate_function: Optional[Callable[[Complex, np.ndarray], Any]] = None
+        self._predicate_function: Callable[[Complex, np.ndarray], Any] | None = None
         self._ops: list[_Op] = []
         self._created: dict[str, Created] = {}
 
     # -- The pattern ----------------------------------------------------------------
 
-    def cell(self, name: str, dim: int, *, vertices: Sequence[CellName] = (), faces: Sequence[CellName] = (),
-             cofaces: Sequence[CellName] = (), keep: bool = False, on_boundary: bool = False, type: str = "",
-             test: Union[None, Expr, Callable[["Clause"], Any]] = None) -> Clause:
+    def cell(
+        self,
+        name: str,
+        dim: int,
+        *,
+        vertices: Sequence[CellName] = (),
+        faces: Sequence[CellName] = (),
+        cofaces: Sequence[CellName] = (),
+        keep: bool = False,
+        on_boundary: bool = False,
+        type: str = "",
+        test: None | Expr | Callable[[Clause], Any] = None,
+    ) -> Clause:
         """Declares a clause ``name:[dim=d, ...]`` and returns it (clause k is the k-th declared).
 
         ``vertices``: for a 2-cell, its vertices around it (any start, either
@@ -265,8 +298,18 @@ class Patch:
             faces, vertices = vertices, []
         if test is not None and not isinstance(test, Expr) and not callable(test):
             raise TypeError(f"{where}: a test is an expression or a function(clause) -> expression")
-        c = Clause(self, name, dim, type=type, keep=bool(keep), on_boundary=bool(on_boundary), faces=faces,
-                   vertices=vertices, cofaces=cofaces, test=test)
+        c = Clause(
+            self,
+            name,
+            dim,
+            type=type,
+            keep=bool(keep),
+            on_boundary=bool(on_boundary),
+            faces=faces,
+            vertices=vertices,
+            cofaces=cofaces,
+            test=test,
+        )
         self._clauses.append(c)
         return c
 
@@ -278,7 +321,7 @@ class Patch:
         """Several 0-cell clauses at once (``a1, a2 = p.vertices("a1", "a2", keep=True)``)."""
         return tuple(self.cell(n, 0, **options) for n in names)
 
-    def face_of(self, lower: CellName, upper: CellName) -> "Incidence":
+    def face_of(self, lower: CellName, upper: CellName) -> Incidence:
         """``lower < upper``: the ``lower`` clause is on the boundary of ``upper``, which
         has a higher dimension (a face when the dimensions differ by one)."""
         return self._incidence(lower, upper, "<")
@@ -289,7 +332,7 @@ class Patch:
         where = f"patch '{self.name}', near"
         self._near.append((self._name_of(a, where), self._name_of(b, where), float(radius)))
 
-    def where(self, *conditions: Union[Expr, Callable[[Complex, np.ndarray], Any]]) -> "Patch":
+    def where(self, *conditions: Expr | Callable[[Complex, np.ndarray], Any]) -> Patch:
         """Adds predicates: bool expressions over any clauses' fields (all must hold),
         and at most one Python function ``f(complex, cells) -> bool`` called per match
         with the matched cells (int64 array of shape (clauses,), in clause order; it
@@ -304,13 +347,14 @@ class Patch:
                     raise ValueError(f"patch '{self.name}': one predicate function only")
                 self._predicate_function = c
             else:
-                raise TypeError(f"patch '{self.name}': a predicate is an expression or a function(complex, cells) -> bool")
+                raise TypeError(
+                    f"patch '{self.name}': a predicate is an expression or a function(complex, cells) -> bool"
+                )
         return self
 
     # -- The right-hand side ------------------------------------------------------------
 
-    def merge(self, a: CellName, b: CellName, *,
-              values: Optional[Mapping[CellName, Mapping[str, Any]]] = None) -> None:
+    def merge(self, a: CellName, b: CellName, *, values: Mapping[CellName, Mapping[str, Any]] | None = None) -> None:
         """Identifies two boundary (D-1)-cells (sewing): their vertices (listed in both
         clauses) are paired position by position. ``values`` gives fields of the
         merged cells by the names of the first side (``{a1: {"px": (a1.px + b1.px) /
@@ -321,49 +365,105 @@ class Patch:
             targets.append((target, _fields(fields, {}, where)))
         self._ops.append(_Op("merge", {"a": self._name_of(a, where), "b": self._name_of(b, where)}, targets))
 
-    def split_edge(self, edge: CellName, vertex: str, *, new_edge: str = "",
-                   values: Optional[Mapping[str, Any]] = None, **fields: Any) -> Created:
+    def split_edge(
+        self,
+        edge: CellName,
+        vertex: str,
+        *,
+        new_edge: str = "",
+        values: Mapping[str, Any] | None = None,
+        **fields: Any,
+    ) -> Created:
         """Inserts a vertex named ``vertex`` in the edge; ``new_edge`` names the new
         half (the part without the edge's first handle). ``values`` (or keyword
         arguments) are fields of the new vertex. Returns the new vertex."""
         where = self._where("split_edge")
         v = self._create(vertex, 0, where)
         self._create(new_edge, 1, where)
-        self._ops.append(_Op("split_edge", {"edge": self._name_of(edge, where), "vertex": vertex, "new_edge": new_edge},
-                             self._own(vertex, _fields(values, fields, where))))
+        self._ops.append(
+            _Op(
+                "split_edge",
+                {"edge": self._name_of(edge, where), "vertex": vertex, "new_edge": new_edge},
+                self._own(vertex, _fields(values, fields, where)),
+            )
+        )
         assert v is not None
         return v
 
-    def split_face(self, face: CellName, from_: CellName, to: CellName, edge: str, *, new_face: str = "",
-                   values: Optional[Mapping[str, Any]] = None, **fields: Any) -> Created:
+    def split_face(
+        self,
+        face: CellName,
+        from_: CellName,
+        to: CellName,
+        edge: str,
+        *,
+        new_face: str = "",
+        values: Mapping[str, Any] | None = None,
+        **fields: Any,
+    ) -> Created:
         """Inserts an edge named ``edge`` from vertex ``from_`` to vertex ``to`` across
         the 2-cell ``face``; ``new_face`` names the new part. ``values``: fields of the
         new edge. Returns the new edge."""
         where = self._where("split_face")
         e = self._create(edge, 1, where)
         self._create(new_face, 2, where)
-        self._ops.append(_Op("split_face", {"face": self._name_of(face, where), "from_": self._name_of(from_, where),
-                                            "to": self._name_of(to, where), "edge": edge, "new_face": new_face},
-                             self._own(edge, _fields(values, fields, where))))
+        self._ops.append(
+            _Op(
+                "split_face",
+                {
+                    "face": self._name_of(face, where),
+                    "from_": self._name_of(from_, where),
+                    "to": self._name_of(to, where),
+                    "edge": edge,
+                    "new_face": new_face,
+                },
+                self._own(edge, _fields(values, fields, where)),
+            )
+        )
         assert e is not None
         return e
 
-    def split_volume(self, volume: CellName, loop: Sequence[CellName], face: str, *, new_volume: str = "",
-                     values: Optional[Mapping[str, Any]] = None, **fields: Any) -> Created:
+    def split_volume(
+        self,
+        volume: CellName,
+        loop: Sequence[CellName],
+        face: str,
+        *,
+        new_volume: str = "",
+        values: Mapping[str, Any] | None = None,
+        **fields: Any,
+    ) -> Created:
         """Inserts a 2-cell named ``face`` in the 3-cell ``volume`` along the loop of
         vertices ``loop`` (at least 3); ``new_volume`` names the new part.
         ``values``: fields of the new 2-cell. Returns the new 2-cell."""
         where = self._where("split_volume")
         f = self._create(face, 2, where)
         self._create(new_volume, 3, where)
-        self._ops.append(_Op("split_volume", {"volume": self._name_of(volume, where), "loop": self._names(loop, where),
-                                              "face": face, "new_volume": new_volume},
-                             self._own(face, _fields(values, fields, where))))
+        self._ops.append(
+            _Op(
+                "split_volume",
+                {
+                    "volume": self._name_of(volume, where),
+                    "loop": self._names(loop, where),
+                    "face": face,
+                    "new_volume": new_volume,
+                },
+                self._own(face, _fields(values, fields, where)),
+            )
+        )
         assert f is not None
         return f
 
-    def partition(self, face: CellName, polygons: Sequence[Sequence[CellName]], *, pieces: Sequence[str] = (),
-                  inner: str = "", values: Optional[Mapping[str, Any]] = None, **fields: Any) -> Optional[Created]:
+    def partition(
+        self,
+        face: CellName,
+        polygons: Sequence[Sequence[CellName]],
+        *,
+        pieces: Sequence[str] = (),
+        inner: str = "",
+        values: Mapping[str, Any] | None = None,
+        **fields: Any,
+    ) -> Created | None:
         """Cuts the 2-cell ``face`` into ``polygons``, each a list of the face's
         vertices (and of ``inner``, a new vertex inside it, if named); the parts no
         polygon lists are removed. ``pieces`` names the polygons' 2-cells.
@@ -379,9 +479,13 @@ class Patch:
         given = _fields(values, fields, where)
         if given and not inner:
             raise ValueError(f"{where}: values are for the inner vertex; name it with inner=")
-        self._ops.append(_Op("partition", {"face": self._name_of(face, where), "polygons": polys,
-                                           "pieces": list(pieces), "inner": inner},
-                             self._own(inner, given) if inner else []))
+        self._ops.append(
+            _Op(
+                "partition",
+                {"face": self._name_of(face, where), "polygons": polys, "pieces": list(pieces), "inner": inner},
+                self._own(inner, given) if inner else [],
+            )
+        )
         return v
 
     def remove(self, cell: CellName) -> None:
@@ -394,7 +498,7 @@ class Patch:
         where = self._where("contract")
         self._ops.append(_Op("contract", {"edge": self._name_of(edge, where)}, []))
 
-    def set(self, cell: CellName, values: Optional[Mapping[str, Any]] = None, **fields: Any) -> None:
+    def set(self, cell: CellName, values: Mapping[str, Any] | None = None, **fields: Any) -> None:
         """Sets fields of a matched cell or of a cell the patch made:
         ``p.set(c, {"u": c.u + 1})`` or ``p.set(c, u=c.u + 1)``."""
         where = self._where("set")
@@ -406,7 +510,7 @@ class Patch:
 
     # -- Names ------------------------------------------------------------------------
 
-    def __getitem__(self, name: str) -> Union[Clause, Created]:
+    def __getitem__(self, name: str) -> Clause | Created:
         """The clause or made cell of this name."""
         for c in self._clauses:
             if c._name == name:
@@ -435,7 +539,9 @@ class Patch:
         if isinstance(x, str):
             return x
         if isinstance(x, Expr):
-            raise TypeError(f"{where}: an expression where a cell is expected (name the clause itself, not one of its fields)")
+            raise TypeError(
+                f"{where}: an expression where a cell is expected (name the clause itself, not one of its fields)"
+            )
         raise TypeError(f"{where}: a cell is a clause, a made cell or a name, not a {type(x).__name__}")
 
     def _names(self, xs: Iterable[Any], where: str) -> list[str]:
@@ -443,7 +549,7 @@ class Patch:
             raise TypeError(f"{where}: a list of cells, not a single {xs!r}")
         return [self._name_of(x, where) for x in xs]
 
-    def _create(self, name: str, dim: int, where: str) -> Optional[Created]:
+    def _create(self, name: str, dim: int, where: str) -> Created | None:
         if not name:
             return None
         if not isinstance(name, str):
@@ -460,8 +566,10 @@ class Patch:
         where = f"patch '{self.name}', incidence"
         for x in (lower, upper):
             if not isinstance(x, (Clause, str)):
-                raise TypeError(f"{where}: {lower!r} {how} {upper!r} compares clauses (a < b: a on the boundary of b); "
-                                f"compare fields for values (a.u < b.u)")
+                raise TypeError(
+                    f"{where}: {lower!r} {how} {upper!r} compares clauses (a < b: a on the boundary of b); "
+                    f"compare fields for values (a.u < b.u)"
+                )
         i = Incidence(self._name_of(lower, where), self._name_of(upper, where))
         self._incidences.append((i.lower, i.upper))
         return i
@@ -487,7 +595,9 @@ class Patch:
             cc.cofaces = c._cofaces
             if c._clause_test is not None:
                 t = c._clause_test if isinstance(c._clause_test, Expr) else c._clause_test(c)
-                cc.test = _PatchScope(self._clauses, f"patch '{self.name}', clause '{c._name}', test").lower(_as_expr(t))
+                cc.test = _PatchScope(self._clauses, f"patch '{self.name}', clause '{c._name}', test").lower(
+                    _as_expr(t)
+                )
             clauses.append(cc)
         core.clauses = clauses
         core.incidences = [_core.Incidence(a, b) for a, b in self._incidences]
@@ -530,7 +640,7 @@ class Patch:
         core.rhs = ops
         return core
 
-    def compile(self, complex: Complex) -> "CompiledPatch":
+    def compile(self, complex: Complex) -> CompiledPatch:
         """Compiles against the complex: names resolved, dimensions and lists
         checked, expressions typed; adds the fields the values create (absent until
         written). Errors raise here (ValueError, KeyError, FieldTypeError), naming
@@ -563,9 +673,19 @@ class _BuiltPatch(Patch):
         super().__init__(core.name, rate=core.rate)
         self._core = core
         for c in core.clauses:
-            self._clauses.append(Clause(self, c.name, c.dim, type=c.record_type, keep=c.keep,
-                                        on_boundary=c.on_boundary, faces=c.faces, vertices=c.vertices,
-                                        cofaces=c.cofaces))
+            self._clauses.append(
+                Clause(
+                    self,
+                    c.name,
+                    c.dim,
+                    type=c.record_type,
+                    keep=c.keep,
+                    on_boundary=c.on_boundary,
+                    faces=c.faces,
+                    vertices=c.vertices,
+                    cofaces=c.cofaces,
+                )
+            )
 
     def _lower(self) -> Any:
         return self._core
@@ -596,8 +716,7 @@ class CompiledPatch:
         chosen again at each step from the candidates' counts), the operations."""
         return self._p.explain(complex._c)
 
-    def matches(self, complex: Complex, *, parameters: Optional[Mapping[str, Any]] = None,
-                threads: int = 0) -> np.ndarray:
+    def matches(self, complex: Complex, *, parameters: Mapping[str, Any] | None = None, threads: int = 0) -> np.ndarray:
         """Every match, in a deterministic order (by anchor cell; the same for any
         ``threads``): int64 array of shape (matches, clauses), row m binding clause k
         to the cell id ``[m, k]`` (of the clause's dimension)."""
@@ -607,9 +726,20 @@ class CompiledPatch:
 
     match = matches
 
-    def apply(self, complex: Complex, iterations: int = 1, *, strategy: str = "maximal_parallel", seed: int = 0,
-              threads: int = 0, until_fixpoint: bool = False, parameters: Optional[Mapping[str, Any]] = None,
-              progress: Optional[Callable[[int], Any]] = None, every: int = 100, first_step: int = 0) -> ApplyResult:
+    def apply(
+        self,
+        complex: Complex,
+        iterations: int = 1,
+        *,
+        strategy: str = "maximal_parallel",
+        seed: int = 0,
+        threads: int = 0,
+        until_fixpoint: bool = False,
+        parameters: Mapping[str, Any] | None = None,
+        progress: Callable[[int], Any] | None = None,
+        every: int = 100,
+        first_step: int = 0,
+    ) -> ApplyResult:
         """Applies the patch ``iterations`` times (with ``until_fixpoint``, at most that
         many, stopping after the first step that finds no match).
 
@@ -626,8 +756,19 @@ class CompiledPatch:
         """
         if int(iterations) != iterations or iterations < 0:
             raise ValueError(f"iterations = {iterations} must be a non-negative integer")
-        r = _core.apply_patch(complex._c, self._p, _check_strategy(strategy), int(iterations), bool(until_fixpoint),
-                              int(seed), int(first_step), int(threads), dict(parameters or {}), progress, int(every))
+        r = _core.apply_patch(
+            complex._c,
+            self._p,
+            _check_strategy(strategy),
+            int(iterations),
+            bool(until_fixpoint),
+            int(seed),
+            int(first_step),
+            int(threads),
+            dict(parameters or {}),
+            progress,
+            int(every),
+        )
         return ApplyResult(r["steps"], r["fixpoint"], list(r["applied"]), r["time"])
 
 

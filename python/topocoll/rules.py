@@ -49,7 +49,8 @@ raised when the transformation is compiled, naming the rule and the element.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Callable, Iterable, Mapping, Optional, Sequence, Union
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any, Callable
 
 import numpy as np
 
@@ -109,69 +110,69 @@ class Expr:
     __slots__ = ()
     __hash__ = None  # type: ignore[assignment]  # == builds an expression
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         raise NotImplementedError
 
     # Arithmetic
-    def __add__(self, other: Any) -> "Expr":
+    def __add__(self, other: Any) -> Expr:
         return _Binary("add", self, other)
 
-    def __radd__(self, other: Any) -> "Expr":
+    def __radd__(self, other: Any) -> Expr:
         return _Binary("add", other, self)
 
-    def __sub__(self, other: Any) -> "Expr":
+    def __sub__(self, other: Any) -> Expr:
         return _Binary("sub", self, other)
 
-    def __rsub__(self, other: Any) -> "Expr":
+    def __rsub__(self, other: Any) -> Expr:
         return _Binary("sub", other, self)
 
-    def __mul__(self, other: Any) -> "Expr":
+    def __mul__(self, other: Any) -> Expr:
         return _Binary("mul", self, other)
 
-    def __rmul__(self, other: Any) -> "Expr":
+    def __rmul__(self, other: Any) -> Expr:
         return _Binary("mul", other, self)
 
-    def __truediv__(self, other: Any) -> "Expr":
+    def __truediv__(self, other: Any) -> Expr:
         return _Binary("div", self, other)
 
-    def __rtruediv__(self, other: Any) -> "Expr":
+    def __rtruediv__(self, other: Any) -> Expr:
         return _Binary("div", other, self)
 
-    def __neg__(self) -> "Expr":
+    def __neg__(self) -> Expr:
         return _Unary("neg", self)
 
     # Comparisons and logic
-    def __eq__(self, other: Any) -> "Expr":  # type: ignore[override]
+    def __eq__(self, other: Any) -> Expr:  # type: ignore[override]
         return _Binary("eq", self, other)
 
-    def __ne__(self, other: Any) -> "Expr":  # type: ignore[override]
+    def __ne__(self, other: Any) -> Expr:  # type: ignore[override]
         return _Binary("ne", self, other)
 
-    def __lt__(self, other: Any) -> "Expr":
+    def __lt__(self, other: Any) -> Expr:
         return _Binary("lt", self, other)
 
-    def __le__(self, other: Any) -> "Expr":
+    def __le__(self, other: Any) -> Expr:
         return _Binary("le", self, other)
 
-    def __gt__(self, other: Any) -> "Expr":
+    def __gt__(self, other: Any) -> Expr:
         return _Binary("gt", self, other)
 
-    def __ge__(self, other: Any) -> "Expr":
+    def __ge__(self, other: Any) -> Expr:
         return _Binary("ge", self, other)
 
-    def __and__(self, other: Any) -> "Expr":
+    def __and__(self, other: Any) -> Expr:
         return _Binary("logical_and", self, other)
 
-    def __rand__(self, other: Any) -> "Expr":
+    def __rand__(self, other: Any) -> Expr:
         return _Binary("logical_and", other, self)
 
-    def __or__(self, other: Any) -> "Expr":
+    def __or__(self, other: Any) -> Expr:
         return _Binary("logical_or", self, other)
 
-    def __ror__(self, other: Any) -> "Expr":
+    def __ror__(self, other: Any) -> Expr:
         return _Binary("logical_or", other, self)
 
-    def __invert__(self) -> "Expr":
+    def __invert__(self) -> Expr:
         return _Unary("logical_not", self)
 
     def __bool__(self) -> bool:
@@ -190,7 +191,7 @@ def _as_expr(value: Any) -> Expr:
     if isinstance(value, str):
         if value.startswith("'") and len(value) > 1:
             return _Symbol(value[1:])
-        raise TypeError(f"the string {value!r} is not an expression; a symbol is written \"'name\"")
+        raise TypeError(f'the string {value!r} is not an expression; a symbol is written "\'name"')
     if isinstance(value, _core.Symbol):
         return _Symbol(value.name)
     if isinstance(value, (bool, np.bool_)):
@@ -210,7 +211,7 @@ class _Const(Expr):
     def __init__(self, value: Any):
         self.value = value
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_constant(self.value)
 
 
@@ -220,7 +221,7 @@ class _Symbol(Expr):
     def __init__(self, name: str):
         self.name = name
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_symbol(self.name)
 
 
@@ -230,28 +231,28 @@ class _Param(Expr):
     def __init__(self, name: str):
         self.name = name
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_parameter(self.name)
 
 
 class _Field(Expr):
     __slots__ = ("var", "name")
 
-    def __init__(self, var: "_Var", name: str):
+    def __init__(self, var: _Var, name: str):
         self.var = var
         self.name = name
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_field(scope.index(self.var), self.name)
 
 
 class _CellOf(Expr):
     __slots__ = ("var",)
 
-    def __init__(self, var: "_Var"):
+    def __init__(self, var: _Var):
         self.var = var
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_cell(scope.index(self.var))
 
 
@@ -262,7 +263,7 @@ class _CellField(Expr):
         self.ref = ref
         self.name = name
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_cell_field(scope.lower(self.ref), self.name)
 
 
@@ -273,7 +274,7 @@ class _Unary(Expr):
         self.op = op
         self.a = _as_expr(a)
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_unary(getattr(_core.Op, self.op), scope.lower(self.a))
 
 
@@ -285,7 +286,7 @@ class _Binary(Expr):
         self.a = _as_expr(a)
         self.b = _as_expr(b)
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_binary(getattr(_core.Op, self.op), scope.lower(self.a), scope.lower(self.b))
 
 
@@ -295,7 +296,7 @@ class _Select(Expr):
     def __init__(self, c: Any, a: Any, b: Any):
         self.c, self.a, self.b = _as_expr(c), _as_expr(a), _as_expr(b)
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_select(scope.lower(self.c), scope.lower(self.a), scope.lower(self.b))
 
 
@@ -305,7 +306,7 @@ class _Accumulator(Expr):
     def __init__(self, name: str):
         self.name = name
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_accumulator(self.name)
 
 
@@ -315,14 +316,14 @@ class _ItemField(Expr):
     def __init__(self, name: str):
         self.name = name
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_item_field(self.name)
 
 
 class _ItemCell(Expr):
     __slots__ = ()
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_item_cell()
 
 
@@ -360,8 +361,14 @@ class Fold(Expr):
 
     __slots__ = ("over", "var", "names", "init", "step", "_dim")
 
-    def __init__(self, over: str, var: "_Var", init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]],
-                 dim: int = -1):
+    def __init__(
+        self,
+        over: str,
+        var: _Var,
+        init: Mapping[str, Any],
+        step: Callable[[Any, Any], Mapping[str, Any]],
+        dim: int = -1,
+    ):
         if not isinstance(var, _Var):
             raise TypeError("a fold runs over the cells incident to a pattern element (R.var)")
         if not init:
@@ -377,7 +384,9 @@ class Fold(Expr):
         missing = [n for n in self.names if n not in stepped]
         extra = [n for n in stepped if n not in self.names]
         if missing or extra:
-            raise ValueError(f"a fold's step must give every accumulator field {self.names}; missing {missing}, unknown {extra}")
+            raise ValueError(
+                f"a fold's step must give every accumulator field {self.names}; missing {missing}, unknown {extra}"
+            )
         self.step = [_as_expr(stepped[n]) for n in self.names]
 
     def __getattr__(self, name: str) -> Expr:
@@ -385,7 +394,7 @@ class Fold(Expr):
             raise AttributeError(name)
         return _FoldResult(self, name)
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return scope.fold(self)
 
 
@@ -396,11 +405,11 @@ class _FoldResult(Expr):
         self.fold = fold
         self.name = name
 
-    def _lower(self, scope: "_Scope") -> Any:
+    def _lower(self, scope: _Scope) -> Any:
         return _core.expr_fold_result(scope.lower(self.fold), self.name)
 
 
-def neighborsfold(x: "_Var", init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]]) -> Fold:
+def neighborsfold(x: _Var, init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]]) -> Fold:
     """Folds the p-neighbours of element ``x`` (increasing id order).
 
     ``init`` maps accumulator fields to their initial values; ``step(acc, item)``
@@ -410,17 +419,17 @@ def neighborsfold(x: "_Var", init: Mapping[str, Any], step: Callable[[Any, Any],
     return Fold("neighbors", x, init, step)
 
 
-def facesfold(x: "_Var", init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]]) -> Fold:
+def facesfold(x: _Var, init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]]) -> Fold:
     """Folds the faces of element ``x``; see :func:`neighborsfold`."""
     return Fold("faces", x, init, step)
 
 
-def cofacesfold(x: "_Var", init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]]) -> Fold:
+def cofacesfold(x: _Var, init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]]) -> Fold:
     """Folds the cofaces of element ``x`` (the paper's integration); see :func:`neighborsfold`."""
     return Fold("cofaces", x, init, step)
 
 
-def incidentfold(x: "_Var", dim: int, init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]]) -> Fold:
+def incidentfold(x: _Var, dim: int, init: Mapping[str, Any], step: Callable[[Any, Any], Mapping[str, Any]]) -> Fold:
     """Folds the cells of dimension ``dim`` incident to element ``x`` (for a vertex and
     ``dim = 2``: the 2-cells around it; for a 2-cell and ``dim = 0``: its vertices),
     in increasing id order; see :func:`neighborsfold`."""
@@ -506,8 +515,15 @@ class _Var:
 
     __slots__ = ("_name", "_symbol", "_type", "_test", "_min", "_max")
 
-    def __init__(self, name: str = "", symbol: Optional[str] = None, type: str = "",
-                 test: Optional[Callable[["_Var"], Any]] = None, min_repeat: int = 1, max_repeat: int = 1):
+    def __init__(
+        self,
+        name: str = "",
+        symbol: str | None = None,
+        type: str = "",
+        test: Callable[[_Var], Any] | None = None,
+        min_repeat: int = 1,
+        max_repeat: int = 1,
+    ):
         object.__setattr__(self, "_name", name)
         object.__setattr__(self, "_symbol", symbol)
         object.__setattr__(self, "_type", type)
@@ -526,7 +542,7 @@ class _Var:
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("pattern elements are immutable; write fields in the replacement")
 
-    def __add__(self, fields: Mapping[str, Any]) -> "_Fusion":
+    def __add__(self, fields: Mapping[str, Any]) -> _Fusion:
         if not isinstance(fields, Mapping):
             raise TypeError("x + {...}: fusion with a dict of fields")
         return _Fusion(self, fields)
@@ -546,7 +562,7 @@ class _Fusion:
         self.fields = dict(fields)
 
 
-def var(name: str = "", *, type: str = "", test: Optional[Callable[[Any], Any]] = None) -> _Var:
+def var(name: str = "", *, type: str = "", test: Callable[[Any], Any] | None = None) -> _Var:
     """A pattern element matching any cell (of record ``type`` if given, passing
     ``test(x)`` if given), its value bound to ``name``."""
     return _Var(name, None, type, test)
@@ -561,10 +577,12 @@ def sym(symbol: str, name: str = "") -> _Var:
 _ = _Var("")
 
 
-def repeat(x: _Var, min_repeat: int, max_repeat: Optional[int] = None) -> _Var:
+def repeat(x: _Var, min_repeat: int, max_repeat: int | None = None) -> _Var:
     """A run of ``min_repeat`` to ``max_repeat`` (unbounded: None) consecutive cells
     each matching ``x``, taken greedily (smallest-id neighbour first)."""
-    return _Var(x._name, x._symbol, x._type, x._test, int(min_repeat), 2**31 - 1 if max_repeat is None else int(max_repeat))
+    return _Var(
+        x._name, x._symbol, x._type, x._test, int(min_repeat), 2**31 - 1 if max_repeat is None else int(max_repeat)
+    )
 
 
 def plus(x: _Var) -> _Var:
@@ -604,11 +622,13 @@ class _Scope:
 
     def fold(self, f: Fold) -> Any:
         if f.over == "incident":
-            return _core.expr_incident_fold(self.index(f.var), f._dim, f.names, [self.lower(e) for e in f.init],
-                                            [self.lower(e) for e in f.step])
+            return _core.expr_incident_fold(
+                self.index(f.var), f._dim, f.names, [self.lower(e) for e in f.init], [self.lower(e) for e in f.step]
+            )
         over = getattr(_core.FoldOver, f.over)
-        return _core.expr_fold(over, self.index(f.var), f.names, [self.lower(e) for e in f.init],
-                               [self.lower(e) for e in f.step])
+        return _core.expr_fold(
+            over, self.index(f.var), f.names, [self.lower(e) for e in f.init], [self.lower(e) for e in f.step]
+        )
 
 
 def _pattern_element(p: Any, where: str) -> _Var:
@@ -616,14 +636,21 @@ def _pattern_element(p: Any, where: str) -> _Var:
         return p
     if isinstance(p, str) and p.startswith("'") and len(p) > 1:
         return sym(p[1:])
-    raise TypeError(f"{where}: {p!r} is not a pattern element (R.var(...), \"'symbol\", R._)")
+    raise TypeError(f'{where}: {p!r} is not a pattern element (R.var(...), "\'symbol", R._)')
 
 
 class Rule:
     """A rule ``pattern => replacement`` (see :func:`rule`)."""
 
-    def __init__(self, pattern: Sequence[Any], replacement: Union[Sequence[Any], Callable[..., Any]], *,
-                 guard: Union[None, Expr, Callable[..., bool]] = None, rate: float = 1.0, name: str = ""):
+    def __init__(
+        self,
+        pattern: Sequence[Any],
+        replacement: Sequence[Any] | Callable[..., Any],
+        *,
+        guard: None | Expr | Callable[..., bool] = None,
+        rate: float = 1.0,
+        name: str = "",
+    ):
         self.name = name
         self.pattern = [_pattern_element(p, f"rule {name or '?'}") for p in pattern]
         self.replacement = replacement
@@ -637,7 +664,7 @@ class Rule:
         r.name = self.name
         r.rate = self.rate
         elements = []
-        for k, v in enumerate(self.pattern):
+        for _k, v in enumerate(self.pattern):
             e = _core.Element()
             e.name = v._name
             e.symbol = v._symbol
@@ -670,8 +697,10 @@ class Rule:
     def _replacement(self, k: int, item: Any, scope: _Scope, where: str) -> Any:
         if isinstance(item, _Fusion):
             if k >= len(self.pattern) or item.var is not self.pattern[k]:
-                raise ValueError(f"{where}, replacement {k}: {item.var._label()} + {{...}} fuses into another "
-                                 f"element than the one at position {k}")
+                raise ValueError(
+                    f"{where}, replacement {k}: {item.var._label()} + {{...}} fuses into another "
+                    f"element than the one at position {k}"
+                )
             return _core.Replacement.fuse([(n, scope.lower(_as_expr(v))) for n, v in item.fields.items()])
         if isinstance(item, _Var):
             if k < len(self.pattern) and item is self.pattern[k]:
@@ -688,8 +717,14 @@ def _symbol_value(v: Any) -> Any:
     return v
 
 
-def rule(pattern: Sequence[Any], replacement: Union[Sequence[Any], Callable[..., Any]], *,
-         guard: Union[None, Expr, Callable[..., bool]] = None, rate: float = 1.0, name: str = "") -> Rule:
+def rule(
+    pattern: Sequence[Any],
+    replacement: Sequence[Any] | Callable[..., Any],
+    *,
+    guard: None | Expr | Callable[..., bool] = None,
+    rate: float = 1.0,
+    name: str = "",
+) -> Rule:
     """``pattern => replacement``.
 
     ``replacement`` has one entry per pattern element: the element itself (its value
@@ -725,7 +760,7 @@ class CompiledTransformation:
     It applies to any complex with the fields it reads.
     """
 
-    def __init__(self, source: "Transformation", core: Any):
+    def __init__(self, source: Transformation, core: Any):
         self.source = source
         self._t = core
 
@@ -738,14 +773,26 @@ class CompiledTransformation:
         """The fields the replacements add (name, type), on the n-cells."""
         return self._t.created_fields()
 
-    def matches(self, complex: Complex, rule: int = 0, *, parameters: Optional[Mapping[str, Any]] = None,
-                threads: int = 0) -> list[np.ndarray]:
+    def matches(
+        self, complex: Complex, rule: int = 0, *, parameters: Mapping[str, Any] | None = None, threads: int = 0
+    ) -> list[np.ndarray]:
         """The matches of one rule, each an int64 array of cells in path order."""
         return self._t.match(complex._c, rule, dict(parameters or {}), threads)
 
-    def apply(self, complex: Complex, iterations: int = 1, *, strategy: str = "maximal_parallel", seed: int = 0,
-              threads: int = 0, until_fixpoint: bool = False, parameters: Optional[Mapping[str, Any]] = None,
-              progress: Optional[Callable[[int], Any]] = None, every: int = 100, first_step: int = 0) -> ApplyResult:
+    def apply(
+        self,
+        complex: Complex,
+        iterations: int = 1,
+        *,
+        strategy: str = "maximal_parallel",
+        seed: int = 0,
+        threads: int = 0,
+        until_fixpoint: bool = False,
+        parameters: Mapping[str, Any] | None = None,
+        progress: Callable[[int], Any] | None = None,
+        every: int = 100,
+        first_step: int = 0,
+    ) -> ApplyResult:
         """Applies the transformation ``iterations`` times (with ``until_fixpoint``, at
         most that many, stopping after the first step that finds no match).
 
@@ -759,8 +806,19 @@ class CompiledTransformation:
         """
         if int(iterations) != iterations or iterations < 0:
             raise ValueError(f"iterations = {iterations} must be a non-negative integer")
-        r = _core.apply(complex._c, self._t, _check_strategy(strategy), int(iterations), bool(until_fixpoint),
-                        int(seed), int(first_step), int(threads), dict(parameters or {}), progress, int(every))
+        r = _core.apply(
+            complex._c,
+            self._t,
+            _check_strategy(strategy),
+            int(iterations),
+            bool(until_fixpoint),
+            int(seed),
+            int(first_step),
+            int(threads),
+            dict(parameters or {}),
+            progress,
+            int(every),
+        )
         return ApplyResult(r["steps"], r["fixpoint"], list(r["applied"]), r["time"])
 
 
@@ -784,8 +842,16 @@ class Transformation:
         Where symbol tests read, and bare values write (default ``"value"``).
     """
 
-    def __init__(self, name: str, n: int, p: Optional[int] = None, rules: Iterable[Rule] = (), *,
-                 parameters: Optional[Mapping[str, Any]] = None, value_field: str = "value"):
+    def __init__(
+        self,
+        name: str,
+        n: int,
+        p: int | None = None,
+        rules: Iterable[Rule] = (),
+        *,
+        parameters: Mapping[str, Any] | None = None,
+        value_field: str = "value",
+    ):
         self.name = name
         self.n = int(n)
         self.p = (self.n - 1 if self.n > 0 else 1) if p is None else int(p)
@@ -840,9 +906,13 @@ class Loop:
         self.time = 0.0
         self._entries: list[tuple[Any, dict[str, Any], int]] = []
 
-    def add(self, what: Union[Transformation, CompiledTransformation, "Patch", "CompiledPatch",
-                              Callable[[Complex, int], Any]], *,
-            period: int = 1, **options: Any) -> "Loop":
+    def add(
+        self,
+        what: Transformation | CompiledTransformation | Patch | CompiledPatch | Callable[[Complex, int], Any],
+        *,
+        period: int = 1,
+        **options: Any,
+    ) -> Loop:
         """Adds a transformation or a patch (with apply options: strategy, seed,
         parameters, threads) or an action ``f(complex, step)``, run every ``period``
         steps."""
@@ -861,7 +931,7 @@ class Loop:
         self._entries.append((what, options, int(period)))
         return self
 
-    def run(self, steps: int, progress: Optional[Callable[[int], Any]] = None) -> list[int]:
+    def run(self, steps: int, progress: Callable[[int], Any] | None = None) -> list[int]:
         """Runs ``steps`` steps; returns the matches rewritten per entry (0 for actions).
         ``progress(1)`` is called after every step."""
         if int(steps) != steps or steps < 0:
@@ -929,7 +999,7 @@ class models:
     # -- Patches ----------------------------------------------------------------------
 
     @staticmethod
-    def surgery(dimension: int = 3, epsilon: float = 1e-3, corners: int = 0) -> "Patch":
+    def surgery(dimension: int = 3, epsilon: float = 1e-3, corners: int = 0) -> Patch:
         """The paper's surgery: two boundary (D-1)-cells whose vertices pair up closer
         than ``epsilon`` are merged (sewn), their values averaged by policy.
 
@@ -941,7 +1011,7 @@ class models:
         return _BuiltPatch(_core.model_surgery(int(dimension), float(epsilon), int(corners)))
 
     @staticmethod
-    def division(flag: str = "divide") -> "Patch":
+    def division(flag: str = "divide") -> Patch:
         """Cell division: every hexahedral 3-cell whose bool field ``flag`` is true is
         cut in two by a new 2-cell through the midpoints of four parallel edges (new
         vertices at the midpoints; both parts get ``flag = false``). Which mid-plane
@@ -949,50 +1019,56 @@ class models:
         return _BuiltPatch(_core.model_division(flag))
 
     @staticmethod
-    def death(dimension: int, flag: str = "dead") -> "Patch":
+    def death(dimension: int, flag: str = "dead") -> Patch:
         """Cell death: every ``dimension``-cell whose bool field ``flag`` is true is
         removed, with its faces that no other cell needs."""
         return _BuiltPatch(_core.model_death(int(dimension), flag))
 
     @staticmethod
-    def collapse(flag: str = "collapse") -> "Patch":
+    def collapse(flag: str = "collapse") -> Patch:
         """Edge collapse: every edge whose bool field ``flag`` is true is contracted,
         its two vertices merging into one (values by the fields' merge policies)."""
         return _BuiltPatch(_core.model_collapse(flag))
 
     @staticmethod
-    def loop_subdivision() -> "Subdivision":
+    def loop_subdivision() -> Subdivision:
         """Loop subdivision of a closed triangle surface (px, py, pz): every triangle
         into 4; per level V -> V + E, E -> 2E + 3F, F -> 4F."""
         return Subdivision(_core.model_loop_subdivision())
 
     @staticmethod
-    def catmull_clark() -> "Subdivision":
+    def catmull_clark() -> Subdivision:
         """Catmull-Clark subdivision of a closed quad surface (px, py, pz): every quad
         into 4 around its face point; per level V -> V + E + F, E -> 2E + 4F, F -> 4F."""
         return Subdivision(_core.model_catmull_clark())
 
     @staticmethod
-    def sierpinski(embedding: int = 2) -> "Subdivision":
+    def sierpinski(embedding: int = 2) -> Subdivision:
         """The Sierpinski triangle: every triangle into its three corner triangles
         (the middle one removed); positions px, py (embedding 2) or px, py, pz."""
         return Subdivision(_core.model_sierpinski(int(embedding)))
 
     @staticmethod
-    def refine(complex: Complex, scheme: "Subdivision", levels: int = 1, threads: int = 0) -> None:
+    def refine(complex: Complex, scheme: Subdivision, levels: int = 1, threads: int = 0) -> None:
         """Applies ``levels`` levels of a subdivision scheme (maximal-parallel, each
         patch once per level) in place; releases the GIL. Declares the scheme's
         record types and the bool vertex field ``edge_point`` (true on the vertices
         the last level made)."""
         if not isinstance(scheme, Subdivision):
-            raise TypeError("models.refine takes a scheme from models.loop_subdivision(), catmull_clark() or sierpinski()")
+            raise TypeError(
+                "models.refine takes a scheme from models.loop_subdivision(), catmull_clark() or sierpinski()"
+            )
         if int(levels) != levels or levels < 0:
             raise ValueError(f"levels = {levels} must be a non-negative integer")
         _core.model_refine(complex._c, scheme._core, int(levels), int(threads))
 
 
-def apply(complex: Complex, what: Union[Transformation, CompiledTransformation, "Patch", "CompiledPatch"],
-          iterations: int = 1, **options: Any) -> ApplyResult:
+def apply(
+    complex: Complex,
+    what: Transformation | CompiledTransformation | Patch | CompiledPatch,
+    iterations: int = 1,
+    **options: Any,
+) -> ApplyResult:
     """Applies a transformation or a patch (compiled or not) to ``complex``:
     ``what.apply(complex, iterations, **options)``, with the options of
     :meth:`CompiledTransformation.apply` (strategy, seed, threads, until_fixpoint,

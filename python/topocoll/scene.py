@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Callable, Optional
+from typing import Any, Callable
 
 from . import _core
 from .complex import Complex
@@ -55,8 +55,9 @@ class TubeScene:
         **integrator_options: Any,
     ):
         o = _core.TubeOptions()
-        o.fold = _fold_options(nx, ny, dimension, a, k, mu, m, ramp_time, epsilon, drag, integrator, dt, threads,
-                               integrator_options)
+        o.fold = _fold_options(
+            nx, ny, dimension, a, k, mu, m, ramp_time, epsilon, drag, integrator, dt, threads, integrator_options
+        )
         o.max_fold_steps, o.check_every = int(max_fold_steps), int(check_every)
         o.settle_steps, o.laps = int(settle_steps), int(laps)
         o.mechanics_per_token_step = int(mechanics_per_token_step)
@@ -73,7 +74,7 @@ class TubeScene:
     def mechanics(self) -> Mechanics:
         return self._mechanics
 
-    def run(self, frame: Optional[Callable[[str, int, float], Any]] = None, every: int = 100) -> dict[str, Any]:
+    def run(self, frame: Callable[[str, int, float], Any] | None = None, every: int = 100) -> dict[str, Any]:
         """Runs the scene once. ``frame(phase, step, time)`` is called every ``every``
         mechanics steps while folding and settling, right after each firing of the
         surgery (phase ``"closed"``), after every move of the token, and at the end;

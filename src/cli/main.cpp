@@ -19,12 +19,16 @@ namespace {
 
 const char* usage =
     "usage:\n"
-    "  topocoll demo [--out DIR]            the flagship scene: the 20x2 sheet folds, the surgery closes it into a\n"
-    "                                       tube, a token runs round it; then the same with the 2D ring; writes DIR (out/)\n"
-    "  topocoll tube [fold options] [--check-every 10] [--settle 1000] [--laps 1] [--out run.h5 [--every 100]]\n"
+    "  topocoll demo [--out DIR]            the flagship scene: the 20x2 sheet folds, the surgery closes it "
+    "into a\n"
+    "                                       tube, a token runs round it; then the same with the 2D ring; "
+    "writes DIR (out/)\n"
+    "  topocoll tube [fold options] [--check-every 10] [--settle 1000] [--laps 1] [--out run.h5 [--every "
+    "100]]\n"
     "                                       the flagship scene for any sheet; prints its summary\n"
     "  topocoll fold [--nx 20] [--ny 2] [--dim 3] [--a 1] [--k 10] [--mu 2] [--m 1] [--dt 0.01] [--ramp 50]\n"
-    "                [--epsilon 0.05] [--drag 0] [--integrator paper_euler] [--steps N | --max-steps 1000000]\n"
+    "                [--epsilon 0.05] [--drag 0] [--integrator paper_euler] [--steps N | --max-steps "
+    "1000000]\n"
     "                [--threads 0] [--out run.h5 [--every 100]]\n"
     "                                       fold until closed (or N steps); print the closure step and time\n"
     "  topocoll info FILE.h5                describe a saved topological collection\n"
@@ -94,7 +98,8 @@ struct FoldRun {
 };
 
 /// Folds, writing a frame every `every` steps to `out` (if not empty).
-FoldRun run_fold(FoldScene& scene, std::int64_t max_steps, bool until_closed, const fs::path& out, std::int64_t every) {
+FoldRun run_fold(FoldScene& scene, std::int64_t max_steps, bool until_closed, const fs::path& out,
+                 std::int64_t every) {
   std::unique_ptr<TimeSeriesWriter> series;
   if (!out.empty()) {
     if (out.has_parent_path()) fs::create_directories(out.parent_path());
@@ -152,14 +157,17 @@ FoldOptions fold_options(const Args& a) {
 
 int fold(const Args& a) {
   for (const auto& [key, value] : a.options) {
-    static const std::vector<std::string> known{"nx", "ny", "dim", "a", "k", "mu", "m", "dt", "ramp", "epsilon", "drag",
-                                                "integrator", "steps", "max-steps", "threads", "out", "every"};
-    if (std::find(known.begin(), known.end(), key) == known.end()) throw ValueError("fold: unknown option --" + key);
+    static const std::vector<std::string> known{
+        "nx",      "ny",   "dim",        "a",     "k",         "mu",      "m",   "dt",   "ramp",
+        "epsilon", "drag", "integrator", "steps", "max-steps", "threads", "out", "every"};
+    if (std::find(known.begin(), known.end(), key) == known.end())
+      throw ValueError("fold: unknown option --" + key);
   }
   FoldScene scene(fold_options(a));
   const bool fixed = a.options.count("steps") > 0;
-  const std::int64_t steps = fixed ? integer(a.options.at("steps"), "--steps")
-                                   : (a.options.count("max-steps") ? integer(a.options.at("max-steps"), "--max-steps") : 1000000);
+  const std::int64_t steps =
+      fixed ? integer(a.options.at("steps"), "--steps")
+            : (a.options.count("max-steps") ? integer(a.options.at("max-steps"), "--max-steps") : 1000000);
   const std::int64_t every = a.options.count("every") ? integer(a.options.at("every"), "--every") : 100;
   if (steps < 0) throw ValueError("--steps must be >= 0");
   if (every < 1) throw ValueError("--every must be >= 1");
@@ -167,13 +175,15 @@ int fold(const Args& a) {
   const FoldRun r = run_fold(scene, steps, !fixed, out, every);
   const FoldOptions& o = scene.options();
   std::cout << "fold " << o.nx << "x" << (o.dimension == 3 ? o.ny : 1) << " (" << o.dimension << "D), "
-            << name(o.integrator.integrator) << " dt=" << o.integrator.dt() << ": " << scene.mechanics().steps()
-            << " steps in " << r.seconds << " s\n";
+            << name(o.integrator.integrator) << " dt=" << o.integrator.dt() << ": "
+            << scene.mechanics().steps() << " steps in " << r.seconds << " s\n";
   if (r.closure_step >= 0)
-    std::cout << "closed at step " << r.closure_step << " (t = " << r.closure_time << "), gap " << scene.gap() << "\n";
+    std::cout << "closed at step " << r.closure_step << " (t = " << r.closure_time << "), gap " << scene.gap()
+              << "\n";
   else
     std::cout << "not closed: gap " << scene.gap() << " at t = " << scene.mechanics().time() << "\n";
-  if (!out.empty()) std::cout << "trajectory: " << r.frames << " frames in " << fs::absolute(out).string() << "\n";
+  if (!out.empty())
+    std::cout << "trajectory: " << r.frames << " frames in " << fs::absolute(out).string() << "\n";
   return 0;
 }
 
@@ -187,7 +197,8 @@ TubeSummary run_tube(TubeScene& scene, const fs::path& out, std::int64_t every, 
     series->write(scene.complex(), 0.0);
   }
   TubeScene::Frame frame;
-  if (series) frame = [&](const TubeScene& s, TubeScene::Phase) { series->write(s.complex(), s.mechanics().time()); };
+  if (series)
+    frame = [&](const TubeScene& s, TubeScene::Phase) { series->write(s.complex(), s.mechanics().time()); };
   const TubeSummary summary = scene.run(frame, every);
   if (series) {
     if (frames) *frames = series->frames();
@@ -208,10 +219,12 @@ TubeOptions tube_options(const Args& a) {
 
 int tube(const Args& a) {
   for (const auto& [key, value] : a.options) {
-    static const std::vector<std::string> known{"nx", "ny", "dim", "a", "k", "mu", "m", "dt", "ramp", "epsilon", "drag",
-                                                "integrator", "max-steps", "threads", "out", "every", "check-every",
-                                                "settle", "laps"};
-    if (std::find(known.begin(), known.end(), key) == known.end()) throw ValueError("tube: unknown option --" + key);
+    static const std::vector<std::string> known{"nx",    "ny",          "dim",       "a",       "k",
+                                                "mu",    "m",           "dt",        "ramp",    "epsilon",
+                                                "drag",  "integrator",  "max-steps", "threads", "out",
+                                                "every", "check-every", "settle",    "laps"};
+    if (std::find(known.begin(), known.end(), key) == known.end())
+      throw ValueError("tube: unknown option --" + key);
   }
   const TubeOptions o = tube_options(a);
   const std::int64_t every = a.options.count("every") ? integer(a.options.at("every"), "--every") : 100;
@@ -220,10 +233,12 @@ int tube(const Args& a) {
   const fs::path out = a.options.count("out") ? fs::path(a.options.at("out")) : fs::path();
   std::size_t frames = 0;
   const TubeSummary s = run_tube(scene, out, every, &frames);
-  std::cout << "tube " << o.fold.nx << "x" << (o.fold.dimension == 3 ? o.fold.ny : 1) << " (" << o.fold.dimension
-            << "D), " << name(o.fold.integrator.integrator) << " dt=" << o.fold.integrator.dt() << "\n"
+  std::cout << "tube " << o.fold.nx << "x" << (o.fold.dimension == 3 ? o.fold.ny : 1) << " ("
+            << o.fold.dimension << "D), " << name(o.fold.integrator.integrator)
+            << " dt=" << o.fold.integrator.dt() << "\n"
             << describe(s, o);
-  if (!out.empty()) std::cout << "trajectory: " << frames << " frames in " << fs::absolute(out).string() << "\n";
+  if (!out.empty())
+    std::cout << "trajectory: " << frames << " frames in " << fs::absolute(out).string() << "\n";
   return s.closure_step >= 0 && s.token_laps >= o.laps ? 0 : 1;
 }
 
@@ -261,7 +276,8 @@ int build(const Args& a) {
   const std::string kind = a.positional[0];
   const double size = a.options.count("a") ? real(a.options.at("a"), "--a") : 1.0;
   auto need = [&](std::size_t n) {
-    if (a.positional.size() != n + 1) throw ValueError("build " + kind + " takes " + std::to_string(n) + " sizes");
+    if (a.positional.size() != n + 1)
+      throw ValueError("build " + kind + " takes " + std::to_string(n) + " sizes");
   };
   Complex c = [&] {
     if (kind == "sheet") {

@@ -6,24 +6,47 @@ namespace topocoll::detail {
 
 namespace {
 [[noreturn]] void unsupported(const char* what) {
-  TC_FAIL(TopologyError, "Complex::edit: " << what << " needs a combinatorial map (a complex of dimension 2 or 3)");
+  TC_FAIL(TopologyError,
+          "Complex::edit: " << what << " needs a combinatorial map (a complex of dimension 2 or 3)");
 }
 }  // namespace
 
-void Backend::begin_ops(EditSink&) { unsupported("local operations"); }
-std::unique_ptr<View> Backend::view_after_ops(const View&, const std::array<std::vector<Index>, 4>&, std::uint64_t) const {
+void Backend::begin_ops(EditSink&) {
+  unsupported("local operations");
+}
+std::unique_ptr<View> Backend::view_after_ops(const View&, const Renumbering&, std::uint64_t) const {
   return nullptr;
 }
 void Backend::end_ops() {}
-Backend::Slot Backend::cell_slot(int, Index) { unsupported("local operations"); }
-Index Backend::slot_id(int, Slot) const { unsupported("local operations"); }
-bool Backend::slot_alive(Slot) const { unsupported("local operations"); }
-std::vector<CellId> Backend::face_vertex_ids(Slot) const { unsupported("local operations"); }
-std::pair<Backend::Slot, Backend::Slot> Backend::split_edge(Slot) { unsupported("split_edge"); }
-std::pair<Backend::Slot, Backend::Slot> Backend::split_face(Slot, Slot, Slot) { unsupported("split_face"); }
-std::pair<Backend::Slot, Backend::Slot> Backend::split_volume(Slot, std::span<const Slot>) { unsupported("split_volume"); }
-void Backend::remove(int, Slot) { unsupported("remove"); }
-void Backend::contract_edge(Slot) { unsupported("contract_edge"); }
-std::vector<Backend::Slot> Backend::face_vertices(Slot) { unsupported("face_vertices"); }
+Backend::Slot Backend::cell_slot(int, Index) {
+  unsupported("local operations");
+}
+Index Backend::slot_id(int, Slot) const {
+  unsupported("local operations");
+}
+bool Backend::slot_alive(Slot) const {
+  unsupported("local operations");
+}
+std::vector<CellId> Backend::face_vertex_ids(Slot) const {
+  unsupported("local operations");
+}
+std::pair<Backend::Slot, Backend::Slot> Backend::split_edge(Slot) {
+  unsupported("split_edge");
+}
+std::pair<Backend::Slot, Backend::Slot> Backend::split_face(Slot, Slot, Slot) {
+  unsupported("split_face");
+}
+std::pair<Backend::Slot, Backend::Slot> Backend::split_volume(Slot, std::span<const Slot>) {
+  unsupported("split_volume");
+}
+void Backend::remove(int, Slot) {
+  unsupported("remove");
+}
+void Backend::contract_edge(Slot) {
+  unsupported("contract_edge");
+}
+std::vector<Backend::Slot> Backend::face_vertices(Slot) {
+  unsupported("face_vertices");
+}
 
 }  // namespace topocoll::detail

@@ -62,7 +62,7 @@ class Backend {
   /// renumber), derived from `old`, the view before them: the rows of the cells the
   /// operations touched are read from the map, the others renamed. Null where the
   /// backend cannot (the caller then snapshots).
-  virtual std::unique_ptr<View> view_after_ops(const View& old, const std::array<std::vector<Index>, 4>& old_to_new,
+  virtual std::unique_ptr<View> view_after_ops(const View& old, const Renumbering& old_to_new,
                                                std::uint64_t version) const;
   /// A slot for cell (d, id) of the complex as it was when the batch began.
   virtual Slot cell_slot(int d, Index id);
@@ -91,7 +91,7 @@ class Backend {
   /// After an edit: for each dimension, how many live cells carry each provisional id.
   virtual std::array<std::vector<std::uint32_t>, 4> id_use(const Counts& rows) const = 0;
   /// Rewrites every cell id as old_to_new[d][id].
-  virtual void renumber(const std::array<std::vector<Index>, 4>& old_to_new) = 0;
+  virtual void renumber(const Renumbering& old_to_new) = 0;
 };
 
 std::unique_ptr<Backend> make_graph_backend(const IncidenceData& incidence);

@@ -16,11 +16,13 @@ namespace {
 constexpr double max_cells = static_cast<double>(std::numeric_limits<Index>::max());
 
 void check_length(double a, const char* where) {
-  TC_REQUIRE(std::isfinite(a) && a > 0.0, ValueError, where << ": cell size a = " << a << " must be finite and > 0");
+  TC_REQUIRE(std::isfinite(a) && a > 0.0, ValueError,
+             where << ": cell size a = " << a << " must be finite and > 0");
 }
 
 void check_size(CellId n, CellId minimum, const char* what, const char* where) {
-  TC_REQUIRE(n >= minimum, ValueError, where << ": " << what << " = " << n << " must be at least " << minimum);
+  TC_REQUIRE(n >= minimum, ValueError,
+             where << ": " << what << " = " << n << " must be at least " << minimum);
 }
 
 /// Refuses sizes whose cells do not fit 32-bit ids or whose map would not fit in
@@ -28,7 +30,8 @@ void check_size(CellId n, CellId minimum, const char* what, const char* where) {
 void check_budget(double largest_count, double bytes, const char* where) {
   TC_REQUIRE(largest_count <= max_cells, ValueError,
              where << ": " << largest_count << " cells of one dimension exceed the limit of " << max_cells);
-  const double ram = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
+  const double ram =
+      static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
   TC_REQUIRE(ram <= 0 || bytes < ram, ValueError,
              where << ": this complex would need about " << bytes / 1e9 << " GB, more than this machine's "
                    << ram / 1e9 << " GB");
@@ -42,9 +45,13 @@ struct SheetIds {
   Index v(CellId i, CellId j, CellId k) const { return static_cast<Index>((i * (ny + 1) + j) * 2 + k); }
   Index ey(CellId i, CellId j, CellId k) const { return static_cast<Index>(i * edges_per_i() + 2 * j + k); }
   Index ez(CellId i, CellId j) const { return static_cast<Index>(i * edges_per_i() + 2 * ny + j); }
-  Index ex(CellId i, CellId j, CellId k) const { return static_cast<Index>(i * edges_per_i() + 3 * ny + 1 + 2 * j + k); }
+  Index ex(CellId i, CellId j, CellId k) const {
+    return static_cast<Index>(i * edges_per_i() + 3 * ny + 1 + 2 * j + k);
+  }
   Index fyz(CellId i, CellId j) const { return static_cast<Index>(i * faces_per_i() + j); }
-  Index fxy(CellId i, CellId j, CellId k) const { return static_cast<Index>(i * faces_per_i() + ny + 2 * j + k); }
+  Index fxy(CellId i, CellId j, CellId k) const {
+    return static_cast<Index>(i * faces_per_i() + ny + 2 * j + k);
+  }
   Index fxz(CellId i, CellId j) const { return static_cast<Index>(i * faces_per_i() + 3 * ny + j); }
 };
 
@@ -92,7 +99,8 @@ IncidenceData sheet_incidence(CellId nx, CellId ny) {
   check_size(ny, 1, "ny", "sheet");
   const double cubes = static_cast<double>(nx) * static_cast<double>(ny);
   // 24 darts of 80 bytes per cube dominate; the rest is attributes and the incidence.
-  check_budget(5.0 * (cubes + static_cast<double>(nx) + static_cast<double>(ny) + 1), cubes * 2600.0, "sheet");
+  check_budget(5.0 * (cubes + static_cast<double>(nx) + static_cast<double>(ny) + 1), cubes * 2600.0,
+               "sheet");
   const SheetIds id{nx, ny};
   IncidenceData in;
   in.dimension = 3;
@@ -114,19 +122,22 @@ IncidenceData sheet_incidence(CellId nx, CellId ny) {
   faces.offsets.reserve(static_cast<std::size_t>(n_faces) + 1);
   faces.indices.reserve(4 * static_cast<std::size_t>(n_faces));
   for (CellId i = 0; i <= nx; ++i) {
-    for (CellId j = 0; j < ny; ++j) push4(faces, id.ey(i, j, 0), id.ez(i, j + 1), id.ey(i, j, 1), id.ez(i, j));
+    for (CellId j = 0; j < ny; ++j)
+      push4(faces, id.ey(i, j, 0), id.ez(i, j + 1), id.ey(i, j, 1), id.ez(i, j));
     if (i == nx) break;
     for (CellId j = 0; j < ny; ++j)
-      for (CellId k = 0; k < 2; ++k) push4(faces, id.ex(i, j, k), id.ey(i + 1, j, k), id.ex(i, j + 1, k), id.ey(i, j, k));
-    for (CellId j = 0; j <= ny; ++j) push4(faces, id.ex(i, j, 0), id.ez(i + 1, j), id.ex(i, j, 1), id.ez(i, j));
+      for (CellId k = 0; k < 2; ++k)
+        push4(faces, id.ex(i, j, k), id.ey(i + 1, j, k), id.ex(i, j + 1, k), id.ey(i, j, k));
+    for (CellId j = 0; j <= ny; ++j)
+      push4(faces, id.ex(i, j, 0), id.ez(i + 1, j), id.ex(i, j, 1), id.ez(i, j));
   }
   Csr& volumes = in.faces[3];
   volumes.offsets.reserve(static_cast<std::size_t>(nx * ny) + 1);
   volumes.indices.reserve(6 * static_cast<std::size_t>(nx * ny));
   for (CellId i = 0; i < nx; ++i)
     for (CellId j = 0; j < ny; ++j) {
-      volumes.indices.insert(volumes.indices.end(), {id.fyz(i, j), id.fyz(i + 1, j), id.fxy(i, j, 0), id.fxy(i, j, 1),
-                                                      id.fxz(i, j), id.fxz(i, j + 1)});
+      volumes.indices.insert(volumes.indices.end(), {id.fyz(i, j), id.fyz(i + 1, j), id.fxy(i, j, 0),
+                                                     id.fxy(i, j, 1), id.fxz(i, j), id.fxz(i, j + 1)});
       volumes.offsets.push_back(static_cast<std::int64_t>(volumes.indices.size()));
     }
   return in;
@@ -138,7 +149,9 @@ std::vector<double> sheet_positions(CellId nx, CellId ny, double a) {
   p.reserve(static_cast<std::size_t>(6 * (nx + 1) * (ny + 1)));
   for (CellId i = 0; i <= nx; ++i)
     for (CellId j = 0; j <= ny; ++j)
-      for (CellId k = 0; k < 2; ++k) p.insert(p.end(), {static_cast<double>(i) * a, static_cast<double>(j) * a, static_cast<double>(k) * a});
+      for (CellId k = 0; k < 2; ++k)
+        p.insert(p.end(),
+                 {static_cast<double>(i) * a, static_cast<double>(j) * a, static_cast<double>(k) * a});
   return p;
 }
 
@@ -185,7 +198,8 @@ Complex grid(CellId nx, CellId ny, double a) {
   std::vector<double> p;
   p.reserve(static_cast<std::size_t>(2 * (nx + 1) * (ny + 1)));
   for (CellId i = 0; i <= nx; ++i)
-    for (CellId j = 0; j <= ny; ++j) p.insert(p.end(), {static_cast<double>(i) * a, static_cast<double>(j) * a});
+    for (CellId j = 0; j <= ny; ++j)
+      p.insert(p.end(), {static_cast<double>(i) * a, static_cast<double>(j) * a});
   return Complex::from_incidence(in, p, 2);
 }
 
@@ -222,7 +236,9 @@ Complex line(CellId n, double a) {
 namespace {
 
 struct PairHash {
-  std::size_t operator()(std::uint64_t key) const { return std::hash<std::uint64_t>()(key * 0x9E3779B97F4A7C15ull); }
+  std::size_t operator()(std::uint64_t key) const {
+    return std::hash<std::uint64_t>()(key * 0x9E3779B97F4A7C15ull);
+  }
 };
 
 /// Numbers the edges of polygon loops by their (unordered) vertex pairs.
@@ -230,7 +246,8 @@ class EdgeNumbering {
  public:
   explicit EdgeNumbering(Csr& edges) : edges_(edges) {}
   Index operator()(Index a, Index b) {
-    const auto lo = static_cast<std::uint64_t>(std::min(a, b)), hi = static_cast<std::uint64_t>(std::max(a, b));
+    const auto lo = static_cast<std::uint64_t>(std::min(a, b)),
+               hi = static_cast<std::uint64_t>(std::max(a, b));
     auto [it, inserted] = ids_.try_emplace((lo << 32) | hi, static_cast<Index>(edges_.rows()));
     if (inserted) push2(edges_, a, b);
     return it->second;
@@ -254,7 +271,8 @@ Complex from_polygons(std::span<const double> points, int point_dim, std::span<c
                       std::span<const CellId> vertices) {
   check_points(points, point_dim, "from_polygons");
   const auto n = static_cast<CellId>(points.size() / static_cast<std::size_t>(point_dim));
-  TC_REQUIRE(!offsets.empty() && offsets.front() == 0 && offsets.back() == static_cast<std::int64_t>(vertices.size()),
+  TC_REQUIRE(!offsets.empty() && offsets.front() == 0 &&
+                 offsets.back() == static_cast<std::int64_t>(vertices.size()),
              ValueError, "from_polygons: offsets must start at 0 and end at the number of vertex ids");
   IncidenceData in;
   in.dimension = 2;
@@ -262,26 +280,32 @@ Complex from_polygons(std::span<const double> points, int point_dim, std::span<c
   EdgeNumbering edge(in.faces[1]);
   for (std::size_t p = 0; p + 1 < offsets.size(); ++p) {
     const std::int64_t b = offsets[p], e = offsets[p + 1];
-    TC_REQUIRE(e - b >= 3, ValueError, "from_polygons: polygon " << p << " has " << e - b << " vertices, fewer than 3");
+    TC_REQUIRE(e - b >= 3, ValueError,
+               "from_polygons: polygon " << p << " has " << e - b << " vertices, fewer than 3");
     std::vector<Index> loop;
     for (std::int64_t i = b; i < e; ++i) {
       const CellId v = vertices[static_cast<std::size_t>(i)];
-      TC_REQUIRE(v >= 0 && v < n, IndexError, "from_polygons: polygon " << p << " uses vertex " << v << ", out of range (there are " << n << " points)");
+      TC_REQUIRE(v >= 0 && v < n, IndexError,
+                 "from_polygons: polygon " << p << " uses vertex " << v << ", out of range (there are " << n
+                                           << " points)");
       loop.push_back(static_cast<Index>(v));
     }
     for (std::size_t i = 0; i < loop.size(); ++i)
       TC_REQUIRE(std::count(loop.begin(), loop.end(), loop[i]) == 1, ValueError,
                  "from_polygons: polygon " << p << " repeats vertex " << loop[i]);
-    for (std::size_t i = 0; i < loop.size(); ++i) in.faces[2].indices.push_back(edge(loop[i], loop[(i + 1) % loop.size()]));
+    for (std::size_t i = 0; i < loop.size(); ++i)
+      in.faces[2].indices.push_back(edge(loop[i], loop[(i + 1) % loop.size()]));
     in.faces[2].offsets.push_back(static_cast<std::int64_t>(in.faces[2].indices.size()));
   }
   return Complex::from_incidence(in, points, point_dim);
 }
 
-Complex from_arrays(std::span<const double> points, int point_dim, std::span<const CellId> cells, CellShape shape) {
+Complex from_arrays(std::span<const double> points, int point_dim, std::span<const CellId> cells,
+                    CellShape shape) {
   check_points(points, point_dim, "from_arrays");
   const auto k = static_cast<std::size_t>(shape);
-  TC_REQUIRE(k == 3 || k == 4 || k == 8, ValueError, "from_arrays: unknown cell shape with " << k << " vertices");
+  TC_REQUIRE(k == 3 || k == 4 || k == 8, ValueError,
+             "from_arrays: unknown cell shape with " << k << " vertices");
   TC_REQUIRE(cells.size() % k == 0, ValueError,
              "from_arrays: " << cells.size() << " vertex ids are not a multiple of " << k);
   if (shape != CellShape::hexahedron) {
@@ -291,7 +315,8 @@ Complex from_arrays(std::span<const double> points, int point_dim, std::span<con
   }
   const auto n = static_cast<CellId>(points.size() / static_cast<std::size_t>(point_dim));
   // The six faces of a VTK hexahedron, each turning outwards for a right-handed cell.
-  static constexpr int hex_faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+  static constexpr int hex_faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                                          {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
   IncidenceData in;
   in.dimension = 3;
   in.vertices = n;
@@ -300,7 +325,9 @@ Complex from_arrays(std::span<const double> points, int point_dim, std::span<con
   for (std::size_t c = 0; c < cells.size() / 8; ++c) {
     const CellId* h = cells.data() + 8 * c;
     for (int i = 0; i < 8; ++i) {
-      TC_REQUIRE(h[i] >= 0 && h[i] < n, IndexError, "from_arrays: hexahedron " << c << " uses vertex " << h[i] << ", out of range (there are " << n << " points)");
+      TC_REQUIRE(h[i] >= 0 && h[i] < n, IndexError,
+                 "from_arrays: hexahedron " << c << " uses vertex " << h[i] << ", out of range (there are "
+                                            << n << " points)");
       for (int j = 0; j < i; ++j)
         TC_REQUIRE(h[i] != h[j], ValueError, "from_arrays: hexahedron " << c << " repeats vertex " << h[i]);
     }
@@ -312,7 +339,9 @@ Complex from_arrays(std::span<const double> points, int point_dim, std::span<con
       const std::string key_bytes(reinterpret_cast<const char*>(key.data()), sizeof key);
       auto [it, inserted] = face_ids.try_emplace(key_bytes, static_cast<Index>(in.faces[2].rows()));
       if (inserted) {
-        for (int i = 0; i < 4; ++i) in.faces[2].indices.push_back(edge(loop[static_cast<std::size_t>(i)], loop[static_cast<std::size_t>((i + 1) % 4)]));
+        for (int i = 0; i < 4; ++i)
+          in.faces[2].indices.push_back(
+              edge(loop[static_cast<std::size_t>(i)], loop[static_cast<std::size_t>((i + 1) % 4)]));
         in.faces[2].offsets.push_back(static_cast<std::int64_t>(in.faces[2].indices.size()));
       }
       in.faces[3].indices.push_back(it->second);
@@ -324,13 +353,13 @@ Complex from_arrays(std::span<const double> points, int point_dim, std::span<con
 
 Complex icosahedron() {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0, s = 1.0 / std::sqrt(1.0 + t * t);
-  const std::vector<double> p = {-1, t, 0, 1, t, 0, -1, -t, 0, 1, -t, 0, 0, -1, t, 0, 1, t,
-                                 0, -1, -t, 0, 1, -t, t, 0, -1, t, 0, 1, -t, 0, -1, -t, 0, 1};
+  const std::vector<double> p = {-1, t,  0,  1, t, 0,  -1, -t, 0,  1, -t, 0, 0,  -1, t,  0,  1, t,
+                                 0,  -1, -t, 0, 1, -t, t,  0,  -1, t, 0,  1, -t, 0,  -1, -t, 0, 1};
   std::vector<double> unit(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) unit[i] = p[i] * s;
-  const std::vector<CellId> tri = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4,
-                                   11, 10, 2, 10, 7, 6, 7, 1, 8, 3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8,
-                                   3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1};
+  const std::vector<CellId> tri = {0, 11, 5,  0, 5,  1, 0, 1, 7, 0, 7,  10, 0, 10, 11, 1, 5, 9, 5, 11,
+                                   4, 11, 10, 2, 10, 7, 6, 7, 1, 8, 3,  9,  4, 3,  4,  2, 3, 2, 6, 3,
+                                   6, 8,  3,  8, 9,  4, 9, 5, 2, 4, 11, 6,  2, 10, 8,  6, 7, 9, 8, 1};
   return from_arrays(unit, 3, tri, CellShape::triangle);
 }
 

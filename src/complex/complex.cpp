@@ -4,8 +4,8 @@
 
 #include "complex/backend.hpp"
 #include "core/check.hpp"
-#include "view/identified.hpp"
 #include "topocoll/complex/topology.hpp"
+#include "view/identified.hpp"
 
 namespace topocoll {
 
@@ -19,8 +19,7 @@ namespace detail {
 class EditTracker final : public EditSink {
  public:
   explicit EditTracker(Values& values) : values_(values) {
-    for (int d = 0; d <= values.dimension(); ++d)
-      merged_into_[d].assign(values.table(d).rows(), -1);
+    for (int d = 0; d <= values.dimension(); ++d) merged_into_[d].assign(values.table(d).rows(), -1);
   }
   Index split(int d, Index source) override {
     merged_into_[d].push_back(-1);
@@ -38,7 +37,7 @@ class EditTracker final : public EditSink {
 
  private:
   Values& values_;
-  std::array<std::vector<Index>, 4> merged_into_;
+  Renumbering merged_into_;
 };
 }  // namespace detail
 
@@ -66,23 +65,26 @@ Complex::~Complex() = default;
 Complex Complex::from_incidence(const IncidenceData& incidence, std::span<const double> positions,
                                 int embedding_dim) {
   const int D = incidence.dimension;
-  TC_REQUIRE(D >= 1 && D <= max_dimension, ValueError, "from_incidence: dimension " << D << " is not 1, 2 or 3");
+  TC_REQUIRE(D >= 1 && D <= max_dimension, ValueError,
+             "from_incidence: dimension " << D << " is not 1, 2 or 3");
   TC_REQUIRE(embedding_dim >= 0 && embedding_dim <= 3, ValueError,
              "from_incidence: embedding dimension " << embedding_dim << " is not in 0..3");
-  TC_REQUIRE(incidence.vertices >= 0, ValueError, "from_incidence: negative vertex count " << incidence.vertices);
+  TC_REQUIRE(incidence.vertices >= 0, ValueError,
+             "from_incidence: negative vertex count " << incidence.vertices);
   const auto n0 = static_cast<std::size_t>(incidence.vertices);
   TC_REQUIRE(positions.size() == n0 * static_cast<std::size_t>(embedding_dim), ValueError,
-             "from_incidence: " << positions.size() << " position values for " << n0 << " vertices in dimension "
-                                << embedding_dim << " (expected " << n0 * static_cast<std::size_t>(embedding_dim)
-                                << ")");
+             "from_incidence: " << positions.size() << " position values for " << n0
+                                << " vertices in dimension " << embedding_dim << " (expected "
+                                << n0 * static_cast<std::size_t>(embedding_dim) << ")");
   for (std::size_t i = 0; i < positions.size(); ++i)
     TC_REQUIRE(std::isfinite(positions[i]), ValueError,
                "from_incidence: position " << position_names[i % static_cast<std::size_t>(embedding_dim)]
                                            << " of vertex " << i / static_cast<std::size_t>(embedding_dim)
                                            << " is not finite (" << positions[i] << ")");
   for (int d = D + 1; d <= max_dimension; ++d)
-    TC_REQUIRE(incidence.faces[d].indices.empty(), ValueError,
-               "from_incidence: a " << D << "-complex has no " << d << "-cells, but faces[" << d << "] lists some");
+    TC_REQUIRE(
+        incidence.faces[d].indices.empty(), ValueError,
+        "from_incidence: a " << D << "-complex has no " << d << "-cells, but faces[" << d << "] lists some");
 
   std::unique_ptr<detail::Backend> backend;
   if (D == 1) {
@@ -95,10 +97,12 @@ Complex Complex::from_incidence(const IncidenceData& incidence, std::span<const 
       padded.assign(3 * n0, 0.0);
       for (std::size_t v = 0; v < n0; ++v)
         for (int k = 0; k < embedding_dim; ++k)
-          padded[3 * v + static_cast<std::size_t>(k)] = positions[v * static_cast<std::size_t>(embedding_dim) + static_cast<std::size_t>(k)];
+          padded[3 * v + static_cast<std::size_t>(k)] =
+              positions[v * static_cast<std::size_t>(embedding_dim) + static_cast<std::size_t>(k)];
       xyz = padded;
     }
-    backend = D == 2 ? detail::make_map_backend_2(incidence, xyz) : detail::make_map_backend_3(incidence, xyz);
+    backend =
+        D == 2 ? detail::make_map_backend_2(incidence, xyz) : detail::make_map_backend_3(incidence, xyz);
   }
   Values values(D, backend->counts());
   for (int k = 0; k < embedding_dim; ++k) {
@@ -115,7 +119,9 @@ Complex Complex::copy() const {
   return out;
 }
 
-int Complex::dimension() const { return backend_->dimension(); }
+int Complex::dimension() const {
+  return backend_->dimension();
+}
 
 CellId Complex::count(int d) const {
   TC_REQUIRE(d >= 0 && d <= dimension(), IndexError,
@@ -123,7 +129,9 @@ CellId Complex::count(int d) const {
   return backend_->counts()[static_cast<std::size_t>(d)];
 }
 
-Counts Complex::counts() const { return backend_->counts(); }
+Counts Complex::counts() const {
+  return backend_->counts();
+}
 
 std::shared_ptr<const View> Complex::view() const {
   std::lock_guard lock(view_mutex_);
@@ -164,16 +172,24 @@ std::span<const Index> Complex::incident(int d, CellId c, int target) const {
 std::span<const Index> Complex::neighbors(int n, CellId c, int p) const {
   check_cell(n, c, "Complex::neighbors");
   TC_REQUIRE(p >= 0 && p <= dimension() && p != n, ValueError,
-             "Complex::neighbors: neighbourhood p = " << p << " is invalid for n = " << n << " in a " << dimension()
-                                                      << "-complex (p must be in 0.." << dimension()
-                                                      << " and differ from n)");
+             "Complex::neighbors: neighbourhood p = " << p << " is invalid for n = " << n << " in a "
+                                                      << dimension() << "-complex (p must be in 0.."
+                                                      << dimension() << " and differ from n)");
   return view()->neighbors(n, p).row(static_cast<std::size_t>(c));
 }
 
-std::vector<CellId> Complex::boundary(int d) const { return boundary_cells(*view(), d); }
-Components Complex::components() const { return connected_components(*view()); }
-CellId Complex::euler_characteristic() const { return topocoll::euler_characteristic(*view()); }
-std::vector<CellId> Complex::betti() const { return betti_numbers(*view()); }
+std::vector<CellId> Complex::boundary(int d) const {
+  return boundary_cells(*view(), d);
+}
+Components Complex::components() const {
+  return connected_components(*view());
+}
+CellId Complex::euler_characteristic() const {
+  return topocoll::euler_characteristic(*view());
+}
+std::vector<CellId> Complex::betti() const {
+  return betti_numbers(*view());
+}
 
 std::string Complex::validation_report() const {
   std::string problem = backend_->validate();
@@ -181,12 +197,14 @@ std::string Complex::validation_report() const {
   const Counts n = backend_->counts();
   for (int d = 0; d <= dimension(); ++d)
     if (values_.table(d).rows() != static_cast<std::size_t>(n[d]))
-      return "the values of dimension " + std::to_string(d) + " have " + std::to_string(values_.table(d).rows()) +
-             " rows for " + std::to_string(n[d]) + " cells";
+      return "the values of dimension " + std::to_string(d) + " have " +
+             std::to_string(values_.table(d).rows()) + " rows for " + std::to_string(n[d]) + " cells";
   return {};
 }
 
-bool Complex::is_valid() const { return validation_report().empty(); }
+bool Complex::is_valid() const {
+  return validation_report().empty();
+}
 
 std::shared_ptr<const View> Complex::cached_view() const {
   std::lock_guard lock(view_mutex_);
@@ -209,7 +227,7 @@ void Complex::sew(CellId a, CellId b, CellId vertex_a, CellId vertex_b) {
   sew(std::span<const SewPair>(&pair, 1));
 }
 
-std::array<std::vector<Index>, 4> Complex::sew(std::span<const SewPair> pairs) {
+Renumbering Complex::sew(std::span<const SewPair> pairs) {
   const int D = dimension();
   const CellId n = count(D - 1), nv = count(0);
   for (std::size_t i = 0; i < pairs.size(); ++i) {
@@ -222,7 +240,7 @@ std::array<std::vector<Index>, 4> Complex::sew(std::span<const SewPair> pairs) {
                                      << " are not both in 0.." << nv);
   }
   if (pairs.empty()) {
-    std::array<std::vector<Index>, 4> identity;
+    Renumbering identity;
     for (int d = 0; d <= D; ++d) {
       identity[d].resize(static_cast<std::size_t>(count(d)));
       for (std::size_t i = 0; i < identity[d].size(); ++i) identity[d][i] = static_cast<Index>(i);
@@ -247,17 +265,19 @@ std::array<std::vector<Index>, 4> Complex::sew(std::span<const SewPair> pairs) {
   return old_to_new;
 }
 
-std::array<std::vector<Index>, 4> Complex::finish_edit(const detail::EditTracker& tracker) {
+Renumbering Complex::finish_edit(const detail::EditTracker& tracker) {
   const int D = dimension();
   // Renumber: live cells keep their order, merged ones point to their survivor.
   Counts rows{};
   for (int d = 0; d <= D; ++d) rows[d] = static_cast<CellId>(values_.table(d).rows());
   const auto use = backend_->id_use(rows);
-  std::array<std::vector<Index>, 4> new_to_old, old_to_new;
+  Renumbering new_to_old, old_to_new;
   for (int d = 0; d <= D; ++d) {
     old_to_new[d].assign(static_cast<std::size_t>(rows[d]), -1);
     for (std::size_t r = 0; r < use[d].size(); ++r) {
-      if (use[d][r] > 1) TC_FAIL(std::logic_error, "internal error: id " << r << " of dimension " << d << " is used twice after an edit");
+      if (use[d][r] > 1)
+        TC_FAIL(std::logic_error,
+                "internal error: id " << r << " of dimension " << d << " is used twice after an edit");
       if (use[d][r] == 1) {
         old_to_new[d][r] = static_cast<Index>(new_to_old[d].size());
         new_to_old[d].push_back(static_cast<Index>(r));
@@ -277,7 +297,7 @@ std::array<std::vector<Index>, 4> Complex::finish_edit(const detail::EditTracker
   return old_to_new;
 }
 
-std::array<std::vector<Index>, 4> Complex::edit(const std::function<void(Editor&)>& body) {
+Renumbering Complex::edit(const std::function<void(Editor&)>& body) {
   TC_REQUIRE(static_cast<bool>(body), ValueError, "Complex::edit: an empty body");
   // Operations check their preconditions as they go; a later one failing must leave
   // nothing of the earlier ones, so the edit works on the state it can go back to.
@@ -310,11 +330,17 @@ EditCell Editor::checked(EditCell c, int dim, const char* what) const {
   return c;
 }
 
-EditCell Editor::cell(int d, CellId id) { return {d, backend_.cell_slot(d, static_cast<Index>(id))}; }
+EditCell Editor::cell(int d, CellId id) {
+  return {d, backend_.cell_slot(d, static_cast<Index>(id))};
+}
 
-bool Editor::alive(EditCell c) const { return c.slot >= 0 && backend_.slot_alive(c.slot); }
+bool Editor::alive(EditCell c) const {
+  return c.slot >= 0 && backend_.slot_alive(c.slot);
+}
 
-CellId Editor::id(EditCell c) const { return backend_.slot_id(checked(c, -1, "id").dim, c.slot); }
+CellId Editor::id(EditCell c) const {
+  return backend_.slot_id(checked(c, -1, "id").dim, c.slot);
+}
 
 EditCell Editor::split_edge(EditCell edge, EditCell* new_edge) {
   const auto [v, half] = backend_.split_edge(checked(edge, 1, "split_edge").slot);
@@ -323,8 +349,9 @@ EditCell Editor::split_edge(EditCell edge, EditCell* new_edge) {
 }
 
 EditCell Editor::split_face(EditCell face, EditCell a, EditCell b, EditCell* new_face) {
-  const auto [e, part] = backend_.split_face(checked(face, 2, "split_face").slot, checked(a, 0, "split_face").slot,
-                                             checked(b, 0, "split_face").slot);
+  const auto [e, part] =
+      backend_.split_face(checked(face, 2, "split_face").slot, checked(a, 0, "split_face").slot,
+                          checked(b, 0, "split_face").slot);
   if (new_face) *new_face = {2, part};
   return {1, e};
 }
@@ -337,9 +364,13 @@ EditCell Editor::split_volume(EditCell volume, std::span<const EditCell> loop, E
   return {2, f};
 }
 
-void Editor::remove(EditCell c) { backend_.remove(checked(c, -1, "remove").dim, c.slot); }
+void Editor::remove(EditCell c) {
+  backend_.remove(checked(c, -1, "remove").dim, c.slot);
+}
 
-void Editor::contract(EditCell edge) { backend_.contract_edge(checked(edge, 1, "contract").slot); }
+void Editor::contract(EditCell edge) {
+  backend_.contract_edge(checked(edge, 1, "contract").slot);
+}
 
 std::vector<CellId> Editor::vertex_ids_of(EditCell face) const {
   return backend_.face_vertex_ids(checked(face, 2, "vertex_ids_of").slot);
@@ -347,7 +378,8 @@ std::vector<CellId> Editor::vertex_ids_of(EditCell face) const {
 
 std::vector<EditCell> Editor::vertices_of(EditCell face) {
   std::vector<EditCell> out;
-  for (detail::Backend::Slot s : backend_.face_vertices(checked(face, 2, "vertices_of").slot)) out.push_back({0, s});
+  for (detail::Backend::Slot s : backend_.face_vertices(checked(face, 2, "vertices_of").slot))
+    out.push_back({0, s});
   return out;
 }
 

@@ -75,7 +75,8 @@ void DartPlan::check_ranges() const {
     const Csr& f = in_.faces[d];
     TC_REQUIRE(!f.offsets.empty() && f.offsets.front() == 0 &&
                    f.offsets.back() == static_cast<std::int64_t>(f.indices.size()),
-               ValueError, "from_incidence: faces[" << d << "] is not a valid CSR (offsets do not frame the indices)");
+               ValueError,
+               "from_incidence: faces[" << d << "] is not a valid CSR (offsets do not frame the indices)");
     TC_REQUIRE(f.rows() < static_cast<std::size_t>(std::numeric_limits<Index>::max()), ValueError,
                "from_incidence: too many " << d << "-cells (" << f.rows() << ")");
     const std::int64_t lower = in_.count(d - 1);
@@ -95,7 +96,8 @@ void DartPlan::check_ranges() const {
     TC_REQUIRE(in_.faces[2].row_size(f) >= 1, ValueError, "from_incidence: 2-cell " << f << " has no edge");
   if (dim_ == 3)
     for (std::size_t c = 0; c < in_.faces[3].rows(); ++c)
-      TC_REQUIRE(in_.faces[3].row_size(c) >= 1, ValueError, "from_incidence: 3-cell " << c << " has no 2-cell");
+      TC_REQUIRE(in_.faces[3].row_size(c) >= 1, ValueError,
+                 "from_incidence: 3-cell " << c << " has no 2-cell");
 }
 
 void DartPlan::check_purity() const {
@@ -104,11 +106,12 @@ void DartPlan::check_purity() const {
     std::vector<std::uint8_t> used(static_cast<std::size_t>(in_.count(d)), 0);
     for (Index x : in_.faces[d + 1].indices) used[static_cast<std::size_t>(x)] = 1;
     for (std::size_t i = 0; i < used.size(); ++i)
-      TC_REQUIRE(used[i], TopologyError,
-                 "from_incidence: " << d << "-cell " << i << " is on no " << d + 1
-                                    << "-cell; a combinatorial map holds only pure complexes (every cell on the "
-                                       "boundary of a "
-                                    << dim_ << "-cell)");
+      TC_REQUIRE(
+          used[i], TopologyError,
+          "from_incidence: " << d << "-cell " << i << " is on no " << d + 1
+                             << "-cell; a combinatorial map holds only pure complexes (every cell on the "
+                                "boundary of a "
+                             << dim_ << "-cell)");
   }
 }
 
@@ -164,7 +167,9 @@ void DartPlan::orient() {
       std::copy(sv.begin(), sv.end(), starts.begin() + loops.offsets[f]);
     }
   }
-  auto start_of = [&](Index f, std::size_t i) { return starts[static_cast<std::size_t>(loops.offsets[static_cast<std::size_t>(f)]) + i]; };
+  auto start_of = [&](Index f, std::size_t i) {
+    return starts[static_cast<std::size_t>(loops.offsets[static_cast<std::size_t>(f)]) + i];
+  };
 
   // Parity constraint between two uses of one edge: they must run opposite ways.
   auto constrain = [&](Index s, Index fs, std::size_t is, Index t, Index ft, std::size_t it, Index edge,
@@ -214,8 +219,9 @@ void DartPlan::orient() {
     for (std::size_t f = 0; f < side_of_face.rows(); ++f) {
       auto ss = side_of_face.row(f);
       TC_REQUIRE(ss.size() <= 2, TopologyError,
-                 "from_incidence: 2-cell " << f << " bounds " << ss.size()
-                                           << " 3-cells; a 3-map holds at most two per 2-cell (non-manifold)");
+                 "from_incidence: 2-cell "
+                     << f << " bounds " << ss.size()
+                     << " 3-cells; a 3-map holds at most two per 2-cell (non-manifold)");
       if (ss.size() == 2)
         TC_REQUIRE(uf.unite(ss[0], ss[1], 1), TopologyError,
                    "from_incidence: 2-cell " << f << " cannot be oriented consistently" << conflict);
@@ -233,18 +239,20 @@ void DartPlan::orient() {
           local_side.emplace_back(static_cast<Index>(s), i);
         }
       }
-      std::sort(uses.begin(), uses.end(),
-                [](const EdgeUse& a, const EdgeUse& b) { return a.edge < b.edge || (a.edge == b.edge && a.local < b.local); });
+      std::sort(uses.begin(), uses.end(), [](const EdgeUse& a, const EdgeUse& b) {
+        return a.edge < b.edge || (a.edge == b.edge && a.local < b.local);
+      });
       for (std::size_t u = 0; u < uses.size();) {
         std::size_t v = u;
         while (v < uses.size() && uses[v].edge == uses[u].edge) ++v;
         TC_REQUIRE(v - u == 2, TopologyError,
-                   "from_incidence: 3-cell " << c << " is not closed: edge " << uses[u].edge << " bounds " << v - u
-                                             << " of its 2-cells instead of 2");
+                   "from_incidence: 3-cell " << c << " is not closed: edge " << uses[u].edge << " bounds "
+                                             << v - u << " of its 2-cells instead of 2");
         const auto [s, i] = local_side[static_cast<std::size_t>(uses[u].local)];
         const auto [t, j] = local_side[static_cast<std::size_t>(uses[u + 1].local)];
-        constrain(s, vols.indices[static_cast<std::size_t>(s)], i, t, vols.indices[static_cast<std::size_t>(t)], j,
-                  uses[u].edge, "3-cell", static_cast<Index>(c));
+        constrain(s, vols.indices[static_cast<std::size_t>(s)], i, t,
+                  vols.indices[static_cast<std::size_t>(t)], j, uses[u].edge, "3-cell",
+                  static_cast<Index>(c));
         u = v;
       }
     }
@@ -255,14 +263,16 @@ void DartPlan::orient() {
   std::vector<std::int8_t> base(sides, -1);
   for (std::size_t s = 0; s < sides; ++s) {
     auto [r, p] = uf.find(static_cast<Index>(s));
-    if (base[static_cast<std::size_t>(r)] < 0) base[static_cast<std::size_t>(r)] = static_cast<std::int8_t>(p);
+    if (base[static_cast<std::size_t>(r)] < 0)
+      base[static_cast<std::size_t>(r)] = static_cast<std::int8_t>(p);
     flip_[s] = p ^ static_cast<std::uint8_t>(base[static_cast<std::size_t>(r)]);
   }
   total_darts_ = 0;
   if (dim_ == 2) {
     total_darts_ = static_cast<std::int64_t>(loops.nnz());
   } else {
-    for (Index f : in_.faces[3].indices) total_darts_ += static_cast<std::int64_t>(loops.row_size(static_cast<std::size_t>(f)));
+    for (Index f : in_.faces[3].indices)
+      total_darts_ += static_cast<std::int64_t>(loops.row_size(static_cast<std::size_t>(f)));
   }
 }
 
@@ -321,8 +331,9 @@ void DartPlan::for_each_top_cell(const std::function<void(const TopCellDarts&)>&
     out.sides.push_back(static_cast<Index>(out.vertex.size()));
     uses.clear();
     for (std::size_t i = 0; i < out.edge.size(); ++i) uses.push_back({out.edge[i], static_cast<Index>(i)});
-    std::sort(uses.begin(), uses.end(),
-              [](const EdgeUse& a, const EdgeUse& b) { return a.edge < b.edge || (a.edge == b.edge && a.local < b.local); });
+    std::sort(uses.begin(), uses.end(), [](const EdgeUse& a, const EdgeUse& b) {
+      return a.edge < b.edge || (a.edge == b.edge && a.local < b.local);
+    });
     for (std::size_t u = 0; u + 1 < uses.size(); u += 2) {
       out.beta2[static_cast<std::size_t>(uses[u].local)] = uses[u + 1].local;
       out.beta2[static_cast<std::size_t>(uses[u + 1].local)] = uses[u].local;

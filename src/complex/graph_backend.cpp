@@ -18,15 +18,17 @@ class GraphBackend final : public Backend {
     TC_REQUIRE(in.vertices >= 0 && in.vertices < std::numeric_limits<Index>::max(), ValueError,
                "from_incidence: vertex count " << in.vertices << " is out of range");
     const Csr& e = in.faces[1];
-    TC_REQUIRE(!e.offsets.empty() && e.offsets.back() == static_cast<std::int64_t>(e.indices.size()), ValueError,
-               "from_incidence: faces[1] is not a valid CSR");
+    TC_REQUIRE(!e.offsets.empty() && e.offsets.back() == static_cast<std::int64_t>(e.indices.size()),
+               ValueError, "from_incidence: faces[1] is not a valid CSR");
     vertex_count_ = static_cast<Index>(in.vertices);
     for (std::size_t i = 0; i < e.rows(); ++i) {
-      TC_REQUIRE(e.row_size(i) == 2, ValueError, "from_incidence: edge " << i << " lists " << e.row_size(i) << " vertices, not 2");
+      TC_REQUIRE(e.row_size(i) == 2, ValueError,
+                 "from_incidence: edge " << i << " lists " << e.row_size(i) << " vertices, not 2");
       auto r = e.row(i);
       for (Index v : r)
         TC_REQUIRE(v >= 0 && v < in.vertices, IndexError,
-                   "from_incidence: edge " << i << " lists vertex " << v << ", out of range (there are " << in.vertices << ")");
+                   "from_incidence: edge " << i << " lists vertex " << v << ", out of range (there are "
+                                           << in.vertices << ")");
       edges_.push_back({r[0], r[1], static_cast<Index>(i)});
     }
   }
@@ -56,7 +58,8 @@ class GraphBackend final : public Backend {
         return "edge " + std::to_string(e.id) + " has a vertex out of range";
     std::vector<std::uint8_t> seen(edges_.size(), 0);
     for (const Edge& e : edges_)
-      if (e.id < 0 || static_cast<std::size_t>(e.id) >= edges_.size() || seen[static_cast<std::size_t>(e.id)]++)
+      if (e.id < 0 || static_cast<std::size_t>(e.id) >= edges_.size() ||
+          seen[static_cast<std::size_t>(e.id)]++)
         return "edge ids are not dense and unique";
     return {};
   }
@@ -76,9 +79,11 @@ class GraphBackend final : public Backend {
     for (std::size_t p = 0; p < pairs.size(); ++p) {
       const auto a = static_cast<Index>(pairs[p].a), b = static_cast<Index>(pairs[p].b);
       TC_REQUIRE(pairs[p].vertex_a == a && pairs[p].vertex_b == b, ValueError,
-                 "Complex::sew: pair " << p << ": in a 1-complex the sewn cells are vertices; pass vertex_a = a "
-                                              "and vertex_b = b");
-      TC_REQUIRE(a != b, TopologyError, "Complex::sew: pair " << p << ": cannot sew vertex " << a << " onto itself");
+                 "Complex::sew: pair " << p
+                                       << ": in a 1-complex the sewn cells are vertices; pass vertex_a = a "
+                                          "and vertex_b = b");
+      TC_REQUIRE(a != b, TopologyError,
+                 "Complex::sew: pair " << p << ": cannot sew vertex " << a << " onto itself");
       for (Index v : {a, b}) {
         TC_REQUIRE(degree[static_cast<std::size_t>(v)] == 1, TopologyError,
                    "Complex::sew: pair " << p << ": vertex " << v << " is not on the boundary (it has "
@@ -108,7 +113,7 @@ class GraphBackend final : public Backend {
     return use;
   }
 
-  void renumber(const std::array<std::vector<Index>, 4>& old_to_new) override {
+  void renumber(const Renumbering& old_to_new) override {
     const auto& v_map = old_to_new[0];
     Index live = 0;
     for (Index v : v_map) live = std::max<Index>(live, v + 1);

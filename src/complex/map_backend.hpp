@@ -17,8 +17,8 @@
 #include "complex/backend.hpp"
 #include "complex/dart_plan.hpp"
 #include "core/check.hpp"
-#include "view/loops.hpp"
 #include "topocoll/complex/complex.hpp"
+#include "view/loops.hpp"
 
 namespace topocoll::detail {
 
@@ -29,7 +29,9 @@ class Identification {
     for (std::size_t i = 0; i < n; ++i) parent_[i] = static_cast<Index>(i);
   }
   Index find(Index a) {
-    while (parent_[static_cast<std::size_t>(a)] != a) a = parent_[static_cast<std::size_t>(a)] = parent_[static_cast<std::size_t>(parent_[static_cast<std::size_t>(a)])];
+    while (parent_[static_cast<std::size_t>(a)] != a)
+      a = parent_[static_cast<std::size_t>(a)] =
+          parent_[static_cast<std::size_t>(parent_[static_cast<std::size_t>(a)])];
     return a;
   }
   void unite(Index a, Index b) {
@@ -42,24 +44,29 @@ class Identification {
   std::vector<Index> parent_;
 };
 
-template <int D> struct MapItems {
-  template <class Refs> struct Dart_wrapper {
+template <int D>
+struct MapItems {
+  template <class Refs>
+  struct Dart_wrapper {
     using Vertex = CGAL::Cell_attribute_with_point<Refs, Index>;
     using Cell = CGAL::Cell_attribute<Refs, Index>;
-    using Attributes = std::conditional_t<D == 3, std::tuple<Vertex, Cell, Cell, Cell>,
-                                          std::tuple<Vertex, Cell, Cell>>;
+    using Attributes =
+        std::conditional_t<D == 3, std::tuple<Vertex, Cell, Cell, Cell>, std::tuple<Vertex, Cell, Cell>>;
   };
 };
 
 template <int D>
-using Lcc = CGAL::Linear_cell_complex_for_combinatorial_map<D, 3, CGAL::Linear_cell_complex_traits<3>, MapItems<D>>;
+using Lcc =
+    CGAL::Linear_cell_complex_for_combinatorial_map<D, 3, CGAL::Linear_cell_complex_traits<3>, MapItems<D>>;
 
-template <int D> class MapBackend final : public Backend {
+template <int D>
+class MapBackend final : public Backend {
  public:
   using Map = Lcc<D>;
   using Dart = typename Map::Dart_handle;
   using Point = typename Map::Point;
-  template <int i> using Handle = typename Map::template Attribute_handle<i>::type;
+  template <int i>
+  using Handle = typename Map::template Attribute_handle<i>::type;
 
   MapBackend() = default;
   MapBackend(const MapBackend& other) : map_(other.map_) {}
@@ -91,17 +98,21 @@ template <int D> class MapBackend final : public Backend {
         map_.template set_dart_attribute<0>(d, vertices[static_cast<std::size_t>(t.vertex[i])]);
         map_.template set_dart_attribute<1>(d, edges[static_cast<std::size_t>(t.edge[i])]);
         map_.template set_dart_attribute<2>(d, faces[static_cast<std::size_t>(t.face[i])]);
-        if constexpr (D == 3) map_.template set_dart_attribute<3>(d, volumes[static_cast<std::size_t>(t.top)]);
+        if constexpr (D == 3)
+          map_.template set_dart_attribute<3>(d, volumes[static_cast<std::size_t>(t.top)]);
       }
-      for (std::size_t i = 0; i < n; ++i) map_.basic_link_beta_1(local[i], local[static_cast<std::size_t>(t.beta1[i])]);
+      for (std::size_t i = 0; i < n; ++i)
+        map_.basic_link_beta_1(local[i], local[static_cast<std::size_t>(t.beta1[i])]);
       if constexpr (D == 3) {
         for (std::size_t i = 0; i < n; ++i)
           if (static_cast<std::size_t>(t.beta2[i]) > i)
-            map_.template basic_link_beta_for_involution<2>(local[i], local[static_cast<std::size_t>(t.beta2[i])]);
+            map_.template basic_link_beta_for_involution<2>(local[i],
+                                                            local[static_cast<std::size_t>(t.beta2[i])]);
         // The first side of each 2-cell is remembered by its dart at stored
         // position 0; the second side is sewn onto it position by position.
         for (std::size_t s = 0; s + 1 < t.sides.size(); ++s) {
-          const auto begin = static_cast<std::size_t>(t.sides[s]), end = static_cast<std::size_t>(t.sides[s + 1]);
+          const auto begin = static_cast<std::size_t>(t.sides[s]),
+                     end = static_cast<std::size_t>(t.sides[s + 1]);
           const auto f = static_cast<std::size_t>(t.face[begin]);
           if (first_use[f] == Map::null_handle) {
             for (std::size_t i = begin; i < end; ++i)
@@ -226,7 +237,8 @@ template <int D> class MapBackend final : public Backend {
   /// cells' rows an operation on it may change (its faces, its cofaces, the cells on
   /// its other side); with their neighbours around their 2-cells, which outlive a
   /// contraction or removal of x.
-  template <int i> void touch(Dart x) {
+  template <int i>
+  void touch(Dart x) {
     // Each dart once (a mark on the calling thread): operations in a row touch the
     // same cells, and the list would otherwise hold every dart many times.
     auto record = [&](Dart y) {
@@ -239,35 +251,41 @@ template <int D> class MapBackend final : public Backend {
       record(map_.template beta<0>(y));
       record(map_.template beta<1>(y));
     };
-    for (auto it = map_.template darts_of_cell<i>(x).begin(); it != map_.template darts_of_cell<i>(x).end(); ++it) {
+    for (auto it = map_.template darts_of_cell<i>(x).begin(); it != map_.template darts_of_cell<i>(x).end();
+         ++it) {
       const Dart y = it;
       near(y);
       if (!map_.template is_free<D>(y)) near(map_.template beta<D>(y));
     }
   }
 
-  std::unique_ptr<View> view_after_ops(const View& old, const std::array<std::vector<Index>, 4>& old_to_new,
+  std::unique_ptr<View> view_after_ops(const View& old, const Renumbering& old_to_new,
                                        std::uint64_t version) const override {
     const Counts n = counts();
     // A dart of every touched cell, by its (renumbered) id.
     std::array<std::vector<Dart>, 4> at;
-    for (int d = 1; d <= D; ++d) at[static_cast<std::size_t>(d)].assign(static_cast<std::size_t>(n[d]), Map::null_handle);
+    for (int d = 1; d <= D; ++d)
+      at[static_cast<std::size_t>(d)].assign(static_cast<std::size_t>(n[d]), Map::null_handle);
     for (Dart x : touched_) {
       if (!m().is_dart_used(x)) continue;
-      for (int d = 1; d <= D; ++d) at[static_cast<std::size_t>(d)][static_cast<std::size_t>(cell_id(d, x))] = x;
+      for (int d = 1; d <= D; ++d)
+        at[static_cast<std::size_t>(d)][static_cast<std::size_t>(cell_id(d, x))] = x;
     }
     // The old cell of each untouched one (renamed only: exactly one old id).
-    std::array<std::vector<Index>, 4> from;
+    Renumbering from;
     for (int d = 0; d <= D; ++d) {
       auto& f = from[static_cast<std::size_t>(d)];
       f.assign(static_cast<std::size_t>(n[d]), -1);
       const auto& map = old_to_new[static_cast<std::size_t>(d)];
       for (std::size_t x = 0; x < map.size() && static_cast<CellId>(x) < old.count(d); ++x)
-        if (map[x] >= 0) f[static_cast<std::size_t>(map[x])] = f[static_cast<std::size_t>(map[x])] == -1 ? static_cast<Index>(x) : -2;
+        if (map[x] >= 0)
+          f[static_cast<std::size_t>(map[x])] =
+              f[static_cast<std::size_t>(map[x])] == -1 ? static_cast<Index>(x) : -2;
     }
     auto renamed = [&](int d, Index x, Index& out) {
       const auto& map = old_to_new[static_cast<std::size_t>(d)];
-      if (x < 0 || static_cast<std::size_t>(x) >= map.size() || map[static_cast<std::size_t>(x)] < 0) return false;
+      if (x < 0 || static_cast<std::size_t>(x) >= map.size() || map[static_cast<std::size_t>(x)] < 0)
+        return false;
       out = map[static_cast<std::size_t>(x)];
       return true;
     };
@@ -342,11 +360,13 @@ template <int D> class MapBackend final : public Backend {
         if (const Dart x = at[3][c]; x != Map::null_handle) {
           // Each side of a 2-cell on the 3-cell once: +1 if it is the canonical side.
           seen.clear();
-          for (auto it = m().template darts_of_cell<3>(x).begin(); it != m().template darts_of_cell<3>(x).end(); ++it) {
+          for (auto it = m().template darts_of_cell<3>(x).begin();
+               it != m().template darts_of_cell<3>(x).end(); ++it) {
             const Dart y = it;
             if (std::find(seen.begin(), seen.end(), y) != seen.end()) continue;
             for (Dart z : loop(y)) seen.push_back(z);
-            if (!m().template is_free<3>(y) && volume_id(m().template beta<3>(y)) == volume_id(y)) return nullptr;
+            if (!m().template is_free<3>(y) && volume_id(m().template beta<3>(y)) == volume_id(y))
+              return nullptr;
             row.emplace_back(face_id(y), static_cast<std::int8_t>(canonical_side(y) == y ? 1 : -1));
           }
         } else {
@@ -376,7 +396,8 @@ template <int D> class MapBackend final : public Backend {
       return "CGAL's is_valid() fails on the combinatorial map";
     for (auto it = m().darts().begin(); it != m().darts().end(); ++it) {
       const Dart d = it;
-      if (m().template attribute<0>(d) == Map::null_handle || m().template attribute<1>(d) == Map::null_handle ||
+      if (m().template attribute<0>(d) == Map::null_handle ||
+          m().template attribute<1>(d) == Map::null_handle ||
           m().template attribute<2>(d) == Map::null_handle)
         return "a dart has no vertex, edge or 2-cell attribute";
       if constexpr (D == 3)
@@ -396,11 +417,15 @@ template <int D> class MapBackend final : public Backend {
 
   std::size_t memory_bytes() const override {
     std::size_t total = map_.darts().capacity() * sizeof(typename Map::Dart);
-    total += map_.template attributes<0>().capacity() * sizeof(typename Map::template Attribute_type<0>::type);
-    total += map_.template attributes<1>().capacity() * sizeof(typename Map::template Attribute_type<1>::type);
-    total += map_.template attributes<2>().capacity() * sizeof(typename Map::template Attribute_type<2>::type);
+    total +=
+        map_.template attributes<0>().capacity() * sizeof(typename Map::template Attribute_type<0>::type);
+    total +=
+        map_.template attributes<1>().capacity() * sizeof(typename Map::template Attribute_type<1>::type);
+    total +=
+        map_.template attributes<2>().capacity() * sizeof(typename Map::template Attribute_type<2>::type);
     if constexpr (D == 3)
-      total += map_.template attributes<3>().capacity() * sizeof(typename Map::template Attribute_type<3>::type);
+      total +=
+          map_.template attributes<3>().capacity() * sizeof(typename Map::template Attribute_type<3>::type);
     return total;
   }
 
@@ -426,8 +451,10 @@ template <int D> class MapBackend final : public Backend {
     std::vector<std::pair<Dart, Dart>> plan;
     for (std::size_t p = 0; p < pairs.size(); ++p) {
       const auto a = static_cast<Index>(pairs[p].a), b = static_cast<Index>(pairs[p].b);
-      const auto vertex_a = static_cast<Index>(pairs[p].vertex_a), vertex_b = static_cast<Index>(pairs[p].vertex_b);
-      TC_REQUIRE(a != b, TopologyError, "Complex::sew: pair " << p << ": cannot sew " << what << " " << a << " onto itself");
+      const auto vertex_a = static_cast<Index>(pairs[p].vertex_a),
+                 vertex_b = static_cast<Index>(pairs[p].vertex_b);
+      TC_REQUIRE(a != b, TopologyError,
+                 "Complex::sew: pair " << p << ": cannot sew " << what << " " << a << " onto itself");
       for (Index c : {a, b}) {
         TC_REQUIRE(!used[static_cast<std::size_t>(c)]++, TopologyError,
                    "Complex::sew: pair " << p << ": " << what << " " << c << " is sewn twice in one batch");
@@ -436,14 +463,15 @@ template <int D> class MapBackend final : public Backend {
       for (auto [id, d] : {std::pair{a, da}, std::pair{b, db}})
         TC_REQUIRE(map_.template is_free<D>(d), TopologyError,
                    "Complex::sew: pair " << p << ": " << what << " " << id
-                                         << " is not on the boundary (it already bounds two " << D << "-cells)");
+                                         << " is not on the boundary (it already bounds two " << D
+                                         << "-cells)");
       Dart d1 = Map::null_handle, d2 = Map::null_handle;
       std::vector<Dart> xs, ys;  // the darts that sew<D> pairs, in order
       if constexpr (D == 3) {
         const std::vector<Dart> loop_a = loop(da), loop_b = loop(db);
         TC_REQUIRE(loop_a.size() == loop_b.size(), TopologyError,
-                   "Complex::sew: pair " << p << ": 2-cells " << a << " and " << b << " have " << loop_a.size()
-                                         << " and " << loop_b.size() << " edges");
+                   "Complex::sew: pair " << p << ": 2-cells " << a << " and " << b << " have "
+                                         << loop_a.size() << " and " << loop_b.size() << " edges");
         // sew<3>(d1, d2) identifies the origin of d1 with the end of d2 and runs the
         // two loops in opposite directions.
         for (Dart x : loop_a)
@@ -454,7 +482,8 @@ template <int D> class MapBackend final : public Backend {
                    "Complex::sew: pair " << p << ": vertex " << vertex_a << " is not on 2-cell " << a);
         TC_REQUIRE(d2 != Map::null_handle, ValueError,
                    "Complex::sew: pair " << p << ": vertex " << vertex_b << " is not on 2-cell " << b);
-        for (Dart x = d1, y = d2; xs.size() < loop_a.size(); x = map_.template beta<1>(x), y = map_.template beta<0>(y)) {
+        for (Dart x = d1, y = d2; xs.size() < loop_a.size();
+             x = map_.template beta<1>(x), y = map_.template beta<0>(y)) {
           xs.push_back(x);
           ys.push_back(y);
         }
@@ -470,13 +499,14 @@ template <int D> class MapBackend final : public Backend {
         const bool fits = (vertex_a == a0 && vertex_b == b1) || (vertex_a == a1 && vertex_b == b0);
         if (!fits) {
           TC_REQUIRE(pairs.size() == 1 && !connected(da, db), TopologyError,
-                     "Complex::sew: pair " << p << ": pairing vertex " << vertex_a << " with " << vertex_b
-                                           << " glues edges " << a << " and " << b
-                                           << " against the orientation of their component; the result would be "
-                                              "non-orientable, which a combinatorial map cannot hold"
-                                           << (pairs.size() > 1 ? " (a pair that needs its component turned over "
-                                                                  "must be sewn alone)"
-                                                                : ""));
+                     "Complex::sew: pair "
+                         << p << ": pairing vertex " << vertex_a << " with " << vertex_b << " glues edges "
+                         << a << " and " << b
+                         << " against the orientation of their component; the result would be "
+                            "non-orientable, which a combinatorial map cannot hold"
+                         << (pairs.size() > 1 ? " (a pair that needs its component turned over "
+                                                "must be sewn alone)"
+                                              : ""));
           reoriented_ = true;
           map_.reverse_orientation_connected_component(db);
           dart_cache_valid_ = false;
@@ -493,9 +523,11 @@ template <int D> class MapBackend final : public Backend {
         const Index ex = edges.find(edge_id(xs[i])), ey = edges.find(edge_id(ys[i]));
         if (ex == ey) continue;
         for (std::size_t j = 0; j < xs.size(); ++j)
-          TC_REQUIRE(j == i || (edges.find(edge_id(ys[j])) != ex && edges.find(edge_id(xs[j])) != ey), TopologyError,
+          TC_REQUIRE(j == i || (edges.find(edge_id(ys[j])) != ex && edges.find(edge_id(xs[j])) != ey),
+                     TopologyError,
                      "Complex::sew: pair " << p << ": the pairing of " << what << "s " << a << " and " << b
-                                           << " folds edge " << edge_id(xs[i]) << " onto another edge of the same cells");
+                                           << " folds edge " << edge_id(xs[i])
+                                           << " onto another edge of the same cells");
       }
       for (std::size_t i = 0; i < xs.size(); ++i) {
         edges.unite(edge_id(xs[i]), edge_id(ys[i]));
@@ -554,7 +586,8 @@ template <int D> class MapBackend final : public Backend {
 
   Index slot_id(int d, Slot s) const override { return cell_id(d, dart(s)); }
   bool slot_alive(Slot s) const override {
-    return s >= 0 && static_cast<std::size_t>(s) < slots_.size() && slots_[static_cast<std::size_t>(s)] != Map::null_handle;
+    return s >= 0 && static_cast<std::size_t>(s) < slots_.size() &&
+           slots_[static_cast<std::size_t>(s)] != Map::null_handle;
   }
 
   std::pair<Slot, Slot> split_edge(Slot edge) override {
@@ -578,7 +611,7 @@ template <int D> class MapBackend final : public Backend {
     const auto va = map_.template attribute<0>(dart(a)), vb = map_.template attribute<0>(dart(b));
     Dart da = Map::null_handle, db = Map::null_handle;
     std::size_t ia = 0, ib = 0, size = 0;
-    for (Dart x = f;; ) {
+    for (Dart x = f;;) {
       if (map_.template attribute<0>(x) == va) {
         da = x;
         ia = size;
@@ -594,14 +627,15 @@ template <int D> class MapBackend final : public Backend {
     const Index fid = face_id(f);
     TC_REQUIRE(da != Map::null_handle && db != Map::null_handle, TopologyError,
                "Complex::edit: split_face: vertices " << va->info() << " and " << vb->info()
-                                                       << " are not both on 2-cell " << fid);
+                                                      << " are not both on 2-cell " << fid);
     const std::size_t gap = ia > ib ? ia - ib : ib - ia;
     TC_REQUIRE(da != db && gap != 1 && gap + 1 != size, TopologyError,
-               "Complex::edit: split_face: vertices " << va->info() << " and " << vb->info() << " of 2-cell " << fid
-                                                       << " are the same or adjacent; the new edge would bound a 2-gon");
+               "Complex::edit: split_face: vertices "
+                   << va->info() << " and " << vb->info() << " of 2-cell " << fid
+                   << " are the same or adjacent; the new edge would bound a 2-gon");
     TC_REQUIRE(map_.is_insertable_cell_1_in_cell_2(da, db), TopologyError,
-               "Complex::edit: split_face: CGAL cannot insert an edge between vertices " << va->info() << " and "
-                                                                                       << vb->info() << " of 2-cell " << fid);
+               "Complex::edit: split_face: CGAL cannot insert an edge between vertices "
+                   << va->info() << " and " << vb->info() << " of 2-cell " << fid);
     touch<2>(da);
     const Dart e = map_.insert_cell_1_in_cell_2(da, db);
     name_new_cells(e);
@@ -620,7 +654,8 @@ template <int D> class MapBackend final : public Backend {
       TC_REQUIRE(loop.size() >= 3, TopologyError,
                  "Complex::edit: split_volume: a loop of " << loop.size() << " vertices (at least 3)");
       std::vector<Dart> in_volume;
-      for (auto it = map_.template darts_of_cell<3>(c).begin(); it != map_.template darts_of_cell<3>(c).end(); ++it)
+      for (auto it = map_.template darts_of_cell<3>(c).begin(); it != map_.template darts_of_cell<3>(c).end();
+           ++it)
         in_volume.push_back(it);
       std::vector<Dart> path;
       for (std::size_t k = 0; k < loop.size(); ++k) {
@@ -628,15 +663,18 @@ template <int D> class MapBackend final : public Backend {
         const auto to = map_.template attribute<0>(dart(loop[(k + 1) % loop.size()]));
         Dart step = Map::null_handle;
         for (Dart x : in_volume)
-          if (map_.template attribute<0>(x) == from && map_.template attribute<0>(map_.template beta<1>(x)) == to) step = x;
+          if (map_.template attribute<0>(x) == from &&
+              map_.template attribute<0>(map_.template beta<1>(x)) == to)
+            step = x;
         TC_REQUIRE(step != Map::null_handle, TopologyError,
-                   "Complex::edit: split_volume: no edge of 3-cell " << cid << " runs from vertex " << from->info()
-                                                                     << " to vertex " << to->info()
-                                                                     << " (the loop must follow edges of the 3-cell)");
+                   "Complex::edit: split_volume: no edge of 3-cell "
+                       << cid << " runs from vertex " << from->info() << " to vertex " << to->info()
+                       << " (the loop must follow edges of the 3-cell)");
         path.push_back(step);
       }
-      TC_REQUIRE(map_.is_insertable_cell_2_in_cell_3(path.begin(), path.end()), TopologyError,
-                 "Complex::edit: split_volume: CGAL cannot insert a 2-cell along this loop in 3-cell " << cid);
+      TC_REQUIRE(
+          map_.is_insertable_cell_2_in_cell_3(path.begin(), path.end()), TopologyError,
+          "Complex::edit: split_volume: CGAL cannot insert a 2-cell along this loop in 3-cell " << cid);
       touch<3>(c);
       const Dart f = map_.insert_cell_2_in_cell_3(path.begin(), path.end());
       name_new_cells(f);
@@ -651,20 +689,38 @@ template <int D> class MapBackend final : public Backend {
     const Index id = cell_id(d, x);
     bool ok = false;
     switch (d) {
-      case 0: ok = map_.template is_removable<0>(x); break;
-      case 1: ok = map_.template is_removable<1>(x); break;
-      case 2: ok = map_.template is_removable<2>(x); break;
-      case 3: ok = D == 3; break;
-      default: break;
+      case 0:
+        ok = map_.template is_removable<0>(x);
+        break;
+      case 1:
+        ok = map_.template is_removable<1>(x);
+        break;
+      case 2:
+        ok = map_.template is_removable<2>(x);
+        break;
+      case 3:
+        ok = D == 3;
+        break;
+      default:
+        break;
     }
     TC_REQUIRE(ok, TopologyError,
                "Complex::edit: remove: " << d << "-cell " << id << " cannot be removed (more than two "
                                          << d + 1 << "-cells meet on it)");
     std::vector<Dart> going;
     switch (d) {
-      case 0: touch<0>(x); going = darts_of<0>(x); break;
-      case 1: touch<1>(x); going = darts_of<1>(x); break;
-      case 2: touch<2>(x); going = darts_of<2>(x); break;
+      case 0:
+        touch<0>(x);
+        going = darts_of<0>(x);
+        break;
+      case 1:
+        touch<1>(x);
+        going = darts_of<1>(x);
+        break;
+      case 2:
+        touch<2>(x);
+        going = darts_of<2>(x);
+        break;
       default:
         if constexpr (D == 3) {
           touch<3>(x);
@@ -673,9 +729,15 @@ template <int D> class MapBackend final : public Backend {
         break;
     }
     switch (d) {
-      case 0: map_.template remove_cell<0>(x); break;
-      case 1: map_.template remove_cell<1>(x); break;
-      case 2: map_.template remove_cell<2>(x); break;
+      case 0:
+        map_.template remove_cell<0>(x);
+        break;
+      case 1:
+        map_.template remove_cell<1>(x);
+        break;
+      case 2:
+        map_.template remove_cell<2>(x);
+        break;
       default:
         if constexpr (D == 3) map_.template remove_cell<3>(x);
         break;
@@ -725,7 +787,7 @@ template <int D> class MapBackend final : public Backend {
     return use;
   }
 
-  void renumber(const std::array<std::vector<Index>, 4>& old_to_new) override {
+  void renumber(const Renumbering& old_to_new) override {
     renumber_ids<0>(old_to_new[0]);
     renumber_ids<1>(old_to_new[1]);
     renumber_ids<2>(old_to_new[2]);
@@ -741,7 +803,8 @@ template <int D> class MapBackend final : public Backend {
   // not take; reading through a non-const reference keeps one handle type.
   Map& m() const { return const_cast<Map&>(map_); }
 
-  template <int i> std::vector<Handle<i>> create_cells(CellId count) {
+  template <int i>
+  std::vector<Handle<i>> create_cells(CellId count) {
     std::vector<Handle<i>> cells(static_cast<std::size_t>(count));
     map_.template attributes<i>().reserve(cells.size());
     for (std::size_t c = 0; c < cells.size(); ++c) {
@@ -775,14 +838,17 @@ template <int D> class MapBackend final : public Backend {
     return out;
   }
 
-  template <int i> std::vector<Dart> darts_by_id(CellId count) const {
+  template <int i>
+  std::vector<Dart> darts_by_id(CellId count) const {
     std::vector<Dart> out(static_cast<std::size_t>(count), Map::null_handle);
     auto& cells = m().template attributes<i>();
-    for (auto it = cells.begin(); it != cells.end(); ++it) out[static_cast<std::size_t>(it->info())] = it->dart();
+    for (auto it = cells.begin(); it != cells.end(); ++it)
+      out[static_cast<std::size_t>(it->info())] = it->dart();
     return out;
   }
 
-  template <int i> Dart find_dart(Index id) {
+  template <int i>
+  Dart find_dart(Index id) {
     if (!dart_cache_valid_) {
       const Counts n = counts();
       dart_cache_[0] = darts_by_id<0>(n[0]);
@@ -833,7 +899,8 @@ template <int D> class MapBackend final : public Backend {
     if constexpr (D == 3) map_.template onmerge_functor<3>().clear();
   }
 
-  template <int i> void count_ids(CellId rows, std::vector<std::uint32_t>& use) const {
+  template <int i>
+  void count_ids(CellId rows, std::vector<std::uint32_t>& use) const {
     use.assign(static_cast<std::size_t>(rows), 0);
     auto& cells = m().template attributes<i>();
     for (auto it = cells.begin(); it != cells.end(); ++it) {
@@ -842,7 +909,8 @@ template <int D> class MapBackend final : public Backend {
     }
   }
 
-  template <int i> void check_ids(CellId count, std::string& problem) const {
+  template <int i>
+  void check_ids(CellId count, std::string& problem) const {
     if (!problem.empty()) return;
     std::vector<std::uint8_t> seen(static_cast<std::size_t>(count), 0);
     auto& cells = m().template attributes<i>();
@@ -860,14 +928,16 @@ template <int D> class MapBackend final : public Backend {
     }
   }
 
-  template <int i> void renumber_ids(const std::vector<Index>& old_to_new) {
+  template <int i>
+  void renumber_ids(const std::vector<Index>& old_to_new) {
     auto& cells = map_.template attributes<i>();
     for (auto it = cells.begin(); it != cells.end(); ++it)
       it->info() = old_to_new[static_cast<std::size_t>(it->info())];
   }
 
   Dart dart(Slot s) const {
-    TC_REQUIRE(s >= 0 && static_cast<std::size_t>(s) < slots_.size() && slots_[static_cast<std::size_t>(s)] != Map::null_handle,
+    TC_REQUIRE(s >= 0 && static_cast<std::size_t>(s) < slots_.size() &&
+                   slots_[static_cast<std::size_t>(s)] != Map::null_handle,
                TopologyError, "Complex::edit: a cell handle that an earlier operation removed");
     return slots_[static_cast<std::size_t>(s)];
   }
@@ -878,26 +948,35 @@ template <int D> class MapBackend final : public Backend {
     return it->second;
   }
 
-  template <int i> std::vector<Dart> darts_of(Dart x) {
+  template <int i>
+  std::vector<Dart> darts_of(Dart x) {
     std::vector<Dart> out;
-    for (auto it = map_.template darts_of_cell<i>(x).begin(); it != map_.template darts_of_cell<i>(x).end(); ++it)
+    for (auto it = map_.template darts_of_cell<i>(x).begin(); it != map_.template darts_of_cell<i>(x).end();
+         ++it)
       out.push_back(it);
     return out;
   }
   Index face_id(Dart d) const { return m().template attribute<2>(d)->info(); }
   Index cell_id(int d, Dart x) const {
     switch (d) {
-      case 0: return vertex_id(x);
-      case 1: return edge_id(x);
-      case 2: return face_id(x);
-      default: return volume_id(x);
+      case 0:
+        return vertex_id(x);
+      case 1:
+        return edge_id(x);
+      case 2:
+        return face_id(x);
+      default:
+        return volume_id(x);
     }
   }
   std::vector<Dart> darts_by_id_dim(int d, CellId count) const {
     switch (d) {
-      case 0: return darts_by_id<0>(count);
-      case 1: return darts_by_id<1>(count);
-      case 2: return darts_by_id<2>(count);
+      case 0:
+        return darts_by_id<0>(count);
+      case 1:
+        return darts_by_id<1>(count);
+      case 2:
+        return darts_by_id<2>(count);
       default:
         if constexpr (D == 3) return darts_by_id<3>(count);
         return {};

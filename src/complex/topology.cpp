@@ -14,7 +14,8 @@ class UnionFind {
   explicit UnionFind(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), Index{0}); }
   Index find(Index a) {
     while (parent_[static_cast<std::size_t>(a)] != a) {
-      parent_[static_cast<std::size_t>(a)] = parent_[static_cast<std::size_t>(parent_[static_cast<std::size_t>(a)])];
+      parent_[static_cast<std::size_t>(a)] =
+          parent_[static_cast<std::size_t>(parent_[static_cast<std::size_t>(a)])];
       a = parent_[static_cast<std::size_t>(a)];
     }
     return a;
@@ -84,7 +85,8 @@ CellId rank_gf2(const Csr& columns, std::size_t rows) {
       if (other < 0) break;
       const auto& add = reduced[static_cast<std::size_t>(other)];
       merged.clear();
-      std::set_symmetric_difference(col.begin(), col.end(), add.begin(), add.end(), std::back_inserter(merged));
+      std::set_symmetric_difference(col.begin(), col.end(), add.begin(), add.end(),
+                                    std::back_inserter(merged));
       col.swap(merged);
     }
     if (!col.empty()) {
@@ -128,7 +130,8 @@ std::vector<CellId> betti_numbers(const View& view) {
   const auto rank = boundary_ranks(view);
   std::vector<CellId> betti;
   for (int d = 0; d <= view.dimension(); ++d)
-    betti.push_back(view.count(d) - rank[static_cast<std::size_t>(d)] - rank[static_cast<std::size_t>(d) + 1]);
+    betti.push_back(view.count(d) - rank[static_cast<std::size_t>(d)] -
+                    rank[static_cast<std::size_t>(d) + 1]);
   return betti;
 }
 

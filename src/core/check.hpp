@@ -21,13 +21,13 @@ template <class Error>
 
 // TC_REQUIRE(condition, ErrorType, message << parts): throws ErrorType when the
 // condition is false; the message stream is only evaluated on failure.
-#define TC_REQUIRE(condition, ErrorType, message_stream)                       \
-  do {                                                                         \
-    if (!(condition)) {                                                        \
-      std::ostringstream tc_require_os_;                                       \
-      tc_require_os_ << message_stream;                                        \
-      ::topocoll::detail::raise<ErrorType>(tc_require_os_.str());              \
-    }                                                                          \
+#define TC_REQUIRE(condition, ErrorType, message_stream)          \
+  do {                                                            \
+    if (!(condition)) {                                           \
+      std::ostringstream tc_require_os_;                          \
+      tc_require_os_ << message_stream;                           \
+      ::topocoll::detail::raise<ErrorType>(tc_require_os_.str()); \
+    }                                                             \
   } while (false)
 
 #define TC_FAIL(ErrorType, message_stream) TC_REQUIRE(false, ErrorType, message_stream)

@@ -17,10 +17,13 @@ namespace topocoll::detail {
 inline constexpr std::size_t parallel_block = 4096;
 
 /// Threads to use: `requested` > 0, or every core for 0.
-inline int thread_count(int requested) { return requested > 0 ? requested : omp_get_num_procs(); }
+inline int thread_count(int requested) {
+  return requested > 0 ? requested : omp_get_num_procs();
+}
 
 /// Calls body(begin, end) on blocks of [0, n); serial below one block or with 1 thread.
-template <class Body> void parallel_blocks(std::size_t n, int threads, Body&& body) {
+template <class Body>
+void parallel_blocks(std::size_t n, int threads, Body&& body) {
   const std::size_t blocks = (n + parallel_block - 1) / parallel_block;
   if (threads <= 1 || blocks <= 1) {
     if (n > 0) body(std::size_t{0}, n);
@@ -34,7 +37,8 @@ template <class Body> void parallel_blocks(std::size_t n, int threads, Body&& bo
 /// spread over the threads (the output of each i must not depend on the others).
 /// An exception in a worker is rethrown on the calling thread (an exception
 /// escaping an OpenMP region would terminate the process).
-template <class Body> void parallel_items(std::size_t n, int threads, Body&& body) {
+template <class Body>
+void parallel_items(std::size_t n, int threads, Body&& body) {
   if (threads <= 1 || n <= 1) {
     for (std::size_t i = 0; i < n; ++i) body(i);
     return;
@@ -56,15 +60,18 @@ template <class Body> void parallel_items(std::size_t n, int threads, Body&& bod
 /// [0, n), one per thread: for work whose per-item result does not depend on how
 /// [0, n) is cut, done by workers that keep scratch across their items.
 inline std::size_t chunks(std::size_t n, int threads) {
-  return std::max<std::size_t>(1, std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), n / 256 + 1));
+  return std::max<std::size_t>(
+      1, std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), n / 256 + 1));
 }
-template <class Body> void parallel_chunks(std::size_t n, int threads, Body&& body) {
+template <class Body>
+void parallel_chunks(std::size_t n, int threads, Body&& body) {
   const std::size_t k = chunks(n, threads);
   parallel_items(k, static_cast<int>(k), [&](std::size_t c) { body(c, n * c / k, n * (c + 1) / k); });
 }
 
 /// Sum over [0, n) of term(begin, end) per block, combined in block order.
-template <class T, class Term> T parallel_sum(std::size_t n, int threads, T zero, Term&& term) {
+template <class T, class Term>
+T parallel_sum(std::size_t n, int threads, T zero, Term&& term) {
   const std::size_t blocks = (n + parallel_block - 1) / parallel_block;
   std::vector<T> partial(std::max<std::size_t>(blocks, 1), zero);
   parallel_blocks(n, threads, [&](std::size_t b, std::size_t e) {

@@ -10,7 +10,8 @@
 
 namespace topocoll::detail {
 
-template <class T> class ScratchPool {
+template <class T>
+class ScratchPool {
  public:
   /// Keeps at most this many bytes per thread and element type.
   static constexpr std::size_t limit_bytes = std::size_t{512} << 20;
@@ -43,7 +44,8 @@ template <class T> class ScratchPool {
 };
 
 /// A pooled vector for the lifetime of a scope.
-template <class T> class Scratch {
+template <class T>
+class Scratch {
  public:
   Scratch() : v_(ScratchPool<T>::take()) {}
   ~Scratch() { ScratchPool<T>::give(std::move(v_)); }

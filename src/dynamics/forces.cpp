@@ -18,7 +18,8 @@ namespace {
 //// The spring seen from vertex i towards j: its direction e (unit), length L and the
 /// rate dL/dt. A zero length takes e along the relative velocity, or along +-x
 /// (`sign`: +1 when i < j).
-template <int Dim> struct SpringGeometry {
+template <int Dim>
+struct SpringGeometry {
   double e[Dim];
   double L, dL;
 };
@@ -50,12 +51,13 @@ inline void geometry(const double (&d)[Dim], const double (&dv)[Dim], double sig
 /// without runtime alias checks (sqrt and divide four at a time). Row t holds the
 /// differences other - owner of spring t; the result is the force on the owner.
 template <int Dim, bool VarStart, bool VarEnd>
-__attribute__((noinline)) void staged_forces(std::size_t count, const double* __restrict dx, const double* __restrict dy,
-                                             const double* __restrict dz, const double* __restrict wx,
-                                             const double* __restrict wy, const double* __restrict wz,
-                                             const double* __restrict start_of, const double* __restrict end_of,
-                                             double* __restrict fx, double* __restrict fy, double* __restrict fz,
-                                             double k, double mu, double r0, double r1, double frac) {
+__attribute__((noinline)) void staged_forces(std::size_t count, const double* __restrict dx,
+                                             const double* __restrict dy, const double* __restrict dz,
+                                             const double* __restrict wx, const double* __restrict wy,
+                                             const double* __restrict wz, const double* __restrict start_of,
+                                             const double* __restrict end_of, double* __restrict fx,
+                                             double* __restrict fy, double* __restrict fz, double k,
+                                             double mu, double r0, double r1, double frac) {
   for (std::size_t t = 0; t < count; ++t) {
     const double a0 = VarStart ? start_of[t] : r0;
     const double a1 = VarEnd ? end_of[t] : r1;
@@ -120,13 +122,15 @@ __attribute__((noinline, optimize("no-tree-vectorize"))) void stage_differences(
 /// the staged rows stay in cache.
 constexpr std::size_t run_vertices = 256;
 
-template <int Dim> struct Staging {
+template <int Dim>
+struct Staging {
   std::vector<double> rows;  // the staged differences
 };
 
 template <int Dim, bool VarStart, bool VarEnd>
 void spring_forces(const SpringNetwork::Class& C, const SpringClass& params, double frac, const StateRef& s,
-                   std::size_t b, std::size_t e, std::vector<double>& force, double* const* owned, Staging<Dim>& w) {
+                   std::size_t b, std::size_t e, std::vector<double>& force, double* const* owned,
+                   Staging<Dim>& w) {
   const auto m = static_cast<std::size_t>(C.springs);
   for (std::size_t r = b; r < e; r += run_vertices) {
     const std::size_t re = std::min(e, r + run_vertices);
@@ -138,16 +142,17 @@ void spring_forces(const SpringNetwork::Class& C, const SpringClass& params, dou
     for (int k = 0; k < 2 * Dim; ++k) rows[k] = w.rows.data() + static_cast<std::size_t>(k) * count;
     stage_differences<Dim>(C.begin.data(), r, re, C.other.data(), s.p.data(), s.v.data(), rows);
     double* f = force.data() + s0;
-    staged_forces<Dim, VarStart, VarEnd>(count, rows[0], Dim > 1 ? rows[1] : nullptr, Dim > 2 ? rows[2] : nullptr,
-                                         rows[Dim], Dim > 1 ? rows[Dim + 1] : nullptr, Dim > 2 ? rows[Dim + 2] : nullptr,
-                                         VarStart ? C.start_of.data() + s0 : nullptr,
-                                         VarEnd ? C.end_of.data() + s0 : nullptr, f, Dim > 1 ? f + m : nullptr,
-                                         Dim > 2 ? f + 2 * m : nullptr, params.k, params.mu, C.start, C.end, frac);
+    staged_forces<Dim, VarStart, VarEnd>(
+        count, rows[0], Dim > 1 ? rows[1] : nullptr, Dim > 2 ? rows[2] : nullptr, rows[Dim],
+        Dim > 1 ? rows[Dim + 1] : nullptr, Dim > 2 ? rows[Dim + 2] : nullptr,
+        VarStart ? C.start_of.data() + s0 : nullptr, VarEnd ? C.end_of.data() + s0 : nullptr, f,
+        Dim > 1 ? f + m : nullptr, Dim > 2 ? f + 2 * m : nullptr, params.k, params.mu, C.start, C.end, frac);
     for (std::size_t i = r; i < re; ++i)
       for (int c = 0; c < Dim; ++c) {
         double sum = owned[c][i];
         const double* fc = force.data() + static_cast<std::size_t>(c) * m;
-        for (auto sp = static_cast<std::size_t>(C.begin[i]); sp < static_cast<std::size_t>(C.begin[i + 1]); ++sp)
+        for (auto sp = static_cast<std::size_t>(C.begin[i]); sp < static_cast<std::size_t>(C.begin[i + 1]);
+             ++sp)
           sum += fc[sp];
         owned[c][i] = sum;
       }
@@ -158,8 +163,9 @@ void spring_forces(const SpringNetwork::Class& C, const SpringClass& params, dou
 /// class by class, the forces of the springs it is the other end of, by increasing
 /// owner; then the acceleration. The order does not depend on the cut into blocks.
 template <int Dim>
-std::int64_t vertex_sums(const SpringNetwork& net, const SpringModel& model, const StateRef& s, const MassRef& mass,
-                         double* const* owned, VectorRef out, std::size_t b, std::size_t e) {
+std::int64_t vertex_sums(const SpringNetwork& net, const SpringModel& model, const StateRef& s,
+                         const MassRef& mass, double* const* owned, VectorRef out, std::size_t b,
+                         std::size_t e) {
   std::int64_t bad = -1;
   for (std::size_t i = b; i < e; ++i) {
     double acc[Dim];
@@ -168,7 +174,8 @@ std::int64_t vertex_sums(const SpringNetwork& net, const SpringModel& model, con
       const SpringNetwork::Class& C = net.classes[k];
       const double* F = net.force[k].data();
       const auto m = static_cast<std::size_t>(C.springs);
-      for (auto q = static_cast<std::size_t>(C.in_begin[i]); q < static_cast<std::size_t>(C.in_begin[i + 1]); ++q) {
+      for (auto q = static_cast<std::size_t>(C.in_begin[i]); q < static_cast<std::size_t>(C.in_begin[i + 1]);
+           ++q) {
         const auto sp = static_cast<std::size_t>(C.incoming[q]);
         for (int c = 0; c < Dim; ++c) acc[c] -= F[static_cast<std::size_t>(c) * m + sp];
       }
@@ -196,8 +203,10 @@ std::int64_t accelerations_t(const SpringNetwork& net, const SpringModel& model,
   parallel_blocks(s.n, threads, [&](std::size_t b, std::size_t e) {
     thread_local Staging<Dim> w;
     for (int c = 0; c < Dim; ++c) std::fill(owned[c] + b, owned[c] + e, 0.0);
-    spring_forces<Dim, VarStart0, VarEnd0>(net.classes[0], model.sides, frac, s, b, e, net.force[0], owned, w);
-    spring_forces<Dim, VarStart1, VarEnd1>(net.classes[1], model.diagonals, frac, s, b, e, net.force[1], owned, w);
+    spring_forces<Dim, VarStart0, VarEnd0>(net.classes[0], model.sides, frac, s, b, e, net.force[0], owned,
+                                           w);
+    spring_forces<Dim, VarStart1, VarEnd1>(net.classes[1], model.diagonals, frac, s, b, e, net.force[1],
+                                           owned, w);
   });
   const std::size_t blocks = (s.n + parallel_block - 1) / parallel_block;
   std::vector<std::int64_t> first_bad(std::max<std::size_t>(blocks, 1), -1);
@@ -248,25 +257,29 @@ void for_each_incidence(const SpringNetwork& net, const SpringModel& model, cons
       visit(i, j, sc.k, sc.mu, a0 + frac * (a1 - a0), g);
     };
     for (std::size_t i = begin; i < end; ++i) {
-      for (auto q = static_cast<std::size_t>(C.in_begin[i]); q < static_cast<std::size_t>(C.in_begin[i + 1]); ++q) {
+      for (auto q = static_cast<std::size_t>(C.in_begin[i]); q < static_cast<std::size_t>(C.in_begin[i + 1]);
+           ++q) {
         const auto sp = static_cast<std::size_t>(C.incoming[q]);
         one(i, sp, static_cast<std::size_t>(C.owner[sp]));
       }
-      for (auto sp = static_cast<std::size_t>(C.begin[i]); sp < static_cast<std::size_t>(C.begin[i + 1]); ++sp)
+      for (auto sp = static_cast<std::size_t>(C.begin[i]); sp < static_cast<std::size_t>(C.begin[i + 1]);
+           ++sp)
         one(i, sp, static_cast<std::size_t>(C.other[sp]));
     }
   }
 }
 
 template <int Dim>
-double potential_t(const SpringNetwork& net, const SpringModel& model, const StateRef& s, double t, int threads) {
+double potential_t(const SpringNetwork& net, const SpringModel& model, const StateRef& s, double t,
+                   int threads) {
   const double frac = ramp_fraction(model, t);
   return parallel_sum(s.n, threads, 0.0, [&](std::size_t b, std::size_t e) {
     double sum = 0;
-    for_each_incidence<Dim>(net, model, s, frac, b, e, [&](std::size_t i, std::size_t j, double k, double, double L0,
-                                                          const SpringGeometry<Dim>& g) {
-      if (j > i) sum += 0.5 * k * (g.L - L0) * (g.L - L0);  // each spring once
-    });
+    for_each_incidence<Dim>(
+        net, model, s, frac, b, e,
+        [&](std::size_t i, std::size_t j, double k, double, double L0, const SpringGeometry<Dim>& g) {
+          if (j > i) sum += 0.5 * k * (g.L - L0) * (g.L - L0);  // each spring once
+        });
     return sum;
   });
 }
@@ -287,7 +300,8 @@ inline void block(double k, double mu, double L0, const SpringGeometry<Dim>& g, 
   beta = sc.stiffness * k * c;
 }
 
-template <int Dim> void implicit_apply(const ImplicitOperator& op, const double* x, double* y, const Scales& sc) {
+template <int Dim>
+void implicit_apply(const ImplicitOperator& op, const double* x, double* y, const Scales& sc) {
   const std::size_t n = op.state.n;
   const double frac = ramp_fraction(*op.model, op.t);
   parallel_blocks(n, op.threads, [&](std::size_t b, std::size_t e) {
@@ -295,23 +309,25 @@ template <int Dim> void implicit_apply(const ImplicitOperator& op, const double*
       double acc[Dim];
       const double m = sc.mass * op.mass.of(i) + sc.damping * op.model->drag;
       for (int c = 0; c < Dim; ++c) acc[c] = m * x[static_cast<std::size_t>(c) * n + i];
-      for_each_incidence<Dim>(*op.net, *op.model, op.state, frac, i, i + 1,
-                              [&](std::size_t, std::size_t j, double k, double mu, double L0, const SpringGeometry<Dim>& g) {
-                                double alpha, beta;
-                                block<Dim>(k, mu, L0, g, sc, op.clamp, alpha, beta);
-                                double dx[Dim], along = 0;
-                                for (int c = 0; c < Dim; ++c) {
-                                  dx[c] = x[static_cast<std::size_t>(c) * n + i] - x[static_cast<std::size_t>(c) * n + j];
-                                  along += dx[c] * g.e[c];
-                                }
-                                for (int c = 0; c < Dim; ++c) acc[c] += alpha * along * g.e[c] + beta * dx[c];
-                              });
+      for_each_incidence<Dim>(
+          *op.net, *op.model, op.state, frac, i, i + 1,
+          [&](std::size_t, std::size_t j, double k, double mu, double L0, const SpringGeometry<Dim>& g) {
+            double alpha, beta;
+            block<Dim>(k, mu, L0, g, sc, op.clamp, alpha, beta);
+            double dx[Dim], along = 0;
+            for (int c = 0; c < Dim; ++c) {
+              dx[c] = x[static_cast<std::size_t>(c) * n + i] - x[static_cast<std::size_t>(c) * n + j];
+              along += dx[c] * g.e[c];
+            }
+            for (int c = 0; c < Dim; ++c) acc[c] += alpha * along * g.e[c] + beta * dx[c];
+          });
       for (int c = 0; c < Dim; ++c) y[static_cast<std::size_t>(c) * n + i] = acc[c];
     }
   });
 }
 
-template <int Dim> void implicit_diagonal(const ImplicitOperator& op, double* out) {
+template <int Dim>
+void implicit_diagonal(const ImplicitOperator& op, double* out) {
   const std::size_t n = op.state.n;
   const double frac = ramp_fraction(*op.model, op.t);
   parallel_blocks(n, op.threads, [&](std::size_t b, std::size_t e) {
@@ -319,12 +335,13 @@ template <int Dim> void implicit_diagonal(const ImplicitOperator& op, double* ou
       double acc[Dim];
       const Scales sc{1.0, op.dt, op.dt * op.dt};
       for (int c = 0; c < Dim; ++c) acc[c] = op.mass.of(i) + op.dt * op.model->drag;
-      for_each_incidence<Dim>(*op.net, *op.model, op.state, frac, i, i + 1,
-                              [&](std::size_t, std::size_t, double k, double mu, double L0, const SpringGeometry<Dim>& g) {
-                                double alpha, beta;
-                                block<Dim>(k, mu, L0, g, sc, op.clamp, alpha, beta);
-                                for (int c = 0; c < Dim; ++c) acc[c] += alpha * g.e[c] * g.e[c] + beta;
-                              });
+      for_each_incidence<Dim>(
+          *op.net, *op.model, op.state, frac, i, i + 1,
+          [&](std::size_t, std::size_t, double k, double mu, double L0, const SpringGeometry<Dim>& g) {
+            double alpha, beta;
+            block<Dim>(k, mu, L0, g, sc, op.clamp, alpha, beta);
+            for (int c = 0; c < Dim; ++c) acc[c] += alpha * g.e[c] * g.e[c] + beta;
+          });
       for (int c = 0; c < Dim; ++c) out[static_cast<std::size_t>(c) * n + i] = acc[c];
     }
   });
@@ -332,30 +349,41 @@ template <int Dim> void implicit_diagonal(const ImplicitOperator& op, double* ou
 
 }  // namespace
 
-std::int64_t accelerations(const SpringNetwork& net, const SpringModel& model, const StateRef& state, double t,
-                           const MassRef& mass, VectorRef out, int threads) {
+std::int64_t accelerations(const SpringNetwork& net, const SpringModel& model, const StateRef& state,
+                           double t, const MassRef& mass, VectorRef out, int threads) {
   switch (state.dim) {
-    case 1: return dispatch_rest<1>(net, model, state, t, mass, out, threads);
-    case 2: return dispatch_rest<2>(net, model, state, t, mass, out, threads);
-    default: return dispatch_rest<3>(net, model, state, t, mass, out, threads);
+    case 1:
+      return dispatch_rest<1>(net, model, state, t, mass, out, threads);
+    case 2:
+      return dispatch_rest<2>(net, model, state, t, mass, out, threads);
+    default:
+      return dispatch_rest<3>(net, model, state, t, mass, out, threads);
   }
 }
 
 double potential_energy(const SpringNetwork& net, const SpringModel& model, const StateRef& state, double t,
                         int threads) {
   switch (state.dim) {
-    case 1: return potential_t<1>(net, model, state, t, threads);
-    case 2: return potential_t<2>(net, model, state, t, threads);
-    default: return potential_t<3>(net, model, state, t, threads);
+    case 1:
+      return potential_t<1>(net, model, state, t, threads);
+    case 2:
+      return potential_t<2>(net, model, state, t, threads);
+    default:
+      return potential_t<3>(net, model, state, t, threads);
   }
 }
 
 void ImplicitOperator::apply(const double* x, double* y) const {
   const Scales sc{1.0, dt, dt * dt};
   switch (state.dim) {
-    case 1: implicit_apply<1>(*this, x, y, sc); break;
-    case 2: implicit_apply<2>(*this, x, y, sc); break;
-    default: implicit_apply<3>(*this, x, y, sc);
+    case 1:
+      implicit_apply<1>(*this, x, y, sc);
+      break;
+    case 2:
+      implicit_apply<2>(*this, x, y, sc);
+      break;
+    default:
+      implicit_apply<3>(*this, x, y, sc);
   }
 }
 
@@ -363,17 +391,27 @@ void ImplicitOperator::stiffness_times(const double* x, double* y) const {
   // The elastic Jacobian: (K x)_i = -sum H (x_i - x_j).
   const Scales sc{0.0, 0.0, -1.0};
   switch (state.dim) {
-    case 1: implicit_apply<1>(*this, x, y, sc); break;
-    case 2: implicit_apply<2>(*this, x, y, sc); break;
-    default: implicit_apply<3>(*this, x, y, sc);
+    case 1:
+      implicit_apply<1>(*this, x, y, sc);
+      break;
+    case 2:
+      implicit_apply<2>(*this, x, y, sc);
+      break;
+    default:
+      implicit_apply<3>(*this, x, y, sc);
   }
 }
 
 void ImplicitOperator::diagonal(double* d) const {
   switch (state.dim) {
-    case 1: implicit_diagonal<1>(*this, d); break;
-    case 2: implicit_diagonal<2>(*this, d); break;
-    default: implicit_diagonal<3>(*this, d);
+    case 1:
+      implicit_diagonal<1>(*this, d);
+      break;
+    case 2:
+      implicit_diagonal<2>(*this, d);
+      break;
+    default:
+      implicit_diagonal<3>(*this, d);
   }
 }
 

@@ -32,8 +32,8 @@ double ramp_fraction(const SpringModel& model, double t);
 
 /// a = (F_springs(p, v; L0(t)) - drag v) / m at every vertex. Returns the first
 /// vertex whose acceleration is not finite, or -1.
-std::int64_t accelerations(const SpringNetwork& net, const SpringModel& model, const StateRef& state, double t,
-                           const MassRef& mass, VectorRef out, int threads);
+std::int64_t accelerations(const SpringNetwork& net, const SpringModel& model, const StateRef& state,
+                           double t, const MassRef& mass, VectorRef out, int threads);
 
 /// Sum over springs of k (L - L0(t))^2 / 2.
 double potential_energy(const SpringNetwork& net, const SpringModel& model, const StateRef& state, double t,

@@ -10,7 +10,8 @@ class ImplicitMatrix;
 
 namespace Eigen::internal {
 // The operator looks like a sparse matrix to Eigen's solvers.
-template <> struct traits<topocoll::detail::ImplicitMatrix> : public traits<Eigen::SparseMatrix<double>> {};
+template <>
+struct traits<topocoll::detail::ImplicitMatrix> : public traits<Eigen::SparseMatrix<double>> {};
 }  // namespace Eigen::internal
 
 namespace topocoll::detail {
@@ -23,12 +24,14 @@ class ImplicitMatrix : public Eigen::EigenBase<ImplicitMatrix> {
   using StorageIndex = int;
   enum { ColsAtCompileTime = Eigen::Dynamic, MaxColsAtCompileTime = Eigen::Dynamic, IsRowMajor = false };
 
-  explicit ImplicitMatrix(const ImplicitOperator& op) : op_(op), size_(static_cast<Eigen::Index>(op.state.dim) * static_cast<Eigen::Index>(op.state.n)) {}
+  explicit ImplicitMatrix(const ImplicitOperator& op)
+      : op_(op), size_(static_cast<Eigen::Index>(op.state.dim) * static_cast<Eigen::Index>(op.state.n)) {}
   Eigen::Index rows() const { return size_; }
   Eigen::Index cols() const { return size_; }
 
   template <class Rhs>
-  Eigen::Product<ImplicitMatrix, Rhs, Eigen::AliasFreeProduct> operator*(const Eigen::MatrixBase<Rhs>& x) const {
+  Eigen::Product<ImplicitMatrix, Rhs, Eigen::AliasFreeProduct> operator*(
+      const Eigen::MatrixBase<Rhs>& x) const {
     return Eigen::Product<ImplicitMatrix, Rhs, Eigen::AliasFreeProduct>(*this, x.derived());
   }
 
@@ -49,16 +52,28 @@ class JacobiPreconditioner {
  public:
   using Scalar = double;
   JacobiPreconditioner() = default;
-  template <class M> explicit JacobiPreconditioner(const M& m) { compute(m); }
-  template <class M> JacobiPreconditioner& analyzePattern(const M&) { return *this; }
-  template <class M> JacobiPreconditioner& factorize(const M& m) { return compute(m); }
+  template <class M>
+  explicit JacobiPreconditioner(const M& m) {
+    compute(m);
+  }
+  template <class M>
+  JacobiPreconditioner& analyzePattern(const M&) {
+    return *this;
+  }
+  template <class M>
+  JacobiPreconditioner& factorize(const M& m) {
+    return compute(m);
+  }
   JacobiPreconditioner& compute(const ImplicitMatrix& m) {
     inverse_.resize(m.rows());
     m.op().diagonal(inverse_.data());
     inverse_ = inverse_.cwiseInverse();
     return *this;
   }
-  template <class Rhs> Eigen::VectorXd solve(const Eigen::MatrixBase<Rhs>& b) const { return inverse_.cwiseProduct(b); }
+  template <class Rhs>
+  Eigen::VectorXd solve(const Eigen::MatrixBase<Rhs>& b) const {
+    return inverse_.cwiseProduct(b);
+  }
   Eigen::ComputationInfo info() const { return Eigen::Success; }
 
  private:
@@ -74,7 +89,8 @@ struct generic_product_impl<topocoll::detail::ImplicitMatrix, Rhs, SparseShape, 
                                 generic_product_impl<topocoll::detail::ImplicitMatrix, Rhs>> {
   using Scalar = typename Product<topocoll::detail::ImplicitMatrix, Rhs>::Scalar;
   template <class Dest>
-  static void scaleAndAddTo(Dest& dst, const topocoll::detail::ImplicitMatrix& lhs, const Rhs& rhs, const Scalar& alpha) {
+  static void scaleAndAddTo(Dest& dst, const topocoll::detail::ImplicitMatrix& lhs, const Rhs& rhs,
+                            const Scalar& alpha) {
     const Eigen::VectorXd x = rhs;
     Eigen::VectorXd y;
     lhs.apply(x, y);
@@ -86,15 +102,16 @@ struct generic_product_impl<topocoll::detail::ImplicitMatrix, Rhs, SparseShape, 
 namespace topocoll::detail {
 
 ImplicitSolve implicit_euler_solve(const SpringNetwork& net, const SpringModel& model, const StateRef& state,
-                                   const MassRef& mass, double t1, const ImplicitEulerOptions& options, int threads,
-                                   std::vector<double>& dv) {
+                                   const MassRef& mass, double t1, const ImplicitEulerOptions& options,
+                                   int threads, std::vector<double>& dv) {
   const std::size_t n = state.n;
   const auto size = static_cast<std::size_t>(state.dim) * n;
   ImplicitSolve result;
   // F0: the total force at (p0, v0) with the rest lengths of t1.
   std::vector<double> f(size);
   VectorRef out;
-  for (int c = 0; c < state.dim; ++c) out.x[static_cast<std::size_t>(c)] = f.data() + static_cast<std::size_t>(c) * n;
+  for (int c = 0; c < state.dim; ++c)
+    out.x[static_cast<std::size_t>(c)] = f.data() + static_cast<std::size_t>(c) * n;
   result.bad_vertex = accelerations(net, model, state, t1, mass, out, threads);
   if (result.bad_vertex >= 0) return result;
   ImplicitOperator op;
@@ -107,9 +124,12 @@ ImplicitSolve implicit_euler_solve(const SpringNetwork& net, const SpringModel& 
   op.clamp = options.clamp_compression;
   op.threads = threads;
   // rhs = dt F0 + dt^2 K v0
-  Eigen::VectorXd v0(static_cast<Eigen::Index>(size)), Kv(static_cast<Eigen::Index>(size)), rhs(static_cast<Eigen::Index>(size));
+  Eigen::VectorXd v0(static_cast<Eigen::Index>(size)), Kv(static_cast<Eigen::Index>(size)),
+      rhs(static_cast<Eigen::Index>(size));
   for (int c = 0; c < state.dim; ++c)
-    for (std::size_t i = 0; i < n; ++i) v0[static_cast<Eigen::Index>(static_cast<std::size_t>(c) * n + i)] = state.v[static_cast<std::size_t>(c)][i];
+    for (std::size_t i = 0; i < n; ++i)
+      v0[static_cast<Eigen::Index>(static_cast<std::size_t>(c) * n + i)] =
+          state.v[static_cast<std::size_t>(c)][i];
   op.stiffness_times(v0.data(), Kv.data());
   const double dt = options.dt;
   for (int c = 0; c < state.dim; ++c)

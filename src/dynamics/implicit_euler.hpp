@@ -13,14 +13,14 @@ namespace topocoll::detail {
 
 struct ImplicitSolve {
   int iterations = 0;
-  double residual = 0;  ///< relative, as Eigen's CG reports it
+  double residual = 0;           ///< relative, as Eigen's CG reports it
   std::int64_t bad_vertex = -1;  ///< a vertex whose force at t1 is not finite
 };
 
 /// Fills `dv` (SoA, dim x n) with the velocity change of one step. `dv` comes in
 /// with the previous step's change, the initial guess (a warm start).
 ImplicitSolve implicit_euler_solve(const SpringNetwork& net, const SpringModel& model, const StateRef& state,
-                                   const MassRef& mass, double t1, const ImplicitEulerOptions& options, int threads,
-                                   std::vector<double>& dv);
+                                   const MassRef& mass, double t1, const ImplicitEulerOptions& options,
+                                   int threads, std::vector<double>& dv);
 
 }  // namespace topocoll::detail

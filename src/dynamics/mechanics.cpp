@@ -16,7 +16,9 @@ constexpr const char* position_names[3] = {"px", "py", "pz"};
 constexpr const char* velocity_names[3] = {"vx", "vy", "vz"};
 constexpr const char* acceleration_names[3] = {"ax", "ay", "az"};
 
-bool carries_acceleration(Integrator i) { return i == Integrator::paper_euler || i == Integrator::verlet; }
+bool carries_acceleration(Integrator i) {
+  return i == Integrator::paper_euler || i == Integrator::verlet;
+}
 
 // Dormand-Prince 5(4): the nodes, the stages and the error weights (b - b*).
 constexpr double dp_c[7] = {0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0, 1.0};
@@ -29,13 +31,15 @@ constexpr double dp_a[7][6] = {
     {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656},
     {35.0 / 384, 0.0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84},
 };
-constexpr double dp_e[7] = {71.0 / 57600, 0.0, -71.0 / 16695, 71.0 / 1920, -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
+constexpr double dp_e[7] = {71.0 / 57600,      0.0,        -71.0 / 16695, 71.0 / 1920,
+                            -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
 }  // namespace
 
 void MechanicsOptions::validate() const {
   springs.validate();
   integrator.validate();
-  TC_REQUIRE(threads >= 0, ValueError, "mechanics options: threads = " << threads << " must be >= 0 (0: every core)");
+  TC_REQUIRE(threads >= 0, ValueError,
+             "mechanics options: threads = " << threads << " must be >= 0 (0: every core)");
 }
 
 struct Mechanics::Workspace {
@@ -69,7 +73,8 @@ struct Mechanics::Workspace {
   }
   static detail::VectorRef soa(std::vector<double>& buffer, std::size_t n, int dim) {
     detail::VectorRef r;
-    for (int c = 0; c < dim; ++c) r.x[static_cast<std::size_t>(c)] = buffer.data() + static_cast<std::size_t>(c) * n;
+    for (int c = 0; c < dim; ++c)
+      r.x[static_cast<std::size_t>(c)] = buffer.data() + static_cast<std::size_t>(c) * n;
     return r;
   }
 };
@@ -85,7 +90,8 @@ Mechanics::Mechanics(Complex& complex, MechanicsOptions options)
     if (!vertices.contains(velocity_names[c])) vertices.add(velocity_names[c], FieldType::float64(), true);
   if (carries_acceleration(options_.integrator.integrator))
     for (int c = 0; c < dim_; ++c)
-      if (!vertices.contains(acceleration_names[c])) vertices.add(acceleration_names[c], FieldType::float64(), true);
+      if (!vertices.contains(acceleration_names[c]))
+        vertices.add(acceleration_names[c], FieldType::float64(), true);
   last_dt_ = options_.integrator.dt();
   work_->next_dt = options_.integrator.dt();
   refresh();
@@ -93,9 +99,13 @@ Mechanics::Mechanics(Complex& complex, MechanicsOptions options)
 
 Mechanics::~Mechanics() = default;
 
-const SpringNetwork& Mechanics::network() const { return work_->net; }
+const SpringNetwork& Mechanics::network() const {
+  return work_->net;
+}
 
-double Mechanics::ramp(double t) const { return detail::ramp_fraction(options_.springs, t); }
+double Mechanics::ramp(double t) const {
+  return detail::ramp_fraction(options_.springs, t);
+}
 
 void Mechanics::refresh() {
   Workspace& w = *work_;
@@ -117,12 +127,14 @@ void Mechanics::refresh() {
   }
   w.mass = detail::MassRef{options_.springs.mass, nullptr};
   if (const Column* m = vertices.find(options_.springs.mass_field)) {
-    TC_REQUIRE(m->type() == FieldType::float64(), TypeError,
-               "Mechanics: the mass field '" << m->name() << "' has type " << m->type().name() << ", not float64");
+    TC_REQUIRE(
+        m->type() == FieldType::float64(), TypeError,
+        "Mechanics: the mass field '" << m->name() << "' has type " << m->type().name() << ", not float64");
     w.mass.per_vertex = m->values<double>().data();
     for (std::size_t i = 0; i < w.n; ++i)
       TC_REQUIRE(std::isfinite(w.mass.per_vertex[i]) && w.mass.per_vertex[i] > 0 && m->present(i), ValueError,
-                 "Mechanics: vertex " << i << " has mass " << w.mass.per_vertex[i] << " (must be present, finite, > 0)");
+                 "Mechanics: vertex " << i << " has mass " << w.mass.per_vertex[i]
+                                      << " (must be present, finite, > 0)");
   }
   w.threads = detail::thread_count(options_.threads);
   const std::size_t size = static_cast<std::size_t>(dim_) * w.n;
@@ -140,8 +152,10 @@ namespace {
   const auto i = static_cast<std::size_t>(vertex);
   const char* name = nullptr;
   for (int c = 0; c < s.dim && !name; ++c) {
-    if (!std::isfinite(s.p[static_cast<std::size_t>(c)][i])) name = position_names[c];
-    else if (!std::isfinite(s.v[static_cast<std::size_t>(c)][i])) name = velocity_names[c];
+    if (!std::isfinite(s.p[static_cast<std::size_t>(c)][i]))
+      name = position_names[c];
+    else if (!std::isfinite(s.v[static_cast<std::size_t>(c)][i]))
+      name = velocity_names[c];
   }
   TC_FAIL(NumericalError, "Mechanics: step " << step << " (t = " << time << "): vertex " << vertex << ": "
                                              << (name ? std::string(name) + " is not finite"
@@ -151,7 +165,8 @@ namespace {
 
 /// A pass over the vertices that writes new values and reports the first vertex
 /// whose values are not finite (-1 if none).
-template <class Body> std::int64_t vertex_pass(std::size_t n, int threads, Body&& body) {
+template <class Body>
+std::int64_t vertex_pass(std::size_t n, int threads, Body&& body) {
   const std::size_t blocks = (n + detail::parallel_block - 1) / detail::parallel_block;
   std::vector<std::int64_t> bad(std::max<std::size_t>(blocks, 1), -1);
   detail::parallel_blocks(n, threads, [&](std::size_t b, std::size_t e) {
@@ -323,11 +338,14 @@ void Mechanics::step() {
     case Integrator::implicit_euler: {
       const double dt = io.implicit_euler.dt;
       const double t1 = static_cast<double>(steps_ + 1) * dt;
-      const detail::ImplicitSolve solve =
-          detail::implicit_euler_solve(w.net, model, w.current(D), w.mass, t1, io.implicit_euler, threads, w.dv);
-      if (solve.bad_vertex >= 0) non_finite(steps_, time_, solve.bad_vertex, w.current(D), "the spring force");
-      TC_REQUIRE(std::isfinite(solve.residual) && solve.residual <= io.implicit_euler.cg_tolerance * 10, NumericalError,
-                 "Mechanics: step " << steps_ << " (t = " << time_ << "): the conjugate-gradient solve of implicit_euler"
+      const detail::ImplicitSolve solve = detail::implicit_euler_solve(w.net, model, w.current(D), w.mass, t1,
+                                                                       io.implicit_euler, threads, w.dv);
+      if (solve.bad_vertex >= 0)
+        non_finite(steps_, time_, solve.bad_vertex, w.current(D), "the spring force");
+      TC_REQUIRE(std::isfinite(solve.residual) && solve.residual <= io.implicit_euler.cg_tolerance * 10,
+                 NumericalError,
+                 "Mechanics: step " << steps_ << " (t = " << time_
+                                    << "): the conjugate-gradient solve of implicit_euler"
                                     << " reached residual " << solve.residual << " after " << solve.iterations
                                     << " iterations (cg_tolerance " << io.implicit_euler.cg_tolerance
                                     << ", cg_max_iterations " << io.implicit_euler.cg_max_iterations << ")");
@@ -368,8 +386,9 @@ void Mechanics::step() {
       if (!ao.fixed_step && horizon_ > time_ && time_ + h > horizon_) h = horizon_ - time_;
       for (;;) {
         TC_REQUIRE(ao.fixed_step || h >= ao.dt_min, NumericalError,
-                   "Mechanics: step " << steps_ << " (t = " << time_ << "): dopri5 needs a step below dt_min = "
-                                      << ao.dt_min << " to meet rtol = " << ao.rtol << ", atol = " << ao.atol);
+                   "Mechanics: step " << steps_ << " (t = " << time_
+                                      << "): dopri5 needs a step below dt_min = " << ao.dt_min
+                                      << " to meet rtol = " << ao.rtol << ", atol = " << ao.atol);
         for (int s = 1; s < 7; ++s) {
           detail::parallel_blocks(n, threads, [&](std::size_t b, std::size_t e) {
             for (std::size_t c = 0; c < dims; ++c)
@@ -481,7 +500,8 @@ Diagnostics Mechanics::diagnostics() const {
     auto component = [&](std::size_t x, std::size_t y) {
       return detail::parallel_sum(n, w.threads, 0.0, [&](std::size_t b, std::size_t e) {
         double s = 0;
-        for (std::size_t i = b; i < e; ++i) s += w.mass.of(i) * (w.p[x][i] * w.v[y][i] - w.p[y][i] * w.v[x][i]);
+        for (std::size_t i = b; i < e; ++i)
+          s += w.mass.of(i) * (w.p[x][i] * w.v[y][i] - w.p[y][i] * w.v[x][i]);
         return s;
       });
     };

@@ -34,7 +34,8 @@ void SpringModel::validate() const {
   non_negative(rest_end, "rest_end");
   non_negative(ramp_time, "ramp_time");
   non_negative(drag, "drag");
-  TC_REQUIRE(std::isfinite(mass) && mass > 0, ValueError, "spring model: mass = " << mass << " must be finite and > 0");
+  TC_REQUIRE(std::isfinite(mass) && mass > 0, ValueError,
+             "spring model: mass = " << mass << " must be finite and > 0");
 }
 
 std::size_t SpringNetwork::bytes() const {
@@ -149,7 +150,8 @@ SpringNetwork compile_springs(const Complex& complex, const SpringModel& model) 
     cls.incoming.resize(m);
     std::vector<std::int64_t> cursor(cls.in_begin.begin(), cls.in_begin.end() - 1);
     for (std::size_t k = 0; k < m; ++k)
-      cls.incoming[static_cast<std::size_t>(cursor[static_cast<std::size_t>(list[k].b)]++)] = static_cast<Index>(k);
+      cls.incoming[static_cast<std::size_t>(cursor[static_cast<std::size_t>(list[k].b)]++)] =
+          static_cast<Index>(k);
     std::vector<Spring>().swap(list);
   }
   return net;

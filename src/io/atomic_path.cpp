@@ -13,7 +13,8 @@ std::atomic<unsigned> counter{0};
 }
 
 AtomicPath::AtomicPath(const std::filesystem::path& target) : target_(target) {
-  TC_REQUIRE(!target.empty() && target.has_filename(), IoError, "'" << target.string() << "' is not a file path");
+  TC_REQUIRE(!target.empty() && target.has_filename(), IoError,
+             "'" << target.string() << "' is not a file path");
   std::string name = ".";
   name += target.filename().string();
   name += ".tmp-";
@@ -35,7 +36,8 @@ void AtomicPath::discard() {
 void AtomicPath::commit() {
   std::error_code ec;
   std::filesystem::rename(temporary_, target_, ec);
-  TC_REQUIRE(!ec, IoError, "cannot move the finished file onto '" << target_.string() << "': " << ec.message());
+  TC_REQUIRE(!ec, IoError,
+             "cannot move the finished file onto '" << target_.string() << "': " << ec.message());
   committed_ = true;
 }
 

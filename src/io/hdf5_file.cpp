@@ -25,7 +25,9 @@ QuietErrors::QuietErrors() {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
 }
 
-QuietErrors::~QuietErrors() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+QuietErrors::~QuietErrors() {
+  H5Eset_auto2(H5E_DEFAULT, func_, data_);
+}
 
 void File::fail(const std::string& where, const std::string& what) const {
   TC_FAIL(IoError, "'" << label_ << "'" << (where.empty() ? "" : ": " + where) << ": " << what);
@@ -84,7 +86,8 @@ void File::write_raw(const std::string& path, hid_t mem_type, hid_t file_type, c
                      std::vector<hsize_t> dims) {
   ensure_group(parent_of(path));
   Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
-  Handle set(H5Dcreate2(id(), path.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  Handle set(H5Dcreate2(id(), path.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+             H5Dclose);
   if (!set.valid()) fail(path, "cannot create the dataset");
   hsize_t total = 1;
   for (hsize_t d : dims) total *= d;
@@ -108,7 +111,9 @@ void File::write(const std::string& path, const std::vector<std::uint8_t>& data,
 void File::write_scalar(const std::string& path, std::int64_t value) {
   ensure_group(parent_of(path));
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle set(H5Dcreate2(id(), path.c_str(), H5T_STD_I64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  Handle set(
+      H5Dcreate2(id(), path.c_str(), H5T_STD_I64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+      H5Dclose);
   if (!set.valid() || H5Dwrite(set.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &value) < 0)
     fail(path, "cannot write the dataset");
 }
@@ -132,8 +137,8 @@ void File::write_strings(const std::string& path, const std::vector<std::string>
 void File::set_attribute(const std::string& object, const std::string& name, const std::string& value) {
   Handle t = utf8_string_type();
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle a(H5Acreate_by_name(id(), object.c_str(), name.c_str(), t.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT,
-                             H5P_DEFAULT),
+  Handle a(H5Acreate_by_name(id(), object.c_str(), name.c_str(), t.get(), space.get(), H5P_DEFAULT,
+                             H5P_DEFAULT, H5P_DEFAULT),
            H5Aclose);
   const char* p = value.c_str();
   if (!a.valid() || H5Awrite(a.get(), t.get(), &p) < 0) fail(object, "cannot write attribute '" + name + "'");
@@ -141,18 +146,20 @@ void File::set_attribute(const std::string& object, const std::string& name, con
 
 void File::set_attribute(const std::string& object, const std::string& name, std::int64_t value) {
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle a(H5Acreate_by_name(id(), object.c_str(), name.c_str(), H5T_STD_I64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT,
-                             H5P_DEFAULT),
+  Handle a(H5Acreate_by_name(id(), object.c_str(), name.c_str(), H5T_STD_I64LE, space.get(), H5P_DEFAULT,
+                             H5P_DEFAULT, H5P_DEFAULT),
            H5Aclose);
-  if (!a.valid() || H5Awrite(a.get(), H5T_NATIVE_INT64, &value) < 0) fail(object, "cannot write attribute '" + name + "'");
+  if (!a.valid() || H5Awrite(a.get(), H5T_NATIVE_INT64, &value) < 0)
+    fail(object, "cannot write attribute '" + name + "'");
 }
 
 void File::set_attribute(const std::string& object, const std::string& name, double value) {
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-  Handle a(H5Acreate_by_name(id(), object.c_str(), name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT,
-                             H5P_DEFAULT),
+  Handle a(H5Acreate_by_name(id(), object.c_str(), name.c_str(), H5T_IEEE_F64LE, space.get(), H5P_DEFAULT,
+                             H5P_DEFAULT, H5P_DEFAULT),
            H5Aclose);
-  if (!a.valid() || H5Awrite(a.get(), H5T_NATIVE_DOUBLE, &value) < 0) fail(object, "cannot write attribute '" + name + "'");
+  if (!a.valid() || H5Awrite(a.get(), H5T_NATIVE_DOUBLE, &value) < 0)
+    fail(object, "cannot write attribute '" + name + "'");
 }
 
 bool File::exists(const std::string& path) const {
@@ -175,13 +182,14 @@ Handle File::open_dataset(const std::string& path) const {
 }
 
 template <class T>
-std::vector<T> File::read_numeric(const std::string& path, std::vector<hsize_t>& dims, H5T_class_t cls, bool is_signed,
-                                  hid_t mem_type) const {
+std::vector<T> File::read_numeric(const std::string& path, std::vector<hsize_t>& dims, H5T_class_t cls,
+                                  bool is_signed, hid_t mem_type) const {
   Handle set = open_dataset(path);
   Handle type(H5Dget_type(set.get()), H5Tclose);
   const bool sign_ok = cls != H5T_INTEGER || (H5Tget_sign(type.get()) == H5T_SGN_2) == is_signed;
   if (H5Tget_class(type.get()) != cls || H5Tget_size(type.get()) != sizeof(T) || !sign_ok) {
-    const char* expected = cls == H5T_FLOAT ? "float64" : (is_signed ? (sizeof(T) == 8 ? "int64" : "int32") : "uint8");
+    const char* expected =
+        cls == H5T_FLOAT ? "float64" : (is_signed ? (sizeof(T) == 8 ? "int64" : "int32") : "uint8");
     fail(path, std::string("wrong element type (expected ") + expected + ")");
   }
   Handle space(H5Dget_space(set.get()), H5Sclose);
@@ -294,7 +302,8 @@ std::vector<std::string> File::members(const std::string& group) const {
   if (H5Literate(g.get(), H5_INDEX_CRT_ORDER, H5_ITER_INC, &idx, collect_name, &out) < 0) {
     out.clear();
     idx = 0;
-    if (H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_INC, &idx, collect_name, &out) < 0) fail(group, "cannot list the group");
+    if (H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_INC, &idx, collect_name, &out) < 0)
+      fail(group, "cannot list the group");
   }
   return out;
 }

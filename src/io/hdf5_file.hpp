@@ -53,7 +53,8 @@ class File {
   void write(const std::string& path, const std::vector<std::int64_t>& data, std::vector<hsize_t> dims);
   void write(const std::string& path, const std::vector<std::int32_t>& data, std::vector<hsize_t> dims);
   void write(const std::string& path, const std::vector<std::uint8_t>& data, std::vector<hsize_t> dims);
-  void write_raw(const std::string& path, hid_t mem_type, hid_t file_type, const void* data, std::vector<hsize_t> dims);
+  void write_raw(const std::string& path, hid_t mem_type, hid_t file_type, const void* data,
+                 std::vector<hsize_t> dims);
   void write_strings(const std::string& path, const std::vector<std::string>& strings);
   void write_scalar(const std::string& path, std::int64_t value);
   void set_attribute(const std::string& object, const std::string& name, const std::string& value);
@@ -81,8 +82,9 @@ class File {
  private:
   File(Handle h, std::string label) : handle_(std::move(h)), label_(std::move(label)) {}
   Handle open_dataset(const std::string& path) const;
-  template <class T> std::vector<T> read_numeric(const std::string& path, std::vector<hsize_t>& dims, H5T_class_t cls,
-                                                 bool is_signed, hid_t mem_type) const;
+  template <class T>
+  std::vector<T> read_numeric(const std::string& path, std::vector<hsize_t>& dims, H5T_class_t cls,
+                              bool is_signed, hid_t mem_type) const;
 
   Handle handle_;
   std::string label_;

@@ -12,11 +12,18 @@ namespace {
 
 constexpr const char* position_names[3] = {"px", "py", "pz"};
 
-std::string cells_path(int d) { return "/cells/" + std::to_string(d); }
-std::string field_path(int d, const std::string& name) { return "/fields/" + std::to_string(d) + "/" + name; }
-std::string presence_path(int d, const std::string& name) { return "/presence/" + std::to_string(d) + "/" + name; }
+std::string cells_path(int d) {
+  return "/cells/" + std::to_string(d);
+}
+std::string field_path(int d, const std::string& name) {
+  return "/fields/" + std::to_string(d) + "/" + name;
+}
+std::string presence_path(int d, const std::string& name) {
+  return "/presence/" + std::to_string(d) + "/" + name;
+}
 
-template <class T> std::vector<T> column_copy(const Column& column) {
+template <class T>
+std::vector<T> column_copy(const Column& column) {
   auto v = column.values<T>();
   return std::vector<T>(v.begin(), v.end());
 }
@@ -26,14 +33,22 @@ void write_column(io::File& file, int d, const Column& column) {
   const hsize_t rows = column.rows();
   const FieldType type = column.type();
   switch (type.kind()) {
-    case FieldKind::float64: file.write(path, column_copy<double>(column), {rows}); break;
+    case FieldKind::float64:
+      file.write(path, column_copy<double>(column), {rows});
+      break;
     case FieldKind::vector:
       file.write(path, column_copy<double>(column), {rows, static_cast<hsize_t>(type.width())});
       break;
     case FieldKind::int64:
-    case FieldKind::cell: file.write(path, column_copy<std::int64_t>(column), {rows}); break;
-    case FieldKind::boolean: file.write(path, column_copy<std::uint8_t>(column), {rows}); break;
-    case FieldKind::symbol: file.write(path, column_copy<std::int32_t>(column), {rows}); break;
+    case FieldKind::cell:
+      file.write(path, column_copy<std::int64_t>(column), {rows});
+      break;
+    case FieldKind::boolean:
+      file.write(path, column_copy<std::uint8_t>(column), {rows});
+      break;
+    case FieldKind::symbol:
+      file.write(path, column_copy<std::int32_t>(column), {rows});
+      break;
   }
   file.set_attribute(path, "type", type.name());
   if (!column.all_present()) {
@@ -54,7 +69,8 @@ void write_state(io::File& file, const Complex& complex) {
   for (int d = 1; d <= D; ++d) {
     const Csr& f = view->faces(d);
     file.write(cells_path(d) + "/faces_offsets", f.offsets, {f.offsets.size()});
-    file.write(cells_path(d) + "/faces", std::vector<std::int64_t>(f.indices.begin(), f.indices.end()), {f.indices.size()});
+    file.write(cells_path(d) + "/faces", std::vector<std::int64_t>(f.indices.begin(), f.indices.end()),
+               {f.indices.size()});
   }
   const Values& values = complex.values();
   file.write_strings("/symbols", values.symbols().names());
@@ -85,18 +101,21 @@ Csr read_csr(const io::File& file, int d, std::int64_t rows_below) {
   Csr csr;
   const std::string base = cells_path(d);
   csr.offsets = file.read_i64(base + "/faces_offsets", dims);
-  if (dims.size() != 1 || dims[0] < 1) file.fail(base + "/faces_offsets", "expected a one-dimensional array of n+1 offsets");
+  if (dims.size() != 1 || dims[0] < 1)
+    file.fail(base + "/faces_offsets", "expected a one-dimensional array of n+1 offsets");
   const auto faces = file.read_i64(base + "/faces", dims);
   if (dims.size() != 1) file.fail(base + "/faces", "expected a one-dimensional array");
   if (csr.offsets.front() != 0 || csr.offsets.back() != static_cast<std::int64_t>(faces.size()))
-    file.fail(base + "/faces_offsets", "the offsets do not frame /faces (first must be 0, last " +
-                                           std::to_string(faces.size()) + ")");
+    file.fail(base + "/faces_offsets",
+              "the offsets do not frame /faces (first must be 0, last " + std::to_string(faces.size()) + ")");
   for (std::size_t i = 0; i + 1 < csr.offsets.size(); ++i)
-    if (csr.offsets[i + 1] < csr.offsets[i]) file.fail(base + "/faces_offsets", "offsets decrease at row " + std::to_string(i));
+    if (csr.offsets[i + 1] < csr.offsets[i])
+      file.fail(base + "/faces_offsets", "offsets decrease at row " + std::to_string(i));
   csr.indices.reserve(faces.size());
   for (std::int64_t x : faces) {
     if (x < 0 || x >= rows_below)
-      file.fail(base + "/faces", "lists cell " + std::to_string(x) + ", out of range 0.." + std::to_string(rows_below));
+      file.fail(base + "/faces",
+                "lists cell " + std::to_string(x) + ", out of range 0.." + std::to_string(rows_below));
     csr.indices.push_back(static_cast<Index>(x));
   }
   return csr;
@@ -121,11 +140,13 @@ void read_field(const io::File& file, Values& values, int d, const std::string& 
   auto present = [&](std::size_t r) { return mask.empty() || mask[r] != 0; };
   auto check_shape = [&](std::vector<hsize_t> expected) {
     if (dims != expected)
-      file.fail(path, "has the wrong shape for " + std::to_string(rows) + " " + std::to_string(d) + "-cells of type " +
-                          type.name());
+      file.fail(path, "has the wrong shape for " + std::to_string(rows) + " " + std::to_string(d) +
+                          "-cells of type " + type.name());
   };
   Column& column = values.table(d).add(name, type, true);
-  auto copy_in = [&](const auto& data) { std::memcpy(column.bytes(), data.data(), data.size() * sizeof(data[0])); };
+  auto copy_in = [&](const auto& data) {
+    std::memcpy(column.bytes(), data.data(), data.size() * sizeof(data[0]));
+  };
   switch (type.kind()) {
     case FieldKind::float64: {
       auto data = file.read_f64(path, dims);
@@ -146,8 +167,8 @@ void read_field(const io::File& file, Values& values, int d, const std::string& 
       if (type.kind() == FieldKind::cell)
         for (std::size_t r = 0; r < data.size(); ++r)
           if (present(r) && (data[r] < -1 || data[r] >= counts[type.cell_dim()]))
-            file.fail(path, "holds cell reference " + std::to_string(data[r]) + ", out of range for dimension " +
-                                std::to_string(type.cell_dim()));
+            file.fail(path, "holds cell reference " + std::to_string(data[r]) +
+                                ", out of range for dimension " + std::to_string(type.cell_dim()));
       copy_in(data);
       break;
     }
@@ -172,8 +193,10 @@ void read_field(const io::File& file, Values& values, int d, const std::string& 
   for (std::size_t r = 0; r < mask.size(); ++r) column.set_present(r, mask[r] != 0);
   try {
     FieldPolicy policy = default_policy(type);
-    if (file.has_attribute(path, "merge")) policy.merge = parse_merge_rule(file.attribute_string(path, "merge"));
-    if (file.has_attribute(path, "split")) policy.split = parse_split_rule(file.attribute_string(path, "split"));
+    if (file.has_attribute(path, "merge"))
+      policy.merge = parse_merge_rule(file.attribute_string(path, "merge"));
+    if (file.has_attribute(path, "split"))
+      policy.split = parse_split_rule(file.attribute_string(path, "split"));
     values.set_policy(d, name, policy);
   } catch (const ValueError& e) {
     file.fail(path, e.what());
@@ -185,8 +208,9 @@ Complex read_state(const io::File& file) {
     file.fail("/", "not a topocoll state file (root attribute 'format' is not \"topocoll\")");
   const std::int64_t version = file.attribute_i64("/", "format_version");
   if (version != state_format_version)
-    file.fail("/", "format_version " + std::to_string(version) + " is not supported (this build reads version " +
-                       std::to_string(state_format_version) + ")");
+    file.fail("/", "format_version " + std::to_string(version) +
+                       " is not supported (this build reads version " + std::to_string(state_format_version) +
+                       ")");
   const std::int64_t D = file.attribute_i64("/", "dimension");
   if (D < 1 || D > 3) file.fail("/", "dimension " + std::to_string(D) + " is not 1, 2 or 3");
   const std::int64_t E = file.attribute_i64("/", "embedding_dimension");
@@ -203,8 +227,10 @@ Complex read_state(const io::File& file) {
     std::vector<hsize_t> dims;
     const std::string path = field_path(0, position_names[k]);
     auto p = file.read_f64(path, dims);
-    if (dims != std::vector<hsize_t>{n0}) file.fail(path, "expected " + std::to_string(n0) + " vertex positions");
-    for (std::size_t v = 0; v < n0; ++v) positions[v * static_cast<std::size_t>(E) + static_cast<std::size_t>(k)] = p[v];
+    if (dims != std::vector<hsize_t>{n0})
+      file.fail(path, "expected " + std::to_string(n0) + " vertex positions");
+    for (std::size_t v = 0; v < n0; ++v)
+      positions[v * static_cast<std::size_t>(E) + static_cast<std::size_t>(k)] = p[v];
   }
   Complex complex = [&] {
     try {
@@ -230,7 +256,8 @@ Complex read_state(const io::File& file) {
     if (names.size() != types.size()) file.fail("/records/" + name, "fields and types differ in length");
     RecordType t{name, {}};
     try {
-      for (std::size_t i = 0; i < names.size(); ++i) t.fields.emplace_back(names[i], FieldType::parse(types[i]));
+      for (std::size_t i = 0; i < names.size(); ++i)
+        t.fields.emplace_back(names[i], FieldType::parse(types[i]));
       values.record_types().declare(std::move(t));
     } catch (const ValueError& e) {
       file.fail("/records/" + name, e.what());

@@ -19,8 +19,8 @@ constexpr const char* position_names[3] = {"px", "py", "pz"};
 
 /// How one topology is shown in XDMF.
 struct XdmfTopology {
-  std::string type;          // Hexahedron, Quadrilateral, Triangle, Mixed, Polyline
-  int grid_dim = 0;          // the dimension whose cells the grid shows
+  std::string type;  // Hexahedron, Quadrilateral, Triangle, Mixed, Polyline
+  int grid_dim = 0;  // the dimension whose cells the grid shows
   std::int64_t elements = 0;
   std::vector<std::int64_t> connectivity;
   std::vector<hsize_t> dims;  // of the connectivity dataset
@@ -39,15 +39,21 @@ std::vector<double> points_of(const Complex& c) {
 }
 
 using Vec3 = std::array<double, 3>;
-Vec3 sub(Vec3 a, Vec3 b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-double dot(Vec3 a, Vec3 b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3 sub(Vec3 a, Vec3 b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+double dot(Vec3 a, Vec3 b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 
 /// The 8 vertices of a hexahedral 3-cell in VTK order, or false if the cell is not
 /// a hexahedron (6 quads, 8 vertices, 12 edges). The bottom quad is the cell's
 /// lowest 2-cell; it turns so that its normal points to the top, as VTK wants.
-bool vtk_hexahedron(const View& view, const std::vector<double>& xyz, std::size_t c, std::array<std::int64_t, 8>& out) {
+bool vtk_hexahedron(const View& view, const std::vector<double>& xyz, std::size_t c,
+                    std::array<std::int64_t, 8>& out) {
   auto faces = view.faces(3).row(c);
-  if (faces.size() != 6 || view.incident(3, 0).row_size(c) != 8 || view.incident(3, 1).row_size(c) != 12) return false;
+  if (faces.size() != 6 || view.incident(3, 0).row_size(c) != 8 || view.incident(3, 1).row_size(c) != 12)
+    return false;
   for (Index f : faces)
     if (view.loops().row_size(static_cast<std::size_t>(f)) != 4) return false;
   auto bottom = view.loops().row(static_cast<std::size_t>(faces[0]));
@@ -62,7 +68,10 @@ bool vtk_hexahedron(const View& view, const std::vector<double>& xyz, std::size_
     }
   }
   if (std::find(t.begin(), t.end(), -1) != t.end()) return false;
-  auto p = [&](Index v) { return Vec3{xyz[3 * static_cast<std::size_t>(v)], xyz[3 * static_cast<std::size_t>(v) + 1], xyz[3 * static_cast<std::size_t>(v) + 2]}; };
+  auto p = [&](Index v) {
+    return Vec3{xyz[3 * static_cast<std::size_t>(v)], xyz[3 * static_cast<std::size_t>(v) + 1],
+                xyz[3 * static_cast<std::size_t>(v) + 2]};
+  };
   // Newell's normal of the bottom quad against the direction to the top.
   Vec3 normal{0, 0, 0}, up{0, 0, 0};
   for (int i = 0; i < 4; ++i) {
@@ -152,11 +161,20 @@ std::string xml_escape(const std::string& s) {
   std::string out;
   for (char ch : s) {
     switch (ch) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += ch;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += ch;
     }
   }
   return out;
@@ -173,7 +191,8 @@ struct TimeSeriesWriter::State {
   std::weak_ptr<const View> last_view;
   std::vector<TopologyRecord> topologies;
   std::vector<Frame> frames;
-  std::vector<std::vector<std::tuple<std::string, std::string, std::string, std::vector<hsize_t>>>> frame_items;
+  std::vector<std::vector<std::tuple<std::string, std::string, std::string, std::vector<hsize_t>>>>
+      frame_items;
   bool failed = false;
   bool closed = false;
   int dimension = -1;
@@ -199,9 +218,15 @@ TimeSeriesWriter::~TimeSeriesWriter() {
   }
 }
 
-std::size_t TimeSeriesWriter::frames() const { return state_->frames.size(); }
-std::size_t TimeSeriesWriter::topologies() const { return state_->topologies.size(); }
-const std::filesystem::path& TimeSeriesWriter::path() const { return state_->path; }
+std::size_t TimeSeriesWriter::frames() const {
+  return state_->frames.size();
+}
+std::size_t TimeSeriesWriter::topologies() const {
+  return state_->topologies.size();
+}
+const std::filesystem::path& TimeSeriesWriter::path() const {
+  return state_->path;
+}
 std::filesystem::path TimeSeriesWriter::xdmf_path() const {
   std::filesystem::path x = state_->path;
   x.replace_extension(".xdmf");
@@ -212,8 +237,9 @@ void TimeSeriesWriter::write(const Complex& complex, double time) {
   State& s = *state_;
   TC_REQUIRE(!s.closed, IoError, "TimeSeriesWriter::write: the series '" << s.path.string() << "' is closed");
   TC_REQUIRE(std::isfinite(time), ValueError, "TimeSeriesWriter::write: time " << time << " is not finite");
-  TC_REQUIRE(s.frames.empty() || time >= s.frames.back().time, ValueError,
-             "TimeSeriesWriter::write: time " << time << " is before the previous frame's " << s.frames.back().time);
+  TC_REQUIRE(
+      s.frames.empty() || time >= s.frames.back().time, ValueError,
+      "TimeSeriesWriter::write: time " << time << " is before the previous frame's " << s.frames.back().time);
   TC_REQUIRE(s.dimension < 0 || s.dimension == complex.dimension(), ValueError,
              "TimeSeriesWriter::write: a series holds complexes of one dimension (" << s.dimension << ")");
   try {
@@ -226,9 +252,11 @@ void TimeSeriesWriter::write(const Complex& complex, double time) {
       const std::string base = "/topologies/" + std::to_string(s.topologies.size());
       for (int d = 1; d <= s.dimension; ++d) {
         const Csr& faces = view->faces(d);
-        f.write(base + "/cells/" + std::to_string(d) + "/faces_offsets", faces.offsets, {faces.offsets.size()});
+        f.write(base + "/cells/" + std::to_string(d) + "/faces_offsets", faces.offsets,
+                {faces.offsets.size()});
         f.write(base + "/cells/" + std::to_string(d) + "/faces",
-                std::vector<std::int64_t>(faces.indices.begin(), faces.indices.end()), {faces.indices.size()});
+                std::vector<std::int64_t>(faces.indices.begin(), faces.indices.end()),
+                {faces.indices.size()});
       }
       const XdmfTopology topo = xdmf_topology(*view, xyz);
       f.write(base + "/connectivity", topo.connectivity, topo.dims);
@@ -246,12 +274,13 @@ void TimeSeriesWriter::write(const Complex& complex, double time) {
     if (wanted.empty())
       for (int d : {0, topo.grid_dim})
         for (const auto& c : complex.fields(d).columns())
-          if (!(d == 0 && (c->name() == "px" || c->name() == "py" || c->name() == "pz"))) wanted.emplace_back(d, c->name());
+          if (!(d == 0 && (c->name() == "px" || c->name() == "py" || c->name() == "pz")))
+            wanted.emplace_back(d, c->name());
     for (const auto& [d, name] : wanted) {
       TC_REQUIRE(d == 0 || d == topo.grid_dim, ValueError,
                  "TimeSeriesWriter: field '" << name << "' of dimension " << d
-                                             << " cannot be shown on the XDMF grid (dimensions 0 and " << topo.grid_dim
-                                             << ")");
+                                             << " cannot be shown on the XDMF grid (dimensions 0 and "
+                                             << topo.grid_dim << ")");
       const Column& c = complex.field(d, name);
       const std::string path = base + "/fields/" + std::to_string(d) + "/" + name;
       const hsize_t rows = c.rows();
@@ -260,7 +289,8 @@ void TimeSeriesWriter::write(const Complex& complex, double time) {
         case FieldKind::float64:
         case FieldKind::vector: {
           auto v = c.values<double>();
-          f.write(path, std::vector<double>(v.begin(), v.end()), width > 1 ? std::vector<hsize_t>{rows, width} : std::vector<hsize_t>{rows});
+          f.write(path, std::vector<double>(v.begin(), v.end()),
+                  width > 1 ? std::vector<hsize_t>{rows, width} : std::vector<hsize_t>{rows});
           break;
         }
         case FieldKind::int64:
@@ -289,10 +319,17 @@ void TimeSeriesWriter::write(const Complex& complex, double time) {
       std::string number_type = "Float", precision = "8";
       switch (c.type().kind()) {
         case FieldKind::int64:
-        case FieldKind::cell: number_type = "Int"; break;
-        case FieldKind::symbol: number_type = "Int", precision = "4"; break;
-        case FieldKind::boolean: number_type = "UChar", precision = "1"; break;
-        default: break;
+        case FieldKind::cell:
+          number_type = "Int";
+          break;
+        case FieldKind::symbol:
+          number_type = "Int", precision = "4";
+          break;
+        case FieldKind::boolean:
+          number_type = "UChar", precision = "1";
+          break;
+        default:
+          break;
       }
       std::vector<hsize_t> dims{c.rows()};
       if (c.type().width() > 1) dims.push_back(static_cast<hsize_t>(c.type().width()));
@@ -339,17 +376,19 @@ void TimeSeriesWriter::close() {
     x << "    <Time Value=\"" << frame.time << "\"/>\n";
     x << "    <Topology TopologyType=\"" << topo.type << "\" NumberOfElements=\"" << topo.elements << "\"";
     if (topo.type == "Polyline") x << " NodesPerElement=\"2\"";
-    x << ">\n     " << item("/topologies/" + std::to_string(frame.topology) + "/connectivity", topo.dims, "Int", "8")
+    x << ">\n     "
+      << item("/topologies/" + std::to_string(frame.topology) + "/connectivity", topo.dims, "Int", "8")
       << "\n    </Topology>\n";
     x << "    <Geometry GeometryType=\"XYZ\">\n     "
-      << item(base + "/points", {static_cast<hsize_t>(topo.vertices), 3}, "Float", "8") << "\n    </Geometry>\n";
+      << item(base + "/points", {static_cast<hsize_t>(topo.vertices), 3}, "Float", "8")
+      << "\n    </Geometry>\n";
     for (const auto& [key, number_type, precision, dims] : s.frame_items[n]) {
       const std::string name = key.substr(key.find('/') + 1);
       const bool node = key.front() == '0';
       const char* kind = dims.size() == 1 ? "Scalar" : (dims[1] == 3 ? "Vector" : "Matrix");
       x << "    <Attribute Name=\"" << xml_escape(name) << "\" AttributeType=\"" << kind << "\" Center=\""
-        << (node ? "Node" : "Cell") << "\">\n     " << item(base + "/fields/" + key, dims, number_type, precision)
-        << "\n    </Attribute>\n";
+        << (node ? "Node" : "Cell") << "\">\n     "
+        << item(base + "/fields/" + key, dims, number_type, precision) << "\n    </Attribute>\n";
     }
     x << "   </Grid>\n";
   }

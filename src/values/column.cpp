@@ -19,7 +19,9 @@ Buffer::Buffer(std::size_t bytes) : size_(bytes) {
   std::memset(data_, 0, allocated);
 }
 
-Buffer::~Buffer() { ::operator delete(data_, std::align_val_t(buffer_alignment)); }
+Buffer::~Buffer() {
+  ::operator delete(data_, std::align_val_t(buffer_alignment));
+}
 
 Column::Column(std::string name, FieldType type, std::size_t rows, bool present)
     : name_(std::move(name)),
@@ -46,7 +48,8 @@ const SymbolIndex& Column::symbol_index() {
     if (!index_) index_ = std::make_unique<SymbolIndex>();
     const auto* v = reinterpret_cast<const std::int32_t*>(data_->data());
     const auto* m = mask_ ? reinterpret_cast<const std::uint8_t*>(mask_->data()) : nullptr;
-    index_->build({v, type_.kind() == FieldKind::symbol ? rows_ : 0}, m ? std::span<const std::uint8_t>(m, rows_) : std::span<const std::uint8_t>());
+    index_->build({v, type_.kind() == FieldKind::symbol ? rows_ : 0},
+                  m ? std::span<const std::uint8_t>(m, rows_) : std::span<const std::uint8_t>());
     index_valid_ = true;
   }
   return *index_;
@@ -78,8 +81,8 @@ void Column::set_all_present() {
 
 std::size_t Column::count_present() const {
   if (!mask_) return rows_;
-  return static_cast<std::size_t>(std::count_if(mask_->data(), mask_->data() + rows_,
-                                                [](std::byte b) { return b != std::byte(0); }));
+  return static_cast<std::size_t>(
+      std::count_if(mask_->data(), mask_->data() + rows_, [](std::byte b) { return b != std::byte(0); }));
 }
 
 void Column::resize(std::size_t rows) {
@@ -123,7 +126,8 @@ void Column::gather(std::span<const Index> source) {
   for (std::size_t i = 0; i < rows; ++i) {
     const Index s = source[i];
     if (s < 0) continue;
-    std::memcpy(data->data() + i * row_size, data_->data() + static_cast<std::size_t>(s) * row_size, row_size);
+    std::memcpy(data->data() + i * row_size, data_->data() + static_cast<std::size_t>(s) * row_size,
+                row_size);
     if (mask) mask->data()[i] = std::byte(present(static_cast<std::size_t>(s)) ? 1 : 0);
   }
   data_ = std::move(data);

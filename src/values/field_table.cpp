@@ -26,8 +26,8 @@ Column& FieldTable::add(const std::string& name, FieldType type, bool present) {
   check_identifier(name, "field");
   if (Column* existing = find(name)) {
     TC_REQUIRE(existing->type() == type, ValueError,
-               "field '" << name << "' of dimension " << dim_ << " exists with type " << existing->type().name()
-                         << ", cannot add it again as " << type.name());
+               "field '" << name << "' of dimension " << dim_ << " exists with type "
+                         << existing->type().name() << ", cannot add it again as " << type.name());
     return *existing;
   }
   columns_.push_back(std::make_unique<Column>(name, type, rows_, present));
@@ -48,11 +48,15 @@ const Column* FieldTable::find(std::string_view name) const {
 
 Column& FieldTable::get(std::string_view name) {
   Column* c = find(name);
-  TC_REQUIRE(c, KeyError, "no field '" << name << "' on dimension " << dim_ << " (fields: " << list_names(columns_) << ")");
+  TC_REQUIRE(
+      c, KeyError,
+      "no field '" << name << "' on dimension " << dim_ << " (fields: " << list_names(columns_) << ")");
   return *c;
 }
 
-const Column& FieldTable::get(std::string_view name) const { return const_cast<FieldTable*>(this)->get(name); }
+const Column& FieldTable::get(std::string_view name) const {
+  return const_cast<FieldTable*>(this)->get(name);
+}
 
 Column& FieldTable::get(std::string_view name, FieldType expected) {
   Column& c = get(name);
@@ -68,8 +72,9 @@ const Column& FieldTable::get(std::string_view name, FieldType expected) const {
 
 void FieldTable::remove(std::string_view name) {
   auto it = std::find_if(columns_.begin(), columns_.end(), [&](const auto& c) { return c->name() == name; });
-  TC_REQUIRE(it != columns_.end(), KeyError,
-             "no field '" << name << "' on dimension " << dim_ << " (fields: " << list_names(columns_) << ")");
+  TC_REQUIRE(
+      it != columns_.end(), KeyError,
+      "no field '" << name << "' on dimension " << dim_ << " (fields: " << list_names(columns_) << ")");
   columns_.erase(it);
 }
 

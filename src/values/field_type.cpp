@@ -46,21 +46,30 @@ std::size_t FieldType::component_size() const {
     case FieldKind::float64:
     case FieldKind::int64:
     case FieldKind::cell:
-    case FieldKind::vector: return 8;
-    case FieldKind::symbol: return 4;
-    case FieldKind::boolean: return 1;
+    case FieldKind::vector:
+      return 8;
+    case FieldKind::symbol:
+      return 4;
+    case FieldKind::boolean:
+      return 1;
   }
   return 8;
 }
 
 std::string FieldType::name() const {
   switch (kind_) {
-    case FieldKind::float64: return "float64";
-    case FieldKind::int64: return "int64";
-    case FieldKind::boolean: return "bool";
-    case FieldKind::symbol: return "symbol";
-    case FieldKind::cell: return "cell" + std::to_string(cell_dim_);
-    case FieldKind::vector: return "vec" + std::to_string(width_);
+    case FieldKind::float64:
+      return "float64";
+    case FieldKind::int64:
+      return "int64";
+    case FieldKind::boolean:
+      return "bool";
+    case FieldKind::symbol:
+      return "symbol";
+    case FieldKind::cell:
+      return "cell" + std::to_string(cell_dim_);
+    case FieldKind::vector:
+      return "vec" + std::to_string(width_);
   }
   return "?";
 }

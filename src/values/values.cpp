@@ -9,20 +9,28 @@ namespace topocoll {
 
 std::string_view name(MergeRule rule) {
   switch (rule) {
-    case MergeRule::average: return "average";
-    case MergeRule::sum: return "sum";
-    case MergeRule::min: return "min";
-    case MergeRule::max: return "max";
-    case MergeRule::keep: return "keep";
+    case MergeRule::average:
+      return "average";
+    case MergeRule::sum:
+      return "sum";
+    case MergeRule::min:
+      return "min";
+    case MergeRule::max:
+      return "max";
+    case MergeRule::keep:
+      return "keep";
   }
   return "?";
 }
 
 std::string_view name(SplitRule rule) {
   switch (rule) {
-    case SplitRule::copy: return "copy";
-    case SplitRule::divide: return "divide";
-    case SplitRule::absent: return "absent";
+    case SplitRule::copy:
+      return "copy";
+    case SplitRule::divide:
+      return "divide";
+    case SplitRule::absent:
+      return "absent";
   }
   return "?";
 }
@@ -57,13 +65,15 @@ FieldTable& Values::table(int d) {
   return tables_[d];
 }
 
-const FieldTable& Values::table(int d) const { return const_cast<Values*>(this)->table(d); }
+const FieldTable& Values::table(int d) const {
+  return const_cast<Values*>(this)->table(d);
+}
 
 void Values::check_cell(int d, CellId c, const char* where) const {
   const FieldTable& t = table(d);
   TC_REQUIRE(c >= 0 && static_cast<std::size_t>(c) < t.rows(), IndexError,
-             where << ": cell id " << c << " is out of range for dimension " << d << " (there are " << t.rows()
-                   << ")");
+             where << ": cell id " << c << " is out of range for dimension " << d << " (there are "
+                   << t.rows() << ")");
 }
 
 Value Values::read_value(const Column& column, std::size_t row) const {
@@ -79,7 +89,8 @@ Value Values::read_value(const Column& column, std::size_t row) const {
       std::memcpy(&v, p, sizeof v);
       return v;
     }
-    case FieldKind::boolean: return std::to_integer<std::uint8_t>(*p) != 0;
+    case FieldKind::boolean:
+      return std::to_integer<std::uint8_t>(*p) != 0;
     case FieldKind::symbol: {
       std::int32_t v;
       std::memcpy(&v, p, sizeof v);
@@ -106,9 +117,15 @@ void Values::write_value(Column& column, std::size_t row, const Value& value) {
                        << type_of(value).name() << " value");
   std::byte* p = column.row_bytes(row);
   switch (type.kind()) {
-    case FieldKind::float64: std::memcpy(p, &std::get<double>(value), 8); break;
-    case FieldKind::int64: std::memcpy(p, &std::get<std::int64_t>(value), 8); break;
-    case FieldKind::boolean: *p = std::byte(std::get<bool>(value) ? 1 : 0); break;
+    case FieldKind::float64:
+      std::memcpy(p, &std::get<double>(value), 8);
+      break;
+    case FieldKind::int64:
+      std::memcpy(p, &std::get<std::int64_t>(value), 8);
+      break;
+    case FieldKind::boolean:
+      *p = std::byte(std::get<bool>(value) ? 1 : 0);
+      break;
     case FieldKind::symbol: {
       const Symbol s = std::get<Symbol>(value);
       TC_REQUIRE(s.id >= 0 && static_cast<std::size_t>(s.id) < symbols_.size(), IndexError,
@@ -121,12 +138,14 @@ void Values::write_value(Column& column, std::size_t row, const Value& value) {
       TC_REQUIRE(r.id >= -1 && r.dim <= dimension_ &&
                      (r.id == -1 || static_cast<std::size_t>(r.id) < tables_[r.dim].rows()),
                  IndexError,
-                 "field '" << column.name() << "': cell reference " << r.id << " is out of range for dimension "
-                           << r.dim);
+                 "field '" << column.name() << "': cell reference " << r.id
+                           << " is out of range for dimension " << r.dim);
       std::memcpy(p, &r.id, 8);
       break;
     }
-    case FieldKind::vector: std::memcpy(p, std::get<std::vector<double>>(value).data(), type.row_size()); break;
+    case FieldKind::vector:
+      std::memcpy(p, std::get<std::vector<double>>(value).data(), type.row_size());
+      break;
   }
   column.set_present(row, true);
 }
@@ -145,8 +164,9 @@ void Values::fuse(int d, CellId c, const Record& r) {
   for (const auto& [name, value] : r) {
     if (const Column* column = tables_[d].find(name))
       TC_REQUIRE(column->type() == type_of(value), TypeError,
-                 "Values::fuse: field '" << name << "' of dimension " << d << " has type " << column->type().name()
-                                         << ", cannot store a " << type_of(value).name() << " value");
+                 "Values::fuse: field '" << name << "' of dimension " << d << " has type "
+                                         << column->type().name() << ", cannot store a "
+                                         << type_of(value).name() << " value");
   }
   for (const auto& [name, value] : r) {
     Column* column = tables_[d].find(name);
@@ -183,7 +203,8 @@ bool Values::is_a(int d, CellId c, const RecordType& type) const {
   check_cell(d, c, "Values::is_a");
   for (const auto& [field, field_type] : type.fields) {
     const Column* column = tables_[d].find(field);
-    if (!column || !(column->type() == field_type) || !column->present(static_cast<std::size_t>(c))) return false;
+    if (!column || !(column->type() == field_type) || !column->present(static_cast<std::size_t>(c)))
+      return false;
   }
   return true;
 }
@@ -199,8 +220,9 @@ void Values::set_policy(int d, const std::string& field, FieldPolicy policy) {
   const bool ordered = real || k == FieldKind::int64 || k == FieldKind::boolean;
   switch (policy.merge) {
     case MergeRule::average:
-      TC_REQUIRE(real, ValueError, "merge rule 'average' needs a float64 or vec field, '" << field << "' is "
-                                                                                        << column.type().name());
+      TC_REQUIRE(
+          real, ValueError,
+          "merge rule 'average' needs a float64 or vec field, '" << field << "' is " << column.type().name());
       break;
     case MergeRule::sum:
       TC_REQUIRE(real || k == FieldKind::int64, ValueError,
@@ -212,10 +234,12 @@ void Values::set_policy(int d, const std::string& field, FieldPolicy policy) {
                  "merge rules 'min'/'max' need a numeric or bool field, '" << field << "' is "
                                                                            << column.type().name());
       break;
-    case MergeRule::keep: break;
+    case MergeRule::keep:
+      break;
   }
-  TC_REQUIRE(policy.split != SplitRule::divide || real, ValueError,
-             "split rule 'divide' needs a float64 or vec field, '" << field << "' is " << column.type().name());
+  TC_REQUIRE(
+      policy.split != SplitRule::divide || real, ValueError,
+      "split rule 'divide' needs a float64 or vec field, '" << field << "' is " << column.type().name());
   policies_[d][field] = policy;
 }
 
@@ -224,8 +248,12 @@ FieldPolicy Values::policy(int d, const Column& column) const {
   return it != policies_[d].end() ? it->second : default_policy(column.type());
 }
 
-void Values::add_merge_hook(int d, MergeHook hook) { merge_hooks_[table(d).dim()].push_back(std::move(hook)); }
-void Values::add_split_hook(int d, SplitHook hook) { split_hooks_[table(d).dim()].push_back(std::move(hook)); }
+void Values::add_merge_hook(int d, MergeHook hook) {
+  merge_hooks_[table(d).dim()].push_back(std::move(hook));
+}
+void Values::add_split_hook(int d, SplitHook hook) {
+  split_hooks_[table(d).dim()].push_back(std::move(hook));
+}
 
 void Values::begin_edit() {
   editing_ = true;
@@ -263,14 +291,24 @@ Index Values::on_create(int d) {
 }
 
 namespace {
-template <class T> void combine(T* s, const T* a, std::size_t n, MergeRule rule, double ws, double wa) {
+template <class T>
+void combine(T* s, const T* a, std::size_t n, MergeRule rule, double ws, double wa) {
   for (std::size_t k = 0; k < n; ++k) {
     switch (rule) {
-      case MergeRule::average: s[k] = static_cast<T>((ws * s[k] + wa * a[k]) / (ws + wa)); break;
-      case MergeRule::sum: s[k] = static_cast<T>(s[k] + a[k]); break;
-      case MergeRule::min: s[k] = std::min(s[k], a[k]); break;
-      case MergeRule::max: s[k] = std::max(s[k], a[k]); break;
-      case MergeRule::keep: break;
+      case MergeRule::average:
+        s[k] = static_cast<T>((ws * s[k] + wa * a[k]) / (ws + wa));
+        break;
+      case MergeRule::sum:
+        s[k] = static_cast<T>(s[k] + a[k]);
+        break;
+      case MergeRule::min:
+        s[k] = std::min(s[k], a[k]);
+        break;
+      case MergeRule::max:
+        s[k] = std::max(s[k], a[k]);
+        break;
+      case MergeRule::keep:
+        break;
     }
   }
 }
@@ -308,15 +346,15 @@ void Values::on_merge(int d, Index survivor, Index absorbed) {
         break;
       }
       case FieldKind::symbol:
-      case FieldKind::cell: break;  // keep
+      case FieldKind::cell:
+        break;  // keep
     }
   }
   weights[s] = ws + wa;
   for (auto& hook : merge_hooks_[d]) hook(t, survivor, absorbed);
 }
 
-void Values::finish_edit(const std::array<std::vector<Index>, 4>& new_to_old,
-                         const std::array<std::vector<Index>, 4>& old_to_new) {
+void Values::finish_edit(const Renumbering& new_to_old, const Renumbering& old_to_new) {
   for (int d = 0; d <= dimension_; ++d) tables_[d].gather(new_to_old[d]);
   for (int d = 0; d <= dimension_; ++d) {
     for (const auto& column : tables_[d].columns()) {
@@ -325,7 +363,8 @@ void Values::finish_edit(const std::array<std::vector<Index>, 4>& new_to_old,
       auto refs = column->values<std::int64_t>();
       for (std::size_t i = 0; i < refs.size(); ++i) {
         const std::int64_t r = refs[i];
-        refs[i] = (r >= 0 && static_cast<std::size_t>(r) < map.size()) ? map[static_cast<std::size_t>(r)] : -1;
+        refs[i] =
+            (r >= 0 && static_cast<std::size_t>(r) < map.size()) ? map[static_cast<std::size_t>(r)] : -1;
       }
     }
   }

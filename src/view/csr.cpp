@@ -18,7 +18,8 @@ Csr Csr::transpose(std::size_t columns) const {
   std::vector<std::int64_t> cursor(t.offsets.begin(), t.offsets.end() - 1);
   // Rows are visited in increasing order, so every transposed row comes out sorted.
   for (std::size_t i = 0; i < rows(); ++i)
-    for (Index j : row(i)) t.indices[static_cast<std::size_t>(cursor[static_cast<std::size_t>(j)]++)] = static_cast<Index>(i);
+    for (Index j : row(i))
+      t.indices[static_cast<std::size_t>(cursor[static_cast<std::size_t>(j)]++)] = static_cast<Index>(i);
   return t;
 }
 

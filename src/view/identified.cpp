@@ -7,7 +7,7 @@
 
 namespace topocoll::detail {
 
-std::unique_ptr<View> view_after_identification(const View& old, const std::array<std::vector<Index>, 4>& old_to_new,
+std::unique_ptr<View> view_after_identification(const View& old, const Renumbering& old_to_new,
                                                 const Counts& counts, std::uint64_t version) {
   const int D = old.dimension();
   if (D < 2) return nullptr;
@@ -22,9 +22,12 @@ std::unique_ptr<View> view_after_identification(const View& old, const std::arra
       const Index s = map[x];
       if (s < 0 || s >= counts[d]) return nullptr;
       auto& slot = o[static_cast<std::size_t>(s)];
-      if (slot[0] < 0) slot[0] = static_cast<Index>(x);
-      else if (slot[1] < 0) slot[1] = static_cast<Index>(x);
-      else return nullptr;  // three cells into one: not a sewing of two sides
+      if (slot[0] < 0)
+        slot[0] = static_cast<Index>(x);
+      else if (slot[1] < 0)
+        slot[1] = static_cast<Index>(x);
+      else
+        return nullptr;  // three cells into one: not a sewing of two sides
     }
     for (const auto& slot : o)
       if (slot[0] < 0) return nullptr;
@@ -60,9 +63,11 @@ std::unique_ptr<View> view_after_identification(const View& old, const std::arra
     if (olds[2][s][1] >= 0) {
       if (D == 2) return nullptr;  // top cells do not merge
       const Index rb = olds[2][s][1];
-      const auto ca = old.cofaces(2).row(static_cast<std::size_t>(r)), cb = old.cofaces(2).row(static_cast<std::size_t>(rb));
+      const auto ca = old.cofaces(2).row(static_cast<std::size_t>(r)),
+                 cb = old.cofaces(2).row(static_cast<std::size_t>(rb));
       if (ca.size() != 1 || cb.size() != 1) return nullptr;
-      const Index va = old_to_new[3][static_cast<std::size_t>(ca[0])], vb = old_to_new[3][static_cast<std::size_t>(cb[0])];
+      const Index va = old_to_new[3][static_cast<std::size_t>(ca[0])],
+                  vb = old_to_new[3][static_cast<std::size_t>(cb[0])];
       if (va == vb) return nullptr;  // a 3-cell glued to itself: let the map say which side is first
       if (vb < va) r = rb;
       seen_from[s] = std::min(va, vb);
@@ -98,7 +103,8 @@ std::unique_ptr<View> view_after_identification(const View& old, const std::arra
       for (std::size_t k = 0; k < faces.size(); ++k) {
         const Index s = old_to_new[2][static_cast<std::size_t>(faces[k])];
         const Index from = seen_from[static_cast<std::size_t>(s)];
-        row.emplace_back(s, from < 0 ? old_sign[begin + k] : static_cast<std::int8_t>(from == static_cast<Index>(c) ? 1 : -1));
+        row.emplace_back(s, from < 0 ? old_sign[begin + k]
+                                     : static_cast<std::int8_t>(from == static_cast<Index>(c) ? 1 : -1));
       }
       if (!push_volume_row(row, vols, sign, ids)) return nullptr;
     }

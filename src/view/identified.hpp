@@ -15,7 +15,7 @@ namespace topocoll::detail {
 /// canonical again (an identified 2-cell of a 3-complex is seen from the lower of
 /// its two 3-cells). Returns null where the derivation does not apply (a 1-complex,
 /// a 3-cell glued to itself); the caller then snapshots the map.
-std::unique_ptr<View> view_after_identification(const View& old, const std::array<std::vector<Index>, 4>& old_to_new,
+std::unique_ptr<View> view_after_identification(const View& old, const Renumbering& old_to_new,
                                                 const Counts& counts, std::uint64_t version);
 
 }  // namespace topocoll::detail

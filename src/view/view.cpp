@@ -83,8 +83,9 @@ const Csr& View::neighbors(int n, int p) const {
   check_dim(n, 0, dimension_, "View::neighbors");
   check_dim(p, 0, dimension_, "View::neighbors");
   TC_REQUIRE(n != p, ValueError,
-             "View::neighbors: p = n = " << n << " defines no neighbourhood (MGS: p > n shares a p-coface, "
-                                               "p < n shares a p-face)");
+             "View::neighbors: p = n = " << n
+                                         << " defines no neighbourhood (MGS: p > n shares a p-coface, "
+                                            "p < n shares a p-face)");
   {
     std::lock_guard lock(cache_mutex_);
     if (auto it = neighbor_cache_.find({n, p}); it != neighbor_cache_.end()) return *it->second;

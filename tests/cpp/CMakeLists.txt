@@ -40,19 +40,19 @@ add_test(NAME "install: find_package(topocoll) from examples/consumer"
 
 topocoll_test(test_dynamics
   dynamics/test_forces.cpp
-  dynamics/test_integrators.cpp
-  dynamics/test_fold.cpp)
+  dynamics/test_integrators.cpp)
 # The I/O tests break files on purpose with the raw HDF5 API.
 target_link_libraries(test_io PRIVATE hdf5::hdf5)
-topocoll_test(test_schedule
-  schedule/test_token.cpp
-  schedule/test_workloads.cpp
-  schedule/test_strategies.cpp
-  schedule/test_patch.cpp)
-topocoll_test(test_pattern
-  pattern/test_compile.cpp
-  pattern/test_patch_compile.cpp
-  pattern/test_match.cpp
-  pattern/test_evaluate.cpp)
+topocoll_test(test_rewrite
+  rewrite/test_compile.cpp
+  rewrite/test_patch_compile.cpp
+  rewrite/test_match.cpp
+  rewrite/test_evaluate.cpp
+  rewrite/test_strategies.cpp
+  rewrite/test_patch.cpp)
+topocoll_test(test_models
+  models/test_token.cpp
+  models/test_workloads.cpp)
 topocoll_test(test_scene
-  scene/test_tube.cpp)
+  scene/test_fold_scene.cpp
+  scene/test_tube_scene.cpp)

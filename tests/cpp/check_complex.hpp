@@ -32,6 +32,8 @@ inline void require_valid(const Complex& c, Counts expected) {
   require_fresh_view(c);
 }
 
-inline std::vector<Index> as_vector(std::span<const Index> s) { return {s.begin(), s.end()}; }
+inline std::vector<Index> as_vector(std::span<const Index> s) {
+  return {s.begin(), s.end()};
+}
 
 }  // namespace topocoll::testing

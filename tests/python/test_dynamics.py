@@ -3,7 +3,6 @@ import signal
 
 import numpy as np
 import pytest
-
 import topocoll as tc
 
 
@@ -81,7 +80,7 @@ def test_run_until_a_time_or_a_condition():
 
 
 def test_every_integrator_by_name():
-    for name, order in tc.INTEGRATORS.items():
+    for name, _order in tc.INTEGRATORS.items():
         f = tc.FoldScene(nx=8, ny=1, integrator=name)
         f.run(50)
         assert f.mechanics.steps == 50

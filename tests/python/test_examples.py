@@ -9,8 +9,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def run(script, *args, folder="rules"):
-    out = subprocess.run([sys.executable, str(ROOT / "examples" / folder / script), *args],
-                         capture_output=True, text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / folder / script), *args], capture_output=True, text=True, check=True
+    )
     return out.stdout
 
 

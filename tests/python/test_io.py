@@ -3,7 +3,6 @@ import os
 import h5py
 import numpy as np
 import pytest
-
 import topocoll as tc
 
 
@@ -111,7 +110,7 @@ def test_time_series_with_a_topology_change(tmp_path):
         series.write(s, time=1.5)
     assert (tmp_path / "run.h5").exists() and (tmp_path / "run.xdmf").exists()
     xdmf = (tmp_path / "run.xdmf").read_text()
-    assert xdmf.count("<Grid Name=\"frame_") == 4
+    assert xdmf.count('<Grid Name="frame_') == 4
     with h5py.File(tmp_path / "run.h5", "r") as f:
         assert f.attrs["format"] == "topocoll-series"
         assert f["topologies/0/connectivity"].shape == (12, 8)

@@ -1,7 +1,6 @@
 import meshio
 import numpy as np
 import pytest
-
 import topocoll as tc
 
 

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 import topocoll as tc
 from topocoll import rules as R
 
@@ -76,8 +75,12 @@ def test_surgery_written_in_python_is_the_model_library_one():
     f2 = p.cell("f2", dim=2, vertices=["b1", "b2", "b3", "b4"], on_boundary=True)
     pairs = [(p.vertex(f"a{i}", keep=True), p.vertex(f"b{i}", keep=True)) for i in range(1, 5)]
     p.near(f1, f2, EPS)
-    p.where(*[(x.px - y.px) * (x.px - y.px) + (x.py - y.py) * (x.py - y.py) + (x.pz - y.pz) * (x.pz - y.pz)
-              < EPS * EPS for x, y in pairs])
+    p.where(
+        *[
+            (x.px - y.px) * (x.px - y.px) + (x.py - y.py) * (x.py - y.py) + (x.pz - y.pz) * (x.pz - y.pz) < EPS * EPS
+            for x, y in pairs
+        ]
+    )
     p.merge(f1, f2)
     model = R.models.surgery(3, EPS)
     assert np.array_equal(p.matches(curled_sheet(20, 2)), model.matches(curled_sheet(20, 2)))
@@ -95,7 +98,9 @@ def test_surgery_in_any_clause_order_gives_the_same_tube():
     f2 = p.cell("f2", dim=2, vertices=b, on_boundary=True)
     p.near(f1, f2, EPS)
     for x, y in zip(a, b):
-        p.where(R.sqrt((x.px - y.px) * (x.px - y.px) + (x.py - y.py) * (x.py - y.py) + (x.pz - y.pz) * (x.pz - y.pz)) < EPS)
+        p.where(
+            R.sqrt((x.px - y.px) * (x.px - y.px) + (x.py - y.py) * (x.py - y.py) + (x.pz - y.pz) * (x.pz - y.pz)) < EPS
+        )
     p.merge(f1, f2, values={f1: {"sewn": True}, a[0]: {"corner": 1}})
     assert "merge(f1, f2) with f1 = {sewn = true} with a1 = {corner = 1}" in p.explain(curled_sheet(20, 2))
     s = curled_sheet(20, 2)
@@ -182,7 +187,7 @@ def test_sierpinski_triangle_face_counts(n):
     offsets, loops = s.csr("loops", 2)
     px, py = s.field(0, "px"), s.field(0, "py")
     for f in range(s.count(2)):
-        v = loops[offsets[f]:offsets[f + 1]]
+        v = loops[offsets[f] : offsets[f + 1]]
         area += 0.5 * abs(np.dot(px[v], np.roll(py[v], -1)) - np.dot(py[v], np.roll(px[v], -1)))
     assert area == pytest.approx(np.sqrt(3) / 4 * 0.75**n)
 
@@ -268,8 +273,9 @@ def test_edge_split_puts_a_vertex_in_every_edge_at_the_parameter():
     p = R.Patch("split", parameters={"t": 0.5})
     a, b = p.vertices("a", "b", keep=True)  # kept: edges sharing an end split in the same step
     e = p.cell("e", 1, vertices=(a, b))
-    m = p.split_edge(e, "m", new_edge="h", px=a.px + R.param("t") * (b.px - a.px),
-                     py=a.py + R.param("t") * (b.py - a.py), made=True)
+    m = p.split_edge(
+        e, "m", new_edge="h", px=a.px + R.param("t") * (b.px - a.px), py=a.py + R.param("t") * (b.py - a.py), made=True
+    )
     assert isinstance(m, R.Created) and p["m"] is m and p["e"] is e
     compiled = p.compile(g)
     assert compiled.matches(g).shape == (24, 3)  # every edge, both ways round
@@ -317,7 +323,7 @@ def test_face_split_along_a_diagonal_with_values_on_the_new_edge():
     diag = p.split_face(f, a, c, "diag", new_face="g", values={"w": 1.0})
     assert isinstance(diag, R.Created)
     with pytest.raises(AttributeError, match="made by the right-hand side"):
-        diag.px
+        _ = diag.px
     r = p.apply(g)
     assert r.applied == [4]
     assert g.counts == (9, 16, 8) and g.is_valid() and g.betti() == (1, 0, 0)
@@ -340,8 +346,12 @@ def division_patch():
     edges = [p.cell(k("e", i), 1, vertices=(k("u", i), k("w", i))) for i in range(4)]
     u = [p.vertex(k("u", i), keep=True) for i in range(4)]
     w = [p.vertex(k("w", i), keep=True) for i in range(4)]
-    m = [p.split_edge(edges[i], k("m", i), px=(u[i].px + w[i].px) / 2, py=(u[i].py + w[i].py) / 2,
-                      pz=(u[i].pz + w[i].pz) / 2) for i in range(4)]
+    m = [
+        p.split_edge(
+            edges[i], k("m", i), px=(u[i].px + w[i].px) / 2, py=(u[i].py + w[i].py) / 2, pz=(u[i].pz + w[i].pz) / 2
+        )
+        for i in range(4)
+    ]
     for i in range(4):
         p.split_face(faces[i], m[i], m[(i + 1) % 4], k("g", i))
     p.split_volume(c, m, "wall", new_volume="c2", wall=True)
@@ -435,8 +445,13 @@ def test_partition_into_a_fan_around_an_inner_vertex():
     p = R.Patch("fan")
     f = p.cell("f", 2, vertices=("a", "b", "c", "d"))
     a, b, c, d = p.vertices("a", "b", "c", "d", keep=True)
-    m = p.partition(f, [[a, b, "m"], [b, c, "m"], [c, d, "m"], [d, a, "m"]], inner="m",
-                    px=(a.px + b.px + c.px + d.px) / 4, py=(a.py + b.py + c.py + d.py) / 4)
+    m = p.partition(
+        f,
+        [[a, b, "m"], [b, c, "m"], [c, d, "m"], [d, a, "m"]],
+        inner="m",
+        px=(a.px + b.px + c.px + d.px) / 4,
+        py=(a.py + b.py + c.py + d.py) / 4,
+    )
     assert isinstance(m, R.Created)
     assert p.apply(g).applied == [1]
     assert g.counts == (5, 8, 4) and g.is_valid()
@@ -617,7 +632,7 @@ def test_python_side_errors():
     with pytest.raises(TypeError, match="not <="):
         a <= a  # noqa: B015
     with pytest.raises(TypeError, match="keep=True"):
-        ~a
+        _ = ~a
     with pytest.raises(TypeError, match=r"p.set"):
         a + {"u": 1.0}
     with pytest.raises(TypeError, match="expression where a cell"):
@@ -647,9 +662,23 @@ def test_trigonometry_and_incident_folds_in_transformations():
     g = tc.grid(2, 2)
     f = R.var("f")
     n = R.incidentfold(f, 0, init={"n": 0, "x": 0.0}, step=lambda acc, item: {"n": acc.n + 1, "x": acc.x + item.px})
-    t = R.Transformation("centres", n=2, rules=[R.rule([f], [f + {"k": n.n, "cx": n.x / R.to_float(n.n),
-                                                                   "c": R.cos(R.to_float(n.n) * 0.0) + R.sin(0.0)
-                                                                   + R.log(R.exp(1.0))}])])
+    t = R.Transformation(
+        "centres",
+        n=2,
+        rules=[
+            R.rule(
+                [f],
+                [
+                    f
+                    + {
+                        "k": n.n,
+                        "cx": n.x / R.to_float(n.n),
+                        "c": R.cos(R.to_float(n.n) * 0.0) + R.sin(0.0) + R.log(R.exp(1.0)),
+                    }
+                ],
+            )
+        ],
+    )
     t.apply(g)
     assert np.all(g.field(2, "k") == 4)
     assert np.allclose(np.sort(g.field(2, "cx")), [0.5, 0.5, 1.5, 1.5])

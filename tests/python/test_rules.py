@@ -3,7 +3,6 @@ import signal
 
 import numpy as np
 import pytest
-
 import topocoll as tc
 from topocoll import rules as R
 
@@ -24,10 +23,15 @@ def token_at(s):
     return int(np.flatnonzero(value == s.symbol("token"))[0])
 
 
-TOKEN = R.Transformation("token", n=3, p=2, rules=[
-    R.rule(["'back", "'token", "'cell"], ["'cell", "'back", "'token"], name="forward"),
-    R.rule(["'back", "'token"], ["'token", "'back"], name="turn"),
-])
+TOKEN = R.Transformation(
+    "token",
+    n=3,
+    p=2,
+    rules=[
+        R.rule(["'back", "'token", "'cell"], ["'cell", "'back", "'token"], name="forward"),
+        R.rule(["'back", "'token"], ["'token", "'back"], name="turn"),
+    ],
+)
 
 
 def test_token_runs_and_turns_on_the_open_sheet():
@@ -35,7 +39,7 @@ def test_token_runs_and_turns_on_the_open_sheet():
     t = TOKEN.compile(s)
     assert "symbol index" in t.explain()
     pos, direction = 1, 1
-    for step in range(45):
+    for _step in range(45):
         r = t.apply(s)
         if 0 <= pos + direction < 20:
             assert r.applied == [1, 0]
@@ -84,8 +88,9 @@ def test_diffusion_conserves_mass_with_parameters():
     u[:] = np.arange(16.0)
     x = R.var("x")
     flow = R.neighborsfold(x, init={"s": 0.0}, step=lambda acc, item: {"s": acc.s + (item.u - x.u)})
-    diffuse = R.Transformation("diffuse", n=2, p=1, parameters={"rate": 0.1},
-                               rules=[R.rule([x], [x + {"u": x.u + R.param("rate") * flow.s}])])
+    diffuse = R.Transformation(
+        "diffuse", n=2, p=1, parameters={"rate": 0.1}, rules=[R.rule([x], [x + {"u": x.u + R.param("rate") * flow.s}])]
+    )
     r = diffuse.apply(ring, 300, parameters={"rate": 0.3})
     assert r.steps == 300
     assert u.sum() == pytest.approx(120.0, rel=1e-13)
@@ -116,17 +121,44 @@ def test_paper_style_rules_written_in_python_match_the_library():
     L = R.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     vL = ((vj.vx - vi.vx) * d[0] + (vj.vy - vi.vy) * d[1] + (vj.vz - vi.vz) * d[2]) / L
     f = e.k * (e.L0 - L) - e.mu * vL
-    update_spring = R.Transformation("update_spring", n=1, p=0, rules=[
-        R.rule([e], [e + {"vL": vL, "fx": f * (d[0] / L), "fy": f * (d[1] / L), "fz": f * (d[2] / L)}])])
+    update_spring = R.Transformation(
+        "update_spring",
+        n=1,
+        p=0,
+        rules=[R.rule([e], [e + {"vL": vL, "fx": f * (d[0] / L), "fy": f * (d[1] / L), "fz": f * (d[2] / L)}])],
+    )
     v = R.var("vi", type="Vertex")
-    forces = R.cofacesfold(v, init={"fx": 0.0, "fy": 0.0, "fz": 0.0}, step=lambda acc, ve: {
-        a: R.if_(R.cell(v) == ve.vi, acc[a] - ve[a], acc[a] + ve[a]) for a in ("fx", "fy", "fz")})
+    forces = R.cofacesfold(
+        v,
+        init={"fx": 0.0, "fy": 0.0, "fz": 0.0},
+        step=lambda acc, ve: {a: R.if_(R.cell(v) == ve.vi, acc[a] - ve[a], acc[a] + ve[a]) for a in ("fx", "fy", "fz")},
+    )
     dt = R.param("delta_t")
-    integration = R.Transformation("integration", n=0, p=1, parameters={"delta_t": 0.01}, rules=[
-        R.rule([v], [v + {
-            "ax": forces.fx / v.m, "vx": v.vx + dt * v.ax, "px": v.px + dt * v.vx,
-            "ay": forces.fy / v.m, "vy": v.vy + dt * v.ay, "py": v.py + dt * v.vy,
-            "az": forces.fz / v.m, "vz": v.vz + dt * v.az, "pz": v.pz + dt * v.vz}])])
+    integration = R.Transformation(
+        "integration",
+        n=0,
+        p=1,
+        parameters={"delta_t": 0.01},
+        rules=[
+            R.rule(
+                [v],
+                [
+                    v
+                    + {
+                        "ax": forces.fx / v.m,
+                        "vx": v.vx + dt * v.ax,
+                        "px": v.px + dt * v.vx,
+                        "ay": forces.fy / v.m,
+                        "vy": v.vy + dt * v.ay,
+                        "py": v.py + dt * v.vy,
+                        "az": forces.fz / v.m,
+                        "vz": v.vz + dt * v.az,
+                        "pz": v.pz + dt * v.vz,
+                    }
+                ],
+            )
+        ],
+    )
 
     def prepared():
         s = tc.sheet(2, 2)
@@ -156,9 +188,20 @@ def test_python_function_right_hand_side_and_guard():
         x, y = (complex.get_value(0, int(c), "u") for c in cells)
         return [{"u": y, "tag": "'swapped"}, {"u": x}]
 
-    t = R.Transformation("swap", n=0, p=1, rules=[
-        R.rule([R.var("x"), R.var("y")], swap,
-               guard=lambda complex, cells: complex.get_value(0, int(cells[0]), "u") < complex.get_value(0, int(cells[1]), "u"))])
+    t = R.Transformation(
+        "swap",
+        n=0,
+        p=1,
+        rules=[
+            R.rule(
+                [R.var("x"), R.var("y")],
+                swap,
+                guard=lambda complex, cells: (
+                    complex.get_value(0, int(cells[0]), "u") < complex.get_value(0, int(cells[1]), "u")
+                ),
+            )
+        ],
+    )
     r = t.apply(line, seed=3)
     assert r.applied[0] == len(calls) >= 2
     assert sorted(u) == [0, 1, 2, 3, 4, 5]

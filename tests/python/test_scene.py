@@ -1,7 +1,6 @@
 """The flagship scene from Python: fold, surgery, token round the tube."""
 
 import pytest
-
 import topocoll as tc
 
 

@@ -65,7 +65,8 @@ enum class CellShape { triangle = 3, quad = 4, hexahedron = 8 };
 /// order: a 3-complex). Shared edges and faces are found by their vertices. Cells
 /// are reoriented consistently; a non-orientable or non-manifold mesh is a
 /// TopologyError naming the cell.
-Complex from_arrays(std::span<const double> points, int point_dim, std::span<const CellId> cells, CellShape shape);
+Complex from_arrays(std::span<const double> points, int point_dim, std::span<const CellId> cells,
+                    CellShape shape);
 
 /// A 2-complex from polygons of any sizes (>= 3): polygon p is
 /// vertices[offsets[p] .. offsets[p+1]).

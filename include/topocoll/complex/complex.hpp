@@ -156,7 +156,7 @@ class Complex {
   /// Several sews as one edit: all ids refer to the complex before the batch, and
   /// the whole batch is checked before anything changes. Returns, per dimension, the
   /// new id of every old cell (merged cells: their survivor's).
-  std::array<std::vector<Index>, 4> sew(std::span<const SewPair> pairs);
+  Renumbering sew(std::span<const SewPair> pairs);
 
   /// Local operations (splits, removals, contractions) made as one edit: `body`
   /// calls the Editor's operations, ids are renumbered once at the end (survivors in
@@ -164,7 +164,7 @@ class Complex {
   /// complex and its values are left as they were. Returns, per dimension, the
   /// final id of every row the values had at the end of the edit (-1: gone), which
   /// maps Editor::id of new cells to their ids.
-  std::array<std::vector<Index>, 4> edit(const std::function<void(Editor&)>& body);
+  Renumbering edit(const std::function<void(Editor&)>& body);
 
   /// Writes the position fields into the map's vertex points (the map embedding),
   /// for code that uses CGAL geometry on the map directly.
@@ -184,7 +184,7 @@ class Complex {
   std::shared_ptr<const View> cached_view() const;
   /// Installs a view derived after an edit (null: the next view() snapshots).
   void adopt_view(std::shared_ptr<const View> view);
-  std::array<std::vector<Index>, 4> finish_edit(const detail::EditTracker& tracker);
+  Renumbering finish_edit(const detail::EditTracker& tracker);
 
   std::unique_ptr<detail::Backend> backend_;
   Values values_;

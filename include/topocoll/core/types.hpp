@@ -1,6 +1,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <vector>
 
 namespace topocoll {
 
@@ -17,6 +18,11 @@ inline constexpr int max_dimension = 3;
 
 /// Cell counts per dimension, index d; zero above the dimension of the complex.
 using Counts = std::array<CellId, max_dimension + 1>;
+
+/// A map of ids per dimension d = 0..3 across a topology change: entry d has one
+/// slot per d-cell of one numbering holding its id in the other (-1: no such cell;
+/// cells merged into one share their survivor's id). Empty entries mean "unchanged".
+using Renumbering = std::array<std::vector<Index>, max_dimension + 1>;
 
 /// A cell named by its dimension and its id.
 struct Cell {

@@ -34,21 +34,21 @@ struct ExplicitOptions {
 };
 
 struct ImplicitEulerOptions {
-  double dt = 0.01;                 ///< time step (> 0, finite)
-  double cg_tolerance = 1e-10;      ///< relative residual of the conjugate-gradient solve
-  int cg_max_iterations = 500;      ///< per step; not converging is a NumericalError
+  double dt = 0.01;             ///< time step (> 0, finite)
+  double cg_tolerance = 1e-10;  ///< relative residual of the conjugate-gradient solve
+  int cg_max_iterations = 500;  ///< per step; not converging is a NumericalError
   /// Baraff & Witkin's definiteness fix: a compressed spring's transverse stiffness
   /// k (1 - L0/L) is negative and can make the system indefinite; it is clamped to 0.
   bool clamp_compression = true;
 };
 
 struct AdaptiveOptions {
-  double dt = 0.01;         ///< first step tried (> 0)
-  double dt_min = 1e-9;     ///< a step that would have to be smaller is a NumericalError
-  double dt_max = 1.0;      ///< largest step taken
-  double rtol = 1e-6;       ///< relative tolerance on positions and velocities
-  double atol = 1e-9;       ///< absolute tolerance
-  double safety = 0.9;      ///< step-size safety factor
+  double dt = 0.01;      ///< first step tried (> 0)
+  double dt_min = 1e-9;  ///< a step that would have to be smaller is a NumericalError
+  double dt_max = 1.0;   ///< largest step taken
+  double rtol = 1e-6;    ///< relative tolerance on positions and velocities
+  double atol = 1e-9;    ///< absolute tolerance
+  double safety = 0.9;   ///< step-size safety factor
   /// Take fixed steps of size dt without error control (to measure the order).
   bool fixed_step = false;
 };

@@ -29,8 +29,8 @@ struct MechanicsOptions {
 struct Diagnostics {
   std::int64_t step = 0;
   double time = 0;
-  double kinetic = 0;    ///< sum m |v|^2 / 2
-  double potential = 0;  ///< sum over springs k (L - L0)^2 / 2
+  double kinetic = 0;                        ///< sum m |v|^2 / 2
+  double potential = 0;                      ///< sum over springs k (L - L0)^2 / 2
   std::array<double, 3> momentum{};          ///< sum m v
   std::array<double, 3> angular_momentum{};  ///< sum m p x v (about the origin)
   double energy() const { return kinetic + potential; }
@@ -54,8 +54,9 @@ class Mechanics {
   struct Run {
     std::int64_t max_steps = std::numeric_limits<std::int64_t>::max();
     double until_time = std::numeric_limits<double>::infinity();  ///< stop once time() >= this
-    std::function<bool(const Mechanics&)> stop;                    ///< checked after every step
-    std::function<void(const Mechanics&)> progress;  ///< every `every` steps and at the end; may throw to abort
+    std::function<bool(const Mechanics&)> stop;                   ///< checked after every step
+    std::function<void(const Mechanics&)>
+        progress;  ///< every `every` steps and at the end; may throw to abort
     std::int64_t every = 100;
   };
   /// Steps until one of the run's conditions holds; returns the steps taken.

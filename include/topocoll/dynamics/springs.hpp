@@ -45,14 +45,14 @@ struct SpringModel {
 
   std::string rest_start_field;  ///< edge field of the rest lengths at t = 0 ("": rest_start)
   double rest_start = 1.0;
-  std::string rest_end_field;    ///< edge field of the rest lengths after the ramp ("": rest_end)
+  std::string rest_end_field;  ///< edge field of the rest lengths after the ramp ("": rest_end)
   double rest_end = 1.0;
   /// Duration of the ramp from start to end; 0: no ramp, the rest lengths stay at start.
   double ramp_time = 0.0;
 
-  double mass = 1.0;              ///< uniform vertex mass, when the vertices lack `mass_field`
-  std::string mass_field = "m";   ///< a float64 vertex field of masses, used if present
-  double drag = 0.0;              ///< global viscous drag gamma: force -gamma v on every vertex (off)
+  double mass = 1.0;             ///< uniform vertex mass, when the vertices lack `mass_field`
+  std::string mass_field = "m";  ///< a float64 vertex field of masses, used if present
+  double drag = 0.0;             ///< global viscous drag gamma: force -gamma v on every vertex (off)
 
   /// Throws ValueError naming the parameter at fault (negative or non-finite k, mu,
   /// rest lengths, mass, drag or ramp time).
@@ -72,12 +72,12 @@ struct SpringModel {
 struct SpringNetwork {
   struct Class {
     std::int64_t springs = 0;
-    std::vector<std::int64_t> begin;     ///< owned springs of v: [begin[v], begin[v+1])
-    std::vector<Index> other;            ///< the higher end of each spring
-    std::vector<Index> owner;            ///< the lower end of each spring
-    std::vector<std::int64_t> in_begin;  ///< springs of which v is the higher end
-    std::vector<Index> incoming;         ///< ... by spring id, in increasing owner order
-    double start = 0, end = 0;           ///< rest lengths, when uniform over the class
+    std::vector<std::int64_t> begin;       ///< owned springs of v: [begin[v], begin[v+1])
+    std::vector<Index> other;              ///< the higher end of each spring
+    std::vector<Index> owner;              ///< the lower end of each spring
+    std::vector<std::int64_t> in_begin;    ///< springs of which v is the higher end
+    std::vector<Index> incoming;           ///< ... by spring id, in increasing owner order
+    double start = 0, end = 0;             ///< rest lengths, when uniform over the class
     std::vector<double> start_of, end_of;  ///< per spring, when not (else empty)
   };
   std::uint64_t topology_version = 0;

@@ -5,8 +5,8 @@
 #include <cstdint>
 #include <memory>
 #include <span>
-#include <typeinfo>
 #include <string>
+#include <typeinfo>
 #include <vector>
 
 #include "topocoll/core/types.hpp"
@@ -53,8 +53,10 @@ class Column {
   const std::byte* row_bytes(std::size_t row) const { return bytes() + row * type_.row_size(); }
 
   /// Typed access; throws TypeError if T is not this column's storage type.
-  template <class T> std::span<T> values();
-  template <class T> std::span<const T> values() const;
+  template <class T>
+  std::span<T> values();
+  template <class T>
+  std::span<const T> values() const;
 
   /// The buffer, for read-only export (HDF5).
   const std::shared_ptr<Buffer>& data_buffer() const { return data_; }
@@ -118,15 +120,30 @@ class Column {
 };
 
 namespace detail {
-template <class T> struct StorageKinds;
-template <> struct StorageKinds<double> { static bool accepts(FieldKind k) { return k == FieldKind::float64 || k == FieldKind::vector; } };
-template <> struct StorageKinds<std::int64_t> { static bool accepts(FieldKind k) { return k == FieldKind::int64 || k == FieldKind::cell; } };
-template <> struct StorageKinds<std::uint8_t> { static bool accepts(FieldKind k) { return k == FieldKind::boolean; } };
-template <> struct StorageKinds<std::int32_t> { static bool accepts(FieldKind k) { return k == FieldKind::symbol; } };
-[[noreturn]] void throw_storage_mismatch(const std::string& column, const FieldType& type, const char* requested);
+template <class T>
+struct StorageKinds;
+template <>
+struct StorageKinds<double> {
+  static bool accepts(FieldKind k) { return k == FieldKind::float64 || k == FieldKind::vector; }
+};
+template <>
+struct StorageKinds<std::int64_t> {
+  static bool accepts(FieldKind k) { return k == FieldKind::int64 || k == FieldKind::cell; }
+};
+template <>
+struct StorageKinds<std::uint8_t> {
+  static bool accepts(FieldKind k) { return k == FieldKind::boolean; }
+};
+template <>
+struct StorageKinds<std::int32_t> {
+  static bool accepts(FieldKind k) { return k == FieldKind::symbol; }
+};
+[[noreturn]] void throw_storage_mismatch(const std::string& column, const FieldType& type,
+                                         const char* requested);
 }  // namespace detail
 
-template <class T> std::span<T> Column::values() {
+template <class T>
+std::span<T> Column::values() {
   using U = std::remove_const_t<T>;
   if (!detail::StorageKinds<U>::accepts(type_.kind()))
     detail::throw_storage_mismatch(name_, type_, typeid(U).name());
@@ -134,7 +151,8 @@ template <class T> std::span<T> Column::values() {
   return {reinterpret_cast<T*>(data_->data()), rows_ * static_cast<std::size_t>(type_.width())};
 }
 
-template <class T> std::span<const T> Column::values() const {
+template <class T>
+std::span<const T> Column::values() const {
   using U = std::remove_const_t<T>;
   if (!detail::StorageKinds<U>::accepts(type_.kind()))
     detail::throw_storage_mismatch(name_, type_, typeid(U).name());

@@ -56,12 +56,31 @@ class FieldType {
 };
 
 /// The C++ storage type of each kind, for typed access to columns.
-template <FieldKind K> struct Storage;
-template <> struct Storage<FieldKind::float64> { using type = double; };
-template <> struct Storage<FieldKind::int64> { using type = std::int64_t; };
-template <> struct Storage<FieldKind::boolean> { using type = std::uint8_t; };
-template <> struct Storage<FieldKind::symbol> { using type = std::int32_t; };
-template <> struct Storage<FieldKind::cell> { using type = std::int64_t; };
-template <> struct Storage<FieldKind::vector> { using type = double; };
+template <FieldKind K>
+struct Storage;
+template <>
+struct Storage<FieldKind::float64> {
+  using type = double;
+};
+template <>
+struct Storage<FieldKind::int64> {
+  using type = std::int64_t;
+};
+template <>
+struct Storage<FieldKind::boolean> {
+  using type = std::uint8_t;
+};
+template <>
+struct Storage<FieldKind::symbol> {
+  using type = std::int32_t;
+};
+template <>
+struct Storage<FieldKind::cell> {
+  using type = std::int64_t;
+};
+template <>
+struct Storage<FieldKind::vector> {
+  using type = double;
+};
 
 }  // namespace topocoll

@@ -3,12 +3,12 @@
 // (MGS's { px = 0.0, m = 1.0 }). Kernels work on columns; records are for
 // rule right-hand sides, inspection and tests.
 #include <cstdint>
+#include <deque>
 #include <initializer_list>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <variant>
-#include <deque>
 #include <vector>
 
 #include "topocoll/core/types.hpp"

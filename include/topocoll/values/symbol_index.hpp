@@ -23,8 +23,8 @@ class SymbolIndex {
 
  private:
   std::vector<std::vector<Index>> lists_;
-  std::vector<std::int64_t> slot_;   // position of each cell in its list, -1 if none
-  std::vector<std::int32_t> held_;   // the symbol each indexed cell holds, -1 if none
+  std::vector<std::int64_t> slot_;  // position of each cell in its list, -1 if none
+  std::vector<std::int32_t> held_;  // the symbol each indexed cell holds, -1 if none
 };
 
 }  // namespace topocoll

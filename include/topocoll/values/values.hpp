@@ -101,8 +101,7 @@ class Values {
   void on_merge(int d, Index survivor, Index absorbed);
   /// new_to_old[d][i]: the old row of new cell i (-1: a new cell with no row, absent);
   /// old_to_new[d][r]: the new id of old row r, or of the cell it merged into; -1 if gone.
-  void finish_edit(const std::array<std::vector<Index>, 4>& new_to_old,
-                   const std::array<std::vector<Index>, 4>& old_to_new);
+  void finish_edit(const Renumbering& new_to_old, const Renumbering& old_to_new);
   /// Ends an edit that changed no cell (its preconditions failed).
   void abort_edit();
   bool editing() const { return editing_; }

@@ -14,7 +14,8 @@ Counts sheet_counts(CellId nx, CellId ny) {
           2 * nx * ny + nx * (ny + 1) + (nx + 1) * ny, nx * ny};
 }
 Counts ring_of_cubes_counts(CellId n, CellId ny) {
-  return {2 * n * (ny + 1), 2 * n * (ny + 1) + 2 * n * ny + n * (ny + 1), 2 * n * ny + n * (ny + 1) + n * ny, n * ny};
+  return {2 * n * (ny + 1), 2 * n * (ny + 1) + 2 * n * ny + n * (ny + 1), 2 * n * ny + n * (ny + 1) + n * ny,
+          n * ny};
 }
 }  // namespace
 

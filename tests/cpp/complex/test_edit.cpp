@@ -15,7 +15,9 @@ using topocoll::testing::require_valid;
 
 namespace {
 
-std::vector<CellId> betti(const Complex& c) { return c.betti(); }
+std::vector<CellId> betti(const Complex& c) {
+  return c.betti();
+}
 
 void require_same(const View& a, const View& b) {
   const int D = a.dimension();
@@ -29,7 +31,7 @@ void require_same(const View& a, const View& b) {
 
 /// Edits with the view cached before, and checks that the view derived from it (the
 /// touched cells read from the map, the others renamed) is the fresh snapshot.
-std::array<std::vector<Index>, 4> edit_checked(Complex& c, const std::function<void(Editor&)>& body) {
+Renumbering edit_checked(Complex& c, const std::function<void(Editor&)>& body) {
   const std::shared_ptr<const View> before = c.view();
   const auto old_to_new = c.edit(body);
   const auto derived = c.backend().view_after_ops(*before, old_to_new, c.topology_version());
@@ -158,17 +160,17 @@ TEST_CASE("edit: contracting an interior edge of a grid merges its vertices") {
 TEST_CASE("edit: an operation that fails rolls the whole edit back") {
   Complex c = sheet(2, 1);
   REQUIRE_THROWS_AS(c.edit([](Editor& ed) {
-                      ed.remove(ed.cell(3, 1));
-                      ed.split_edge(ed.cell(1, 0));
-                      ed.remove(ed.cell(2, 999));
-                    }),
+    ed.remove(ed.cell(3, 1));
+    ed.split_edge(ed.cell(1, 0));
+    ed.remove(ed.cell(2, 999));
+  }),
                     IndexError);
   require_valid(c, {12, 20, 11, 2});
   // A cell that went with an earlier removal of the same edit cannot be named.
   REQUIRE_THROWS_WITH(c.edit([](Editor& ed) {
-                        ed.remove(ed.cell(3, 0));
-                        ed.split_edge(ed.cell(1, 0));
-                      }),
+    ed.remove(ed.cell(3, 0));
+    ed.split_edge(ed.cell(1, 0));
+  }),
                       Catch::Matchers::Contains("was removed"));
   require_valid(c, {12, 20, 11, 2});
   SECTION("adjacent vertices of a 2-cell cannot take a chord") {

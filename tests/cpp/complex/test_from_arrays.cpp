@@ -10,9 +10,10 @@ namespace {
 // The regular icosahedron: 12 vertices, 20 triangles.
 void icosahedron(std::vector<double>& p, std::vector<CellId>& t) {
   const double g = (1.0 + std::sqrt(5.0)) / 2.0;
-  p = {-1, g, 0, 1, g, 0, -1, -g, 0, 1, -g, 0, 0, -1, g, 0, 1, g, 0, -1, -g, 0, 1, -g, g, 0, -1, g, 0, 1, -g, 0, -1, -g, 0, 1};
-  t = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4, 11, 10, 2, 10, 7, 6, 7, 1, 8,
-       3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8, 3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1};
+  p = {-1, g,  0,  1, g, 0,  -1, -g, 0,  1, -g, 0, 0,  -1, g,  0,  1, g,
+       0,  -1, -g, 0, 1, -g, g,  0,  -1, g, 0,  1, -g, 0,  -1, -g, 0, 1};
+  t = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4,  11, 10, 2,  10, 7, 6, 7, 1, 8,
+       3, 9,  4, 3, 4, 2, 3, 2, 6, 3, 6, 8,  3, 8,  9,  4, 9, 5, 2, 4,  11, 6,  2,  10, 8,  6, 7, 9, 8, 1};
 }
 }  // namespace
 
@@ -72,8 +73,9 @@ TEST_CASE("from_arrays: a block of hexahedra and a hollow one") {
       for (CellId y = 0; y < k; ++y)
         for (CellId z = 0; z < k; ++z) {
           if (hole && x == k / 2 && y == k / 2 && z == k / 2) continue;
-          h.insert(h.end(), {vid(x, y, z), vid(x + 1, y, z), vid(x + 1, y + 1, z), vid(x, y + 1, z), vid(x, y, z + 1),
-                             vid(x + 1, y, z + 1), vid(x + 1, y + 1, z + 1), vid(x, y + 1, z + 1)});
+          h.insert(h.end(),
+                   {vid(x, y, z), vid(x + 1, y, z), vid(x + 1, y + 1, z), vid(x, y + 1, z), vid(x, y, z + 1),
+                    vid(x + 1, y, z + 1), vid(x + 1, y + 1, z + 1), vid(x, y + 1, z + 1)});
         }
     return from_arrays(p, 3, h, CellShape::hexahedron);
   };
@@ -88,7 +90,8 @@ TEST_CASE("from_arrays: a block of hexahedra and a hollow one") {
 TEST_CASE("from_arrays rejects what a combinatorial map cannot hold") {
   // Three triangles on one edge: non-manifold.
   const std::vector<double> p{0, 0, 0, 1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1};
-  CHECK_THROWS_AS(from_arrays(p, 3, std::vector<CellId>{0, 1, 2, 0, 1, 3, 0, 1, 4}, CellShape::triangle), TopologyError);
+  CHECK_THROWS_AS(from_arrays(p, 3, std::vector<CellId>{0, 1, 2, 0, 1, 3, 0, 1, 4}, CellShape::triangle),
+                  TopologyError);
   // A Mobius strip of quads: non-orientable.
   std::vector<double> mp;
   std::vector<CellId> mq;
@@ -96,7 +99,8 @@ TEST_CASE("from_arrays rejects what a combinatorial map cannot hold") {
   for (CellId i = 0; i < n; ++i) {
     const double u = 2 * M_PI * double(i) / double(n);
     for (double s : {-0.3, 0.3})
-      mp.insert(mp.end(), {(1 + s * std::cos(u / 2)) * std::cos(u), (1 + s * std::cos(u / 2)) * std::sin(u), s * std::sin(u / 2)});
+      mp.insert(mp.end(), {(1 + s * std::cos(u / 2)) * std::cos(u), (1 + s * std::cos(u / 2)) * std::sin(u),
+                           s * std::sin(u / 2)});
   }
   for (CellId i = 0; i < n; ++i) {
     const CellId a = 2 * i, b = 2 * i + 1;

@@ -12,7 +12,8 @@ namespace {
 Complex two_cubes() {
   std::vector<double> p;
   for (double x0 : {0.0, 2.0})
-    for (auto [x, y, z] : {std::array{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}})
+    for (auto [x, y, z] :
+         {std::array{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}})
       p.insert(p.end(), {x0 + x, double(y), double(z)});
   std::vector<CellId> cells;
   for (CellId c = 0; c < 16; ++c) cells.push_back(c);
@@ -57,7 +58,9 @@ TEST_CASE("sewing two cubes merges the facing faces and their values") {
   auto mass = c.field(0, "mass").values<double>();
   auto partner = c.field(0, "partner").values<std::int64_t>();
   for (CellId v = 0; v < 8; ++v) REQUIRE(tag[static_cast<std::size_t>(v)] == v);
-  for (CellId v = 8; v < 12; ++v) REQUIRE(tag[static_cast<std::size_t>(v)] == std::vector<std::int64_t>{9, 10, 13, 14}[static_cast<std::size_t>(v - 8)]);
+  for (CellId v = 8; v < 12; ++v)
+    REQUIRE(tag[static_cast<std::size_t>(v)] ==
+            std::vector<std::int64_t>{9, 10, 13, 14}[static_cast<std::size_t>(v - 8)]);
   // Merged vertices: positions averaged (default), mass summed (policy), tag kept.
   // The pairing is geometric: 1-8, 2-11, 5-12, 6-15 (y and z agree).
   auto py = c.field(0, "py").values<double>();
@@ -81,8 +84,8 @@ TEST_CASE("sewing two cubes merges the facing faces and their values") {
 TEST_CASE("a failed sew leaves the complex unchanged") {
   Complex c = two_cubes();
   const CellId fa = face_with(c, {1, 2, 5, 6}), fb = face_with(c, {8, 11, 12, 15});
-  CHECK_THROWS_AS(c.sew(fa, fb, 0, 8), ValueError);       // vertex 0 is not on fa
-  CHECK_THROWS_AS(c.sew(fa, fa, 1, 1), TopologyError);    // onto itself
+  CHECK_THROWS_AS(c.sew(fa, fb, 0, 8), ValueError);     // vertex 0 is not on fa
+  CHECK_THROWS_AS(c.sew(fa, fa, 1, 1), TopologyError);  // onto itself
   CHECK_THROWS_AS(c.sew(fa, 99, 1, 8), IndexError);
   CHECK_THROWS_AS(c.sew(fa, fb, 1, 99), IndexError);
   require_valid(c, {16, 24, 12, 2});

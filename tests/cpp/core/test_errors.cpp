@@ -7,7 +7,8 @@ using namespace topocoll;
 TEST_CASE("checks throw the named error with the source place appended") {
   auto fails = [] { TC_REQUIRE(1 + 1 == 3, ValueError, "arithmetic: " << 1 << " + " << 1 << " is not 3"); };
   CHECK_THROWS_AS(fails(), ValueError);
-  CHECK_THROWS_WITH(fails(), Catch::StartsWith("arithmetic: 1 + 1 is not 3 [") && Catch::Contains("test_errors.cpp:"));
+  CHECK_THROWS_WITH(fails(),
+                    Catch::StartsWith("arithmetic: 1 + 1 is not 3 [") && Catch::Contains("test_errors.cpp:"));
   // The hierarchy that the Python binding maps to its exceptions.
   CHECK_THROWS_AS(throw TypeError("x"), ValueError);
   CHECK_THROWS_AS(throw TopologyError("x"), ValueError);

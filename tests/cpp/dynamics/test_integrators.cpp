@@ -52,7 +52,9 @@ TEST_CASE("linear momentum is conserved to rounding without drag") {
     for (int s = 0; s < 300; ++s) m.step();
     const Diagnostics after = m.diagnostics();
     INFO(name(integrator));
-    for (int k = 0; k < 3; ++k) REQUIRE(std::abs(after.momentum[static_cast<std::size_t>(k)] - before.momentum[static_cast<std::size_t>(k)]) < 1e-12);
+    for (int k = 0; k < 3; ++k)
+      REQUIRE(std::abs(after.momentum[static_cast<std::size_t>(k)] -
+                       before.momentum[static_cast<std::size_t>(k)]) < 1e-12);
   }
 }
 
@@ -128,7 +130,8 @@ TEST_CASE("stiff springs: implicit_euler comes to rest, explicit schemes stop wi
     } catch (const NumericalError& e) {
       stopped = true;
       const std::string what = e.what();
-      REQUIRE_THAT(what, Catch::Contains("step ") && Catch::Contains("vertex ") && Catch::Contains("not finite"));
+      REQUIRE_THAT(what,
+                   Catch::Contains("step ") && Catch::Contains("vertex ") && Catch::Contains("not finite"));
     }
     REQUIRE(stopped);
   }
@@ -141,7 +144,8 @@ TEST_CASE("an inverted cube stays finite and comes to rest") {
   c.field(0, "px").values<double>()[0] = 0.8;
   c.field(0, "py").values<double>()[0] = 0.8;
   c.field(0, "pz").values<double>()[0] = 0.8;
-  for (Integrator integrator : {Integrator::implicit_euler, Integrator::rk4, Integrator::verlet, Integrator::dopri5}) {
+  for (Integrator integrator :
+       {Integrator::implicit_euler, Integrator::rk4, Integrator::verlet, Integrator::dopri5}) {
     Complex copy = c.copy();
     Mechanics m(copy, resting_springs(integrator, 0.01, 10.0, 2.0));
     const double E0 = m.diagnostics().energy();

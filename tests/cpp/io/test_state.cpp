@@ -1,5 +1,5 @@
-#include <catch2/catch.hpp>
 #include <hdf5.h>
+#include <catch2/catch.hpp>
 
 #include <cstring>
 #include <filesystem>
@@ -16,7 +16,9 @@ namespace {
 
 struct TempDir {
   fs::path path;
-  TempDir() : path(fs::temp_directory_path() / ("topocoll-test-" + std::to_string(::getpid()) + "-" + std::to_string(rand()))) {
+  TempDir()
+      : path(fs::temp_directory_path() /
+             ("topocoll-test-" + std::to_string(::getpid()) + "-" + std::to_string(rand()))) {
     fs::create_directories(path);
   }
   ~TempDir() { fs::remove_all(path); }
@@ -79,7 +81,8 @@ void require_same(const Complex& a, const Complex& b) {
 }
 
 /// Runs `edit` on the file with the raw HDF5 API (to break it on purpose).
-template <class F> void edit_file(const fs::path& p, F edit) {
+template <class F>
+void edit_file(const fs::path& p, F edit) {
   hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   REQUIRE(f >= 0);
   edit(f);
@@ -141,7 +144,8 @@ TEST_CASE("loading a missing, foreign or malformed file names the problem") {
     H5Aclose(a);
   });
   CHECK_THROWS_WITH(load(newer), Catch::Contains("format_version 2"));
-  const fs::path missing = broken_copy("missing.h5", [](hid_t f) { H5Ldelete(f, "/cells/2/faces", H5P_DEFAULT); });
+  const fs::path missing =
+      broken_copy("missing.h5", [](hid_t f) { H5Ldelete(f, "/cells/2/faces", H5P_DEFAULT); });
   CHECK_THROWS_WITH(load(missing), Catch::Contains("/cells/2/faces") && Catch::Contains("missing"));
   const fs::path wrong_type = broken_copy("wrong_type.h5", [](hid_t f) {
     H5Ldelete(f, "/cells/3/faces", H5P_DEFAULT);
@@ -165,9 +169,8 @@ TEST_CASE("loading a missing, foreign or malformed file names the problem") {
     H5Dclose(set);
   });
   CHECK_THROWS_WITH(load(out_of_range), Catch::Contains("/cells/1/faces") && Catch::Contains("out of range"));
-  const fs::path bad_field = broken_copy("field.h5", [](hid_t f) {
-    H5Adelete_by_name(f, "/fields/0/m", "type", H5P_DEFAULT);
-  });
+  const fs::path bad_field =
+      broken_copy("field.h5", [](hid_t f) { H5Adelete_by_name(f, "/fields/0/m", "type", H5P_DEFAULT); });
   CHECK_THROWS_WITH(load(bad_field), Catch::Contains("/fields/0/m"));
   const fs::path short_field = broken_copy("short.h5", [](hid_t f) {
     H5Ldelete(f, "/fields/0/tag", H5P_DEFAULT);

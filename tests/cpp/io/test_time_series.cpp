@@ -14,7 +14,9 @@ namespace fs = std::filesystem;
 namespace {
 struct TempDir {
   fs::path path;
-  TempDir() : path(fs::temp_directory_path() / ("topocoll-ts-" + std::to_string(::getpid()) + "-" + std::to_string(rand()))) {
+  TempDir()
+      : path(fs::temp_directory_path() /
+             ("topocoll-ts-" + std::to_string(::getpid()) + "-" + std::to_string(rand()))) {
     fs::create_directories(path);
   }
   ~TempDir() { fs::remove_all(path); }
@@ -77,7 +79,8 @@ TEST_CASE("a series of frames across a topology change") {
       return std::array<double, 3>{points[3 * v], points[3 * v + 1], points[3 * v + 2]};
     };
     auto a = p(0), b = p(1), d = p(3), t = p(4);
-    const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, w[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+    const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]},
+                 w[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
     const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]};
     REQUIRE(n[0] * (t[0] - a[0]) + n[1] * (t[1] - a[1]) + n[2] * (t[2] - a[2]) == Approx(1.0));
   }
@@ -92,7 +95,8 @@ TEST_CASE("2D and 1D series, and a failed series leaves no file") {
     TimeSeriesWriter series(dir.path / "ring.h5");
     series.write(ring(8), 0.0);
   }  // closed by the destructor
-  REQUIRE(count(read_text(dir.path / "ring.xdmf"), "TopologyType=\"Quadrilateral\" NumberOfElements=\"8\"") == 1);
+  REQUIRE(count(read_text(dir.path / "ring.xdmf"), "TopologyType=\"Quadrilateral\" NumberOfElements=\"8\"") ==
+          1);
   {
     TimeSeriesWriter series(dir.path / "line.h5");
     series.write(line(4), 0.0);

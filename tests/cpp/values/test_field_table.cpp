@@ -14,8 +14,8 @@ TEST_CASE("field types: names, parsing and layout") {
   REQUIRE(FieldType::parse("cell2") == FieldType::cell(2));
   REQUIRE(FieldType::parse("vec3") == FieldType::vector(3));
   REQUIRE(FieldType::parse("vec:3") == FieldType::vector(3));
-  for (const FieldType t : {FieldType::float64(), FieldType::int64(), FieldType::boolean(), FieldType::symbol(),
-                            FieldType::cell(0), FieldType::vector(16)})
+  for (const FieldType t : {FieldType::float64(), FieldType::int64(), FieldType::boolean(),
+                            FieldType::symbol(), FieldType::cell(0), FieldType::vector(16)})
     REQUIRE(FieldType::parse(t.name()) == t);
   REQUIRE(FieldType::vector(3).row_size() == 24);
   REQUIRE(FieldType::symbol().row_size() == 4);

@@ -22,15 +22,16 @@ TEST_CASE("asymmetric fusion r + r' keeps r and lets r' add or override") {
 
 TEST_CASE("record types are structural") {
   RecordTypes types;
-  const RecordType& vertex =
-      types.declare({"Vertex", {{"px", FieldType::float64()}, {"py", FieldType::float64()}, {"m", FieldType::float64()}}});
+  const RecordType& vertex = types.declare(
+      {"Vertex", {{"px", FieldType::float64()}, {"py", FieldType::float64()}, {"m", FieldType::float64()}}});
   REQUIRE(vertex.matches(Record{{"px", 0.0}, {"py", 0.0}, {"m", 1.0}, {"extra", std::int64_t{3}}}));
   REQUIRE(!vertex.matches(Record{{"px", 0.0}, {"py", 0.0}}));
   REQUIRE(!vertex.matches(Record{{"px", 0.0}, {"py", 0.0}, {"m", std::int64_t{1}}}));
   REQUIRE(&types.get("Vertex") == &vertex);
   REQUIRE(&types.declare(vertex) == &vertex);
   CHECK_THROWS_AS(types.declare({"Vertex", {{"px", FieldType::float64()}}}), ValueError);
-  CHECK_THROWS_AS(types.declare({"Bad", {{"a", FieldType::float64()}, {"a", FieldType::int64()}}}), ValueError);
+  CHECK_THROWS_AS(types.declare({"Bad", {{"a", FieldType::float64()}, {"a", FieldType::int64()}}}),
+                  ValueError);
   CHECK_THROWS_AS(types.get("Edge"), KeyError);
 }
 

@@ -47,7 +47,8 @@ TEST_CASE("stencils: the interior of a grid lists its neighbours at fixed offset
     const bool interior = i > 0 && i < 19 && j > 0 && j < 9;
     REQUIRE(static_cast<bool>(s.regular[f]) == interior);
     if (interior)
-      for (std::size_t k = 0; k < 8; ++k) REQUIRE(n.row(f)[k] == static_cast<topocoll::Index>(f) + s.deltas[k]);
+      for (std::size_t k = 0; k < 8; ++k)
+        REQUIRE(n.row(f)[k] == static_cast<topocoll::Index>(f) + s.deltas[k]);
   }
   // A relation with no common pattern has no stencil.
   topocoll::Csr irregular;

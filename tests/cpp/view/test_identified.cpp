@@ -35,7 +35,8 @@ void sew_and_check(Complex& c, std::span<const SewPair> pairs, bool derivable = 
   const std::shared_ptr<const View> before = c.view();
   const auto old_to_new = c.sew(pairs);
   const std::shared_ptr<const View> fresh = c.copy().view();
-  const auto derived = detail::view_after_identification(*before, old_to_new, c.counts(), c.topology_version());
+  const auto derived =
+      detail::view_after_identification(*before, old_to_new, c.counts(), c.topology_version());
   if (derivable) {
     REQUIRE(derived);
     require_same(*derived, *fresh);

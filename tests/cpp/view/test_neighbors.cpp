@@ -24,7 +24,8 @@ TEST_CASE("neighbourhoods built concurrently are the same") {
   auto view = s.view();
   std::vector<const Csr*> got(4, nullptr);
   std::vector<std::thread> threads;
-  for (int t = 0; t < 4; ++t) threads.emplace_back([&, t] { got[static_cast<std::size_t>(t)] = &view->neighbors(3, 2); });
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&, t] { got[static_cast<std::size_t>(t)] = &view->neighbors(3, 2); });
   for (auto& t : threads) t.join();
   for (int t = 1; t < 4; ++t) REQUIRE(got[static_cast<std::size_t>(t)] == got[0]);
   REQUIRE(got[0]->rows() == 600);

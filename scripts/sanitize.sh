@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# The sanitizer job: a Debug build with AddressSanitizer and UndefinedBehaviorSanitizer
+# (the library, the tests, the CLI and the extension module), then ctest and the
+# pytest suite on it. Any report stops the run with a non-zero status.
+#   scripts/sanitize.sh [BUILD_DIR]   (default build/sanitize)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+build=${1:-build/sanitize}
+py="$root/.venv/bin/python"
+
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DTOPOCOLL_SANITIZE=address,undefined \
+  -DTOPOCOLL_WERROR=ON -DTOPOCOLL_BUILD_PYTHON=ON -DPython_EXECUTABLE="$py" \
+  -Dpybind11_DIR="$("$py" -m pybind11 --cmakedir)"
+cmake --build "$build"
+
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
+ctest --test-dir "$build" --output-on-failure
+
+# Python is not instrumented: the ASan runtime is preloaded so that it comes first.
+# CPython keeps objects alive until exit by design, so leaks are not reported there.
+asan=$(gcc -print-file-name=libasan.so)
+export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
+(cd tests/python && LD_PRELOAD="$asan" PYTHONPATH="$root/$build/python" TOPOCOLL_CLI="$root/$build/topocoll" \
+  "$py" -m pytest -q -p no:cacheprovider)

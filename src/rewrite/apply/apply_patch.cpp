@@ -1,0 +1,481 @@
+// Applying patches: match, choose non-overlapping matches, evaluate the values on
+// the collection as it was, then commit onto the map — the merges of the step as one
+// sewing batch, the other operations as one edit — and write the values.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <sstream>
+
+#include "core/check.hpp"
+#include "core/parallel.hpp"
+#include "rewrite/apply/random.hpp"
+#include "rewrite/compile/compiled_patch_data.hpp"
+#include "topocoll/complex/complex.hpp"
+#include "topocoll/rewrite/apply.hpp"
+
+namespace topocoll {
+
+using rewrite::CompiledPatch;
+using rewrite::PatchMatches;
+using rewrite::PatchOp;
+using rewrite::detail::CompiledPatchData;
+using rewrite::detail::Evaluator;
+using rewrite::detail::Operand;
+using rewrite::detail::Reg;
+using rewrite::detail::Store;
+
+namespace {
+
+using topocoll::detail::draw;
+using topocoll::detail::mix;
+using topocoll::detail::uniform;
+
+/// A staged value: written to the cell `target` of match `match` after the step.
+struct Staged {
+  std::size_t match;
+  Operand target;
+  int dim;
+  int slot;
+  FieldType type;
+  double f;
+  std::int64_t i;
+};
+
+class PatchStepper {
+ public:
+  PatchStepper(Complex& complex, const CompiledPatch& patch, const ApplyOptions& o)
+      : c_(complex), p_(patch), d_(patch.data()), o_(o) {}
+
+  std::int64_t step(std::int64_t s, double* time) {
+    const rewrite::detail::Binding b = rewrite::detail::bind(d_.program, c_, o_.parameters, -1, -1);
+    const PatchMatches all =
+        rewrite::detail::match_patch(d_, b, c_, topocoll::detail::thread_count(o_.threads));
+    std::vector<std::size_t> chosen;
+    switch (o_.strategy) {
+      case Strategy::maximal_parallel:
+        chosen = maximal(all, s);
+        break;
+      case Strategy::sequential:
+        if (all.size() > 0) chosen = {static_cast<std::size_t>(draw(o_.seed, s, 1) % all.size())};
+        break;
+      case Strategy::gillespie: {
+        const double total = p_.source().rate * static_cast<double>(all.size());
+        if (total <= 0) break;
+        *time += -std::log(uniform(draw(o_.seed, s, 2))) / total;
+        chosen = {static_cast<std::size_t>(draw(o_.seed, s, 4) % all.size())};
+        break;
+      }
+    }
+    if (chosen.empty()) return 0;
+    const std::vector<Staged> staged = stage(b, all, chosen);
+    commit(all, chosen, staged);
+    return static_cast<std::int64_t>(chosen.size());
+  }
+
+  /// The renaming of the last commit that changed the topology (see ApplyResult).
+  const Renumbering& renamed() const { return renamed_; }
+
+ private:
+  /// A maximal set of matches sharing no cell of a clause that is not kept, greedy
+  /// in an order hashed from the seed, the step and each match's cells.
+  std::vector<std::size_t> maximal(const PatchMatches& all, std::int64_t s) const {
+    const std::size_t K = d_.clauses.size();
+    std::vector<std::pair<std::uint64_t, std::size_t>> order(all.size());
+    const std::uint64_t base = draw(o_.seed, s, 0x200);
+    for (std::size_t m = 0; m < all.size(); ++m) {
+      std::uint64_t h = base;
+      const auto cells = all.match(m);
+      for (std::size_t k = 0; k < K; ++k)
+        h = mix(h ^
+                (static_cast<std::uint64_t>(cells[k]) * 4 + static_cast<std::uint64_t>(d_.clauses[k].dim)));
+      order[m] = {h, m};
+    }
+    std::sort(order.begin(), order.end());
+    std::array<std::vector<std::uint8_t>, 4> used;
+    for (int dim = 0; dim <= d_.dimension; ++dim)
+      used[static_cast<std::size_t>(dim)].assign(static_cast<std::size_t>(c_.count(dim)), 0);
+    std::vector<std::size_t> chosen;
+    for (auto [h, m] : order) {
+      const auto cells = all.match(m);
+      bool free = true;
+      for (std::size_t k = 0; k < K && free; ++k)
+        if (!d_.clauses[k].keep)
+          free = !used[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(cells[k])];
+      if (!free) continue;
+      for (std::size_t k = 0; k < K; ++k)
+        if (!d_.clauses[k].keep)
+          used[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(cells[k])] = 1;
+      chosen.push_back(m);
+    }
+    std::sort(chosen.begin(), chosen.end());
+    return chosen;
+  }
+
+  /// Every value expression of the chosen matches, on the state before the step.
+  std::vector<Staged> stage(const rewrite::detail::Binding& b, const PatchMatches& all,
+                            const std::vector<std::size_t>& chosen) const {
+    std::vector<Staged> out;
+    if (d_.values.empty()) return out;
+    const std::size_t K = d_.clauses.size();
+    std::vector<std::vector<Index>> cols(K, std::vector<Index>(chosen.size()));
+    for (std::size_t r = 0; r < chosen.size(); ++r)
+      for (std::size_t k = 0; k < K; ++k) cols[k][r] = all.match(chosen[r])[k];
+    std::vector<const Index*> ptrs(K);
+    for (std::size_t k = 0; k < K; ++k) ptrs[k] = cols[k].data();
+    Evaluator ev(b);
+    ev.reset(chosen.size(), ptrs);
+    for (const auto& pa : d_.values)
+      for (const auto& a : pa.fields) {
+        const Reg& v = ev.eval(a.value);
+        for (std::size_t r = 0; r < chosen.size(); ++r)
+          out.push_back(
+              {r, pa.target, pa.dim, a.slot, a.type, v.as_f(r), v.store == Store::i64 ? v.i[r] : 0});
+      }
+    for (std::size_t r = 0; r < chosen.size(); ++r)
+      TC_REQUIRE(ev.ok[r], ValueError,
+                 "patch '" << p_.source().name << "': a value of match " << r
+                           << " reads a field its cells lack; nothing was changed");
+    return out;
+  }
+
+  void commit(const PatchMatches& all, const std::vector<std::size_t>& chosen,
+              const std::vector<Staged>& staged) {
+    const std::size_t K = d_.clauses.size();
+    renamed_ = {};
+    bool merges = false, others = false;
+    for (const auto& op : d_.ops) {
+      if (op.kind == PatchOp::Kind::merge)
+        merges = true;
+      else if (op.kind != PatchOp::Kind::set)
+        others = true;
+    }
+    Renumbering renamed;
+    std::array<std::size_t, 4> before{};
+    for (int d = 0; d <= c_.dimension(); ++d)
+      before[static_cast<std::size_t>(d)] = static_cast<std::size_t>(c_.count(d));
+    // Two edits in one step: only their snapshot makes the step atomic.
+    std::unique_ptr<Complex> saved;
+    if (merges && others) saved = std::make_unique<Complex>(c_.copy());
+    try {
+      // Clause cells of each chosen match, followed through the edits.
+      std::vector<std::vector<Index>> cell(chosen.size());
+      for (std::size_t r = 0; r < chosen.size(); ++r) {
+        const auto m = all.match(chosen[r]);
+        cell[r].assign(m.begin(), m.end());
+      }
+      if (merges) {
+        std::vector<SewPair> pairs;
+        for (std::size_t r = 0; r < chosen.size(); ++r)
+          for (const auto& op : d_.ops) {
+            if (op.kind != PatchOp::Kind::merge) continue;
+            const auto& a = d_.clauses[static_cast<std::size_t>(op.operands[0])];
+            const auto& b = d_.clauses[static_cast<std::size_t>(op.operands[1])];
+            pairs.push_back({cell[r][static_cast<std::size_t>(op.operands[0])],
+                             cell[r][static_cast<std::size_t>(op.operands[1])],
+                             cell[r][static_cast<std::size_t>(a.ordered[0])],
+                             cell[r][static_cast<std::size_t>(b.ordered[0])]});
+          }
+        const auto map = c_.sew(pairs);
+        renamed = map;
+        for (auto& row : cell)
+          for (std::size_t k = 0; k < K; ++k)
+            row[k] = map[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(row[k])];
+      }
+      // Cells are followed through the edit by handles taken before any operation
+      // (a split may give the new id to either part; a later match's operations may
+      // renumber an earlier match's cells), and read back as ids once all ran.
+      std::vector<std::vector<CellId>> made(chosen.size(), std::vector<CellId>(d_.created.size(), -1));
+      if (others) {
+        const auto map = c_.edit([&](Editor& ed) {
+          std::vector<std::vector<EditCell>> clause_h(chosen.size()), made_h(chosen.size());
+          for (std::size_t r = 0; r < chosen.size(); ++r) {
+            clause_h[r].resize(K);
+            made_h[r].resize(d_.created.size());
+            for (std::size_t k = 0; k < K; ++k)
+              if (cell[r][k] >= 0) clause_h[r][k] = ed.cell(d_.clauses[k].dim, cell[r][k]);
+          }
+          for (std::size_t r = 0; r < chosen.size(); ++r) run_ops(ed, clause_h[r], made_h[r]);
+          for (std::size_t r = 0; r < chosen.size(); ++r) {
+            for (std::size_t k = 0; k < K; ++k)
+              cell[r][k] = ed.alive(clause_h[r][k]) ? ed.id(clause_h[r][k]) : -1;
+            for (std::size_t x = 0; x < d_.created.size(); ++x)
+              made[r][x] = ed.alive(made_h[r][x]) ? ed.id(made_h[r][x]) : -1;
+          }
+        });
+        for (int d = 0; d < 4; ++d) {
+          auto& total = renamed[static_cast<std::size_t>(d)];
+          const auto& step = map[static_cast<std::size_t>(d)];
+          if (total.empty()) {
+            // The cells before this step are the first rows of the edit.
+            total.assign(step.begin(),
+                         step.begin() + std::min(step.size(), before[static_cast<std::size_t>(d)]));
+          } else {
+            for (Index& x : total) x = x >= 0 ? step[static_cast<std::size_t>(x)] : -1;
+          }
+        }
+        for (std::size_t r = 0; r < chosen.size(); ++r) {
+          for (std::size_t k = 0; k < K; ++k)
+            cell[r][k] =
+                cell[r][k] >= 0
+                    ? map[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(cell[r][k])]
+                    : -1;
+          for (std::size_t x = 0; x < d_.created.size(); ++x)
+            if (made[r][x] >= 0)
+              made[r][x] =
+                  map[static_cast<std::size_t>(d_.created[x].second)][static_cast<std::size_t>(made[r][x])];
+        }
+      }
+      // The values, on the cells as they are now.
+      for (const Staged& v : staged) {
+        const CellId id = v.target >= 0 ? cell[v.match][static_cast<std::size_t>(v.target)]
+                                        : made[v.match][static_cast<std::size_t>(-1 - v.target)];
+        if (id < 0) continue;  // removed by the patch
+        Column& col = c_.fields(v.dim).get(name_of(v.slot));
+        write(col, static_cast<std::size_t>(id), v);
+      }
+      if (merges || others) renamed_ = std::move(renamed);
+    } catch (...) {
+      if (saved) c_ = std::move(*saved);
+      throw;
+    }
+  }
+
+  const std::string& name_of(int slot) const {
+    return d_.program.slots[static_cast<std::size_t>(slot)].second;
+  }
+
+  static void write(Column& col, std::size_t row, const Staged& v) {
+    switch (col.type().kind()) {
+      case FieldKind::float64: {
+        const double x = v.type == FieldType::float64() ? v.f : static_cast<double>(v.i);
+        std::memcpy(col.row_bytes(row), &x, 8);
+        break;
+      }
+      case FieldKind::int64:
+      case FieldKind::cell:
+        std::memcpy(col.row_bytes(row), &v.i, 8);
+        break;
+      case FieldKind::boolean:
+        *col.row_bytes(row) = std::byte(v.i ? 1 : 0);
+        break;
+      case FieldKind::symbol:
+        col.write_symbol(row, static_cast<std::int32_t>(v.i));
+        return;
+      case FieldKind::vector:
+        return;
+    }
+    col.set_present(row, true);
+  }
+
+  /// The operations of one match (merges done before), in order.
+  void run_ops(Editor& ed, const std::vector<EditCell>& clause, std::vector<EditCell>& handles) const {
+    auto resolve = [&](Operand o) -> EditCell {
+      if (o >= 0) {
+        const EditCell h = clause[static_cast<std::size_t>(o)];
+        TC_REQUIRE(ed.alive(h), TopologyError,
+                   "patch '" << p_.source().name << "': clause '"
+                             << d_.clauses[static_cast<std::size_t>(o)].name
+                             << "' was merged away or removed before this operation");
+        return h;
+      }
+      return handles[static_cast<std::size_t>(-1 - o)];
+    };
+    auto created = [&](int index, EditCell h) {
+      if (index >= 0) handles[static_cast<std::size_t>(index)] = h;
+    };
+    for (const auto& op : d_.ops) {
+      switch (op.kind) {
+        case PatchOp::Kind::merge:
+        case PatchOp::Kind::set:
+          break;
+        case PatchOp::Kind::split_edge: {
+          EditCell half;
+          const EditCell v = ed.split_edge(resolve(op.operands[0]), &half);
+          created(op.creates, v);
+          created(op.creates2, half);
+          break;
+        }
+        case PatchOp::Kind::split_face: {
+          EditCell part;
+          const EditCell e =
+              ed.split_face(resolve(op.operands[0]), resolve(op.operands[1]), resolve(op.operands[2]), &part);
+          created(op.creates, e);
+          created(op.creates2, part);
+          break;
+        }
+        case PatchOp::Kind::split_volume: {
+          std::vector<EditCell> loop;
+          for (std::size_t k = 1; k < op.operands.size(); ++k) loop.push_back(resolve(op.operands[k]));
+          EditCell part;
+          const EditCell f = ed.split_volume(resolve(op.operands[0]), loop, &part);
+          created(op.creates, f);
+          created(op.creates2, part);
+          break;
+        }
+        case PatchOp::Kind::remove:
+          ed.remove(resolve(op.operands[0]));
+          break;
+        case PatchOp::Kind::contract:
+          ed.contract(resolve(op.operands[0]));
+          break;
+        case PatchOp::Kind::partition:
+          partition(ed, op, resolve, created);
+          break;
+      }
+    }
+  }
+
+  /// Cuts a 2-cell into polygons by chords between its vertices, splitting one chord
+  /// at the new inner vertex if there is one; removes the parts no polygon lists.
+  template <class Resolve, class Created>
+  void partition(Editor& ed, const rewrite::detail::CompiledOp& op, Resolve& resolve,
+                 Created& created) const {
+    const std::string where = "patch '" + p_.source().name + "', partition";
+    std::vector<EditCell> pieces{resolve(op.operands[0])};
+    auto vertex_ids = [&](EditCell face) { return ed.vertex_ids_of(face); };
+    const std::vector<CellId> boundary = vertex_ids(pieces[0]);
+    auto on_boundary_edge = [&](CellId a, CellId b) {
+      for (std::size_t i = 0; i < boundary.size(); ++i) {
+        const CellId x = boundary[i], y = boundary[(i + 1) % boundary.size()];
+        if ((x == a && y == b) || (x == b && y == a)) return true;
+      }
+      return false;
+    };
+    // Vertices by operand: the face's own, and the inner one (created below).
+    std::map<Operand, EditCell> vertex;
+    std::map<Operand, CellId> vid;
+    const Operand inner = op.creates >= 0 ? -1 - op.creates : 0;
+    for (const auto& poly : op.polygons)
+      for (Operand o : poly) {
+        if (op.creates >= 0 && o == inner) continue;
+        if (vertex.count(o)) continue;
+        vertex[o] = resolve(o);
+        vid[o] = ed.id(vertex[o]);
+        TC_REQUIRE(std::count(boundary.begin(), boundary.end(), vid[o]), TopologyError,
+                   where << ": a polygon's vertex (id " << vid[o] << ") is not on the 2-cell");
+      }
+    auto split_between = [&](CellId a, CellId b, EditCell va, EditCell vb) {
+      for (std::size_t p = 0; p < pieces.size(); ++p) {
+        const auto ids = vertex_ids(pieces[p]);
+        if (std::count(ids.begin(), ids.end(), a) && std::count(ids.begin(), ids.end(), b)) {
+          EditCell part;
+          const EditCell e = ed.split_face(pieces[p], va, vb, &part);
+          pieces.push_back(part);
+          return e;
+        }
+      }
+      TC_FAIL(TopologyError, where << ": no part of the 2-cell has both vertices " << a << " and " << b
+                                   << " (the polygons do not tile it)");
+    };
+    std::vector<std::pair<CellId, CellId>> done;
+    auto chord = [&](CellId a, CellId b, EditCell va, EditCell vb) {
+      if (on_boundary_edge(a, b)) return;
+      for (auto [x, y] : done)
+        if ((x == a && y == b) || (x == b && y == a)) return;
+      split_between(a, b, va, vb);
+      done.emplace_back(a, b);
+    };
+    if (op.creates >= 0) {
+      // The inner vertex: on a chord between two of its polygon neighbours that are
+      // not adjacent on the 2-cell (a fan of triangles has such a pair too).
+      std::vector<Operand> around;
+      for (const auto& poly : op.polygons)
+        for (std::size_t i = 0; i < poly.size(); ++i)
+          if (poly[i] == inner)
+            for (Operand o : {poly[(i + poly.size() - 1) % poly.size()], poly[(i + 1) % poly.size()]})
+              if (std::find(around.begin(), around.end(), o) == around.end()) around.push_back(o);
+      TC_REQUIRE(!around.empty(), ValueError, where << ": the inner vertex is in no polygon");
+      Operand u = 0, w = 0;
+      bool found = false;
+      for (std::size_t i = 0; i < around.size() && !found; ++i)
+        for (std::size_t j = i + 1; j < around.size() && !found; ++j)
+          if (!on_boundary_edge(vid[around[i]], vid[around[j]])) {
+            u = around[i];
+            w = around[j];
+            found = true;
+          }
+      TC_REQUIRE(
+          found, TopologyError,
+          where
+              << ": the inner vertex's neighbours are pairwise adjacent on the 2-cell; no chord can hold it");
+      const EditCell e = split_between(vid[u], vid[w], vertex[u], vertex[w]);
+      const EditCell v = ed.split_edge(e);
+      vertex[inner] = v;
+      vid[inner] = ed.id(v);
+      created(op.creates, v);
+      done.emplace_back(vid[u], vid[inner]);
+      done.emplace_back(vid[inner], vid[w]);
+    }
+    for (const auto& poly : op.polygons)
+      for (std::size_t i = 0; i < poly.size(); ++i) {
+        const Operand a = poly[i], b = poly[(i + 1) % poly.size()];
+        chord(vid[a], vid[b], vertex[a], vertex[b]);
+      }
+    // Name the parts by their polygons; remove those no polygon lists.
+    std::vector<std::uint8_t> listed(pieces.size(), 0);
+    for (std::size_t q = 0; q < op.polygons.size(); ++q) {
+      std::vector<CellId> want;
+      for (Operand o : op.polygons[q]) want.push_back(vid[o]);
+      std::sort(want.begin(), want.end());
+      bool matched = false;
+      for (std::size_t p = 0; p < pieces.size() && !matched; ++p) {
+        auto ids = vertex_ids(pieces[p]);
+        std::sort(ids.begin(), ids.end());
+        if (ids == want) {
+          listed[p] = 1;
+          matched = true;
+          if (op.pieces[q] >= 0) created(op.pieces[q], pieces[p]);
+        }
+      }
+      if (!matched) {
+        std::ostringstream parts;
+        for (std::size_t p = 0; p < pieces.size(); ++p) {
+          parts << " (";
+          for (CellId v : vertex_ids(pieces[p])) parts << ' ' << v;
+          parts << " )";
+        }
+        std::ostringstream wanted;
+        for (CellId v : want) wanted << ' ' << v;
+        TC_FAIL(TopologyError, where << ": polygon " << q << " (vertices" << wanted.str()
+                                     << ") is not one of the parts its chords cut:" << parts.str());
+      }
+    }
+    for (std::size_t p = 0; p < pieces.size(); ++p)
+      if (!listed[p]) ed.remove(pieces[p]);
+  }
+
+  Complex& c_;
+  const CompiledPatch& p_;
+  const CompiledPatchData& d_;
+  const ApplyOptions& o_;
+  Renumbering renamed_;
+};
+
+}  // namespace
+
+ApplyResult apply(Complex& complex, const CompiledPatch& patch, const ApplyOptions& o) {
+  TC_REQUIRE(o.iterations >= 0, ValueError, "apply: iterations = " << o.iterations << " must be >= 0");
+  TC_REQUIRE(o.every >= 1, ValueError, "apply: every = " << o.every << " must be >= 1");
+  TC_REQUIRE(o.threads >= 0, ValueError, "apply: threads = " << o.threads << " must be >= 0");
+  TC_REQUIRE(complex.dimension() == patch.data().dimension, ValueError,
+             "apply: patch '" << patch.source().name << "' was compiled for a " << patch.data().dimension
+                              << "-complex; this one has dimension " << complex.dimension());
+  ApplyResult result;
+  result.applied.assign(1, 0);
+  PatchStepper stepper(complex, patch, o);
+  for (std::int64_t k = 0; k < o.iterations; ++k) {
+    const std::int64_t n = stepper.step(o.first_step + k, &result.time);
+    result.applied[0] += n;
+    if (n > 0 && !stepper.renamed()[0].empty()) result.renamed = stepper.renamed();
+    ++result.steps;
+    result.fixpoint = n == 0;
+    if (result.fixpoint && !o.until_fixpoint) result.steps = o.iterations;
+    const bool last = result.fixpoint || k + 1 == o.iterations;
+    if (o.progress && (result.steps % o.every == 0 || last)) o.progress(result.steps);
+    if (result.fixpoint) break;
+  }
+  return result;
+}
+
+}  // namespace topocoll

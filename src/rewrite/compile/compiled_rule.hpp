@@ -1,0 +1,70 @@
+#pragma once
+// The compiled form of rules (private to the pattern and schedule modules).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rewrite/eval/evaluator.hpp"
+#include "topocoll/rewrite/compiled_transformation.hpp"
+#include "topocoll/rewrite/transformation.hpp"
+
+namespace topocoll::rewrite::detail {
+
+struct CompiledElement {
+  std::string name;
+  int symbol = -1;     ///< the symbol slot the value field must equal, or -1 (none)
+  bool never = false;  ///< a test that no cell can pass (e.g. an unknown symbol)
+  std::vector<std::pair<int, FieldType>> type_fields;  ///< record type: slots that must be present
+  const Node* test = nullptr;
+  int min_repeat = 1, max_repeat = 1;
+  bool repeated() const { return max_repeat != 1 || min_repeat != 1; }
+};
+
+struct CompiledReplacement {
+  Replacement::Kind kind = Replacement::Kind::keep;
+  struct Assignment {
+    std::string field;
+    int slot = -1;  ///< the target column's slot
+    FieldType type = FieldType::float64();
+    const Node* value = nullptr;
+  };
+  std::vector<Assignment> assignments;
+  int source = -1;
+};
+
+struct CompiledRule {
+  std::string name;
+  std::vector<CompiledElement> elements;
+  const Node* guard = nullptr;
+  GuardFunction guard_function;
+  std::vector<CompiledReplacement> replacements;
+  RhsFunction function;
+  double rate = 1.0;
+  int value_slot = -1;            ///< the value field's column slot (symbol tests), or -1
+  std::vector<int> anchor_order;  ///< elements that can anchor, most selective first
+  std::vector<std::string> plan;  ///< explain() lines
+  bool single() const { return elements.size() == 1 && !elements[0].repeated(); }
+};
+
+/// Everything a compiled transformation evaluates with.
+struct Program {
+  std::vector<std::unique_ptr<Node>> nodes;
+  std::vector<std::pair<int, std::string>> slots;  ///< (dimension, field) per column slot
+  std::vector<std::string> params;                 ///< parameter names per slot
+  /// Symbol names per slot: ids are resolved in each complex's table when bound, so
+  /// that a transformation applies to any complex with the fields it reads.
+  std::vector<std::string> symbols;
+  int symbol_slot(const std::string& name);
+  std::vector<Value> param_defaults;
+  int slot(int dim, const std::string& field);
+};
+
+/// The matches of `rule` on the cells not consumed (see CompiledTransformation::match).
+MatchSet match_rule(const CompiledRule& rule, const Binding& binding, Complex& complex,
+                    std::span<const std::uint8_t> consumed, int threads);
+
+/// Resolves the slots and parameters of `program` on `complex` for one apply.
+Binding bind(const Program& program, Complex& complex, const std::map<std::string, Value>& params, int n,
+             int p);
+
+}  // namespace topocoll::rewrite::detail

@@ -1,0 +1,298 @@
+// The flagship scene: fold, surgery, mechanics on the tube, the token round it.
+#include "topocoll/scene/tube_scene.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "core/check.hpp"
+#include "topocoll/dynamics/springs.hpp"
+#include "topocoll/models/models.hpp"
+#include "topocoll/rewrite/apply.hpp"
+#include "topocoll/rewrite/compiled_patch.hpp"
+#include "topocoll/rewrite/compiled_transformation.hpp"
+
+namespace topocoll {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+void TubeOptions::validate() const {
+  fold.validate();
+  TC_REQUIRE(max_fold_steps >= 0, ValueError, "tube: max_fold_steps = " << max_fold_steps << " must be >= 0");
+  TC_REQUIRE(check_every >= 1, ValueError, "tube: check_every = " << check_every << " must be >= 1");
+  TC_REQUIRE(settle_steps >= 0, ValueError, "tube: settle_steps = " << settle_steps << " must be >= 0");
+  TC_REQUIRE(laps >= 0, ValueError, "tube: laps = " << laps << " must be >= 0");
+  TC_REQUIRE(mechanics_per_token_step >= 0, ValueError,
+             "tube: mechanics_per_token_step = " << mechanics_per_token_step << " must be >= 0");
+}
+
+TubeScene::TubeScene(const TubeOptions& options) : options_(options) {
+  options_.validate();
+  fold_ = std::make_unique<FoldScene>(options_.fold);
+}
+
+TubeScene::~TubeScene() = default;
+
+SeamEnergy TubeScene::energy(const std::vector<Index>& seam) const {
+  SeamEnergy e;
+  e.total = mechanics().diagnostics();
+  const Complex& c = complex();
+  const int E = c.embedding_dimension();
+  static const char* p_names[3] = {"px", "py", "pz"};
+  static const char* v_names[3] = {"vx", "vy", "vz"};
+  std::array<std::span<const double>, 3> p{}, v{};
+  for (int a = 0; a < E; ++a) {
+    p[static_cast<std::size_t>(a)] = c.field(0, p_names[a]).values<const double>();
+    v[static_cast<std::size_t>(a)] = c.field(0, v_names[a]).values<const double>();
+  }
+  const Column* mass = c.fields(0).find(mechanics().options().springs.mass_field);
+  std::vector<std::uint8_t> on(static_cast<std::size_t>(c.count(0)), 0);
+  for (Index x : seam) {
+    TC_REQUIRE(x >= 0 && x < c.count(0), std::logic_error,
+               "internal error: seam vertex " << x << " of " << c.count(0));
+    on[static_cast<std::size_t>(x)] = 1;
+  }
+  for (Index x : seam) {
+    const auto i = static_cast<std::size_t>(x);
+    const double m = mass ? mass->values<const double>()[i] : mechanics().options().springs.mass;
+    double v2 = 0;
+    for (int a = 0; a < E; ++a) v2 += v[static_cast<std::size_t>(a)][i] * v[static_cast<std::size_t>(a)][i];
+    e.seam_kinetic += 0.5 * m * v2;
+  }
+  const SpringNetwork& net = mechanics().network();
+  const double r = mechanics().ramp(mechanics().time());
+  const SpringClass* params[2] = {&mechanics().options().springs.sides,
+                                  &mechanics().options().springs.diagonals};
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto& cls = net.classes[k];
+    for (std::int64_t s = 0; s < cls.springs; ++s) {
+      const auto a = static_cast<std::size_t>(cls.owner[static_cast<std::size_t>(s)]);
+      const auto b = static_cast<std::size_t>(cls.other[static_cast<std::size_t>(s)]);
+      if (!on[a] || !on[b]) continue;
+      double L2 = 0;
+      for (int d = 0; d < E; ++d) {
+        const double x = p[static_cast<std::size_t>(d)][b] - p[static_cast<std::size_t>(d)][a];
+        L2 += x * x;
+      }
+      const double start = cls.start_of.empty() ? cls.start : cls.start_of[static_cast<std::size_t>(s)];
+      const double end = cls.end_of.empty() ? cls.end : cls.end_of[static_cast<std::size_t>(s)];
+      const double L0 = start + r * (end - start);
+      const double stretch = std::sqrt(L2) - L0;
+      e.seam_potential += 0.5 * params[k]->k * stretch * stretch;
+    }
+  }
+  return e;
+}
+
+namespace {
+
+/// The id of track cell i (row j = 0) of the folded sheet.
+Index track_cell(const FoldOptions& o, CellId i) {
+  return static_cast<Index>(o.dimension == 3 ? i * o.ny : i);
+}
+
+}  // namespace
+
+TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
+  TC_REQUIRE(!ran_, ValueError, "TubeScene::run: the scene has run already (make a new one)");
+  TC_REQUIRE(every >= 1, ValueError, "TubeScene::run: every = " << every << " must be >= 1");
+  ran_ = true;
+  TubeSummary s;
+  Complex& c = complex();
+  const FoldOptions& o = options_.fold;
+  const int D = o.dimension;
+  const rewrite::CompiledPatch surgery(models::surgery(D, o.epsilon * o.a), c);
+  ApplyOptions patch_options;
+  patch_options.threads = o.threads;
+  const std::int64_t expected = D == 3 ? o.ny : 1;
+  s.before = c.counts();
+  s.betti_before = c.betti();
+
+  // Fold; whenever the surgery has matches (it is tried every check_every steps),
+  // merge them, until every pair of end cells is merged.
+  auto t0 = std::chrono::steady_clock::now();
+  const int corners = D == 3 ? 4 : 2;
+  while (s.merged_pairs < expected && mechanics().steps() < options_.max_fold_steps) {
+    rewrite::PatchMatches found;
+    Mechanics::Run run;
+    run.max_steps = options_.max_fold_steps - mechanics().steps();
+    run.stop = [&](const Mechanics& m) {
+      if (m.steps() % options_.check_every != 0) return false;
+      ++s.surgery_checks;
+      found = surgery.match(c, {}, o.threads);
+      return found.size() > 0;
+    };
+    run.every = every;
+    if (frame) run.progress = [&](const Mechanics&) { frame(*this, Phase::folding); };
+    mechanics().run(run);
+    if (found.size() == 0) break;
+    // The seam: the corners of the matched end cells (clauses f1, f2, a1, b1, a2, ...).
+    MergeEvent ev;
+    ev.step = mechanics().steps();
+    ev.time = mechanics().time();
+    std::vector<Index> seam;
+    const auto px = c.field(0, "px").values<const double>(), py = c.field(0, "py").values<const double>();
+    const auto pz = D == 3 ? c.field(0, "pz").values<const double>() : std::span<const double>{};
+    for (std::size_t m = 0; m < found.size(); ++m) {
+      const auto cells = found.match(m);
+      for (int i = 0; i < corners; ++i) {
+        const auto a = static_cast<std::size_t>(cells[static_cast<std::size_t>(2 + 2 * i)]);
+        const auto b = static_cast<std::size_t>(cells[static_cast<std::size_t>(3 + 2 * i)]);
+        seam.push_back(static_cast<Index>(a));
+        seam.push_back(static_cast<Index>(b));
+        const double dz = D == 3 ? pz[a] - pz[b] : 0.0;
+        ev.gap = std::max(
+            ev.gap,
+            std::sqrt((px[a] - px[b]) * (px[a] - px[b]) + (py[a] - py[b]) * (py[a] - py[b]) + dz * dz) / o.a);
+      }
+    }
+    std::sort(seam.begin(), seam.end());
+    seam.erase(std::unique(seam.begin(), seam.end()), seam.end());
+    ev.before = energy(seam);
+    const ApplyResult r = apply(c, surgery, patch_options);
+    ev.pairs = r.applied[0];
+    std::vector<Index> merged;
+    for (Index v : seam) merged.push_back(r.renamed[0][static_cast<std::size_t>(v)]);
+    std::sort(merged.begin(), merged.end());
+    merged.erase(std::unique(merged.begin(), merged.end()), merged.end());
+    ev.after = energy(merged);
+    ev.elsewhere = (ev.after.total.energy() - ev.before.total.energy()) -
+                   ((ev.after.seam_potential + ev.after.seam_kinetic) -
+                    (ev.before.seam_potential + ev.before.seam_kinetic));
+    s.merged_pairs += ev.pairs;
+    s.merges.push_back(ev);
+    if (frame) frame(*this, Phase::closed);
+  }
+  s.after = c.counts();
+  s.betti_after = c.betti();
+  s.valid_after = c.is_valid();
+  s.seconds_fold = seconds_since(t0);
+  if (s.merged_pairs < expected) return s;  // did not close within max_fold_steps
+  s.closure_step = s.merges.back().step;
+  s.closure_time = s.merges.back().time;
+
+  // The mechanics goes on on the tube.
+  t0 = std::chrono::steady_clock::now();
+  {
+    double last = mechanics().diagnostics().energy();
+    Mechanics::Run run;
+    run.max_steps = options_.settle_steps;
+    run.stop = [&](const Mechanics& m) {
+      const double now = m.diagnostics().energy();
+      s.max_energy_rise_after = std::max(s.max_energy_rise_after, now - last);
+      last = now;
+      return false;
+    };
+    run.every = every;
+    if (frame) run.progress = [&](const Mechanics&) { frame(*this, Phase::settling); };
+    if (options_.settle_steps > 0) mechanics().run(run);
+    s.energy_settled = last;
+  }
+  token_lap_run(s, frame);
+  s.seconds_after = seconds_since(t0);
+  if (frame) frame(*this, Phase::token);
+  return s;
+}
+
+void TubeScene::token_lap_run(TubeSummary& s, const Frame& frame) {
+  Complex& c = complex();
+  const FoldOptions& o = options_.fold;
+  const int D = o.dimension;
+  // The track: row j = 0 'cell, the other rows 'wall; 'back then 'token at its start.
+  SymbolTable& symbols = c.values().symbols();
+  const Symbol cell = symbols.intern("cell"), wall = symbols.intern("wall"), back = symbols.intern("back"),
+               token = symbols.intern("token");
+  Column& value = c.fields(D).contains("value") ? c.fields(D).get("value")
+                                                : c.fields(D).add("value", FieldType::symbol());
+  for (CellId x = 0; x < c.count(D); ++x)
+    value.write_symbol(static_cast<std::size_t>(x), (D == 3 && x % o.ny != 0) ? wall.id : cell.id);
+  value.write_symbol(static_cast<std::size_t>(track_cell(o, 0)), back.id);
+  value.write_symbol(static_cast<std::size_t>(track_cell(o, 1)), token.id);
+  s.token_start = track_cell(o, 1);
+  const rewrite::CompiledTransformation move(models::token(D, D - 1), c);
+  ApplyOptions once;
+  once.threads = o.threads;
+  Index at = s.token_start;
+  const std::int64_t moves = options_.laps * o.nx;
+  for (std::int64_t k = 0; k < moves; ++k) {
+    const ApplyResult r = apply(c, move, once);
+    s.token_turns += r.applied.size() > 1 ? r.applied[1] : 0;
+    // The token is on a neighbour of its last cell (or there still, turned).
+    Index next = -1;
+    auto is_token = [&](Index x) {
+      return c.field(D, "value").values<const std::int32_t>()[static_cast<std::size_t>(x)] == token.id;
+    };
+    for (Index x : c.neighbors(D, at, D - 1))
+      if (is_token(x)) next = x;
+    if (next < 0 && is_token(at)) next = at;
+    TC_REQUIRE(next >= 0, std::logic_error, "internal error: the token left the track");
+    ++s.token_steps;
+    if (at == track_cell(o, o.nx - 1) && next == track_cell(o, 0)) ++s.seam_crossings;
+    if (next == s.token_start && at == track_cell(o, 0)) ++s.token_laps;
+    at = next;
+    if (options_.mechanics_per_token_step > 0) {
+      Mechanics::Run run;
+      run.max_steps = options_.mechanics_per_token_step;
+      mechanics().run(run);
+    }
+    if (frame) frame(*this, Phase::token);
+  }
+}
+
+std::string describe(const TubeSummary& s, const TubeOptions& o) {
+  std::ostringstream out;
+  auto counts = [](const Counts& n, int D) {
+    std::ostringstream c;
+    c << n[0] << " vertices, " << n[1] << " edges, " << n[2] << " faces";
+    if (D == 3) c << ", " << n[3] << " volumes";
+    return c.str();
+  };
+  auto betti = [](const std::vector<CellId>& b) {
+    std::ostringstream c;
+    c << "(";
+    for (std::size_t i = 0; i < b.size(); ++i) c << (i ? "," : "") << b[i];
+    c << ")";
+    return c.str();
+  };
+  const int D = o.fold.dimension;
+  const char* cells = D == 3 ? "faces" : "edges";
+  for (const MergeEvent& e : s.merges) {
+    out << "surgery: merged " << e.pairs << " pair" << (e.pairs == 1 ? "" : "s") << " of end " << cells
+        << " after step " << e.step << " (t = " << e.time << "), largest vertex-pair distance " << e.gap
+        << " a < epsilon " << o.fold.epsilon << " a\n";
+    const double dE = e.after.total.energy() - e.before.total.energy();
+    out << "  energy " << e.before.total.energy() << " -> " << e.after.total.energy() << " (change " << dE
+        << "): the seam's springs " << e.before.seam_potential << " -> " << e.after.seam_potential
+        << ", its kinetic energy " << e.before.seam_kinetic << " -> " << e.after.seam_kinetic
+        << ", elsewhere " << e.elsewhere << "\n";
+  }
+  if (s.closure_step < 0) {
+    out << "the sheet did not close within " << o.max_fold_steps << " steps (" << s.merged_pairs << " of "
+        << (D == 3 ? o.fold.ny : 1) << " pairs merged, " << s.surgery_checks << " surgery checks)\n";
+    out << "now:    " << counts(s.after, D) << ", Betti " << betti(s.betti_after) << "\n";
+    return out.str();
+  }
+  out << "closure: the tube closed after step " << s.closure_step << " (t = " << s.closure_time << ")\n";
+  out << "before: " << counts(s.before, D) << ", Betti " << betti(s.betti_before) << "\n";
+  out << "after:  " << counts(s.after, D) << ", Betti " << betti(s.betti_after) << ", "
+      << (s.valid_after ? "valid" : "INVALID") << "\n";
+  out << "after the closure: largest energy rise per step " << s.max_energy_rise_after << ", energy "
+      << s.energy_settled << " after " << o.settle_steps << " steps\n";
+  out << "token: " << s.token_steps << " moves from cell " << s.token_start << ", " << s.seam_crossings
+      << " crossing" << (s.seam_crossings == 1 ? "" : "s") << " of the former seam, " << s.token_laps
+      << " lap" << (s.token_laps == 1 ? "" : "s") << " back to its start, " << s.token_turns << " turn"
+      << (s.token_turns == 1 ? "" : "s") << "\n";
+  out << "time: fold and surgery " << s.seconds_fold << " s (" << s.surgery_checks
+      << " surgery checks), after " << s.seconds_after << " s\n";
+  return out.str();
+}
+
+}  // namespace topocoll
