@@ -196,9 +196,12 @@ endif()
 
 if(TOPOCOLL_BUILD_CLI)
   # Static: the command runs wherever it is installed (a wheel's scripts, a prefix).
-  add_executable(topocoll_cli src/cli/main.cpp)
+  find_package(CLI11 CONFIG REQUIRED)
+  add_executable(topocoll_cli src/cli/main.cpp src/cli/common.cpp src/cli/scene_commands.cpp
+    src/cli/collection_commands.cpp)
   set_target_properties(topocoll_cli PROPERTIES OUTPUT_NAME topocoll)
-  target_link_libraries(topocoll_cli PRIVATE topocoll_static)
+  target_include_directories(topocoll_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(topocoll_cli PRIVATE topocoll_static CLI11::CLI11)
   target_compile_options(topocoll_cli PRIVATE ${topocoll_cxx_flags})
   if(SKBUILD)
     install(TARGETS topocoll_cli RUNTIME DESTINATION "${SKBUILD_SCRIPTS_DIR}")

@@ -8,7 +8,7 @@ cd "$root"
 
 apt_packages=(
   build-essential cmake ninja-build pkg-config ccache
-  libcgal-dev libeigen3-dev catch2 libhdf5-dev libosmesa6-dev libpng-dev
+  libcgal-dev libeigen3-dev catch2 libhdf5-dev libosmesa6-dev libpng-dev libcli11-dev
   python3 python3-dev python3-venv
 )
 

@@ -1,0 +1,65 @@
+#include "cli/common.hpp"
+
+#include <cmath>
+#include <ostream>
+
+namespace topocoll::cli {
+
+CLI::App* add_command(CLI::App& parent, const std::string& name, const std::string& description) {
+  CLI::App* command = parent.add_subcommand(name, description);
+  command->allow_extras();
+  command->footer("Exit status: 0 success, 1 wrong arguments or a failed run (see 'topocoll --help').");
+  return command;
+}
+
+CLI::Validator at_least(std::int64_t minimum) {
+  const std::string bound = ">= " + std::to_string(minimum);
+  return CLI::Validator(
+      [minimum, bound](std::string& text) {
+        std::int64_t value = 0;
+        if (CLI::detail::lexical_cast(text, value) && value >= minimum) return std::string();
+        return "must be an integer " + bound + ", not '" + text + "'";
+      },
+      bound);
+}
+
+namespace {
+
+CLI::Validator finite_number(bool zero_allowed) {
+  const std::string bound = zero_allowed ? ">= 0" : "> 0";
+  return CLI::Validator(
+      [zero_allowed, bound](std::string& text) {
+        double value = 0;
+        if (CLI::detail::lexical_cast(text, value) && std::isfinite(value) &&
+            (value > 0 || (zero_allowed && value == 0)))
+          return std::string();
+        return "must be a finite number " + bound + ", not '" + text + "'";
+      },
+      bound);
+}
+
+}  // namespace
+
+CLI::Validator positive() {
+  return finite_number(false);
+}
+CLI::Validator non_negative() {
+  return finite_number(true);
+}
+
+void describe(const Complex& c, std::ostream& out) {
+  out << "  dimension " << c.dimension() << ", counts";
+  for (int d = 0; d <= c.dimension(); ++d) out << " " << c.count(d);
+  out << "\n  betti";
+  for (CellId b : c.betti()) out << " " << b;
+  out << ", euler characteristic " << c.euler_characteristic() << "\n";
+  if (c.dimension() >= 2) out << "  face-diagonal fibers " << face_diagonals(*c.view()).ends.size() << "\n";
+  for (int d = 0; d <= c.dimension(); ++d) {
+    if (c.fields(d).empty()) continue;
+    out << "  fields of dimension " << d << ":";
+    for (const auto& col : c.fields(d).columns()) out << " " << col->name() << ":" << col->type().name();
+    out << "\n";
+  }
+}
+
+}  // namespace topocoll::cli
