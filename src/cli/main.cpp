@@ -16,31 +16,25 @@ const char* footer =
     "     or the token did not finish its laps)\n"
     "  2  no subcommand, or an unknown one";
 
-/// "topocoll build sheet": the command and the subcommands the line selected.
-std::string command_path(const CLI::App& app) {
-  std::string path = app.get_name();
-  for (const CLI::App* c = &app; !c->get_subcommands().empty();) {
-    c = c->get_subcommands().front();
-    path += " " + c->get_name();
-  }
-  return path;
+/// `app` and the subcommands the line selected, outermost first.
+std::vector<const CLI::App*> selected(const CLI::App& app) {
+  std::vector<const CLI::App*> chain{&app};
+  while (!chain.back()->get_subcommands().empty()) chain.push_back(chain.back()->get_subcommands().front());
+  return chain;
 }
 
-bool selected_a_subcommand(const CLI::App& app) {
-  return !app.get_subcommands().empty();
+/// "topocoll build sheet"
+std::string command_path(const CLI::App& app) {
+  std::string path;
+  for (const CLI::App* c : selected(app)) path += (path.empty() ? "" : " ") + c->get_name();
+  return path;
 }
 
 int usage_error(const CLI::App& app, const std::string& message) {
   const std::string path = command_path(app);
   std::cerr << path << ": " << message << "\n(run '" << path << " --help' for its usage)\n";
-  return selected_a_subcommand(app) ? failure : no_command;
-}
-
-/// The deepest subcommand the line selected (`app` itself if none).
-const CLI::App& selected(const CLI::App& app) {
-  const CLI::App* c = &app;
-  while (!c->get_subcommands().empty()) c = c->get_subcommands().front();
-  return *c;
+  const bool selected_a_subcommand = selected(app).size() > 1;
+  return selected_a_subcommand ? failure : no_command;
 }
 
 /// The first argument no subcommand took, as a message; empty when there is none.
@@ -49,7 +43,8 @@ std::string unexpected_argument(const CLI::App& app) {
   if (extra.empty()) return "";
   const std::string& first = extra.front();
   if (first.rfind("-", 0) == 0) return "unknown option " + first;
-  const bool takes_subcommands = !selected(app).get_subcommands([](const CLI::App*) { return true; }).empty();
+  const CLI::App& innermost = *selected(app).back();
+  const bool takes_subcommands = !innermost.get_subcommands([](const CLI::App*) { return true; }).empty();
   if (takes_subcommands) return "unknown subcommand '" + first + "'";
   return "unexpected argument '" + first + "'";
 }

@@ -60,13 +60,13 @@ void add_sheet_options(CLI::App& command, SheetArgs& a) {
   add_checked(command, "--mu", o.mu, "damping of every spring", non_negative());
   add_checked(command, "--m", o.m, "mass of every vertex", positive());
   add_checked(command, "--dt", a.dt, "time step", positive());
-  add_checked(command, "--ramp", o.ramp_time, "T_ramp, the time the target angles take to reach theirs",
-              non_negative());
+  add_checked(command, "--ramp", o.ramp_time,
+              "T_ramp, the time the rest lengths take to reach the folded ones", non_negative());
   add_checked(command, "--epsilon", o.epsilon, "closure threshold, in units of a", positive());
   add_checked(command, "--drag", o.drag, "global viscous drag", non_negative());
   add_checked(command, "--integrator", a.integrator, "time integrator", one_of(integrator_names()))
       ->type_name("NAME");
-  add_checked(command, "--threads", o.threads, "threads of the mechanics (0: OpenMP's default)", at_least(0));
+  add_checked(command, "--threads", o.threads, "threads of the mechanics (0: every core)", at_least(0));
 }
 
 void add_trajectory_options(CLI::App& command, TrajectoryArgs& a) {
