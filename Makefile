@@ -41,7 +41,7 @@ python: build
 	$(PY) -m pip install -q --no-build-isolation -C cmake.define.TOPOCOLL_PREBUILT_DIR=$(abspath $(BUILD)) .
 
 pytest: python
-	cd tests/python && ../../$(PY) -m pytest -q
+	cd tests/python && TOPOCOLL_CLI=$(abspath $(VENV))/bin/topocoll ../../$(PY) -m pytest -q
 
 test: build
 	$(MAKE) --no-print-directory ctest
