@@ -127,6 +127,7 @@ set(topocoll_sources
   src/rewrite/expr.cpp
   src/rewrite/compile/compile_transformation.cpp
   src/rewrite/compile/expr_compiler.cpp
+  src/rewrite/compile/program.cpp
   src/rewrite/eval/evaluator.cpp
   src/rewrite/match/match_transformation.cpp
   src/models/transformations.cpp

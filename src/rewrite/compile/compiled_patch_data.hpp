@@ -1,5 +1,5 @@
 #pragma once
-// The compiled form of patches (private to the pattern and schedule modules).
+// The compiled form of patches (private to the rewrite module).
 #include <string>
 #include <vector>
 

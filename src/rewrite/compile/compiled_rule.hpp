@@ -1,9 +1,10 @@
 #pragma once
-// The compiled form of rules (private to the pattern and schedule modules).
+// The compiled form of a transformation's rules (private to the rewrite module).
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "rewrite/compile/program.hpp"
 #include "rewrite/eval/evaluator.hpp"
 #include "topocoll/rewrite/compiled_transformation.hpp"
 #include "topocoll/rewrite/transformation.hpp"
@@ -46,25 +47,8 @@ struct CompiledRule {
   bool single() const { return elements.size() == 1 && !elements[0].repeated(); }
 };
 
-/// Everything a compiled transformation evaluates with.
-struct Program {
-  std::vector<std::unique_ptr<Node>> nodes;
-  std::vector<std::pair<int, std::string>> slots;  ///< (dimension, field) per column slot
-  std::vector<std::string> params;                 ///< parameter names per slot
-  /// Symbol names per slot: ids are resolved in each complex's table when bound, so
-  /// that a transformation applies to any complex with the fields it reads.
-  std::vector<std::string> symbols;
-  int symbol_slot(const std::string& name);
-  std::vector<Value> param_defaults;
-  int slot(int dim, const std::string& field);
-};
-
 /// The matches of `rule` on the cells not consumed (see CompiledTransformation::match).
 MatchSet match_rule(const CompiledRule& rule, const Binding& binding, Complex& complex,
                     std::span<const std::uint8_t> consumed, int threads);
-
-/// Resolves the slots and parameters of `program` on `complex` for one apply.
-Binding bind(const Program& program, Complex& complex, const std::map<std::string, Value>& params, int n,
-             int p);
 
 }  // namespace topocoll::rewrite::detail

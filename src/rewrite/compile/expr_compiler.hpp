@@ -1,5 +1,5 @@
 #pragma once
-// The compiler of rule expressions (private to the pattern module): names resolved
+// The compiler of rule expressions (private to the rewrite module): names resolved
 // to column slots, types checked, folds classified (see program.hpp). Used by path
 // transformations and by patches, whose elements have dimensions of their own.
 #include <map>
