@@ -275,6 +275,27 @@ bool leaf(const ExprNode& e) {
   }
 }
 
+void print_constant(const Value& value, std::ostream& out) {
+  std::visit(
+      [&](const auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, Symbol>)
+          out << "'#" << v.id;
+        else if constexpr (std::is_same_v<T, CellRef>) {
+          if (v.id < 0)
+            out << "none";
+          else
+            out << "cell" << v.dim << "(" << v.id << ")";
+        } else if constexpr (std::is_same_v<T, std::vector<double>>)
+          out << "vec" << v.size();
+        else if constexpr (std::is_same_v<T, bool>)
+          out << (v ? "true" : "false");
+        else
+          out << v;
+      },
+      value);
+}
+
 }  // namespace
 
 void ExprPrinter::share(const Expr& e) {
@@ -298,43 +319,14 @@ void ExprPrinter::render(const Expr& e, std::ostream& out, bool top) {
   if (!top && !leaf(*e) && e->kind != ExprNode::Kind::fold && e->kind != ExprNode::Kind::fold_result) {
     auto it = uses_.find(e.get());
     if (it != uses_.end() && it->second > 1) {
-      auto named = let_names_.find(e.get());
-      if (named == let_names_.end()) {
-        std::ostringstream body;
-        render(e, body, true);
-        const std::string name = "t" + std::to_string(lets_.size() + 1);
-        lets_.emplace_back(name, body.str());
-        named = let_names_.emplace(e.get(), name).first;
-      }
-      out << named->second;
+      out << let_name(e);
       return;
     }
   }
-  auto element = [&](int k) {
-    const auto u = static_cast<std::size_t>(k);
-    return k >= 0 && u < names_.size() && !names_[u].empty() ? names_[u] : "$" + std::to_string(k);
-  };
   auto arg = [&](std::size_t i) { render(e->args[i], out, false); };
   switch (e->kind) {
     case ExprNode::Kind::constant:
-      std::visit(
-          [&](const auto& v) {
-            using T = std::decay_t<decltype(v)>;
-            if constexpr (std::is_same_v<T, Symbol>)
-              out << "'#" << v.id;
-            else if constexpr (std::is_same_v<T, CellRef>) {
-              if (v.id < 0)
-                out << "none";
-              else
-                out << "cell" << v.dim << "(" << v.id << ")";
-            } else if constexpr (std::is_same_v<T, std::vector<double>>)
-              out << "vec" << v.size();
-            else if constexpr (std::is_same_v<T, bool>)
-              out << (v ? "true" : "false");
-            else
-              out << v;
-          },
-          e->value);
+      print_constant(e->value, out);
       break;
     case ExprNode::Kind::symbol:
       out << "'" << e->name;
@@ -343,10 +335,10 @@ void ExprPrinter::render(const Expr& e, std::ostream& out, bool top) {
       out << e->name;
       break;
     case ExprNode::Kind::field:
-      out << element(e->element) << "." << e->name;
+      out << element_name(e->element) << "." << e->name;
       break;
     case ExprNode::Kind::cell:
-      out << element(e->element);
+      out << element_name(e->element);
       break;
     case ExprNode::Kind::cell_field:
       out << "self.(";
@@ -359,19 +351,7 @@ void ExprPrinter::render(const Expr& e, std::ostream& out, bool top) {
       out << ")";
       break;
     case ExprNode::Kind::binary:
-      if (e->op == Op::min || e->op == Op::max) {
-        out << op_text(e->op) << "(";
-        arg(0);
-        out << ", ";
-        arg(1);
-        out << ")";
-      } else {
-        out << "(";
-        arg(0);
-        out << " " << op_text(e->op) << " ";
-        arg(1);
-        out << ")";
-      }
+      render_binary(*e, out);
       break;
     case ExprNode::Kind::select:
       out << "(if ";
@@ -382,35 +362,13 @@ void ExprPrinter::render(const Expr& e, std::ostream& out, bool top) {
       arg(2);
       out << ")";
       break;
-    case ExprNode::Kind::fold: {
-      const char* over = e->over == FoldOver::neighbors ? "neighborsfold"
-                         : e->over == FoldOver::faces   ? "facesfold"
-                         : e->over == FoldOver::cofaces ? "cofacesfold"
-                                                        : "incidentfold";
-      out << over << "(" << element(e->element) << ", {";
-      const std::size_t k = e->names.size();
-      for (std::size_t i = 0; i < k; ++i) {
-        out << (i ? ", " : "") << e->names[i] << " = ";
-        arg(i);
-        out << " -> ";
-        arg(k + i);
-      }
-      out << "})";
+    case ExprNode::Kind::fold:
+      render_fold(*e, out);
       break;
-    }
-    case ExprNode::Kind::fold_result: {
+    case ExprNode::Kind::fold_result:
       // A fold read for several fields prints once.
-      auto named = let_names_.find(e->args[0].get());
-      if (named == let_names_.end()) {
-        std::ostringstream body;
-        render(e->args[0], body, true);
-        const std::string name = "t" + std::to_string(lets_.size() + 1);
-        lets_.emplace_back(name, body.str());
-        named = let_names_.emplace(e->args[0].get(), name).first;
-      }
-      out << named->second << "." << e->name;
+      out << let_name(e->args[0]) << "." << e->name;
       break;
-    }
     case ExprNode::Kind::accumulator:
       out << "acc." << e->name;
       break;
@@ -421,6 +379,55 @@ void ExprPrinter::render(const Expr& e, std::ostream& out, bool top) {
       out << "item";
       break;
   }
+}
+
+const std::string& ExprPrinter::let_name(const Expr& e) {
+  auto named = let_names_.find(e.get());
+  if (named == let_names_.end()) {
+    std::ostringstream body;
+    render(e, body, true);
+    const std::string name = "t" + std::to_string(lets_.size() + 1);
+    lets_.emplace_back(name, body.str());
+    named = let_names_.emplace(e.get(), name).first;
+  }
+  return named->second;
+}
+
+std::string ExprPrinter::element_name(int k) const {
+  const auto u = static_cast<std::size_t>(k);
+  return k >= 0 && u < names_.size() && !names_[u].empty() ? names_[u] : "$" + std::to_string(k);
+}
+
+void ExprPrinter::render_binary(const ExprNode& e, std::ostream& out) {
+  if (e.op == Op::min || e.op == Op::max) {
+    out << op_text(e.op) << "(";
+    render(e.args[0], out, false);
+    out << ", ";
+    render(e.args[1], out, false);
+    out << ")";
+  } else {
+    out << "(";
+    render(e.args[0], out, false);
+    out << " " << op_text(e.op) << " ";
+    render(e.args[1], out, false);
+    out << ")";
+  }
+}
+
+void ExprPrinter::render_fold(const ExprNode& e, std::ostream& out) {
+  const char* over = e.over == FoldOver::neighbors ? "neighborsfold"
+                     : e.over == FoldOver::faces   ? "facesfold"
+                     : e.over == FoldOver::cofaces ? "cofacesfold"
+                                                   : "incidentfold";
+  out << over << "(" << element_name(e.element) << ", {";
+  const std::size_t k = e.names.size();
+  for (std::size_t i = 0; i < k; ++i) {
+    out << (i ? ", " : "") << e.names[i] << " = ";
+    render(e.args[i], out, false);
+    out << " -> ";
+    render(e.args[k + i], out, false);
+  }
+  out << "})";
 }
 
 std::string to_string(const Expr& e, std::span<const std::string> element_names) {

@@ -154,6 +154,11 @@ class ExprPrinter {
 
  private:
   void render(const Expr& e, std::ostream& out, bool top);
+  /// The let binding that prints `e` (rendered and named on first use).
+  const std::string& let_name(const Expr& e);
+  std::string element_name(int k) const;
+  void render_binary(const ExprNode& e, std::ostream& out);
+  void render_fold(const ExprNode& e, std::ostream& out);
   std::vector<std::string> names_;
   std::unordered_map<const ExprNode*, int> uses_;
   std::unordered_map<const ExprNode*, std::string> let_names_;
