@@ -305,66 +305,74 @@ class Worker {
   std::vector<std::size_t> owner_;
 };
 
-}  // namespace
-
-MatchSet match_rule(const CompiledRule& rule, const Binding& b, Complex& complex,
-                    std::span<const std::uint8_t> consumed, int threads) {
-  const auto ncells = static_cast<std::size_t>(b.view->count(b.n));
-  TC_REQUIRE(consumed.empty() || consumed.size() >= ncells, ValueError,
-             "match: the consumed mask has " << consumed.size() << " entries for " << ncells << " cells");
-  // The anchor: among symbol-tested elements, the one whose symbol fewest cells
-  // hold; otherwise the best-ranked element, over every cell.
-  int anchor = rule.anchor_order.front();
+/// Where the search starts: among symbol-tested elements, the one whose symbol fewest
+/// cells hold (its holders, sorted, are the candidates); otherwise the best-ranked
+/// element, over every cell.
+struct Anchor {
+  int element = -1;
   std::vector<Index> indexed;
   bool from_index = false;
-  if (rule.value_slot >= 0) {
-    const SymbolIndex& index = b.columns[static_cast<std::size_t>(rule.value_slot)]->symbol_index();
-    std::size_t best = std::numeric_limits<std::size_t>::max();
-    for (int k : rule.anchor_order) {
-      const auto& el = rule.elements[static_cast<std::size_t>(k)];
-      if (el.symbol < 0) continue;
-      const std::size_t holders = index.count(b.symbol_ids[static_cast<std::size_t>(el.symbol)]);
-      if (holders < best) {
-        best = holders;
-        anchor = k;
-      }
-    }
-    if (best != std::numeric_limits<std::size_t>::max()) {
-      auto cells = index.cells(
-          b.symbol_ids[static_cast<std::size_t>(rule.elements[static_cast<std::size_t>(anchor)].symbol)]);
-      indexed.assign(cells.begin(), cells.end());
-      std::sort(indexed.begin(), indexed.end());  // the index keeps no order; results must not depend on it
-      from_index = true;
+};
+
+Anchor choose_anchor(const CompiledRule& rule, const Binding& b) {
+  Anchor anchor;
+  anchor.element = rule.anchor_order.front();
+  if (rule.value_slot < 0) return anchor;
+  const SymbolIndex& index = b.columns[static_cast<std::size_t>(rule.value_slot)]->symbol_index();
+  std::size_t best = std::numeric_limits<std::size_t>::max();
+  for (int k : rule.anchor_order) {
+    const auto& el = rule.elements[static_cast<std::size_t>(k)];
+    if (el.symbol < 0) continue;
+    const std::size_t holders = index.count(b.symbol_ids[static_cast<std::size_t>(el.symbol)]);
+    if (holders < best) {
+      best = holders;
+      anchor.element = k;
     }
   }
-  // A single element that every free cell passes (a wildcard, or a record type whose
-  // fields are present everywhere): the matches are the free cells, in order.
+  if (best != std::numeric_limits<std::size_t>::max()) {
+    auto cells = index.cells(b.symbol_ids[static_cast<std::size_t>(
+        rule.elements[static_cast<std::size_t>(anchor.element)].symbol)]);
+    anchor.indexed.assign(cells.begin(), cells.end());
+    // The index keeps no order; results must not depend on it.
+    std::sort(anchor.indexed.begin(), anchor.indexed.end());
+    anchor.from_index = true;
+  }
+  return anchor;
+}
+
+/// A single element that every free cell passes (a wildcard, or a record type whose
+/// fields are present everywhere).
+bool every_free_cell_matches(const CompiledRule& rule, const Binding& b, const Anchor& anchor) {
   const auto& el0 = rule.elements[0];
-  const bool everyone =
-      rule.single() && !from_index && el0.symbol < 0 && !el0.test && !el0.never && !rule.guard &&
-      !rule.guard_function &&
-      std::all_of(
-          el0.type_fields.begin(), el0.type_fields.end(),
-          [&](const auto& f) { return b.columns[static_cast<std::size_t>(f.first)]->all_present(); });
-  if (everyone) {
-    MatchSet all;
-    all.elements = 1;
-    const bool none_consumed =
-        consumed.empty() ||
-        std::find(consumed.begin(), consumed.begin() + static_cast<std::ptrdiff_t>(ncells), 1) ==
-            consumed.begin() + static_cast<std::ptrdiff_t>(ncells);
-    if (none_consumed && ncells > 0) {
-      all.every_cell = ncells;
-    } else {
-      all.cells = topocoll::detail::ScratchPool<Index>::take();
-      all.cells.clear();
-      for (std::size_t c = 0; c < ncells; ++c)
-        if (!consumed[c]) all.cells.push_back(static_cast<Index>(c));
-    }
-    return all;
+  return rule.single() && !anchor.from_index && el0.symbol < 0 && !el0.test && !el0.never && !rule.guard &&
+         !rule.guard_function &&
+         std::all_of(
+             el0.type_fields.begin(), el0.type_fields.end(),
+             [&](const auto& f) { return b.columns[static_cast<std::size_t>(f.first)]->all_present(); });
+}
+
+/// The free cells, in order, as matches of one element.
+MatchSet free_cells(std::span<const std::uint8_t> consumed, std::size_t ncells) {
+  MatchSet all;
+  all.elements = 1;
+  const bool none_consumed =
+      consumed.empty() || std::find(consumed.begin(), consumed.begin() + static_cast<std::ptrdiff_t>(ncells),
+                                    1) == consumed.begin() + static_cast<std::ptrdiff_t>(ncells);
+  if (none_consumed && ncells > 0) {
+    all.every_cell = ncells;
+  } else {
+    all.cells = topocoll::detail::ScratchPool<Index>::take();
+    all.cells.clear();
+    for (std::size_t c = 0; c < ncells; ++c)
+      if (!consumed[c]) all.cells.push_back(static_cast<Index>(c));
   }
-  const std::size_t candidates = from_index ? indexed.size() : ncells;
-  if (rule.guard_function) threads = 1;  // user code: not assumed thread-safe
+  return all;
+}
+
+/// The matches from each chunk of the candidate anchors, in batches of batch_rows.
+std::vector<MatchSet> match_chunks(const CompiledRule& rule, const Binding& b,
+                                   std::span<const std::uint8_t> consumed, const Anchor& anchor,
+                                   std::size_t candidates, int threads) {
   std::vector<MatchSet> found(topocoll::detail::chunks(candidates, threads));
   topocoll::detail::parallel_chunks(
       candidates, threads, [&](std::size_t chunk, std::size_t lo, std::size_t hi) {
@@ -373,42 +381,48 @@ MatchSet match_rule(const CompiledRule& rule, const Binding& b, Complex& complex
         for (std::size_t start = lo; start < hi; start += batch_rows) {
           const std::size_t end = std::min(hi, start + batch_rows);
           anchors.resize(end - start);
-          if (from_index)
-            std::copy(indexed.begin() + static_cast<std::ptrdiff_t>(start),
-                      indexed.begin() + static_cast<std::ptrdiff_t>(end), anchors.begin());
+          if (anchor.from_index)
+            std::copy(anchor.indexed.begin() + static_cast<std::ptrdiff_t>(start),
+                      anchor.indexed.begin() + static_cast<std::ptrdiff_t>(end), anchors.begin());
           else
             std::iota(anchors.begin(), anchors.end(), static_cast<Index>(start));
-          worker.run(anchor, anchors);
+          worker.run(anchor.element, anchors);
         }
         found[chunk] = std::move(worker.out);
       });
+  return found;
+}
+
+/// The chunks' matches joined in order, in parallel into a recycled buffer; each
+/// worker's piece goes back to its thread's pool (the same thread takes the same piece
+/// next step).
+MatchSet join_chunks(std::vector<MatchSet>& found) {
+  if (found.size() == 1) return std::move(found[0]);
   MatchSet all;
-  if (found.size() == 1) {
-    all = std::move(found[0]);
-  } else {
-    // Joined in parallel into a recycled buffer; each worker's piece goes back to its
-    // thread's pool (the same thread takes the same piece next step).
-    all.elements = found[0].elements;
-    std::vector<std::size_t> at(found.size() + 1, 0);
-    for (std::size_t c = 0; c < found.size(); ++c) at[c + 1] = at[c] + found[c].cells.size();
-    all.cells = topocoll::detail::ScratchPool<Index>::take();
-    all.cells.resize(at.back());
-    if (found[0].variable()) {
-      all.offsets.push_back(0);
-      for (std::size_t c = 0; c < found.size(); ++c) {
-        const auto base = static_cast<std::int64_t>(at[c]);
-        for (std::size_t m = 1; m < found[c].offsets.size(); ++m)
-          all.offsets.push_back(found[c].offsets[m] + base);
-        for (std::int64_t x : found[c].bounds) all.bounds.push_back(x + base);
-      }
+  all.elements = found[0].elements;
+  std::vector<std::size_t> at(found.size() + 1, 0);
+  for (std::size_t c = 0; c < found.size(); ++c) at[c + 1] = at[c] + found[c].cells.size();
+  all.cells = topocoll::detail::ScratchPool<Index>::take();
+  all.cells.resize(at.back());
+  if (found[0].variable()) {
+    all.offsets.push_back(0);
+    for (std::size_t c = 0; c < found.size(); ++c) {
+      const auto base = static_cast<std::int64_t>(at[c]);
+      for (std::size_t m = 1; m < found[c].offsets.size(); ++m)
+        all.offsets.push_back(found[c].offsets[m] + base);
+      for (std::int64_t x : found[c].bounds) all.bounds.push_back(x + base);
     }
-    topocoll::detail::parallel_items(found.size(), static_cast<int>(found.size()), [&](std::size_t c) {
-      std::copy(found[c].cells.begin(), found[c].cells.end(),
-                all.cells.begin() + static_cast<std::ptrdiff_t>(at[c]));
-      topocoll::detail::ScratchPool<Index>::give(std::move(found[c].cells));
-    });
   }
-  if (!rule.guard_function) return all;
+  topocoll::detail::parallel_items(found.size(), static_cast<int>(found.size()), [&](std::size_t c) {
+    std::copy(found[c].cells.begin(), found[c].cells.end(),
+              all.cells.begin() + static_cast<std::ptrdiff_t>(at[c]));
+    topocoll::detail::ScratchPool<Index>::give(std::move(found[c].cells));
+  });
+  return all;
+}
+
+/// The matches the rule's guard function accepts.
+MatchSet keep_guarded(const CompiledRule& rule, Complex& complex, const MatchSet& all) {
   MatchSet kept;
   kept.elements = all.elements;
   if (all.variable()) kept.offsets.push_back(0);
@@ -426,6 +440,23 @@ MatchSet match_rule(const CompiledRule& rule, const Binding& b, Complex& complex
     if (all.variable()) kept.offsets.push_back(static_cast<std::int64_t>(kept.cells.size()));
   }
   return kept;
+}
+
+}  // namespace
+
+MatchSet match_rule(const CompiledRule& rule, const Binding& b, Complex& complex,
+                    std::span<const std::uint8_t> consumed, int threads) {
+  const auto ncells = static_cast<std::size_t>(b.view->count(b.n));
+  TC_REQUIRE(consumed.empty() || consumed.size() >= ncells, ValueError,
+             "match: the consumed mask has " << consumed.size() << " entries for " << ncells << " cells");
+  const Anchor anchor = choose_anchor(rule, b);
+  if (every_free_cell_matches(rule, b, anchor)) return free_cells(consumed, ncells);
+  const std::size_t candidates = anchor.from_index ? anchor.indexed.size() : ncells;
+  if (rule.guard_function) threads = 1;  // user code: not assumed thread-safe
+  std::vector<MatchSet> found = match_chunks(rule, b, consumed, anchor, candidates, threads);
+  MatchSet all = join_chunks(found);
+  if (!rule.guard_function) return all;
+  return keep_guarded(rule, complex, all);
 }
 
 }  // namespace detail
