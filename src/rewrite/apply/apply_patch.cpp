@@ -42,6 +42,153 @@ struct Staged {
   std::int64_t i;
 };
 
+/// The state of one partition (see PatchStepper::partition): the parts the 2-cell
+/// is cut into so far, and the polygon vertices by operand.
+class FaceCutter {
+ public:
+  FaceCutter(Editor& ed, const rewrite::detail::CompiledOp& op, std::string where, EditCell face)
+      : ed_(ed),
+        op_(op),
+        where_(std::move(where)),
+        pieces_{face},
+        boundary_(ed.vertex_ids_of(face)),
+        inner_(op.creates >= 0 ? -1 - op.creates : 0) {}
+
+  /// Vertices by operand: the face's own (the inner one is created later).
+  template <class Resolve>
+  void locate_vertices(Resolve& resolve) {
+    for (const auto& poly : op_.polygons)
+      for (Operand o : poly) {
+        if (op_.creates >= 0 && o == inner_) continue;
+        if (vertex_.count(o)) continue;
+        vertex_[o] = resolve(o);
+        vid_[o] = ed_.id(vertex_[o]);
+        TC_REQUIRE(std::count(boundary_.begin(), boundary_.end(), vid_[o]), TopologyError,
+                   where_ << ": a polygon's vertex (id " << vid_[o] << ") is not on the 2-cell");
+      }
+  }
+
+  /// The inner vertex: on a chord between two of its polygon neighbours that are not
+  /// adjacent on the 2-cell (a fan of triangles has such a pair too).
+  EditCell place_inner_vertex() {
+    std::vector<Operand> around;
+    for (const auto& poly : op_.polygons)
+      for (std::size_t i = 0; i < poly.size(); ++i)
+        if (poly[i] == inner_)
+          for (Operand o : {poly[(i + poly.size() - 1) % poly.size()], poly[(i + 1) % poly.size()]})
+            if (std::find(around.begin(), around.end(), o) == around.end()) around.push_back(o);
+    TC_REQUIRE(!around.empty(), ValueError, where_ << ": the inner vertex is in no polygon");
+    Operand u = 0, w = 0;
+    bool found = false;
+    for (std::size_t i = 0; i < around.size() && !found; ++i)
+      for (std::size_t j = i + 1; j < around.size() && !found; ++j)
+        if (!on_boundary_edge(vid_[around[i]], vid_[around[j]])) {
+          u = around[i];
+          w = around[j];
+          found = true;
+        }
+    TC_REQUIRE(
+        found, TopologyError,
+        where_
+            << ": the inner vertex's neighbours are pairwise adjacent on the 2-cell; no chord can hold it");
+    const EditCell e = split_between(vid_[u], vid_[w], vertex_[u], vertex_[w]);
+    const EditCell v = ed_.split_edge(e);
+    vertex_[inner_] = v;
+    vid_[inner_] = ed_.id(v);
+    done_.emplace_back(vid_[u], vid_[inner_]);
+    done_.emplace_back(vid_[inner_], vid_[w]);
+    return v;
+  }
+
+  /// Every side of every polygon that is not a side of the 2-cell becomes a chord.
+  void cut_chords() {
+    for (const auto& poly : op_.polygons)
+      for (std::size_t i = 0; i < poly.size(); ++i) {
+        const Operand a = poly[i], b = poly[(i + 1) % poly.size()];
+        chord(vid_[a], vid_[b], vertex_[a], vertex_[b]);
+      }
+  }
+
+  /// Names the parts by their polygons; removes those no polygon lists.
+  template <class Created>
+  void name_parts(Created& created) {
+    std::vector<std::uint8_t> listed(pieces_.size(), 0);
+    for (std::size_t q = 0; q < op_.polygons.size(); ++q) {
+      std::vector<CellId> want;
+      for (Operand o : op_.polygons[q]) want.push_back(vid_[o]);
+      std::sort(want.begin(), want.end());
+      bool matched = false;
+      for (std::size_t p = 0; p < pieces_.size() && !matched; ++p) {
+        auto ids = ed_.vertex_ids_of(pieces_[p]);
+        std::sort(ids.begin(), ids.end());
+        if (ids == want) {
+          listed[p] = 1;
+          matched = true;
+          if (op_.pieces[q] >= 0) created(op_.pieces[q], pieces_[p]);
+        }
+      }
+      if (!matched) fail_unmatched(q, want);
+    }
+    for (std::size_t p = 0; p < pieces_.size(); ++p)
+      if (!listed[p]) ed_.remove(pieces_[p]);
+  }
+
+ private:
+  bool on_boundary_edge(CellId a, CellId b) const {
+    for (std::size_t i = 0; i < boundary_.size(); ++i) {
+      const CellId x = boundary_[i], y = boundary_[(i + 1) % boundary_.size()];
+      if ((x == a && y == b) || (x == b && y == a)) return true;
+    }
+    return false;
+  }
+
+  /// Splits the part that has both vertices by an edge between them.
+  EditCell split_between(CellId a, CellId b, EditCell va, EditCell vb) {
+    for (std::size_t p = 0; p < pieces_.size(); ++p) {
+      const auto ids = ed_.vertex_ids_of(pieces_[p]);
+      if (std::count(ids.begin(), ids.end(), a) && std::count(ids.begin(), ids.end(), b)) {
+        EditCell part;
+        const EditCell e = ed_.split_face(pieces_[p], va, vb, &part);
+        pieces_.push_back(part);
+        return e;
+      }
+    }
+    TC_FAIL(TopologyError, where_ << ": no part of the 2-cell has both vertices " << a << " and " << b
+                                  << " (the polygons do not tile it)");
+  }
+
+  void chord(CellId a, CellId b, EditCell va, EditCell vb) {
+    if (on_boundary_edge(a, b)) return;
+    for (auto [x, y] : done_)
+      if ((x == a && y == b) || (x == b && y == a)) return;
+    split_between(a, b, va, vb);
+    done_.emplace_back(a, b);
+  }
+
+  [[noreturn]] void fail_unmatched(std::size_t q, const std::vector<CellId>& want) const {
+    std::ostringstream parts;
+    for (std::size_t p = 0; p < pieces_.size(); ++p) {
+      parts << " (";
+      for (CellId v : ed_.vertex_ids_of(pieces_[p])) parts << ' ' << v;
+      parts << " )";
+    }
+    std::ostringstream wanted;
+    for (CellId v : want) wanted << ' ' << v;
+    TC_FAIL(TopologyError, where_ << ": polygon " << q << " (vertices" << wanted.str()
+                                  << ") is not one of the parts its chords cut:" << parts.str());
+  }
+
+  Editor& ed_;
+  const rewrite::detail::CompiledOp& op_;
+  const std::string where_;
+  std::vector<EditCell> pieces_;
+  const std::vector<CellId> boundary_;
+  const Operand inner_;
+  std::map<Operand, EditCell> vertex_;
+  std::map<Operand, CellId> vid_;
+  std::vector<std::pair<CellId, CellId>> done_;  // chords cut (or sides of the inner vertex)
+};
+
 class PatchStepper {
  public:
   PatchStepper(Complex& complex, const CompiledPatch& patch, const ApplyOptions& o)
@@ -141,7 +288,6 @@ class PatchStepper {
 
   void commit(const PatchMatches& all, const std::vector<std::size_t>& chosen,
               const std::vector<Staged>& staged) {
-    const std::size_t K = d_.clauses.size();
     renamed_ = {};
     bool merges = false, others = false;
     for (const auto& op : d_.ops) {
@@ -164,80 +310,98 @@ class PatchStepper {
         const auto m = all.match(chosen[r]);
         cell[r].assign(m.begin(), m.end());
       }
-      if (merges) {
-        std::vector<SewPair> pairs;
-        for (std::size_t r = 0; r < chosen.size(); ++r)
-          for (const auto& op : d_.ops) {
-            if (op.kind != PatchOp::Kind::merge) continue;
-            const auto& a = d_.clauses[static_cast<std::size_t>(op.operands[0])];
-            const auto& b = d_.clauses[static_cast<std::size_t>(op.operands[1])];
-            pairs.push_back({cell[r][static_cast<std::size_t>(op.operands[0])],
-                             cell[r][static_cast<std::size_t>(op.operands[1])],
-                             cell[r][static_cast<std::size_t>(a.ordered[0])],
-                             cell[r][static_cast<std::size_t>(b.ordered[0])]});
-          }
-        const auto map = c_.sew(pairs);
-        renamed = map;
-        for (auto& row : cell)
-          for (std::size_t k = 0; k < K; ++k)
-            row[k] = map[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(row[k])];
-      }
-      // Cells are followed through the edit by handles taken before any operation
-      // (a split may give the new id to either part; a later match's operations may
-      // renumber an earlier match's cells), and read back as ids once all ran.
+      if (merges) renamed = sew_merges(cell);
       std::vector<std::vector<CellId>> made(chosen.size(), std::vector<CellId>(d_.created.size(), -1));
-      if (others) {
-        const auto map = c_.edit([&](Editor& ed) {
-          std::vector<std::vector<EditCell>> clause_h(chosen.size()), made_h(chosen.size());
-          for (std::size_t r = 0; r < chosen.size(); ++r) {
-            clause_h[r].resize(K);
-            made_h[r].resize(d_.created.size());
-            for (std::size_t k = 0; k < K; ++k)
-              if (cell[r][k] >= 0) clause_h[r][k] = ed.cell(d_.clauses[k].dim, cell[r][k]);
-          }
-          for (std::size_t r = 0; r < chosen.size(); ++r) run_ops(ed, clause_h[r], made_h[r]);
-          for (std::size_t r = 0; r < chosen.size(); ++r) {
-            for (std::size_t k = 0; k < K; ++k)
-              cell[r][k] = ed.alive(clause_h[r][k]) ? ed.id(clause_h[r][k]) : -1;
-            for (std::size_t x = 0; x < d_.created.size(); ++x)
-              made[r][x] = ed.alive(made_h[r][x]) ? ed.id(made_h[r][x]) : -1;
-          }
-        });
-        for (int d = 0; d < 4; ++d) {
-          auto& total = renamed[static_cast<std::size_t>(d)];
-          const auto& step = map[static_cast<std::size_t>(d)];
-          if (total.empty()) {
-            // The cells before this step are the first rows of the edit.
-            total.assign(step.begin(),
-                         step.begin() + std::min(step.size(), before[static_cast<std::size_t>(d)]));
-          } else {
-            for (Index& x : total) x = x >= 0 ? step[static_cast<std::size_t>(x)] : -1;
-          }
-        }
-        for (std::size_t r = 0; r < chosen.size(); ++r) {
-          for (std::size_t k = 0; k < K; ++k)
-            cell[r][k] =
-                cell[r][k] >= 0
-                    ? map[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(cell[r][k])]
-                    : -1;
-          for (std::size_t x = 0; x < d_.created.size(); ++x)
-            if (made[r][x] >= 0)
-              made[r][x] =
-                  map[static_cast<std::size_t>(d_.created[x].second)][static_cast<std::size_t>(made[r][x])];
-        }
-      }
-      // The values, on the cells as they are now.
-      for (const Staged& v : staged) {
-        const CellId id = v.target >= 0 ? cell[v.match][static_cast<std::size_t>(v.target)]
-                                        : made[v.match][static_cast<std::size_t>(-1 - v.target)];
-        if (id < 0) continue;  // removed by the patch
-        Column& col = c_.fields(v.dim).get(name_of(v.slot));
-        write(col, static_cast<std::size_t>(id), v);
-      }
+      if (others) edit_matches(cell, made, renamed, before);
+      write_values(staged, cell, made);
       if (merges || others) renamed_ = std::move(renamed);
     } catch (...) {
       if (saved) c_ = std::move(*saved);
       throw;
+    }
+  }
+
+  /// Sews the merged cells of every match in one edit; the clause cells follow.
+  Renumbering sew_merges(std::vector<std::vector<Index>>& cell) {
+    const std::size_t K = d_.clauses.size();
+    std::vector<SewPair> pairs;
+    for (std::size_t r = 0; r < cell.size(); ++r)
+      for (const auto& op : d_.ops) {
+        if (op.kind != PatchOp::Kind::merge) continue;
+        const auto& a = d_.clauses[static_cast<std::size_t>(op.operands[0])];
+        const auto& b = d_.clauses[static_cast<std::size_t>(op.operands[1])];
+        pairs.push_back({cell[r][static_cast<std::size_t>(op.operands[0])],
+                         cell[r][static_cast<std::size_t>(op.operands[1])],
+                         cell[r][static_cast<std::size_t>(a.ordered[0])],
+                         cell[r][static_cast<std::size_t>(b.ordered[0])]});
+      }
+    const auto map = c_.sew(pairs);
+    for (auto& row : cell)
+      for (std::size_t k = 0; k < K; ++k)
+        row[k] = map[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(row[k])];
+    return map;
+  }
+
+  /// Runs the other operations of every match in one edit; the clause cells and the
+  /// created ones follow, and `renamed` (the merges' renumbering, if any) composes
+  /// with the edit's.
+  void edit_matches(std::vector<std::vector<Index>>& cell, std::vector<std::vector<CellId>>& made,
+                    Renumbering& renamed, const std::array<std::size_t, 4>& before) {
+    const auto map = c_.edit([&](Editor& ed) { run_all_ops(ed, cell, made); });
+    for (int d = 0; d < 4; ++d) {
+      auto& total = renamed[static_cast<std::size_t>(d)];
+      const auto& step = map[static_cast<std::size_t>(d)];
+      if (total.empty()) {
+        // The cells before this step are the first rows of the edit.
+        total.assign(step.begin(), step.begin() + std::min(step.size(), before[static_cast<std::size_t>(d)]));
+      } else {
+        for (Index& x : total) x = x >= 0 ? step[static_cast<std::size_t>(x)] : -1;
+      }
+    }
+    const std::size_t K = d_.clauses.size();
+    for (std::size_t r = 0; r < cell.size(); ++r) {
+      for (std::size_t k = 0; k < K; ++k)
+        cell[r][k] =
+            cell[r][k] >= 0
+                ? map[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(cell[r][k])]
+                : -1;
+      for (std::size_t x = 0; x < d_.created.size(); ++x)
+        if (made[r][x] >= 0)
+          made[r][x] =
+              map[static_cast<std::size_t>(d_.created[x].second)][static_cast<std::size_t>(made[r][x])];
+    }
+  }
+
+  // Cells are followed through the edit by handles taken before any operation (a
+  // split may give the new id to either part; a later match's operations may
+  // renumber an earlier match's cells), and read back as ids once all ran.
+  void run_all_ops(Editor& ed, std::vector<std::vector<Index>>& cell,
+                   std::vector<std::vector<CellId>>& made) const {
+    const std::size_t K = d_.clauses.size();
+    std::vector<std::vector<EditCell>> clause_h(cell.size()), made_h(cell.size());
+    for (std::size_t r = 0; r < cell.size(); ++r) {
+      clause_h[r].resize(K);
+      made_h[r].resize(d_.created.size());
+      for (std::size_t k = 0; k < K; ++k)
+        if (cell[r][k] >= 0) clause_h[r][k] = ed.cell(d_.clauses[k].dim, cell[r][k]);
+    }
+    for (std::size_t r = 0; r < cell.size(); ++r) run_ops(ed, clause_h[r], made_h[r]);
+    for (std::size_t r = 0; r < cell.size(); ++r) {
+      for (std::size_t k = 0; k < K; ++k) cell[r][k] = ed.alive(clause_h[r][k]) ? ed.id(clause_h[r][k]) : -1;
+      for (std::size_t x = 0; x < d_.created.size(); ++x)
+        made[r][x] = ed.alive(made_h[r][x]) ? ed.id(made_h[r][x]) : -1;
+    }
+  }
+
+  /// The values, on the cells as they are now.
+  void write_values(const std::vector<Staged>& staged, const std::vector<std::vector<Index>>& cell,
+                    const std::vector<std::vector<CellId>>& made) {
+    for (const Staged& v : staged) {
+      const CellId id = v.target >= 0 ? cell[v.match][static_cast<std::size_t>(v.target)]
+                                      : made[v.match][static_cast<std::size_t>(-1 - v.target)];
+      if (id < 0) continue;  // removed by the patch
+      Column& col = c_.fields(v.dim).get(name_of(v.slot));
+      write(col, static_cast<std::size_t>(id), v);
     }
   }
 
@@ -331,118 +495,11 @@ class PatchStepper {
   template <class Resolve, class Created>
   void partition(Editor& ed, const rewrite::detail::CompiledOp& op, Resolve& resolve,
                  Created& created) const {
-    const std::string where = "patch '" + p_.source().name + "', partition";
-    std::vector<EditCell> pieces{resolve(op.operands[0])};
-    auto vertex_ids = [&](EditCell face) { return ed.vertex_ids_of(face); };
-    const std::vector<CellId> boundary = vertex_ids(pieces[0]);
-    auto on_boundary_edge = [&](CellId a, CellId b) {
-      for (std::size_t i = 0; i < boundary.size(); ++i) {
-        const CellId x = boundary[i], y = boundary[(i + 1) % boundary.size()];
-        if ((x == a && y == b) || (x == b && y == a)) return true;
-      }
-      return false;
-    };
-    // Vertices by operand: the face's own, and the inner one (created below).
-    std::map<Operand, EditCell> vertex;
-    std::map<Operand, CellId> vid;
-    const Operand inner = op.creates >= 0 ? -1 - op.creates : 0;
-    for (const auto& poly : op.polygons)
-      for (Operand o : poly) {
-        if (op.creates >= 0 && o == inner) continue;
-        if (vertex.count(o)) continue;
-        vertex[o] = resolve(o);
-        vid[o] = ed.id(vertex[o]);
-        TC_REQUIRE(std::count(boundary.begin(), boundary.end(), vid[o]), TopologyError,
-                   where << ": a polygon's vertex (id " << vid[o] << ") is not on the 2-cell");
-      }
-    auto split_between = [&](CellId a, CellId b, EditCell va, EditCell vb) {
-      for (std::size_t p = 0; p < pieces.size(); ++p) {
-        const auto ids = vertex_ids(pieces[p]);
-        if (std::count(ids.begin(), ids.end(), a) && std::count(ids.begin(), ids.end(), b)) {
-          EditCell part;
-          const EditCell e = ed.split_face(pieces[p], va, vb, &part);
-          pieces.push_back(part);
-          return e;
-        }
-      }
-      TC_FAIL(TopologyError, where << ": no part of the 2-cell has both vertices " << a << " and " << b
-                                   << " (the polygons do not tile it)");
-    };
-    std::vector<std::pair<CellId, CellId>> done;
-    auto chord = [&](CellId a, CellId b, EditCell va, EditCell vb) {
-      if (on_boundary_edge(a, b)) return;
-      for (auto [x, y] : done)
-        if ((x == a && y == b) || (x == b && y == a)) return;
-      split_between(a, b, va, vb);
-      done.emplace_back(a, b);
-    };
-    if (op.creates >= 0) {
-      // The inner vertex: on a chord between two of its polygon neighbours that are
-      // not adjacent on the 2-cell (a fan of triangles has such a pair too).
-      std::vector<Operand> around;
-      for (const auto& poly : op.polygons)
-        for (std::size_t i = 0; i < poly.size(); ++i)
-          if (poly[i] == inner)
-            for (Operand o : {poly[(i + poly.size() - 1) % poly.size()], poly[(i + 1) % poly.size()]})
-              if (std::find(around.begin(), around.end(), o) == around.end()) around.push_back(o);
-      TC_REQUIRE(!around.empty(), ValueError, where << ": the inner vertex is in no polygon");
-      Operand u = 0, w = 0;
-      bool found = false;
-      for (std::size_t i = 0; i < around.size() && !found; ++i)
-        for (std::size_t j = i + 1; j < around.size() && !found; ++j)
-          if (!on_boundary_edge(vid[around[i]], vid[around[j]])) {
-            u = around[i];
-            w = around[j];
-            found = true;
-          }
-      TC_REQUIRE(
-          found, TopologyError,
-          where
-              << ": the inner vertex's neighbours are pairwise adjacent on the 2-cell; no chord can hold it");
-      const EditCell e = split_between(vid[u], vid[w], vertex[u], vertex[w]);
-      const EditCell v = ed.split_edge(e);
-      vertex[inner] = v;
-      vid[inner] = ed.id(v);
-      created(op.creates, v);
-      done.emplace_back(vid[u], vid[inner]);
-      done.emplace_back(vid[inner], vid[w]);
-    }
-    for (const auto& poly : op.polygons)
-      for (std::size_t i = 0; i < poly.size(); ++i) {
-        const Operand a = poly[i], b = poly[(i + 1) % poly.size()];
-        chord(vid[a], vid[b], vertex[a], vertex[b]);
-      }
-    // Name the parts by their polygons; remove those no polygon lists.
-    std::vector<std::uint8_t> listed(pieces.size(), 0);
-    for (std::size_t q = 0; q < op.polygons.size(); ++q) {
-      std::vector<CellId> want;
-      for (Operand o : op.polygons[q]) want.push_back(vid[o]);
-      std::sort(want.begin(), want.end());
-      bool matched = false;
-      for (std::size_t p = 0; p < pieces.size() && !matched; ++p) {
-        auto ids = vertex_ids(pieces[p]);
-        std::sort(ids.begin(), ids.end());
-        if (ids == want) {
-          listed[p] = 1;
-          matched = true;
-          if (op.pieces[q] >= 0) created(op.pieces[q], pieces[p]);
-        }
-      }
-      if (!matched) {
-        std::ostringstream parts;
-        for (std::size_t p = 0; p < pieces.size(); ++p) {
-          parts << " (";
-          for (CellId v : vertex_ids(pieces[p])) parts << ' ' << v;
-          parts << " )";
-        }
-        std::ostringstream wanted;
-        for (CellId v : want) wanted << ' ' << v;
-        TC_FAIL(TopologyError, where << ": polygon " << q << " (vertices" << wanted.str()
-                                     << ") is not one of the parts its chords cut:" << parts.str());
-      }
-    }
-    for (std::size_t p = 0; p < pieces.size(); ++p)
-      if (!listed[p]) ed.remove(pieces[p]);
+    FaceCutter cut(ed, op, "patch '" + p_.source().name + "', partition", resolve(op.operands[0]));
+    cut.locate_vertices(resolve);
+    if (op.creates >= 0) created(op.creates, cut.place_inner_vertex());
+    cut.cut_chords();
+    cut.name_parts(created);
   }
 
   Complex& c_;
