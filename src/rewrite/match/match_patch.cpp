@@ -330,15 +330,7 @@ class Search {
   void make_plan() {
     const std::size_t K = p_.clauses.size();
     std::vector<std::uint8_t> bound(K, 0);
-    // The anchor: fewest candidates; among equals, the one whose lists bind the most.
-    int anchor = 0;
-    for (std::size_t k = 1; k < K; ++k) {
-      const auto& a = p_.clauses[static_cast<std::size_t>(anchor)];
-      const auto& c = p_.clauses[k];
-      if (counts_[k] < counts_[static_cast<std::size_t>(anchor)] ||
-          (counts_[k] == counts_[static_cast<std::size_t>(anchor)] && c.ordered.size() > a.ordered.size()))
-        anchor = static_cast<int>(k);
-    }
+    const int anchor = choose_anchor();
     if (describe_) {
       std::ostringstream line;
       line << "anchor " << p_.clauses[static_cast<std::size_t>(anchor)].name << ": "
@@ -353,21 +345,8 @@ class Search {
     // near steps go first and the lists bind on the fewer partial matches left.
     std::vector<int> pending{anchor};
     while (std::count(bound.begin(), bound.end(), 1) < static_cast<std::ptrdiff_t>(K)) {
-      Step best{Step::Kind::scan, -1, -1, 0};
       int rank = 4;
-      for (const auto& r : p_.relations) {
-        for (int side = 0; side < 2; ++side) {
-          const int from = side ? r.lower : r.upper, to = side ? r.upper : r.lower;
-          if (!bound[static_cast<std::size_t>(from)] || bound[static_cast<std::size_t>(to)]) continue;
-          // A clause a pending list will bind is bound by it; the relation then checks it.
-          if (listed_by_pending(to, pending)) continue;
-          const int my = r.kind == PatchRelation::Kind::near ? 0 : 2;
-          if (my < rank) {
-            rank = my;
-            best = {my == 2 ? Step::Kind::incident : Step::Kind::near, to, from, r.radius};
-          }
-        }
-      }
+      Step best = best_relation_step(bound, pending, rank);
       if (rank > 0) {
         // A pending list binds its members together, before any of them one by one.
         auto it = std::find_if(pending.begin(), pending.end(), [&](int k) { return has_lists(k); });
@@ -383,25 +362,7 @@ class Search {
           if (!bound[k] && (best.clause < 0 || counts_[k] < counts_[static_cast<std::size_t>(best.clause)]))
             best.clause = static_cast<int>(k);
       }
-      const auto& c = p_.clauses[static_cast<std::size_t>(best.clause)];
-      if (describe_) {
-        std::ostringstream l;
-        switch (best.kind) {
-          case Step::Kind::incident:
-            l << c.name << ": the " << c.dim << "-cells incident to "
-              << p_.clauses[static_cast<std::size_t>(best.from)].name << " (view CSR)";
-            break;
-          case Step::Kind::near:
-            l << c.name << ": the " << c.dim << "-cells within " << best.radius << " of "
-              << p_.clauses[static_cast<std::size_t>(best.from)].name << " (cells sorted by x)";
-            break;
-          default:
-            l << c.name << ": every " << c.dim << "-cell passing its constraints ("
-              << counts_[static_cast<std::size_t>(best.clause)] << ")";
-            break;
-        }
-        plan_.lines.push_back(l.str());
-      }
+      if (describe_) plan_.lines.push_back(describe_step(best));
       plan_.steps.push_back(best);
       bound[static_cast<std::size_t>(best.clause)] = 1;
       pending.push_back(best.clause);
@@ -413,6 +374,60 @@ class Search {
       plan_.lines.push_back(
           "checks: masks first (record type, test, boundary), then incidences and distances as soon as both "
           "ends are bound, the predicate last");
+  }
+
+  /// The anchor: fewest candidates; among equals, the one whose lists bind the most.
+  int choose_anchor() const {
+    int anchor = 0;
+    for (std::size_t k = 1; k < p_.clauses.size(); ++k) {
+      const auto& a = p_.clauses[static_cast<std::size_t>(anchor)];
+      const auto& c = p_.clauses[k];
+      if (counts_[k] < counts_[static_cast<std::size_t>(anchor)] ||
+          (counts_[k] == counts_[static_cast<std::size_t>(anchor)] && c.ordered.size() > a.ordered.size()))
+        anchor = static_cast<int>(k);
+    }
+    return anchor;
+  }
+
+  /// The best step along a relation from a bound clause to an unbound one (a near
+  /// step ranks 0, an incidence 2; `rank` stays 4 when there is none).
+  Step best_relation_step(const std::vector<std::uint8_t>& bound, const std::vector<int>& pending,
+                          int& rank) const {
+    Step best{Step::Kind::scan, -1, -1, 0};
+    for (const auto& r : p_.relations) {
+      for (int side = 0; side < 2; ++side) {
+        const int from = side ? r.lower : r.upper, to = side ? r.upper : r.lower;
+        if (!bound[static_cast<std::size_t>(from)] || bound[static_cast<std::size_t>(to)]) continue;
+        // A clause a pending list will bind is bound by it; the relation then checks it.
+        if (listed_by_pending(to, pending)) continue;
+        const int my = r.kind == PatchRelation::Kind::near ? 0 : 2;
+        if (my < rank) {
+          rank = my;
+          best = {my == 2 ? Step::Kind::incident : Step::Kind::near, to, from, r.radius};
+        }
+      }
+    }
+    return best;
+  }
+
+  std::string describe_step(const Step& step) const {
+    const auto& c = p_.clauses[static_cast<std::size_t>(step.clause)];
+    std::ostringstream l;
+    switch (step.kind) {
+      case Step::Kind::incident:
+        l << c.name << ": the " << c.dim << "-cells incident to "
+          << p_.clauses[static_cast<std::size_t>(step.from)].name << " (view CSR)";
+        break;
+      case Step::Kind::near:
+        l << c.name << ": the " << c.dim << "-cells within " << step.radius << " of "
+          << p_.clauses[static_cast<std::size_t>(step.from)].name << " (cells sorted by x)";
+        break;
+      default:
+        l << c.name << ": every " << c.dim << "-cell passing its constraints ("
+          << counts_[static_cast<std::size_t>(step.clause)] << ")";
+        break;
+    }
+    return l.str();
   }
 
   bool listed_by_pending(int clause, const std::vector<int>& pending) const {
