@@ -205,6 +205,239 @@ const Reg& Evaluator::eval(const Node* node) {
   return out;
 }
 
+// The common case of a cell field (the coordinates of an edge's end), without
+// branches: an id out of range (no cell) reads row 0, yields 0 and fails the row. The
+// float fields read through the same reference are gathered in the same pass.
+inline void Evaluator::gather_float_fields(const Node* node, const std::int64_t* ref, const Column& col,
+                                           Reg& out, std::uint8_t* okp) {
+  const std::size_t n = rows_;
+  const auto limit = static_cast<std::uint64_t>(col.rows());
+  std::array<const double*, 8> from{};
+  std::array<double*, 8> to{};
+  std::array<const Column*, 8> cols{};
+  std::size_t k = 0;
+  for (const Node* s : node->gather_group.empty() ? std::vector<const Node*>{node} : node->gather_group) {
+    if (k == from.size()) break;
+    const auto sid = static_cast<std::size_t>(s->id);
+    if (s != node && stamp_[sid] == generation_) continue;
+    const Column& sc = *b_.columns[static_cast<std::size_t>(s->slot)];
+    Reg& so = s == node ? out : regs_[sid];
+    if (s != node) resize(so, Store::f64, n);
+    from[k] = reinterpret_cast<const double*>(sc.bytes());
+    to[k] = so.f.data();
+    cols[k] = &sc;
+    ++k;
+    if (s != node) stamp_[sid] = generation_;
+  }
+  bool all_in = true;
+  for (std::size_t r = 0; r < n; ++r) {
+    const bool in = static_cast<std::uint64_t>(ref[r]) < limit;
+    all_in = all_in && in;
+    const std::int64_t at = in ? ref[r] : 0;
+    for (std::size_t j = 0; j < k; ++j) to[j][r] = in ? from[j][at] : 0.0;
+  }
+  bool all_present = true;
+  for (std::size_t j = 0; j < k; ++j) all_present = all_present && cols[j]->all_present();
+  if (all_in && all_present) return;
+  for (std::size_t r = 0; r < n; ++r) {
+    const auto at = static_cast<std::uint64_t>(ref[r]);
+    bool good = at < limit;
+    for (std::size_t j = 0; j < k && good; ++j) good = cols[j]->present(static_cast<std::size_t>(at));
+    if (!good) okp[r] = 0;
+  }
+}
+
+inline void Evaluator::compute_cell_field(const Node* node, Reg& out, std::uint8_t* okp) {
+  const std::int64_t* ref = eval(node->args[0]).i.data();
+  const Column& col = *b_.columns[static_cast<std::size_t>(node->slot)];
+  if (col.type() == FieldType::float64() && node->store == Store::f64) {
+    gather_float_fields(node, ref, col, out, okp);
+    return;
+  }
+  load_column(col, node->store, rows_, [ref](std::size_t r) { return ref[r]; }, out, okp, true);
+}
+
+inline void Evaluator::compute_item_field(const Node* node, Reg& out, std::uint8_t* okp) {
+  if (!parent_) {  // flat terms: every row visits a cell
+    load_cells(*b_.columns[static_cast<std::size_t>(node->slot)], node->store, frame_.item, rows_, out, okp);
+    return;
+  }
+  // A row with no visited cell (wavefront) reads 0; its accumulator is not updated.
+  const Index* item = frame_.item;
+  load_column(
+      *b_.columns[static_cast<std::size_t>(node->slot)], node->store, rows_,
+      [item](std::size_t r) { return static_cast<std::int64_t>(item[r]); }, out, okp, false);
+}
+
+inline void Evaluator::copy_accumulator(const Node* node, const Reg& a, Reg& out) const {
+  const std::size_t n = rows_;
+  if (node->store == Store::f64)
+    for (std::size_t r = 0; r < n; ++r) out.f[r] = a.as_f(r);
+  else
+    std::copy(a.i.begin(), a.i.begin() + static_cast<std::ptrdiff_t>(n), out.i.begin());
+}
+
+inline void Evaluator::compute_unary(const Node* node, Reg& out) {
+  const std::size_t n = rows_;
+  const Reg& a = eval(node->args[0]);
+  switch (node->op) {
+    case Op::neg:
+      if (node->store == Store::f64)
+        for (std::size_t r = 0; r < n; ++r) out.f[r] = -a.as_f(r);
+      else
+        for (std::size_t r = 0; r < n; ++r) out.i[r] = -a.i[r];
+      return;
+    case Op::logical_not:
+      for (std::size_t r = 0; r < n; ++r) out.i[r] = a.i[r] == 0;
+      return;
+    case Op::sqrt:
+      for (std::size_t r = 0; r < n; ++r) out.f[r] = std::sqrt(a.as_f(r));
+      return;
+    case Op::cos:
+      for (std::size_t r = 0; r < n; ++r) out.f[r] = std::cos(a.as_f(r));
+      return;
+    case Op::sin:
+      for (std::size_t r = 0; r < n; ++r) out.f[r] = std::sin(a.as_f(r));
+      return;
+    case Op::exp:
+      for (std::size_t r = 0; r < n; ++r) out.f[r] = std::exp(a.as_f(r));
+      return;
+    case Op::log:
+      for (std::size_t r = 0; r < n; ++r) out.f[r] = std::log(a.as_f(r));
+      return;
+    case Op::abs:
+      if (node->store == Store::f64)
+        for (std::size_t r = 0; r < n; ++r) out.f[r] = std::abs(a.as_f(r));
+      else
+        for (std::size_t r = 0; r < n; ++r) out.i[r] = std::abs(a.i[r]);
+      return;
+    case Op::to_float:
+      for (std::size_t r = 0; r < n; ++r) out.f[r] = a.as_f(r);
+      return;
+    default:
+      return;
+  }
+}
+
+inline void Evaluator::compute_binary(const Node* node, Reg& out) {
+  const std::size_t n = rows_;
+  const Reg& a = eval(node->args[0]);
+  const Reg& b = eval(node->args[1]);
+  const bool real = a.store == Store::f64 || b.store == Store::f64;
+  // The common cases read the operands directly, so the loops vectorise.
+  auto arith = [&](auto fn) {
+    if (node->store == Store::f64) {
+      double* o = out.f.data();
+      if (a.store == Store::f64 && b.store == Store::f64) {
+        const double *x = a.f.data(), *y = b.f.data();
+        for (std::size_t r = 0; r < n; ++r) o[r] = fn(x[r], y[r]);
+      } else {
+        for (std::size_t r = 0; r < n; ++r) o[r] = fn(a.as_f(r), b.as_f(r));
+      }
+    } else {
+      std::int64_t* o = out.i.data();
+      const std::int64_t *x = a.i.data(), *y = b.i.data();
+      for (std::size_t r = 0; r < n; ++r) o[r] = fn(x[r], y[r]);
+    }
+  };
+  auto compare = [&](auto fn) {
+    std::int64_t* o = out.i.data();
+    if (real) {
+      for (std::size_t r = 0; r < n; ++r) o[r] = fn(a.as_f(r), b.as_f(r)) ? 1 : 0;
+    } else {
+      const std::int64_t *x = a.i.data(), *y = b.i.data();
+      for (std::size_t r = 0; r < n; ++r) o[r] = fn(x[r], y[r]) ? 1 : 0;
+    }
+  };
+  switch (node->op) {
+    case Op::add:
+      arith([](auto x, auto y) { return x + y; });
+      return;
+    case Op::sub:
+      arith([](auto x, auto y) { return x - y; });
+      return;
+    case Op::mul:
+      arith([](auto x, auto y) { return x * y; });
+      return;
+    case Op::div:
+      if (a.store == Store::f64 && b.store == Store::f64)
+        for (std::size_t r = 0; r < n; ++r) out.f[r] = a.f[r] / b.f[r];
+      else
+        for (std::size_t r = 0; r < n; ++r) out.f[r] = a.as_f(r) / b.as_f(r);
+      return;
+    case Op::min:
+      arith([](auto x, auto y) { return y < x ? y : x; });
+      return;
+    case Op::max:
+      arith([](auto x, auto y) { return x < y ? y : x; });
+      return;
+    case Op::eq:
+      compare([](auto x, auto y) { return x == y; });
+      return;
+    case Op::ne:
+      compare([](auto x, auto y) { return x != y; });
+      return;
+    case Op::lt:
+      compare([](auto x, auto y) { return x < y; });
+      return;
+    case Op::le:
+      compare([](auto x, auto y) { return x <= y; });
+      return;
+    case Op::gt:
+      compare([](auto x, auto y) { return x > y; });
+      return;
+    case Op::ge:
+      compare([](auto x, auto y) { return x >= y; });
+      return;
+    case Op::logical_and: {
+      const std::int64_t *x = a.i.data(), *y = b.i.data();
+      for (std::size_t r = 0; r < n; ++r) out.i[r] = (x[r] != 0) & (y[r] != 0);
+      return;
+    }
+    case Op::logical_or: {
+      const std::int64_t *x = a.i.data(), *y = b.i.data();
+      for (std::size_t r = 0; r < n; ++r) out.i[r] = (x[r] != 0) | (y[r] != 0);
+      return;
+    }
+    default:
+      return;
+  }
+}
+
+inline void Evaluator::compute_select(const Node* node, Reg& out) {
+  const std::size_t n = rows_;
+  const Reg& c = eval(node->args[0]);
+  const Reg& x = eval(node->args[1]);
+  const Reg& y = eval(node->args[2]);
+  if (node->args[1]->uniform && node->args[2]->uniform) {  // if c then 1 else 0, and the like
+    if (node->store == Store::f64) {
+      const double xv = x.as_f(0), yv = y.as_f(0);
+      for (std::size_t r = 0; r < n; ++r) out.f[r] = c.i[r] ? xv : yv;
+    } else {
+      const std::int64_t xv = x.i[0], yv = y.i[0];
+      const std::int64_t* cc = c.i.data();
+      for (std::size_t r = 0; r < n; ++r) out.i[r] = cc[r] ? xv : yv;
+    }
+    return;
+  }
+  if (node->store == Store::f64) {
+    if (x.store == Store::f64 && y.store == Store::f64)
+      // Blended bit patterns: no branch to mispredict where the condition varies.
+      for (std::size_t r = 0; r < n; ++r) {
+        const std::uint64_t mask = 0 - static_cast<std::uint64_t>(c.i[r] != 0);
+        out.f[r] = std::bit_cast<double>((std::bit_cast<std::uint64_t>(x.f[r]) & mask) |
+                                         (std::bit_cast<std::uint64_t>(y.f[r]) & ~mask));
+      }
+    else
+      for (std::size_t r = 0; r < n; ++r) out.f[r] = c.i[r] ? x.as_f(r) : y.as_f(r);
+  } else {
+    const std::int64_t *cc = c.i.data(), *xx = x.i.data(), *yy = y.i.data();
+    for (std::size_t r = 0; r < n; ++r) out.i[r] = cc[r] ? xx[r] : yy[r];
+  }
+}
+
+// compute() dispatches on the node's kind once per batch; the kinds' loops above are
+// always inlined into it.
 void Evaluator::compute(const Node* node, Reg& out) {
   std::uint8_t* okp = root_ok();
   const std::size_t n = rows_;
@@ -240,241 +473,35 @@ void Evaluator::compute(const Node* node, Reg& out) {
       for (std::size_t r = 0; r < n; ++r) out.i[r] = c[r];
       return;
     }
-    case K::cell_field: {
-      const std::int64_t* ref = eval(node->args[0]).i.data();
-      const Column& col = *b_.columns[static_cast<std::size_t>(node->slot)];
-      if (col.type() == FieldType::float64() && node->store == Store::f64) {
-        // The common case (the coordinates of an edge's end), without branches: an id
-        // out of range (no cell) reads row 0, yields 0 and fails the row. The float
-        // fields read through the same reference are gathered in the same pass.
-        const auto limit = static_cast<std::uint64_t>(col.rows());
-        std::array<const double*, 8> from{};
-        std::array<double*, 8> to{};
-        std::array<const Column*, 8> cols{};
-        std::size_t k = 0;
-        for (const Node* s :
-             node->gather_group.empty() ? std::vector<const Node*>{node} : node->gather_group) {
-          if (k == from.size()) break;
-          const auto sid = static_cast<std::size_t>(s->id);
-          if (s != node && stamp_[sid] == generation_) continue;
-          const Column& sc = *b_.columns[static_cast<std::size_t>(s->slot)];
-          Reg& so = s == node ? out : regs_[sid];
-          if (s != node) resize(so, Store::f64, n);
-          from[k] = reinterpret_cast<const double*>(sc.bytes());
-          to[k] = so.f.data();
-          cols[k] = &sc;
-          ++k;
-          if (s != node) stamp_[sid] = generation_;
-        }
-        bool all_in = true;
-        for (std::size_t r = 0; r < n; ++r) {
-          const bool in = static_cast<std::uint64_t>(ref[r]) < limit;
-          all_in = all_in && in;
-          const std::int64_t at = in ? ref[r] : 0;
-          for (std::size_t j = 0; j < k; ++j) to[j][r] = in ? from[j][at] : 0.0;
-        }
-        bool all_present = true;
-        for (std::size_t j = 0; j < k; ++j) all_present = all_present && cols[j]->all_present();
-        if (all_in && all_present) return;
-        for (std::size_t r = 0; r < n; ++r) {
-          const auto at = static_cast<std::uint64_t>(ref[r]);
-          bool good = at < limit;
-          for (std::size_t j = 0; j < k && good; ++j) good = cols[j]->present(static_cast<std::size_t>(at));
-          if (!good) okp[r] = 0;
-        }
-        return;
-      }
-      load_column(col, node->store, n, [ref](std::size_t r) { return ref[r]; }, out, okp, true);
+    case K::cell_field:
+      compute_cell_field(node, out, okp);
       return;
-    }
-    case K::item_field: {
-      if (!parent_) {  // flat terms: every row visits a cell
-        load_cells(*b_.columns[static_cast<std::size_t>(node->slot)], node->store, frame_.item, n, out, okp);
-        return;
-      }
-      // A row with no visited cell (wavefront) reads 0; its accumulator is not updated.
-      const Index* item = frame_.item;
-      load_column(
-          *b_.columns[static_cast<std::size_t>(node->slot)], node->store, n,
-          [item](std::size_t r) { return static_cast<std::int64_t>(item[r]); }, out, okp, false);
+    case K::item_field:
+      compute_item_field(node, out, okp);
       return;
-    }
     case K::item_cell:
       for (std::size_t r = 0; r < n; ++r) out.i[r] = frame_.item[r];
       return;
-    case K::accumulator: {
-      const Reg& a = (*frame_.acc)[static_cast<std::size_t>(node->acc)];
-      if (node->store == Store::f64)
-        for (std::size_t r = 0; r < n; ++r) out.f[r] = a.as_f(r);
-      else
-        std::copy(a.i.begin(), a.i.begin() + static_cast<std::ptrdiff_t>(n), out.i.begin());
+    case K::accumulator:
+      copy_accumulator(node, (*frame_.acc)[static_cast<std::size_t>(node->acc)], out);
       return;
-    }
     case K::fold_result: {
       // Folds never depend on a frame (no fold inside a fold), so this evaluator owns it.
       const Node* f = node->args[0];
       eval(f);
-      const Reg& a = fold_acc_[static_cast<std::size_t>(f->id)][static_cast<std::size_t>(node->acc)];
-      if (node->store == Store::f64)
-        for (std::size_t r = 0; r < n; ++r) out.f[r] = a.as_f(r);
-      else
-        std::copy(a.i.begin(), a.i.begin() + static_cast<std::ptrdiff_t>(n), out.i.begin());
+      copy_accumulator(node, fold_acc_[static_cast<std::size_t>(f->id)][static_cast<std::size_t>(node->acc)],
+                       out);
       return;
     }
-    case K::unary: {
-      const Reg& a = eval(node->args[0]);
-      switch (node->op) {
-        case Op::neg:
-          if (node->store == Store::f64)
-            for (std::size_t r = 0; r < n; ++r) out.f[r] = -a.as_f(r);
-          else
-            for (std::size_t r = 0; r < n; ++r) out.i[r] = -a.i[r];
-          return;
-        case Op::logical_not:
-          for (std::size_t r = 0; r < n; ++r) out.i[r] = a.i[r] == 0;
-          return;
-        case Op::sqrt:
-          for (std::size_t r = 0; r < n; ++r) out.f[r] = std::sqrt(a.as_f(r));
-          return;
-        case Op::cos:
-          for (std::size_t r = 0; r < n; ++r) out.f[r] = std::cos(a.as_f(r));
-          return;
-        case Op::sin:
-          for (std::size_t r = 0; r < n; ++r) out.f[r] = std::sin(a.as_f(r));
-          return;
-        case Op::exp:
-          for (std::size_t r = 0; r < n; ++r) out.f[r] = std::exp(a.as_f(r));
-          return;
-        case Op::log:
-          for (std::size_t r = 0; r < n; ++r) out.f[r] = std::log(a.as_f(r));
-          return;
-        case Op::abs:
-          if (node->store == Store::f64)
-            for (std::size_t r = 0; r < n; ++r) out.f[r] = std::abs(a.as_f(r));
-          else
-            for (std::size_t r = 0; r < n; ++r) out.i[r] = std::abs(a.i[r]);
-          return;
-        case Op::to_float:
-          for (std::size_t r = 0; r < n; ++r) out.f[r] = a.as_f(r);
-          return;
-        default:
-          return;
-      }
-    }
-    case K::binary: {
-      const Reg& a = eval(node->args[0]);
-      const Reg& b = eval(node->args[1]);
-      const bool real = a.store == Store::f64 || b.store == Store::f64;
-      // The common cases read the operands directly, so the loops vectorise.
-      auto arith = [&](auto fn) {
-        if (node->store == Store::f64) {
-          double* o = out.f.data();
-          if (a.store == Store::f64 && b.store == Store::f64) {
-            const double *x = a.f.data(), *y = b.f.data();
-            for (std::size_t r = 0; r < n; ++r) o[r] = fn(x[r], y[r]);
-          } else {
-            for (std::size_t r = 0; r < n; ++r) o[r] = fn(a.as_f(r), b.as_f(r));
-          }
-        } else {
-          std::int64_t* o = out.i.data();
-          const std::int64_t *x = a.i.data(), *y = b.i.data();
-          for (std::size_t r = 0; r < n; ++r) o[r] = fn(x[r], y[r]);
-        }
-      };
-      auto compare = [&](auto fn) {
-        std::int64_t* o = out.i.data();
-        if (real) {
-          for (std::size_t r = 0; r < n; ++r) o[r] = fn(a.as_f(r), b.as_f(r)) ? 1 : 0;
-        } else {
-          const std::int64_t *x = a.i.data(), *y = b.i.data();
-          for (std::size_t r = 0; r < n; ++r) o[r] = fn(x[r], y[r]) ? 1 : 0;
-        }
-      };
-      switch (node->op) {
-        case Op::add:
-          arith([](auto x, auto y) { return x + y; });
-          return;
-        case Op::sub:
-          arith([](auto x, auto y) { return x - y; });
-          return;
-        case Op::mul:
-          arith([](auto x, auto y) { return x * y; });
-          return;
-        case Op::div:
-          if (a.store == Store::f64 && b.store == Store::f64)
-            for (std::size_t r = 0; r < n; ++r) out.f[r] = a.f[r] / b.f[r];
-          else
-            for (std::size_t r = 0; r < n; ++r) out.f[r] = a.as_f(r) / b.as_f(r);
-          return;
-        case Op::min:
-          arith([](auto x, auto y) { return y < x ? y : x; });
-          return;
-        case Op::max:
-          arith([](auto x, auto y) { return x < y ? y : x; });
-          return;
-        case Op::eq:
-          compare([](auto x, auto y) { return x == y; });
-          return;
-        case Op::ne:
-          compare([](auto x, auto y) { return x != y; });
-          return;
-        case Op::lt:
-          compare([](auto x, auto y) { return x < y; });
-          return;
-        case Op::le:
-          compare([](auto x, auto y) { return x <= y; });
-          return;
-        case Op::gt:
-          compare([](auto x, auto y) { return x > y; });
-          return;
-        case Op::ge:
-          compare([](auto x, auto y) { return x >= y; });
-          return;
-        case Op::logical_and: {
-          const std::int64_t *x = a.i.data(), *y = b.i.data();
-          for (std::size_t r = 0; r < n; ++r) out.i[r] = (x[r] != 0) & (y[r] != 0);
-          return;
-        }
-        case Op::logical_or: {
-          const std::int64_t *x = a.i.data(), *y = b.i.data();
-          for (std::size_t r = 0; r < n; ++r) out.i[r] = (x[r] != 0) | (y[r] != 0);
-          return;
-        }
-        default:
-          return;
-      }
-    }
-    case K::select: {
-      const Reg& c = eval(node->args[0]);
-      const Reg& x = eval(node->args[1]);
-      const Reg& y = eval(node->args[2]);
-      if (node->args[1]->uniform && node->args[2]->uniform) {  // if c then 1 else 0, and the like
-        if (node->store == Store::f64) {
-          const double xv = x.as_f(0), yv = y.as_f(0);
-          for (std::size_t r = 0; r < n; ++r) out.f[r] = c.i[r] ? xv : yv;
-        } else {
-          const std::int64_t xv = x.i[0], yv = y.i[0];
-          const std::int64_t* cc = c.i.data();
-          for (std::size_t r = 0; r < n; ++r) out.i[r] = cc[r] ? xv : yv;
-        }
-        return;
-      }
-      if (node->store == Store::f64) {
-        if (x.store == Store::f64 && y.store == Store::f64)
-          // Blended bit patterns: no branch to mispredict where the condition varies.
-          for (std::size_t r = 0; r < n; ++r) {
-            const std::uint64_t mask = 0 - static_cast<std::uint64_t>(c.i[r] != 0);
-            out.f[r] = std::bit_cast<double>((std::bit_cast<std::uint64_t>(x.f[r]) & mask) |
-                                             (std::bit_cast<std::uint64_t>(y.f[r]) & ~mask));
-          }
-        else
-          for (std::size_t r = 0; r < n; ++r) out.f[r] = c.i[r] ? x.as_f(r) : y.as_f(r);
-      } else {
-        const std::int64_t *cc = c.i.data(), *xx = x.i.data(), *yy = y.i.data();
-        for (std::size_t r = 0; r < n; ++r) out.i[r] = cc[r] ? xx[r] : yy[r];
-      }
+    case K::unary:
+      compute_unary(node, out);
       return;
-    }
+    case K::binary:
+      compute_binary(node, out);
+      return;
+    case K::select:
+      compute_select(node, out);
+      return;
     case K::fold:
       return;  // handled above
   }
@@ -514,34 +541,172 @@ void Evaluator::fold(const Node* node) {
     fold_wavefront(node, incident, cells, acc);
 }
 
-void Evaluator::fold_flat(const Node* node, const Csr& incident, const Index* cells, std::vector<Reg>& acc) {
-  // The visited cells of all rows, flat. Consecutive cells (a scan) visit a slice of
-  // the CSR as it is; otherwise their rows are gathered.
-  starts_.resize(rows_ + 1);
-  const Index* items = nullptr;
+namespace {
+
+/// The visited cells of all rows, flat, with starts[r] where row r's begin. Consecutive
+/// cells (a scan) visit a slice of the CSR as it is; otherwise their rows are gathered
+/// into `gathered`. Returns the flat cells (starts[rows] of them).
+const Index* lay_out_visited(const Csr& incident, const Index* cells, std::size_t rows,
+                             std::vector<std::size_t>& starts, std::vector<Index>& gathered) {
+  starts.resize(rows + 1);
   const bool consecutive =
-      rows_ > 0 && cells[rows_ - 1] - cells[0] == static_cast<Index>(rows_ - 1) &&
-      std::adjacent_find(cells, cells + rows_, [](Index x, Index y) { return y != x + 1; }) == cells + rows_;
-  std::size_t m = 0;
+      rows > 0 && cells[rows - 1] - cells[0] == static_cast<Index>(rows - 1) &&
+      std::adjacent_find(cells, cells + rows, [](Index x, Index y) { return y != x + 1; }) == cells + rows;
   if (consecutive) {
     const std::int64_t base = incident.offsets[static_cast<std::size_t>(cells[0])];
-    for (std::size_t r = 0; r <= rows_; ++r)
-      starts_[r] = static_cast<std::size_t>(incident.offsets[static_cast<std::size_t>(cells[0]) + r] - base);
-    m = starts_[rows_];
-    items = incident.indices.data() + base;
-  } else {
-    for (std::size_t r = 0; r < rows_; ++r) {
-      starts_[r] = m;
-      m += incident.row_size(static_cast<std::size_t>(cells[r]));
-    }
-    starts_[rows_] = m;
-    items_.resize(m);
-    for (std::size_t r = 0; r < rows_; ++r) {
-      const Index* from = incident.indices.data() + incident.offsets[static_cast<std::size_t>(cells[r])];
-      std::copy(from, from + (starts_[r + 1] - starts_[r]), items_.data() + starts_[r]);
-    }
-    items = items_.data();
+    for (std::size_t r = 0; r <= rows; ++r)
+      starts[r] = static_cast<std::size_t>(incident.offsets[static_cast<std::size_t>(cells[0]) + r] - base);
+    return incident.indices.data() + base;
   }
+  std::size_t m = 0;
+  for (std::size_t r = 0; r < rows; ++r) {
+    starts[r] = m;
+    m += incident.row_size(static_cast<std::size_t>(cells[r]));
+  }
+  starts[rows] = m;
+  gathered.resize(m);
+  for (std::size_t r = 0; r < rows; ++r) {
+    const Index* from = incident.indices.data() + incident.offsets[static_cast<std::size_t>(cells[r])];
+    std::copy(from, from + (starts[r + 1] - starts[r]), gathered.data() + starts[r]);
+  }
+  return gathered.data();
+}
+
+/// Reduces the flat terms g of each row's visited cells into its accumulator, in
+/// visiting order.
+void reduce_flat(const Reg& g, Op op, bool left, const std::size_t* start, std::size_t rows, Reg& out) {
+  if (out.store == Store::f64) {
+    for (std::size_t r = 0; r < rows; ++r) {
+      double x = out.f[r];
+      if (op == Op::add && g.store == Store::f64)
+        for (std::size_t i = start[r]; i < start[r + 1]; ++i) x += g.f[i];
+      else
+        for (std::size_t i = start[r]; i < start[r + 1]; ++i)
+          x = left ? apply_op(op, x, g.as_f(i)) : apply_op(op, g.as_f(i), x);
+      out.f[r] = x;
+    }
+    return;
+  }
+  const std::int64_t* gi = g.i.data();
+  std::int64_t* o = out.i.data();
+  if (op == Op::add) {
+    for (std::size_t r = 0; r < rows; ++r) {
+      std::int64_t x = o[r];
+      for (std::size_t i = start[r]; i < start[r + 1]; ++i) x += gi[i];
+      o[r] = x;
+    }
+  } else {
+    for (std::size_t r = 0; r < rows; ++r) {
+      std::int64_t x = o[r];
+      for (std::size_t i = start[r]; i < start[r + 1]; ++i)
+        x = left ? apply_op(op, x, gi[i]) : apply_op(op, gi[i], x);
+      o[r] = x;
+    }
+  }
+}
+
+/// The runs [begin, end) of consecutive rows (cells from cells0 on) that the stencil
+/// covers.
+std::vector<std::pair<std::size_t, std::size_t>> stencil_runs(const Stencil& stencil, Index cells0,
+                                                              std::size_t rows) {
+  std::vector<std::pair<std::size_t, std::size_t>> runs;
+  const std::uint8_t* regular = stencil.regular.data() + cells0;
+  for (std::size_t r = 0; r < rows;) {
+    if (!regular[r]) {
+      ++r;
+      continue;
+    }
+    std::size_t e = r;
+    while (e < rows && regular[e]) ++e;
+    runs.emplace_back(r, e);
+    r = e;
+  }
+  return runs;
+}
+
+/// A sum of precomputed terms: one contiguous pass per stencil offset over each run of
+/// rows, in the rows' visiting order; the other rows one by one through the CSR.
+void sum_on_stencil(const Reg& g, const std::vector<std::int8_t>& narrow, const Stencil& stencil,
+                    const std::vector<std::pair<std::size_t, std::size_t>>& runs, const Index* cells,
+                    const Csr& incident, std::size_t rows, Reg& out) {
+  const Index* indices = incident.indices.data();
+  const std::int64_t* offsets = incident.offsets.data();
+  std::vector<std::uint8_t> done(rows, 0);
+  const auto c0 = static_cast<std::int64_t>(cells[0]);
+  for (auto [lo, hi] : runs) {
+    for (std::int64_t d : stencil.deltas) {
+      if (out.store == Store::f64) {
+        const double* gf = g.f.data() + c0 + d;
+        for (std::size_t r = lo; r < hi; ++r) out.f[r] += gf[r];
+      } else if (!narrow.empty()) {
+        const std::int8_t* gn = narrow.data() + c0 + d;
+        std::int64_t* o = out.i.data();
+        for (std::size_t r = lo; r < hi; ++r) o[r] += gn[r];
+      } else {
+        const std::int64_t* gi = g.i.data() + c0 + d;
+        std::int64_t* o = out.i.data();
+        for (std::size_t r = lo; r < hi; ++r) o[r] += gi[r];
+      }
+    }
+    std::fill(done.begin() + static_cast<std::ptrdiff_t>(lo), done.begin() + static_cast<std::ptrdiff_t>(hi),
+              1);
+  }
+  // The other rows, one by one.
+  for (std::size_t r = 0; r < rows; ++r) {
+    if (done[r]) continue;
+    const auto c = static_cast<std::size_t>(cells[r]);
+    if (out.store == Store::f64)
+      for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i)
+        out.f[r] += g.f[static_cast<std::size_t>(indices[i])];
+    else
+      for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i)
+        out.i[r] += g.i[static_cast<std::size_t>(indices[i])];
+  }
+}
+
+/// Reduces the precomputed terms of each row's visited cells, read through the CSR,
+/// into its accumulator in visiting order.
+void reduce_through_csr(const Reg& g, Op op, bool left, const Index* cells, const Csr& incident,
+                        std::size_t rows, Reg& out) {
+  const Index* indices = incident.indices.data();
+  const std::int64_t* offsets = incident.offsets.data();
+  if (out.store == Store::f64) {
+    for (std::size_t r = 0; r < rows; ++r) {
+      const auto c = static_cast<std::size_t>(cells[r]);
+      double x = out.f[r];
+      if (op == Op::add && g.store == Store::f64)
+        for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i)
+          x += g.f[static_cast<std::size_t>(indices[i])];
+      else
+        for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) {
+          const double v = g.as_f(static_cast<std::size_t>(indices[i]));
+          x = left ? apply_op(op, x, v) : apply_op(op, v, x);
+        }
+      out.f[r] = x;
+    }
+    return;
+  }
+  const std::int64_t* gi = g.i.data();
+  std::int64_t* o = out.i.data();
+  for (std::size_t r = 0; r < rows; ++r) {
+    const auto c = static_cast<std::size_t>(cells[r]);
+    std::int64_t x = o[r];
+    if (op == Op::add)
+      for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) x += gi[indices[i]];
+    else
+      for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) {
+        const std::int64_t v = gi[indices[i]];
+        x = left ? apply_op(op, x, v) : apply_op(op, v, x);
+      }
+    o[r] = x;
+  }
+}
+
+}  // namespace
+
+void Evaluator::fold_flat(const Node* node, const Csr& incident, const Index* cells, std::vector<Reg>& acc) {
+  const Index* items = lay_out_visited(incident, cells, rows_, starts_, items_);
+  const std::size_t m = starts_[rows_];
   // The elements' cells repeated for each visited cell, for terms that read them.
   std::vector<const Index*> columns(cells_.size(), nullptr);
   if (node->terms_read_elements) {
@@ -560,41 +725,9 @@ void Evaluator::fold_flat(const Node* node, const Csr& incident, const Index* ce
   c.reset(m, columns);
   c.frame_.item = items;
   c.frame_.acc = nullptr;
-  for (std::size_t a = 0; a < acc.size(); ++a) {
-    const Reg& g = c.eval(node->flat_term[a]);
-    const Op op = node->flat_op[a];
-    const bool left = node->acc_left[a] != 0;
-    Reg& out = acc[a];
-    const std::size_t* start = starts_.data();
-    if (out.store == Store::f64) {
-      for (std::size_t r = 0; r < rows_; ++r) {
-        double x = out.f[r];
-        if (op == Op::add && g.store == Store::f64)
-          for (std::size_t i = start[r]; i < start[r + 1]; ++i) x += g.f[i];
-        else
-          for (std::size_t i = start[r]; i < start[r + 1]; ++i)
-            x = left ? apply_op(op, x, g.as_f(i)) : apply_op(op, g.as_f(i), x);
-        out.f[r] = x;
-      }
-    } else {
-      const std::int64_t* gi = g.i.data();
-      std::int64_t* o = out.i.data();
-      if (op == Op::add) {
-        for (std::size_t r = 0; r < rows_; ++r) {
-          std::int64_t x = o[r];
-          for (std::size_t i = start[r]; i < start[r + 1]; ++i) x += gi[i];
-          o[r] = x;
-        }
-      } else {
-        for (std::size_t r = 0; r < rows_; ++r) {
-          std::int64_t x = o[r];
-          for (std::size_t i = start[r]; i < start[r + 1]; ++i)
-            x = left ? apply_op(op, x, gi[i]) : apply_op(op, gi[i], x);
-          o[r] = x;
-        }
-      }
-    }
-  }
+  for (std::size_t a = 0; a < acc.size(); ++a)
+    reduce_flat(c.eval(node->flat_term[a]), node->flat_op[a], node->acc_left[a] != 0, starts_.data(), rows_,
+                acc[a]);
   if (std::find(c.ok.begin(), c.ok.end(), 0) == c.ok.end()) return;
   std::uint8_t* okp = root_ok();
   for (std::size_t r = 0; r < rows_; ++r)
@@ -604,11 +737,8 @@ void Evaluator::fold_flat(const Node* node, const Csr& incident, const Index* ce
 
 void Evaluator::fold_precomputed(const Node* node, const ItemTerms& pre, const Csr& incident,
                                  const Index* cells, std::vector<Reg>& acc) {
-  const Index* indices = incident.indices.data();
-  const std::int64_t* offsets = incident.offsets.data();
   std::uint8_t* okp = root_ok();
-  // Consecutive rows in a structured region read their neighbours at fixed offsets:
-  // one contiguous pass per offset over the run of rows, in the rows' visiting order.
+  // Consecutive rows in a structured region read their neighbours at fixed offsets.
   const Stencil* stencil = nullptr;
   if (node->over == FoldOver::neighbors && rows_ > 0 &&
       cells[rows_ - 1] - cells[0] == static_cast<Index>(rows_ - 1)) {
@@ -616,90 +746,19 @@ void Evaluator::fold_precomputed(const Node* node, const ItemTerms& pre, const C
     if (!stencil_->deltas.empty()) stencil = stencil_;
   }
   std::vector<std::pair<std::size_t, std::size_t>> runs;  // [begin, end) rows on the stencil
-  if (stencil) {
-    const std::uint8_t* regular = stencil->regular.data() + cells[0];
-    for (std::size_t r = 0; r < rows_;) {
-      if (!regular[r]) {
-        ++r;
-        continue;
-      }
-      std::size_t e = r;
-      while (e < rows_ && regular[e]) ++e;
-      runs.emplace_back(r, e);
-      r = e;
-    }
-  }
+  if (stencil) runs = stencil_runs(*stencil, cells[0], rows_);
   for (std::size_t a = 0; a < acc.size(); ++a) {
     const Reg& g = pre.terms[a];
     const Op op = node->flat_op[a];
-    const bool left = node->acc_left[a] != 0;
     Reg& out = acc[a];
-    if (stencil && op == Op::add && ((out.store == Store::f64) == (g.store == Store::f64))) {
-      std::vector<std::uint8_t> done(rows_, 0);
-      const auto c0 = static_cast<std::int64_t>(cells[0]);
-      for (auto [lo, hi] : runs) {
-        for (std::int64_t d : stencil->deltas) {
-          if (out.store == Store::f64) {
-            const double* gf = g.f.data() + c0 + d;
-            for (std::size_t r = lo; r < hi; ++r) out.f[r] += gf[r];
-          } else if (!pre.narrow[a].empty()) {
-            const std::int8_t* gn = pre.narrow[a].data() + c0 + d;
-            std::int64_t* o = out.i.data();
-            for (std::size_t r = lo; r < hi; ++r) o[r] += gn[r];
-          } else {
-            const std::int64_t* gi = g.i.data() + c0 + d;
-            std::int64_t* o = out.i.data();
-            for (std::size_t r = lo; r < hi; ++r) o[r] += gi[r];
-          }
-        }
-        std::fill(done.begin() + static_cast<std::ptrdiff_t>(lo),
-                  done.begin() + static_cast<std::ptrdiff_t>(hi), 1);
-      }
-      // The other rows, one by one.
-      for (std::size_t r = 0; r < rows_; ++r) {
-        if (done[r]) continue;
-        const auto c = static_cast<std::size_t>(cells[r]);
-        if (out.store == Store::f64)
-          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i)
-            out.f[r] += g.f[static_cast<std::size_t>(indices[i])];
-        else
-          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i)
-            out.i[r] += g.i[static_cast<std::size_t>(indices[i])];
-      }
-      continue;
-    }
-    if (out.store == Store::f64) {
-      for (std::size_t r = 0; r < rows_; ++r) {
-        const auto c = static_cast<std::size_t>(cells[r]);
-        double x = out.f[r];
-        if (op == Op::add && g.store == Store::f64)
-          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i)
-            x += g.f[static_cast<std::size_t>(indices[i])];
-        else
-          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) {
-            const double v = g.as_f(static_cast<std::size_t>(indices[i]));
-            x = left ? apply_op(op, x, v) : apply_op(op, v, x);
-          }
-        out.f[r] = x;
-      }
-    } else {
-      const std::int64_t* gi = g.i.data();
-      std::int64_t* o = out.i.data();
-      for (std::size_t r = 0; r < rows_; ++r) {
-        const auto c = static_cast<std::size_t>(cells[r]);
-        std::int64_t x = o[r];
-        if (op == Op::add)
-          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) x += gi[indices[i]];
-        else
-          for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i) {
-            const std::int64_t v = gi[indices[i]];
-            x = left ? apply_op(op, x, v) : apply_op(op, v, x);
-          }
-        o[r] = x;
-      }
-    }
+    if (stencil && op == Op::add && ((out.store == Store::f64) == (g.store == Store::f64)))
+      sum_on_stencil(g, pre.narrow[a], *stencil, runs, cells, incident, rows_, out);
+    else
+      reduce_through_csr(g, op, node->acc_left[a] != 0, cells, incident, rows_, out);
   }
   if (pre.all_ok) return;
+  const Index* indices = incident.indices.data();
+  const std::int64_t* offsets = incident.offsets.data();
   for (std::size_t r = 0; r < rows_; ++r) {
     const auto c = static_cast<std::size_t>(cells[r]);
     for (std::int64_t i = offsets[c]; i < offsets[c + 1]; ++i)

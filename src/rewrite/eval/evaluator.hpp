@@ -119,6 +119,16 @@ class Evaluator {
   };
   Evaluator(const Binding& binding, Evaluator* parent);
   void compute(const Node* node, Reg& out);
+  // compute()'s steps by node kind, defined and called in evaluator.cpp only, and
+  // inlined there: the dispatch per node and batch stays one switch.
+  [[gnu::always_inline]] inline void compute_cell_field(const Node* node, Reg& out, std::uint8_t* okp);
+  [[gnu::always_inline]] inline void gather_float_fields(const Node* node, const std::int64_t* ref,
+                                                         const Column& col, Reg& out, std::uint8_t* okp);
+  [[gnu::always_inline]] inline void compute_item_field(const Node* node, Reg& out, std::uint8_t* okp);
+  [[gnu::always_inline]] inline void copy_accumulator(const Node* node, const Reg& a, Reg& out) const;
+  [[gnu::always_inline]] inline void compute_unary(const Node* node, Reg& out);
+  [[gnu::always_inline]] inline void compute_binary(const Node* node, Reg& out);
+  [[gnu::always_inline]] inline void compute_select(const Node* node, Reg& out);
   void fold(const Node* node);
   void fold_flat(const Node* node, const Csr& incident, const Index* cells, std::vector<Reg>& acc);
   void fold_precomputed(const Node* node, const ItemTerms& pre, const Csr& incident, const Index* cells,
