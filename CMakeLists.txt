@@ -103,6 +103,7 @@ set(topocoll_sources
   src/values/symbols.cpp
   src/values/record.cpp
   src/values/values.cpp
+  src/values/values_edit.cpp
   src/values/symbol_index.cpp
   src/view/csr.cpp
   src/view/view.cpp

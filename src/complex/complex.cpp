@@ -5,6 +5,7 @@
 #include "complex/backend.hpp"
 #include "core/check.hpp"
 #include "topocoll/complex/topology.hpp"
+#include "values/values_edit.hpp"
 #include "view/identified.hpp"
 
 namespace topocoll {
@@ -23,17 +24,18 @@ class EditTracker final : public EditSink {
   }
   Index split(int d, Index source) override {
     merged_into_[d].push_back(-1);
-    return values_.on_split(d, source);
+    return ValuesEditAccess::on_split(values_, d, source);
   }
   Index create(int d) override {
     merged_into_[d].push_back(-1);
-    return values_.on_create(d);
+    return ValuesEditAccess::on_create(values_, d);
   }
   void merge(int d, Index survivor, Index absorbed) override {
-    values_.on_merge(d, survivor, absorbed);
+    ValuesEditAccess::on_merge(values_, d, survivor, absorbed);
     merged_into_[d][static_cast<std::size_t>(absorbed)] = survivor;
   }
-  Index merged_into(int d, Index row) const { return merged_into_[d][static_cast<std::size_t>(row)]; }
+  /// The row each merged row went into (-1: not merged), per dimension.
+  const Renumbering& merged_into() const { return merged_into_; }
 
  private:
   Values& values_;
@@ -248,16 +250,16 @@ Renumbering Complex::sew(std::span<const SewPair> pairs) {
     return identity;
   }
   const std::shared_ptr<const View> before = cached_view();
-  values_.begin_edit();
+  detail::ValuesEditAccess::begin_edit(values_);
   detail::EditTracker tracker(values_);
   try {
     backend_->sew(pairs, tracker);
   } catch (...) {
     // The backend checks the whole batch before it changes anything.
-    values_.abort_edit();
+    detail::ValuesEditAccess::abort_edit(values_);
     throw;
   }
-  auto old_to_new = finish_edit(tracker);
+  auto old_to_new = finish_edit(tracker.merged_into());
   // Sewing only identifies cells: the new view follows from the old one by renaming
   // (O(cells) array work, no walk over the darts).
   if (before && !backend_->sew_reoriented())
@@ -265,7 +267,7 @@ Renumbering Complex::sew(std::span<const SewPair> pairs) {
   return old_to_new;
 }
 
-Renumbering Complex::finish_edit(const detail::EditTracker& tracker) {
+Renumbering Complex::finish_edit(const Renumbering& merged_into) {
   const int D = dimension();
   // Renumber: live cells keep their order, merged ones point to their survivor.
   Counts rows{};
@@ -286,11 +288,12 @@ Renumbering Complex::finish_edit(const detail::EditTracker& tracker) {
     for (std::size_t r = 0; r < use[d].size(); ++r) {
       if (use[d][r] == 1) continue;
       Index x = static_cast<Index>(r);
-      while (x >= 0 && use[d][static_cast<std::size_t>(x)] == 0) x = tracker.merged_into(d, x);
+      while (x >= 0 && use[d][static_cast<std::size_t>(x)] == 0)
+        x = merged_into[d][static_cast<std::size_t>(x)];
       old_to_new[d][r] = x >= 0 ? old_to_new[d][static_cast<std::size_t>(x)] : -1;
     }
   }
-  values_.finish_edit(new_to_old, old_to_new);
+  detail::ValuesEditAccess::finish_edit(values_, new_to_old, old_to_new);
   backend_->renumber(old_to_new);
   topology_changed();
   sync_map_points();
@@ -304,7 +307,7 @@ Renumbering Complex::edit(const std::function<void(Editor&)>& body) {
   std::unique_ptr<detail::Backend> saved_backend = backend_->clone();
   Values saved_values = values_.clone();
   const std::shared_ptr<const View> before = cached_view();
-  values_.begin_edit();
+  detail::ValuesEditAccess::begin_edit(values_);
   detail::EditTracker tracker(values_);
   try {
     backend_->begin_ops(tracker);
@@ -316,7 +319,7 @@ Renumbering Complex::edit(const std::function<void(Editor&)>& body) {
     values_ = std::move(saved_values);
     throw;
   }
-  auto old_to_new = finish_edit(tracker);
+  auto old_to_new = finish_edit(tracker.merged_into());
   // The cells the operations touched are read from the map again, the others only
   // renamed: no walk over every dart.
   if (before) adopt_view(backend_->view_after_ops(*before, old_to_new, topology_version_));

@@ -4,54 +4,11 @@
 #include <numeric>
 
 #include "core/check.hpp"
+#include "core/union_find.hpp"
 
 namespace topocoll::detail {
 
 namespace {
-
-/// Union-find whose links carry a parity: parity(a) xor parity(b) is the relative
-/// flip of sides a and b. Orienting the top cells is solving these parities.
-class ParityUnionFind {
- public:
-  explicit ParityUnionFind(std::size_t n) : parent_(n), parity_(n, 0) {
-    std::iota(parent_.begin(), parent_.end(), Index{0});
-  }
-  /// Root of a, and the parity of a relative to it.
-  std::pair<Index, std::uint8_t> find(Index a) {
-    std::uint8_t p = 0;
-    Index r = a;
-    while (parent_[static_cast<std::size_t>(r)] != r) {
-      p ^= parity_[static_cast<std::size_t>(r)];
-      r = parent_[static_cast<std::size_t>(r)];
-    }
-    // Path compression, keeping each node's parity relative to the root.
-    std::uint8_t q = p;
-    Index x = a;
-    while (parent_[static_cast<std::size_t>(x)] != r) {
-      const Index next = parent_[static_cast<std::size_t>(x)];
-      const std::uint8_t px = parity_[static_cast<std::size_t>(x)];
-      parent_[static_cast<std::size_t>(x)] = r;
-      parity_[static_cast<std::size_t>(x)] = q;
-      q ^= px;
-      x = next;
-    }
-    return {r, p};
-  }
-  /// Requires parity(a) xor parity(b) == p; false on a contradiction.
-  bool unite(Index a, Index b, std::uint8_t p) {
-    auto [ra, pa] = find(a);
-    auto [rb, pb] = find(b);
-    if (ra == rb) return (pa ^ pb) == p;
-    if (ra > rb) std::swap(ra, rb);
-    parent_[static_cast<std::size_t>(rb)] = ra;
-    parity_[static_cast<std::size_t>(rb)] = pa ^ pb ^ p;
-    return true;
-  }
-
- private:
-  std::vector<Index> parent_;
-  std::vector<std::uint8_t> parity_;
-};
 
 struct EdgeUse {
   Index edge;
@@ -151,40 +108,29 @@ void DartPlan::loop_vertices(Index f, std::vector<Index>& out) const {
                                        << " instead of " << start);
 }
 
-void DartPlan::orient() {
-  const Csr& loops = in_.faces[2];
-  const std::size_t sides = dim_ == 3 ? in_.faces[3].nnz() : loops.rows();
-  ParityUnionFind uf(sides);
-  const char* conflict =
-      "; a combinatorial map holds only orientable complexes (check the cell lists or the gluing)";
-  // The start vertex of every loop position, once (this runs before any dart
-  // exists, so the array does not add to the build's peak memory).
-  std::vector<Index> starts(loops.nnz());
-  {
+namespace {
+
+const char* const not_orientable =
+    "; a combinatorial map holds only orientable complexes (check the cell lists or the gluing)";
+
+/// Orienting the top cells is solving parities: parity(s) xor parity(t) is the
+/// relative flip of sides s and t, constrained by every edge two sides share.
+class SideOrientation {
+ public:
+  SideOrientation(const DartPlan& plan, const IncidenceData& in, std::size_t sides)
+      : in_(in), loops_(in.faces[2]), uf_(sides), starts_(loops_.nnz()) {
+    // The start vertex of every loop position, once (this runs before any dart
+    // exists, so the array does not add to the build's peak memory).
     std::vector<Index> sv;
-    for (std::size_t f = 0; f < loops.rows(); ++f) {
-      loop_vertices(static_cast<Index>(f), sv);
-      std::copy(sv.begin(), sv.end(), starts.begin() + loops.offsets[f]);
+    for (std::size_t f = 0; f < loops_.rows(); ++f) {
+      plan.loop_vertices(static_cast<Index>(f), sv);
+      std::copy(sv.begin(), sv.end(), starts_.begin() + loops_.offsets[f]);
     }
   }
-  auto start_of = [&](Index f, std::size_t i) {
-    return starts[static_cast<std::size_t>(loops.offsets[static_cast<std::size_t>(f)]) + i];
-  };
 
-  // Parity constraint between two uses of one edge: they must run opposite ways.
-  auto constrain = [&](Index s, Index fs, std::size_t is, Index t, Index ft, std::size_t it, Index edge,
-                       const char* where, Index where_id) {
-    auto ends = in_.faces[1].row(static_cast<std::size_t>(edge));
-    if (ends[0] == ends[1]) return;  // a loop edge runs both ways at once
-    const std::uint8_t same_direction = start_of(fs, is) == start_of(ft, it) ? 1 : 0;
-    TC_REQUIRE(uf.unite(s, t, same_direction), TopologyError,
-               "from_incidence: " << where << " " << where_id << " cannot be oriented consistently at edge "
-                                  << edge << conflict);
-  };
-
-  if (dim_ == 2) {
-    // Each edge bounds at most two 2-cells; those two must run it in opposite ways.
-    const Csr uses = loops.transpose(static_cast<std::size_t>(in_.count(1)));
+  /// 2D: each edge bounds at most two 2-cells; those two must run it in opposite ways.
+  void constrain_2_cells() {
+    const Csr uses = loops_.transpose(static_cast<std::size_t>(in_.count(1)));
     for (std::size_t e = 0; e < uses.rows(); ++e) {
       auto fs = uses.row(e);
       TC_REQUIRE(fs.size() <= 2, TopologyError,
@@ -192,7 +138,7 @@ void DartPlan::orient() {
                                          << " 2-cells; a 2-map holds at most two per edge (non-manifold)");
       if (fs.size() < 2) continue;
       auto position = [&](Index f, std::size_t skip) {
-        auto row = loops.row(static_cast<std::size_t>(f));
+        auto row = loops_.row(static_cast<std::size_t>(f));
         std::size_t found = 0;
         for (std::size_t i = 0; i < row.size(); ++i)
           if (row[i] == static_cast<Index>(e) && found++ == skip) return i;
@@ -201,21 +147,11 @@ void DartPlan::orient() {
       const std::size_t i = position(fs[0], 0), j = position(fs[1], fs[0] == fs[1] ? 1 : 0);
       constrain(fs[0], fs[0], i, fs[1], fs[1], j, static_cast<Index>(e), "2-cell", fs[0]);
     }
-  } else {
-    const Csr& vols = in_.faces[3];
-    // Two sides of one 2-cell run its loop in opposite ways.
-    const Csr side_of_face = [&] {
-      Csr t;
-      t.offsets.assign(loops.rows() + 1, 0);
-      for (Index f : vols.indices) ++t.offsets[static_cast<std::size_t>(f) + 1];
-      for (std::size_t f = 0; f < loops.rows(); ++f) t.offsets[f + 1] += t.offsets[f];
-      t.indices.resize(vols.nnz());
-      std::vector<std::int64_t> cursor(t.offsets.begin(), t.offsets.end() - 1);
-      for (std::size_t s = 0; s < vols.nnz(); ++s)
-        t.indices[static_cast<std::size_t>(cursor[static_cast<std::size_t>(vols.indices[s])]++)] =
-            static_cast<Index>(s);
-      return t;
-    }();
+  }
+
+  /// 3D: the two sides of one 2-cell run its loop in opposite ways.
+  void constrain_sides_of_2_cells() {
+    const Csr side_of_face = sides_by_2_cell();
     for (std::size_t f = 0; f < side_of_face.rows(); ++f) {
       auto ss = side_of_face.row(f);
       TC_REQUIRE(ss.size() <= 2, TopologyError,
@@ -223,17 +159,21 @@ void DartPlan::orient() {
                      << f << " bounds " << ss.size()
                      << " 3-cells; a 3-map holds at most two per 2-cell (non-manifold)");
       if (ss.size() == 2)
-        TC_REQUIRE(uf.unite(ss[0], ss[1], 1), TopologyError,
-                   "from_incidence: 2-cell " << f << " cannot be oriented consistently" << conflict);
+        TC_REQUIRE(uf_.unite_with_parity(ss[0], ss[1], 1), TopologyError,
+                   "from_incidence: 2-cell " << f << " cannot be oriented consistently" << not_orientable);
     }
-    // Inside a 3-cell, each edge of its 2-cells bounds exactly two of them.
+  }
+
+  /// 3D: inside a 3-cell, each edge of its 2-cells bounds exactly two of them.
+  void constrain_3_cells() {
+    const Csr& vols = in_.faces[3];
     std::vector<EdgeUse> uses;
     std::vector<std::pair<Index, std::size_t>> local_side;  // (side, position) of each local use
     for (std::size_t c = 0; c < vols.rows(); ++c) {
       uses.clear();
       local_side.clear();
       for (std::int64_t s = vols.offsets[c]; s < vols.offsets[c + 1]; ++s) {
-        auto edges = loops.row(static_cast<std::size_t>(vols.indices[static_cast<std::size_t>(s)]));
+        auto edges = loops_.row(static_cast<std::size_t>(vols.indices[static_cast<std::size_t>(s)]));
         for (std::size_t i = 0; i < edges.size(); ++i) {
           uses.push_back({edges[i], static_cast<Index>(local_side.size())});
           local_side.emplace_back(static_cast<Index>(s), i);
@@ -258,15 +198,70 @@ void DartPlan::orient() {
     }
   }
 
-  // The lowest side of each component keeps its stored direction.
-  flip_.assign(sides, 0);
-  std::vector<std::int8_t> base(sides, -1);
-  for (std::size_t s = 0; s < sides; ++s) {
-    auto [r, p] = uf.find(static_cast<Index>(s));
-    if (base[static_cast<std::size_t>(r)] < 0)
-      base[static_cast<std::size_t>(r)] = static_cast<std::int8_t>(p);
-    flip_[s] = p ^ static_cast<std::uint8_t>(base[static_cast<std::size_t>(r)]);
+  /// The flip of every side: the lowest side of each component keeps its stored direction.
+  std::vector<std::uint8_t> flips(std::size_t sides) {
+    std::vector<std::uint8_t> flip(sides, 0);
+    std::vector<std::int8_t> base(sides, -1);
+    for (std::size_t s = 0; s < sides; ++s) {
+      auto [r, p] = uf_.find_with_parity(static_cast<Index>(s));
+      if (base[static_cast<std::size_t>(r)] < 0)
+        base[static_cast<std::size_t>(r)] = static_cast<std::int8_t>(p);
+      flip[s] = p ^ static_cast<std::uint8_t>(base[static_cast<std::size_t>(r)]);
+    }
+    return flip;
   }
+
+ private:
+  Index start_of(Index f, std::size_t i) const {
+    return starts_[static_cast<std::size_t>(loops_.offsets[static_cast<std::size_t>(f)]) + i];
+  }
+
+  /// Side s (on 2-cell fs, at position is) and side t (on ft, at it) use one edge:
+  /// they must run it opposite ways.
+  void constrain(Index s, Index fs, std::size_t is, Index t, Index ft, std::size_t it, Index edge,
+                 const char* where, Index where_id) {
+    auto ends = in_.faces[1].row(static_cast<std::size_t>(edge));
+    if (ends[0] == ends[1]) return;  // a loop edge runs both ways at once
+    const std::uint8_t same_direction = start_of(fs, is) == start_of(ft, it) ? 1 : 0;
+    TC_REQUIRE(uf_.unite_with_parity(s, t, same_direction), TopologyError,
+               "from_incidence: " << where << " " << where_id << " cannot be oriented consistently at edge "
+                                  << edge << not_orientable);
+  }
+
+  /// The sides (entries of faces[3]) of each 2-cell.
+  Csr sides_by_2_cell() const {
+    const Csr& vols = in_.faces[3];
+    Csr t;
+    t.offsets.assign(loops_.rows() + 1, 0);
+    for (Index f : vols.indices) ++t.offsets[static_cast<std::size_t>(f) + 1];
+    for (std::size_t f = 0; f < loops_.rows(); ++f) t.offsets[f + 1] += t.offsets[f];
+    t.indices.resize(vols.nnz());
+    std::vector<std::int64_t> cursor(t.offsets.begin(), t.offsets.end() - 1);
+    for (std::size_t s = 0; s < vols.nnz(); ++s)
+      t.indices[static_cast<std::size_t>(cursor[static_cast<std::size_t>(vols.indices[s])]++)] =
+          static_cast<Index>(s);
+    return t;
+  }
+
+  const IncidenceData& in_;
+  const Csr& loops_;
+  UnionFind uf_;
+  std::vector<Index> starts_;
+};
+
+}  // namespace
+
+void DartPlan::orient() {
+  const Csr& loops = in_.faces[2];
+  const std::size_t sides = dim_ == 3 ? in_.faces[3].nnz() : loops.rows();
+  SideOrientation orientation(*this, in_, sides);
+  if (dim_ == 2) {
+    orientation.constrain_2_cells();
+  } else {
+    orientation.constrain_sides_of_2_cells();
+    orientation.constrain_3_cells();
+  }
+  flip_ = orientation.flips(sides);
   total_darts_ = 0;
   if (dim_ == 2) {
     total_darts_ = static_cast<std::int64_t>(loops.nnz());

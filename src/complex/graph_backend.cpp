@@ -6,6 +6,7 @@
 #include "complex/backend.hpp"
 #include "core/check.hpp"
 #include "topocoll/complex/complex.hpp"
+#include "view/view_access.hpp"
 
 namespace topocoll::detail {
 
@@ -38,8 +39,8 @@ class GraphBackend final : public Backend {
 
   std::unique_ptr<View> snapshot(std::uint64_t version) const override {
     auto view = std::make_unique<View>(1, version);
-    view->set_counts(counts());
-    Csr& f = view->mutable_faces(1);
+    ViewAccess::set_counts(*view, counts());
+    Csr& f = ViewAccess::faces(*view, 1);
     f.offsets.resize(edges_.size() + 1);
     f.indices.resize(2 * edges_.size());
     for (const Edge& e : edges_) {
@@ -48,7 +49,7 @@ class GraphBackend final : public Backend {
       f.indices[2 * i + 1] = std::max(e.a, e.b);
       f.offsets[i + 1] = static_cast<std::int64_t>(2 * (i + 1));
     }
-    view->finish();
+    ViewAccess::finish(*view);
     return view;
   }
 

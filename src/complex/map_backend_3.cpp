@@ -1,4 +1,4 @@
-#include "complex/map_backend.hpp"
+#include "complex/map_backend_jobs.hpp"
 
 namespace topocoll::detail {
 

@@ -4,39 +4,14 @@
 #include <numeric>
 
 #include "core/check.hpp"
+#include "core/union_find.hpp"
 #include "topocoll/complex/complex.hpp"
 
 namespace topocoll {
 
-namespace {
-class UnionFind {
- public:
-  explicit UnionFind(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), Index{0}); }
-  Index find(Index a) {
-    while (parent_[static_cast<std::size_t>(a)] != a) {
-      parent_[static_cast<std::size_t>(a)] =
-          parent_[static_cast<std::size_t>(parent_[static_cast<std::size_t>(a)])];
-      a = parent_[static_cast<std::size_t>(a)];
-    }
-    return a;
-  }
-  bool unite(Index a, Index b) {
-    a = find(a);
-    b = find(b);
-    if (a == b) return false;
-    if (a > b) std::swap(a, b);
-    parent_[static_cast<std::size_t>(b)] = a;
-    return true;
-  }
-
- private:
-  std::vector<Index> parent_;
-};
-}  // namespace
-
 Components connected_components(const View& view) {
   const auto n0 = static_cast<std::size_t>(view.count(0));
-  UnionFind uf(n0);
+  detail::UnionFind uf(n0);
   if (view.dimension() >= 1) {
     const Csr& edges = view.faces(1);
     for (std::size_t e = 0; e < edges.rows(); ++e) uf.unite(edges.row(e)[0], edges.row(e)[1]);
@@ -106,7 +81,7 @@ std::vector<CellId> boundary_ranks(const View& view) {
     // components (through shared (D-1)-cells) that have no boundary (D-1)-cell.
     const Csr& sides = view.cofaces(D - 1);
     const auto nD = static_cast<std::size_t>(view.count(D));
-    UnionFind uf(nD);
+    detail::UnionFind uf(nD);
     std::vector<std::uint8_t> open(nD, 0);
     for (std::size_t f = 0; f < sides.rows(); ++f) {
       auto s = sides.row(f);

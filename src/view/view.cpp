@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "core/check.hpp"
+#include "view/view_access.hpp"
 
 namespace topocoll {
 
@@ -30,10 +31,10 @@ const Csr& View::loops() const {
   return loops_;
 }
 
-void View::finish() {
-  for (int d = 0; d < dimension_; ++d)
-    cofaces_[static_cast<std::size_t>(d)] =
-        faces_[static_cast<std::size_t>(d + 1)].transpose(static_cast<std::size_t>(counts_[d]));
+void detail::ViewAccess::finish(View& view) {
+  for (int d = 0; d < view.dimension_; ++d)
+    view.cofaces_[static_cast<std::size_t>(d)] =
+        view.faces_[static_cast<std::size_t>(d + 1)].transpose(static_cast<std::size_t>(view.counts_[d]));
 }
 
 namespace {

@@ -3,6 +3,9 @@
 // exact cell counts; ids are numbered with x (index i) slowest, so that the cells
 // at x = nx·a come last.
 //
+// Every builder costs O(cells + darts) time and memory (the incidence, then
+// Complex::from_incidence), except where its comment says more.
+//
 // Diagonal fibers (the face-diagonal springs of the Odell/Nagpal cells) are not
 // cells: they are implied by the quadrilateral 2-cells, two per quad (see fibers.hpp).
 #include <span>
@@ -31,7 +34,8 @@ std::array<double, 3> wedge_position(CellId i, CellId j, int k, CellId nx, doubl
 /// The sheet already closed into a tube: sheet(n, ny) in the wedge geometry with its
 /// two end faces (x = 0 and x = n a) sewn. n >= 3.
 /// Counts: V = 2n(ny+1), E = 2n(ny+1) + 2n ny + n(ny+1), F = 2n ny + n(ny+1) + n ny,
-/// C = n ny. Betti numbers (1, 1, 0, 0).
+/// C = n ny. Betti numbers (1, 1, 0, 0). Cost: the sheet, then one batch of ny sews
+/// (O(size of the complex) once).
 Complex closed_ring_of_cubes(CellId n, CellId ny, double a = 1.0);
 
 /// nx x ny squares in the plane (fields px, py): V = (nx+1)(ny+1),
@@ -40,7 +44,8 @@ Complex grid(CellId nx, CellId ny, double a = 1.0);
 
 /// The Odell ring of the paper's Fig. 4: grid(n, 1) bent into the 2D wedge geometry
 /// (basal side y = 0 outside, apical inside) and closed by sewing its end edges.
-/// n >= 3. V = 2n, E = 3n, F = n; Betti numbers (1, 1, 0).
+/// n >= 3. V = 2n, E = 3n, F = n; Betti numbers (1, 1, 0). Cost: the grid, then
+/// one sew.
 Complex ring(CellId n, double a = 1.0);
 
 /// A sequence of n vertices as a 1-complex (field px = i a): V = n, E = n - 1.
@@ -64,7 +69,8 @@ enum class CellShape { triangle = 3, quad = 4, hexahedron = 8 };
 /// m x k vertex ids (k = 3 triangles, 4 quads: a 2-complex; k = 8 hexahedra in VTK
 /// order: a 3-complex). Shared edges and faces are found by their vertices. Cells
 /// are reoriented consistently; a non-orientable or non-manifold mesh is a
-/// TopologyError naming the cell.
+/// TopologyError naming the cell. Cost: O(m k) expected (shared edges and faces
+/// are found through hash maps keyed by their sorted vertices), then the build.
 Complex from_arrays(std::span<const double> points, int point_dim, std::span<const CellId> cells,
                     CellShape shape);
 

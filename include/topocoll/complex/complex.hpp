@@ -7,6 +7,12 @@
 // topology change; every topology change renumbers the survivors in their previous
 // order and appends the new cells. Queries read a flat View that is rebuilt only
 // when the topology changes. No CGAL header is part of this interface.
+//
+// Costs below: "the size of the complex" is its cells, their darts (a cell's darts
+// are its vertex uses on the top cells around it) and its value rows. A topology
+// change costs at least that much (ids are renumbered densely and the value rows
+// gathered), so batching sews into one call, or local operations into one edit, is
+// what keeps many small changes cheap.
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -27,7 +33,7 @@ namespace topocoll {
 
 namespace detail {
 class Backend;
-class EditTracker;
+struct ComplexAccess;
 }  // namespace detail
 
 /// Two boundary (D-1)-cells to identify, vertex_a of a with vertex_b of b.
@@ -46,6 +52,10 @@ struct EditCell {
 /// During the edit a cell's values are at row id(cell) of its dimension (new cells
 /// have appended rows, initialised by the split policies or absent); ids are made
 /// dense again when the edit ends.
+///
+/// Cost: each operation costs the darts of the cells it changes (split_volume: the
+/// darts of the 3-cell times the loop length), not the size of the complex; what
+/// the whole edit costs is at Complex::edit.
 class Editor {
  public:
   EditCell cell(int d, CellId id);
@@ -92,6 +102,8 @@ class Complex {
   /// `positions` is vertices x embedding_dim, row-major, stored as the float64
   /// fields px, py (, pz) of dimension 0. embedding_dim may be 0 (no positions).
   /// Throws ValueError/TopologyError naming the offending cell.
+  /// Cost: O(darts + cells) time (a union-find orients the top cells, then darts are
+  /// created and linked top cell by top cell); no per-dart table beyond the map.
   static Complex from_incidence(const IncidenceData& incidence, std::span<const double> positions,
                                 int embedding_dim);
 
@@ -101,6 +113,7 @@ class Complex {
   /// Copies are explicit: a complex can hold gigabytes.
   Complex(const Complex&) = delete;
   Complex& operator=(const Complex&) = delete;
+  /// Cost: O(size of the complex): the map and every value column are copied.
   Complex copy() const;
 
   int dimension() const;
@@ -110,29 +123,44 @@ class Complex {
   Counts counts() const;
 
   // -- Incidence queries (ids are checked; IndexError when out of range) --------
+  // Each reads the current View: O(1) per call once it exists, but the first query
+  // after a topology change may build it (see view()).
   /// The (d-1)-cells on the boundary of cell (d, c), in the View's canonical order.
   std::span<const Index> faces(int d, CellId c) const;
   /// The (d+1)-cells that have (d, c) as a face.
   std::span<const Index> cofaces(int d, CellId c) const;
-  /// The cells of dimension `target` incident to (d, c), sorted.
+  /// The cells of dimension `target` incident to (d, c), sorted. The first call for
+  /// a pair (d, target) builds that relation for every cell (View::incident).
   std::span<const Index> incident(int d, CellId c, int target) const;
-  /// The p-neighbours of the n-cell c (see View::neighbors).
+  /// The p-neighbours of the n-cell c (see View::neighbors). The first call for a
+  /// pair (n, p) builds the relation for every n-cell (View::neighbors).
   std::span<const Index> neighbors(int n, CellId c, int p) const;
   /// The d-cells on the boundary of the complex: the (D-1)-cells with a single
   /// D-cell side, the cells on their boundary, and (d = D) the D-cells that have one.
+  /// Cost: O(cells) per call (not cached).
   std::vector<CellId> boundary(int d) const;
+  /// Cost: O(vertices + edges) per call (a union-find over the 1-skeleton; not cached).
   Components components() const;
+  /// Cost: O(1) once the view exists.
   CellId euler_characteristic() const;
   /// Betti numbers over GF(2), b_0..b_D, from the ranks of the boundary matrices.
+  /// Cost per call (not cached): near-linear for the ranks of the edges and the top
+  /// cells (union-find); the middle ranks (3D: 2-cells onto edges) come from sparse
+  /// column reduction, whose fill-in makes it superlinear in the worst case,
+  /// O(F^2 E) for F 2-cells and E edges.
   std::vector<CellId> betti() const;
 
   /// Checks the map (CGAL's is_valid), the attributes of every dart and the
-  /// density of the ids.
+  /// density of the ids. Cost: O(darts + cells), a full walk of the map.
   bool is_valid() const;
   /// Why the complex is invalid, or an empty string.
   std::string validation_report() const;
 
   /// The current snapshot; shared so that readers keep it alive across edits.
+  /// Cost: O(1) while the topology is unchanged (the view is cached). After a
+  /// change it is rebuilt once, on the first call: O(darts + cells) walking the map;
+  /// after a sew or an edit that found a view in place, it was already derived from
+  /// the old one there (O(cells) array work, no walk over the darts).
   std::shared_ptr<const View> view() const;
   /// Incremented by every topology change.
   std::uint64_t topology_version() const { return topology_version_; }
@@ -152,6 +180,10 @@ class Complex {
   /// Throws TopologyError, with the complex unchanged, if a cell is not on the
   /// boundary, the two differ in size, the pairing would fold an edge onto another
   /// edge of the same cells, or it would make the complex non-orientable.
+  /// Cost: O(size of the complex) whatever the batch (ids renumbered, value rows
+  /// gathered, the view derived by renaming), plus O(k^2) per pair of k-edge cells
+  /// (the fold check); sew many pairs in one batch rather than one by one. A 2D pair
+  /// that turns a component over also walks that component's darts.
   void sew(CellId a, CellId b, CellId vertex_a, CellId vertex_b);
   /// Several sews as one edit: all ids refer to the complex before the batch, and
   /// the whole batch is checked before anything changes. Returns, per dimension, the
@@ -164,19 +196,24 @@ class Complex {
   /// complex and its values are left as they were. Returns, per dimension, the
   /// final id of every row the values had at the end of the edit (-1: gone), which
   /// maps Editor::id of new cells to their ids.
+  /// Cost: O(size of the complex) per edit, however few operations `body` makes:
+  /// the whole map and every value column are copied first (the rollback state),
+  /// and ids are renumbered and rows gathered at the end; the view is then derived
+  /// by re-reading only the touched cells (O(cells) array work). Make many local
+  /// operations in one edit rather than one edit each.
   Renumbering edit(const std::function<void(Editor&)>& body);
 
   /// Writes the position fields into the map's vertex points (the map embedding),
-  /// for code that uses CGAL geometry on the map directly.
+  /// for code that uses CGAL geometry on the map directly. Cost: O(vertices).
   void sync_map_points();
 
   /// Bytes held by the map and the values (not counting the view cache).
+  /// Cost: O(dimensions + fields), from the capacities.
   std::size_t memory_bytes() const;
 
-  /// The backend, for the library's own modules (io, bench).
-  const detail::Backend& backend() const { return *backend_; }
-
  private:
+  // The backend is the library's own (detail::ComplexAccess, in src/complex/).
+  friend struct detail::ComplexAccess;
   Complex(std::unique_ptr<detail::Backend> backend, Values values, int embedding_dim);
   void check_cell(int d, CellId c, const char* where) const;
   void topology_changed();
@@ -184,7 +221,8 @@ class Complex {
   std::shared_ptr<const View> cached_view() const;
   /// Installs a view derived after an edit (null: the next view() snapshots).
   void adopt_view(std::shared_ptr<const View> view);
-  Renumbering finish_edit(const detail::EditTracker& tracker);
+  /// Renumbers after an edit; merged_into[d][row]: the row each merged row went into.
+  Renumbering finish_edit(const Renumbering& merged_into);
 
   std::unique_ptr<detail::Backend> backend_;
   Values values_;

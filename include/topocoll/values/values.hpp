@@ -16,6 +16,10 @@
 
 namespace topocoll {
 
+namespace detail {
+struct ValuesEditAccess;
+}  // namespace detail
+
 /// What a field becomes when two cells merge into one (survivor s, absorbed a).
 /// Where only one of the two has the field, the merged cell takes that value.
 enum class MergeRule : std::uint8_t {
@@ -66,7 +70,9 @@ class Values {
   /// The value of cell (d, c): its present fields.
   Record record(int d, CellId c) const;
   /// Fusion into the cell: value(d,c) <- value(d,c) + r. Fields of r that the
-  /// dimension lacks are added, absent on the other cells.
+  /// dimension lacks are added, absent on the other cells: adding a field
+  /// allocates its column for every row of the dimension (O(rows)); otherwise
+  /// O(fields of r).
   void fuse(int d, CellId c, const Record& r);
   /// value(d,c) <- r: fields not in r become absent on this cell.
   void replace(int d, CellId c, const Record& r);
@@ -90,28 +96,14 @@ class Values {
   void add_merge_hook(int d, MergeHook hook);
   void add_split_hook(int d, SplitHook hook);
 
-  // -- The edit protocol, driven by Complex during a topology change ------------
-  // Between begin_edit and finish_edit rows may be appended (provisional ids) and
-  // merged; finish_edit renumbers densely and remaps cell-reference fields.
-  void begin_edit();
-  /// A new row for a cell split off `source`, filled by the split policies.
-  Index on_split(int d, Index source);
-  /// A new row for a cell created from nothing: every field absent.
-  Index on_create(int d);
-  void on_merge(int d, Index survivor, Index absorbed);
-  /// new_to_old[d][i]: the old row of new cell i (-1: a new cell with no row, absent);
-  /// old_to_new[d][r]: the new id of old row r, or of the cell it merged into; -1 if gone.
-  void finish_edit(const Renumbering& new_to_old, const Renumbering& old_to_new);
-  /// Ends an edit that changed no cell (its preconditions failed).
-  void abort_edit();
-  bool editing() const { return editing_; }
-
-  /// Row counts per dimension (used by builders and loaders).
-  void set_rows(const Counts& rows);
-
+  /// Cost: O(rows x fields): every column is copied.
   Values clone() const;
 
  private:
+  // The edit protocol (rows appended, merged and renumbered while Complex changes
+  // its topology) is the library's own: detail::ValuesEditAccess, in src/values/.
+  friend struct detail::ValuesEditAccess;
+
   void check_cell(int d, CellId c, const char* where) const;
   void write_value(Column& column, std::size_t row, const Value& value);
   Value read_value(const Column& column, std::size_t row) const;

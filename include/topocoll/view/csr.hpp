@@ -24,6 +24,7 @@ struct Csr {
   void push_row(std::span<const Index> row);
   /// The transpose: row j lists the rows i whose row contains j, ascending,
   /// each once per occurrence. `columns` is the number of rows of the result.
+  /// Cost: O(nnz + columns).
   Csr transpose(std::size_t columns) const;
   /// Memory held, in bytes.
   std::size_t bytes() const { return offsets.capacity() * 8 + indices.capacity() * sizeof(Index); }
@@ -42,12 +43,14 @@ struct Stencil {
 };
 
 /// The most common row pattern of `relation` among a sample of its rows, if at
-/// least half of the rows follow it.
+/// least half of the rows follow it. Cost: O(sample) to find the pattern, then
+/// O(nnz) to mark the rows that follow it.
 Stencil find_stencil(const Csr& relation);
 
 /// Composition: row i of the result lists the distinct j reachable as a -> b
 /// (sorted), optionally without i itself (for neighbourhoods of a relation onto
-/// the same set).
+/// the same set). Cost: O(sum over rows i of the entries of b's rows reached from
+/// i), with a sort per row.
 Csr compose_distinct(const Csr& a, const Csr& b, std::size_t b_columns, bool exclude_self);
 
 }  // namespace topocoll

@@ -25,6 +25,10 @@
 
 namespace topocoll {
 
+namespace detail {
+struct ViewAccess;
+}  // namespace detail
+
 class View {
  public:
   View(int dimension, std::uint64_t topology_version);
@@ -48,27 +52,27 @@ class View {
   std::span<const std::int8_t> top_orientation() const { return top_orientation_; }
 
   /// All `to`-cells incident to each `from`-cell (to < from: on its boundary;
-  /// to > from: having it on theirs), distinct and sorted. Built on first use.
+  /// to > from: having it on theirs), distinct and sorted. Built on first use and
+  /// cached: the first call composes the relations of the dimensions in between,
+  /// O(their entries) with a sort per row; later calls are O(1).
   const Csr& incident(int from, int to) const;
   /// The p-neighbours of the n-cells (MGS): for p > n, n-cells on the boundary of a
   /// common p-cell; for p < n, n-cells sharing a p-cell on their boundary. Never
   /// the cell itself. Built on first use and cached; safe to call from any thread.
+  /// Cost of the first call: O(sum over n-cells of the cells reached through their
+  /// p-cells), a sort per row; later calls O(1).
   const Csr& neighbors(int n, int p) const;
-  /// The stencil of neighbors(n, p) (see find_stencil); built on first use.
+  /// The stencil of neighbors(n, p) (see find_stencil); built on first use (after
+  /// neighbors(n, p) itself) and cached.
   const Stencil& neighbor_stencil(int n, int p) const;
 
-  /// Memory held by the arrays built so far, in bytes.
+  /// Memory held by the arrays built so far, in bytes. Cost: O(cached relations).
   std::size_t bytes() const;
 
-  // Filled by the backends that build the view.
-  void set_counts(const Counts& counts) { counts_ = counts; }
-  Csr& mutable_faces(int d) { return faces_[static_cast<std::size_t>(d)]; }
-  Csr& mutable_loops() { return loops_; }
-  std::vector<std::int8_t>& mutable_top_orientation() { return top_orientation_; }
-  /// Derives cofaces from faces; called once the faces are filled.
-  void finish();
-
  private:
+  // The backends fill a view through detail::ViewAccess (src/view/), the
+  // library's own; a user only reads views.
+  friend struct detail::ViewAccess;
   void check_dim(int d, int lo, int hi, const char* what) const;
 
   int dimension_;

@@ -6,7 +6,7 @@
 #include <functional>
 
 #include "check_complex.hpp"
-#include "complex/backend.hpp"
+#include "complex/complex_access.hpp"
 #include "topocoll/complex/builders.hpp"
 #include "topocoll/core/error.hpp"
 
@@ -34,7 +34,8 @@ void require_same(const View& a, const View& b) {
 Renumbering edit_checked(Complex& c, const std::function<void(Editor&)>& body) {
   const std::shared_ptr<const View> before = c.view();
   const auto old_to_new = c.edit(body);
-  const auto derived = c.backend().view_after_ops(*before, old_to_new, c.topology_version());
+  const auto derived =
+      detail::ComplexAccess::backend(c).view_after_ops(*before, old_to_new, c.topology_version());
   const std::shared_ptr<const View> fresh = c.copy().view();
   REQUIRE(derived);
   require_same(*derived, *fresh);

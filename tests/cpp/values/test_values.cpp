@@ -2,6 +2,7 @@
 
 #include "topocoll/core/error.hpp"
 #include "topocoll/values/values.hpp"
+#include "values/values_edit.hpp"
 
 using namespace topocoll;
 
@@ -67,20 +68,22 @@ TEST_CASE("merge and split policies") {
   CHECK_THROWS_AS(values.set_policy(0, "count", {MergeRule::average, SplitRule::copy}), ValueError);
   CHECK_THROWS_AS(values.set_policy(0, "count", {MergeRule::keep, SplitRule::divide}), ValueError);
 
-  values.begin_edit();
-  values.on_merge(0, 0, 1);
-  values.on_merge(0, 0, 2);  // a chain: the average weighs cell 0 twice now
+  using Edit = detail::ValuesEditAccess;
+  Edit::begin_edit(values);
+  Edit::on_merge(values, 0, 0, 1);
+  Edit::on_merge(values, 0, 0, 2);  // a chain: the average weighs cell 0 twice now
   REQUIRE(std::get<std::vector<double>>(values.get(0, 0, "p")) == std::vector<double>{1.0, 10.0});
   REQUIRE(std::get<double>(values.get(0, 0, "m")) == 6.0);
   REQUIRE(std::get<std::int64_t>(values.get(0, 0, "count")) == 3);
   REQUIRE(std::get<bool>(values.get(0, 0, "alive")) == false);
-  const Index created = values.on_split(0, 0);
+  const Index created = Edit::on_split(values, 0, 0);
   REQUIRE(created == 3);
   REQUIRE(std::get<double>(values.get(0, 0, "m")) == 3.0);
   REQUIRE(std::get<double>(values.get(0, 3, "m")) == 3.0);
   REQUIRE(!t.get("alive").present(3));
   // Renumber: keep 0 and the new cell; 1 and 2 merged into 0.
-  values.finish_edit({std::vector<Index>{0, 3}, {}, {}, {}}, {std::vector<Index>{0, 0, 0, 1}, {}, {}, {}});
+  Edit::finish_edit(values, {std::vector<Index>{0, 3}, {}, {}, {}},
+                    {std::vector<Index>{0, 0, 0, 1}, {}, {}, {}});
   REQUIRE(t.rows() == 2);
   REQUIRE(std::get<std::int64_t>(values.get(0, 1, "count")) == 3);
 }
