@@ -121,7 +121,14 @@ set(topocoll_sources
   src/dynamics/integrators.cpp
   src/dynamics/springs.cpp
   src/dynamics/forces.cpp
-  src/dynamics/implicit_euler.cpp
+  src/dynamics/integrators/step.cpp
+  src/dynamics/integrators/paper_euler.cpp
+  src/dynamics/integrators/euler.cpp
+  src/dynamics/integrators/symplectic_euler.cpp
+  src/dynamics/integrators/verlet.cpp
+  src/dynamics/integrators/rk4.cpp
+  src/dynamics/integrators/implicit_euler.cpp
+  src/dynamics/integrators/dopri5.cpp
   src/dynamics/mechanics.cpp
   src/scene/fold_scene.cpp
   src/rewrite/expr.cpp

@@ -19,6 +19,10 @@
 
 namespace topocoll {
 
+namespace detail {
+struct MechanicsWorkspace;
+}
+
 struct MechanicsOptions {
   SpringModel springs;
   IntegratorOptions integrator;
@@ -80,7 +84,6 @@ class Mechanics {
   int dimension() const { return dim_; }
 
  private:
-  struct Workspace;
   void refresh();
 
   Complex& complex_;
@@ -92,7 +95,7 @@ class Mechanics {
   std::int64_t rejected_ = 0;
   std::int64_t solver_iterations_ = 0;
   double horizon_ = std::numeric_limits<double>::infinity();  // dopri5 does not step past it
-  std::unique_ptr<Workspace> work_;
+  std::unique_ptr<detail::MechanicsWorkspace> work_;
 };
 
 }  // namespace topocoll

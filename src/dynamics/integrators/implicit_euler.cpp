@@ -1,8 +1,12 @@
-#include "dynamics/implicit_euler.hpp"
+#include "dynamics/integrators/implicit_euler.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
+#include <cmath>
+
+#include "core/check.hpp"
+#include "dynamics/integrators/step.hpp"
 
 namespace topocoll::detail {
 class ImplicitMatrix;
@@ -148,6 +152,37 @@ ImplicitSolve implicit_euler_solve(const SpringNetwork& net, const SpringModel& 
   result.iterations = static_cast<int>(cg.iterations());
   result.residual = cg.error();
   return result;
+}
+
+void implicit_euler_step(StepContext& step) {
+  MechanicsWorkspace& w = step.w;
+  const std::size_t n = w.n;
+  const auto dims = static_cast<std::size_t>(step.dim);
+  const ImplicitEulerOptions& options = step.options.implicit_euler;
+  const double dt = options.dt;
+  const double t1 = static_cast<double>(step.steps + 1) * dt;
+  const ImplicitSolve solve =
+      implicit_euler_solve(w.net, step.model, w.current(step.dim), w.mass, t1, options, w.threads, w.dv);
+  if (solve.bad_vertex >= 0)
+    non_finite(step.steps, step.time, solve.bad_vertex, w.current(step.dim), "the spring force");
+  TC_REQUIRE(std::isfinite(solve.residual) && solve.residual <= options.cg_tolerance * 10, NumericalError,
+             "Mechanics: step " << step.steps << " (t = " << step.time
+                                << "): the conjugate-gradient solve of implicit_euler"
+                                << " reached residual " << solve.residual << " after " << solve.iterations
+                                << " iterations (cg_tolerance " << options.cg_tolerance
+                                << ", cg_max_iterations " << options.cg_max_iterations << ")");
+  step.solver_iterations += solve.iterations;
+  step.finish(vertex_pass(n, w.threads, [&](std::size_t i) {
+    bool ok = true;
+    for (std::size_t c = 0; c < dims; ++c) {
+      w.v[c][i] += w.dv[c * n + i];
+      w.p[c][i] += dt * w.v[c][i];
+      ok = ok && std::isfinite(w.p[c][i]) && std::isfinite(w.v[c][i]);
+    }
+    return ok;
+  }));
+  step.last_dt = dt;
+  step.time = t1;
 }
 
 }  // namespace topocoll::detail

@@ -1,0 +1,52 @@
+#include <cmath>
+
+#include "dynamics/integrators/step.hpp"
+
+namespace topocoll::detail {
+
+// Velocity Verlet: half kick, drift, force, half kick. The force of the end of a
+// step is the start of the next (kept in ax, ay, az). Damping makes the force
+// depend on the velocity: it is evaluated at the predicted end velocity v + dt a
+// (the half-kicked one would cost an order of accuracy). Without damping or drag
+// this is exactly velocity Verlet.
+void verlet_step(StepContext& step) {
+  MechanicsWorkspace& w = step.w;
+  const std::size_t n = w.n;
+  const auto dims = static_cast<std::size_t>(step.dim);
+  const double dt = step.options.explicit_options.dt;
+  const double t = static_cast<double>(step.steps) * dt;
+  if (!w.verlet_primed) {
+    VectorRef a_ref;
+    for (std::size_t c = 0; c < dims; ++c) a_ref.x[c] = w.a[c];
+    step.forces(w.current(step.dim), t, a_ref);
+    w.verlet_primed = true;
+  }
+  w.tmp_v.resize(dims * n);
+  step.finish(vertex_pass(n, w.threads, [&](std::size_t i) {
+    bool ok = true;
+    for (std::size_t c = 0; c < dims; ++c) {
+      const double v_half = w.v[c][i] + 0.5 * dt * w.a[c][i];
+      w.tmp_v[c * n + i] = v_half + 0.5 * dt * w.a[c][i];  // predicted end velocity
+      w.v[c][i] = v_half;
+      w.p[c][i] += dt * v_half;
+      ok = ok && std::isfinite(w.p[c][i]) && std::isfinite(v_half);
+    }
+    return ok;
+  }));
+  const double* pp[3] = {w.p[0], w.p[1], w.p[2]};
+  const double* vv[3] = {w.tmp_v.data(), w.tmp_v.data() + n, w.tmp_v.data() + 2 * n};
+  step.forces(w.state(pp, vv, step.dim), t + dt, step.acc());
+  step.finish(vertex_pass(n, w.threads, [&](std::size_t i) {
+    bool ok = true;
+    for (std::size_t c = 0; c < dims; ++c) {
+      w.v[c][i] += 0.5 * dt * w.acc[c * n + i];
+      w.a[c][i] = w.acc[c * n + i];
+      ok = ok && std::isfinite(w.v[c][i]);
+    }
+    return ok;
+  }));
+  step.last_dt = dt;
+  step.time = static_cast<double>(step.steps + 1) * dt;
+}
+
+}  // namespace topocoll::detail
