@@ -48,111 +48,151 @@ std::size_t SpringNetwork::bytes() const {
   return total;
 }
 
+namespace {
+
+/// A spring as compiled: its ends and its rest lengths at the start and the end of the ramp.
+struct Spring {
+  Index a, b;
+  double start, end;
+};
+
+/// The rest lengths of the edges: a field, or the uniform value.
+std::vector<double> edge_rest_lengths(const Complex& complex, std::size_t edges, const std::string& field,
+                                      double uniform) {
+  std::vector<double> r(edges, uniform);
+  if (field.empty()) return r;
+  const Column& column = complex.fields(1).get(field, FieldType::float64());
+  TC_REQUIRE(column.all_present() || column.count_present() == edges, ValueError,
+             "spring model: the rest-length field '" << field << "' is absent on some edges");
+  auto values = column.values<double>();
+  for (std::size_t e = 0; e < edges; ++e) {
+    TC_REQUIRE(std::isfinite(values[e]) && values[e] >= 0, ValueError,
+               "spring model: edge " << e << " has rest length " << field << " = " << values[e]
+                                     << " (must be finite and >= 0)");
+    r[e] = values[e];
+  }
+  return r;
+}
+
+std::vector<Spring> side_springs(const Csr& edges, const std::vector<double>& start,
+                                 const std::vector<double>& end) {
+  std::vector<Spring> springs;
+  springs.reserve(edges.rows());
+  for (std::size_t e = 0; e < edges.rows(); ++e) {
+    const Index a = edges.row(e)[0], b = edges.row(e)[1];
+    if (a != b) springs.push_back({a, b, start[e], end[e]});  // a loop edge has no length to keep
+  }
+  return springs;
+}
+
+/// The two diagonals of each quadrilateral 2-cell, resting at the trapezoid diagonal of its sides.
+std::vector<Spring> diagonal_springs(const View& view, const std::vector<double>& start,
+                                     const std::vector<double>& end) {
+  std::vector<Spring> springs;
+  const Csr& loops = view.loops();
+  const Csr& face_edges = view.faces(2);
+  springs.reserve(2 * loops.rows());
+  for (std::size_t f = 0; f < loops.rows(); ++f) {
+    if (loops.row_size(f) != 4) continue;
+    auto v = loops.row(f);
+    auto es = face_edges.row(f);
+    std::array<double, 4> rs, re;
+    for (std::size_t i = 0; i < 4; ++i) {
+      rs[i] = start[static_cast<std::size_t>(es[i])];
+      re[i] = end[static_cast<std::size_t>(es[i])];
+    }
+    const double ds = trapezoid_diagonal(rs), de = trapezoid_diagonal(re);
+    if (v[0] != v[2]) springs.push_back({v[0], v[2], ds, de});
+    if (v[1] != v[3]) springs.push_back({v[1], v[3], ds, de});
+  }
+  return springs;
+}
+
+/// Orients each spring owner < other and sorts them by (owner, other).
+void sort_by_owner(std::vector<Spring>& list) {
+  for (Spring& sp : list)
+    if (sp.a > sp.b) std::swap(sp.a, sp.b);
+  std::stable_sort(list.begin(), list.end(),
+                   [](const Spring& x, const Spring& y) { return x.a < y.a || (x.a == y.a && x.b < y.b); });
+}
+
+/// The ends and rest lengths of each spring, and the count of springs each vertex owns
+/// and is the other end of (prefix-summed into begin, in_begin). What is equal over the
+/// class is stored once.
+void store_springs(SpringNetwork::Class& cls, const std::vector<Spring>& list, std::size_t vertices) {
+  bool uniform_start = true, uniform_end = true;
+  if (!list.empty()) {
+    cls.start = list[0].start;
+    cls.end = list[0].end;
+  }
+  for (const Spring& sp : list) {
+    uniform_start = uniform_start && sp.start == cls.start;
+    uniform_end = uniform_end && sp.end == cls.end;
+  }
+  const std::size_t m = list.size();
+  cls.begin.assign(vertices + 1, 0);
+  cls.in_begin.assign(vertices + 1, 0);
+  cls.other.resize(m);
+  cls.owner.resize(m);
+  if (!uniform_start) cls.start_of.resize(m);
+  if (!uniform_end) cls.end_of.resize(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const Spring& sp = list[k];
+    ++cls.begin[static_cast<std::size_t>(sp.a) + 1];
+    ++cls.in_begin[static_cast<std::size_t>(sp.b) + 1];
+    cls.owner[k] = sp.a;
+    cls.other[k] = sp.b;
+    if (!uniform_start) cls.start_of[k] = sp.start;
+    if (!uniform_end) cls.end_of[k] = sp.end;
+  }
+  for (std::size_t v = 0; v < vertices; ++v) {
+    cls.begin[v + 1] += cls.begin[v];
+    cls.in_begin[v + 1] += cls.in_begin[v];
+  }
+}
+
+/// The springs each vertex is the other end of. Springs come by increasing owner, so
+/// each incoming list is sorted by owner.
+void list_incoming(SpringNetwork::Class& cls, const std::vector<Spring>& list) {
+  const std::size_t m = list.size();
+  cls.incoming.resize(m);
+  std::vector<std::int64_t> cursor(cls.in_begin.begin(), cls.in_begin.end() - 1);
+  for (std::size_t k = 0; k < m; ++k)
+    cls.incoming[static_cast<std::size_t>(cursor[static_cast<std::size_t>(list[k].b)]++)] =
+        static_cast<Index>(k);
+}
+
+SpringNetwork::Class compile_class(std::vector<Spring>& list, std::size_t vertices) {
+  SpringNetwork::Class cls;
+  sort_by_owner(list);
+  cls.springs = static_cast<std::int64_t>(list.size());
+  store_springs(cls, list, vertices);
+  list_incoming(cls, list);
+  return cls;
+}
+
+}  // namespace
+
 SpringNetwork compile_springs(const Complex& complex, const SpringModel& model) {
   model.validate();
   auto view = complex.view();
   const auto n0 = static_cast<std::size_t>(view->count(0));
   const auto n1 = static_cast<std::size_t>(view->count(1));
-  const Csr& edges = view->faces(1);
-
-  // Rest lengths of the edges: a field, or the uniform value.
-  auto edge_rest = [&](const std::string& field, double uniform) {
-    std::vector<double> r(n1, uniform);
-    if (field.empty()) return r;
-    const Column& column = complex.fields(1).get(field, FieldType::float64());
-    TC_REQUIRE(column.all_present() || column.count_present() == n1, ValueError,
-               "spring model: the rest-length field '" << field << "' is absent on some edges");
-    auto values = column.values<double>();
-    for (std::size_t e = 0; e < n1; ++e) {
-      TC_REQUIRE(std::isfinite(values[e]) && values[e] >= 0, ValueError,
-                 "spring model: edge " << e << " has rest length " << field << " = " << values[e]
-                                       << " (must be finite and >= 0)");
-      r[e] = values[e];
-    }
-    return r;
-  };
-  const std::vector<double> start = edge_rest(model.rest_start_field, model.rest_start);
+  const std::vector<double> start = edge_rest_lengths(complex, n1, model.rest_start_field, model.rest_start);
   const std::vector<double> end =
-      model.ramp_time > 0 ? edge_rest(model.rest_end_field, model.rest_end) : start;
+      model.ramp_time > 0 ? edge_rest_lengths(complex, n1, model.rest_end_field, model.rest_end) : start;
 
   // Every spring once: sides, then the two diagonals of each quad.
-  struct Spring {
-    Index a, b;
-    double start, end;
-  };
   std::vector<Spring> springs[2];
-  springs[0].reserve(n1);
-  for (std::size_t e = 0; e < n1; ++e) {
-    const Index a = edges.row(e)[0], b = edges.row(e)[1];
-    if (a != b) springs[0].push_back({a, b, start[e], end[e]});  // a loop edge has no length to keep
-  }
-  if (model.with_diagonals && view->dimension() >= 2) {
-    const Csr& loops = view->loops();
-    const Csr& face_edges = view->faces(2);
-    springs[1].reserve(2 * loops.rows());
-    for (std::size_t f = 0; f < loops.rows(); ++f) {
-      if (loops.row_size(f) != 4) continue;
-      auto v = loops.row(f);
-      auto es = face_edges.row(f);
-      std::array<double, 4> rs, re;
-      for (std::size_t i = 0; i < 4; ++i) {
-        rs[i] = start[static_cast<std::size_t>(es[i])];
-        re[i] = end[static_cast<std::size_t>(es[i])];
-      }
-      const double ds = trapezoid_diagonal(rs), de = trapezoid_diagonal(re);
-      if (v[0] != v[2]) springs[1].push_back({v[0], v[2], ds, de});
-      if (v[1] != v[3]) springs[1].push_back({v[1], v[3], ds, de});
-    }
-  }
+  springs[0] = side_springs(view->faces(1), start, end);
+  if (model.with_diagonals && view->dimension() >= 2) springs[1] = diagonal_springs(*view, start, end);
 
   SpringNetwork net;
   net.topology_version = view->topology_version();
   net.vertices = static_cast<Index>(n0);
-  for (int c = 0; c < 2; ++c) {
-    SpringNetwork::Class& cls = net.classes[static_cast<std::size_t>(c)];
-    std::vector<Spring>& list = springs[c];
-    for (Spring& sp : list)
-      if (sp.a > sp.b) std::swap(sp.a, sp.b);
-    std::stable_sort(list.begin(), list.end(),
-                     [](const Spring& x, const Spring& y) { return x.a < y.a || (x.a == y.a && x.b < y.b); });
-    cls.springs = static_cast<std::int64_t>(list.size());
-    // What is equal over the class is stored once.
-    bool uniform_start = true, uniform_end = true;
-    if (!list.empty()) {
-      cls.start = list[0].start;
-      cls.end = list[0].end;
-    }
-    for (const Spring& sp : list) {
-      uniform_start = uniform_start && sp.start == cls.start;
-      uniform_end = uniform_end && sp.end == cls.end;
-    }
-    const std::size_t m = list.size();
-    cls.begin.assign(n0 + 1, 0);
-    cls.in_begin.assign(n0 + 1, 0);
-    cls.other.resize(m);
-    cls.owner.resize(m);
-    if (!uniform_start) cls.start_of.resize(m);
-    if (!uniform_end) cls.end_of.resize(m);
-    for (std::size_t k = 0; k < m; ++k) {
-      const Spring& sp = list[k];
-      ++cls.begin[static_cast<std::size_t>(sp.a) + 1];
-      ++cls.in_begin[static_cast<std::size_t>(sp.b) + 1];
-      cls.owner[k] = sp.a;
-      cls.other[k] = sp.b;
-      if (!uniform_start) cls.start_of[k] = sp.start;
-      if (!uniform_end) cls.end_of[k] = sp.end;
-    }
-    for (std::size_t v = 0; v < n0; ++v) {
-      cls.begin[v + 1] += cls.begin[v];
-      cls.in_begin[v + 1] += cls.in_begin[v];
-    }
-    // Springs come by increasing owner, so each incoming list is sorted by owner.
-    cls.incoming.resize(m);
-    std::vector<std::int64_t> cursor(cls.in_begin.begin(), cls.in_begin.end() - 1);
-    for (std::size_t k = 0; k < m; ++k)
-      cls.incoming[static_cast<std::size_t>(cursor[static_cast<std::size_t>(list[k].b)]++)] =
-          static_cast<Index>(k);
-    std::vector<Spring>().swap(list);
+  for (std::size_t c = 0; c < 2; ++c) {
+    net.classes[c] = compile_class(springs[c], n0);
+    std::vector<Spring>().swap(springs[c]);
   }
   return net;
 }

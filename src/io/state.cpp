@@ -121,89 +121,135 @@ Csr read_csr(const io::File& file, int d, std::int64_t rows_below) {
   return csr;
 }
 
-void read_field(const io::File& file, Values& values, int d, const std::string& name, const Counts& counts) {
-  const std::string path = field_path(d, name);
-  FieldType type = FieldType::float64();
+FieldType read_field_type(const io::File& file, const std::string& path) {
   try {
-    type = FieldType::parse(file.attribute_string(path, "type"));
+    return FieldType::parse(file.attribute_string(path, "type"));
   } catch (const ValueError& e) {
     file.fail(path, e.what());
   }
-  const auto rows = static_cast<hsize_t>(counts[d]);
-  std::vector<hsize_t> dims;
+}
+
+/// One field's dataset as read: where it is, what it must hold, and which rows are present.
+struct FieldSource {
+  const io::File& file;
+  std::string path;
+  int d;
+  FieldType type;
+  hsize_t rows;
   std::vector<std::uint8_t> mask;  // empty: present everywhere
-  const std::string mask_path = presence_path(d, name);
-  if (file.exists(mask_path)) {
-    mask = file.read_u8(mask_path, dims);
-    if (dims != std::vector<hsize_t>{rows}) file.fail(mask_path, "has the wrong shape");
-  }
-  auto present = [&](std::size_t r) { return mask.empty() || mask[r] != 0; };
-  auto check_shape = [&](std::vector<hsize_t> expected) {
+
+  bool present(std::size_t r) const { return mask.empty() || mask[r] != 0; }
+  void check_shape(const std::vector<hsize_t>& dims, const std::vector<hsize_t>& expected) const {
     if (dims != expected)
       file.fail(path, "has the wrong shape for " + std::to_string(rows) + " " + std::to_string(d) +
                           "-cells of type " + type.name());
-  };
-  Column& column = values.table(d).add(name, type, true);
+  }
+};
+
+/// The presence mask of a field (empty if the file has none: present everywhere).
+std::vector<std::uint8_t> read_presence(const io::File& file, int d, const std::string& name, hsize_t rows) {
+  std::vector<std::uint8_t> mask;
+  const std::string mask_path = presence_path(d, name);
+  if (file.exists(mask_path)) {
+    std::vector<hsize_t> dims;
+    mask = file.read_u8(mask_path, dims);
+    if (dims != std::vector<hsize_t>{rows}) file.fail(mask_path, "has the wrong shape");
+  }
+  return mask;
+}
+
+void check_cell_references(const FieldSource& src, const std::vector<std::int64_t>& data,
+                           const Counts& counts) {
+  const int cell_dim = src.type.cell_dim();
+  for (std::size_t r = 0; r < data.size(); ++r)
+    if (src.present(r) && (data[r] < -1 || data[r] >= counts[cell_dim]))
+      src.file.fail(src.path, "holds cell reference " + std::to_string(data[r]) +
+                                  ", out of range for dimension " + std::to_string(cell_dim));
+}
+
+void check_booleans(const FieldSource& src, const std::vector<std::uint8_t>& data) {
+  for (std::uint8_t b : data)
+    if (b > 1) src.file.fail(src.path, "holds a bool that is neither 0 nor 1");
+}
+
+void check_symbols(const FieldSource& src, const std::vector<std::int32_t>& data, std::size_t symbols) {
+  for (std::size_t r = 0; r < data.size(); ++r)
+    if (src.present(r) && (data[r] < 0 || static_cast<std::size_t>(data[r]) >= symbols))
+      src.file.fail(src.path, "holds symbol id " + std::to_string(data[r]) + ", which is not in /symbols");
+}
+
+/// Reads the dataset into the column, checking its shape and, for references, bools
+/// and symbols, its values.
+void read_values(const FieldSource& src, Column& column, const Counts& counts, std::size_t symbols) {
+  std::vector<hsize_t> dims;
   auto copy_in = [&](const auto& data) {
     std::memcpy(column.bytes(), data.data(), data.size() * sizeof(data[0]));
   };
-  switch (type.kind()) {
+  switch (src.type.kind()) {
     case FieldKind::float64: {
-      auto data = file.read_f64(path, dims);
-      check_shape({rows});
+      auto data = src.file.read_f64(src.path, dims);
+      src.check_shape(dims, {src.rows});
       copy_in(data);
       break;
     }
     case FieldKind::vector: {
-      auto data = file.read_f64(path, dims);
-      check_shape({rows, static_cast<hsize_t>(type.width())});
+      auto data = src.file.read_f64(src.path, dims);
+      src.check_shape(dims, {src.rows, static_cast<hsize_t>(src.type.width())});
       copy_in(data);
       break;
     }
     case FieldKind::int64:
     case FieldKind::cell: {
-      auto data = file.read_i64(path, dims);
-      check_shape({rows});
-      if (type.kind() == FieldKind::cell)
-        for (std::size_t r = 0; r < data.size(); ++r)
-          if (present(r) && (data[r] < -1 || data[r] >= counts[type.cell_dim()]))
-            file.fail(path, "holds cell reference " + std::to_string(data[r]) +
-                                ", out of range for dimension " + std::to_string(type.cell_dim()));
+      auto data = src.file.read_i64(src.path, dims);
+      src.check_shape(dims, {src.rows});
+      if (src.type.kind() == FieldKind::cell) check_cell_references(src, data, counts);
       copy_in(data);
       break;
     }
     case FieldKind::boolean: {
-      auto data = file.read_u8(path, dims);
-      check_shape({rows});
-      for (std::uint8_t b : data)
-        if (b > 1) file.fail(path, "holds a bool that is neither 0 nor 1");
+      auto data = src.file.read_u8(src.path, dims);
+      src.check_shape(dims, {src.rows});
+      check_booleans(src, data);
       copy_in(data);
       break;
     }
     case FieldKind::symbol: {
-      auto data = file.read_i32(path, dims);
-      check_shape({rows});
-      for (std::size_t r = 0; r < data.size(); ++r)
-        if (present(r) && (data[r] < 0 || static_cast<std::size_t>(data[r]) >= values.symbols().size()))
-          file.fail(path, "holds symbol id " + std::to_string(data[r]) + ", which is not in /symbols");
+      auto data = src.file.read_i32(src.path, dims);
+      src.check_shape(dims, {src.rows});
+      check_symbols(src, data, symbols);
       copy_in(data);
       break;
     }
   }
-  for (std::size_t r = 0; r < mask.size(); ++r) column.set_present(r, mask[r] != 0);
+}
+
+/// The merge and split rules saved with the field, else the defaults of its type.
+FieldPolicy read_policy(const io::File& file, const std::string& path, FieldType type) {
   try {
     FieldPolicy policy = default_policy(type);
     if (file.has_attribute(path, "merge"))
       policy.merge = parse_merge_rule(file.attribute_string(path, "merge"));
     if (file.has_attribute(path, "split"))
       policy.split = parse_split_rule(file.attribute_string(path, "split"));
-    values.set_policy(d, name, policy);
+    return policy;
   } catch (const ValueError& e) {
     file.fail(path, e.what());
   }
 }
 
-Complex read_state(const io::File& file) {
+void read_field(const io::File& file, Values& values, int d, const std::string& name, const Counts& counts) {
+  const std::string path = field_path(d, name);
+  const FieldType type = read_field_type(file, path);
+  const auto rows = static_cast<hsize_t>(counts[d]);
+  const FieldSource src{file, path, d, type, rows, read_presence(file, d, name, rows)};
+  Column& column = values.table(d).add(name, type, true);
+  read_values(src, column, counts, values.symbols().size());
+  for (std::size_t r = 0; r < src.mask.size(); ++r) column.set_present(r, src.mask[r] != 0);
+  values.set_policy(d, name, read_policy(file, path, type));
+}
+
+/// Checks the root attributes; returns the dimension and the embedding dimension.
+std::pair<int, int> read_header(const io::File& file) {
   if (!file.has_attribute("/", "format") || file.attribute_string("/", "format") != "topocoll")
     file.fail("/", "not a topocoll state file (root attribute 'format' is not \"topocoll\")");
   const std::int64_t version = file.attribute_i64("/", "format_version");
@@ -215,13 +261,20 @@ Complex read_state(const io::File& file) {
   if (D < 1 || D > 3) file.fail("/", "dimension " + std::to_string(D) + " is not 1, 2 or 3");
   const std::int64_t E = file.attribute_i64("/", "embedding_dimension");
   if (E < 0 || E > 3) file.fail("/", "embedding_dimension " + std::to_string(E) + " is not in 0..3");
+  return {static_cast<int>(D), static_cast<int>(E)};
+}
 
+IncidenceData read_incidence(const io::File& file, int D) {
   IncidenceData in;
-  in.dimension = static_cast<int>(D);
+  in.dimension = D;
   in.vertices = file.read_scalar_i64(cells_path(0) + "/count");
   if (in.vertices < 0) file.fail(cells_path(0) + "/count", "negative vertex count");
   for (int d = 1; d <= D; ++d) in.faces[d] = read_csr(file, d, in.count(d - 1));
-  const auto n0 = static_cast<std::size_t>(in.vertices);
+  return in;
+}
+
+/// The vertex positions, interleaved (E per vertex), as Complex::from_incidence takes them.
+std::vector<double> read_positions(const io::File& file, std::size_t n0, int E) {
   std::vector<double> positions(n0 * static_cast<std::size_t>(E));
   for (int k = 0; k < E; ++k) {
     std::vector<hsize_t> dims;
@@ -232,9 +285,15 @@ Complex read_state(const io::File& file) {
     for (std::size_t v = 0; v < n0; ++v)
       positions[v * static_cast<std::size_t>(E) + static_cast<std::size_t>(k)] = p[v];
   }
+  return positions;
+}
+
+/// The complex the cells describe; a file whose cells do not form one fails at /cells.
+Complex build_complex(const io::File& file, const IncidenceData& in, const std::vector<double>& positions,
+                      int E) {
   Complex complex = [&] {
     try {
-      return Complex::from_incidence(in, positions, static_cast<int>(E));
+      return Complex::from_incidence(in, positions, E);
     } catch (const ValueError& e) {
       file.fail("/cells", e.what());
     } catch (const IndexError& e) {
@@ -242,14 +301,19 @@ Complex read_state(const io::File& file) {
     }
   }();
   const Counts counts = complex.counts();
-  for (int d = 0; d <= D; ++d)
+  for (int d = 0; d <= in.dimension; ++d)
     if (counts[d] != in.count(d)) file.fail(cells_path(d), "the cells do not form the complex they describe");
+  return complex;
+}
 
-  Values& values = complex.values();
+void read_symbols(const io::File& file, Values& values) {
   for (const std::string& s : file.read_strings("/symbols")) {
     if (values.symbols().find(s)) file.fail("/symbols", "symbol '" + s + "' appears twice");
     values.symbols().intern(s);
   }
+}
+
+void read_record_types(const io::File& file, Values& values) {
   for (const std::string& name : file.members("/records")) {
     const auto names = file.read_strings("/records/" + name + "/fields");
     const auto types = file.read_strings("/records/" + name + "/types");
@@ -263,6 +327,9 @@ Complex read_state(const io::File& file) {
       file.fail("/records/" + name, e.what());
     }
   }
+}
+
+void read_fields(const io::File& file, Values& values, int D, const Counts& counts) {
   for (int d = 0; d <= D; ++d)
     for (const std::string& name : file.members("/fields/" + std::to_string(d))) {
       try {
@@ -271,6 +338,17 @@ Complex read_state(const io::File& file) {
         file.fail(field_path(d, name), e.what());
       }
     }
+}
+
+Complex read_state(const io::File& file) {
+  const auto [D, E] = read_header(file);
+  const IncidenceData in = read_incidence(file, D);
+  const std::vector<double> positions = read_positions(file, static_cast<std::size_t>(in.vertices), E);
+  Complex complex = build_complex(file, in, positions, E);
+  Values& values = complex.values();
+  read_symbols(file, values);
+  read_record_types(file, values);
+  read_fields(file, values, D, complex.counts());
   return complex;
 }
 

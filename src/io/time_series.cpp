@@ -180,6 +180,103 @@ std::string xml_escape(const std::string& s) {
   return out;
 }
 
+/// A field of a frame as the XDMF file refers to it: "d/name", its number type and
+/// precision, and the dimensions of its dataset.
+struct XdmfAttribute {
+  std::string key, number_type, precision;
+  std::vector<hsize_t> dims;
+};
+
+XdmfAttribute xdmf_attribute(int d, const std::string& name, const Column& c) {
+  std::string number_type = "Float", precision = "8";
+  switch (c.type().kind()) {
+    case FieldKind::int64:
+    case FieldKind::cell:
+      number_type = "Int";
+      break;
+    case FieldKind::symbol:
+      number_type = "Int", precision = "4";
+      break;
+    case FieldKind::boolean:
+      number_type = "UChar", precision = "1";
+      break;
+    default:
+      break;
+  }
+  std::vector<hsize_t> dims{c.rows()};
+  if (c.type().width() > 1) dims.push_back(static_cast<hsize_t>(c.type().width()));
+  return {std::to_string(d) + "/" + name, number_type, precision, dims};
+}
+
+/// The column's values as a dataset at `path`, its type name as an attribute.
+void write_column(io::File& f, const std::string& path, const Column& c) {
+  const hsize_t rows = c.rows();
+  const hsize_t width = static_cast<hsize_t>(c.type().width());
+  switch (c.type().kind()) {
+    case FieldKind::float64:
+    case FieldKind::vector: {
+      auto v = c.values<double>();
+      f.write(path, std::vector<double>(v.begin(), v.end()),
+              width > 1 ? std::vector<hsize_t>{rows, width} : std::vector<hsize_t>{rows});
+      break;
+    }
+    case FieldKind::int64:
+    case FieldKind::cell: {
+      auto v = c.values<std::int64_t>();
+      f.write(path, std::vector<std::int64_t>(v.begin(), v.end()), {rows});
+      break;
+    }
+    case FieldKind::symbol: {
+      auto v = c.values<std::int32_t>();
+      f.write(path, std::vector<std::int32_t>(v.begin(), v.end()), {rows});
+      break;
+    }
+    case FieldKind::boolean: {
+      auto v = c.values<std::uint8_t>();
+      f.write(path, std::vector<std::uint8_t>(v.begin(), v.end()), {rows});
+      break;
+    }
+  }
+  f.set_attribute(path, "type", c.type().name());
+}
+
+/// The fields a frame holds: those the options name, or every vertex field but the
+/// positions and every field of the cells the grid shows.
+std::vector<std::pair<int, std::string>> fields_to_write(const TimeSeriesOptions& options,
+                                                         const Complex& complex, int grid_dim) {
+  std::vector<std::pair<int, std::string>> wanted = options.fields;
+  if (wanted.empty())
+    for (int d : {0, grid_dim})
+      for (const auto& c : complex.fields(d).columns())
+        if (!(d == 0 && (c->name() == "px" || c->name() == "py" || c->name() == "pz")))
+          wanted.emplace_back(d, c->name());
+  return wanted;
+}
+
+/// One <DataItem> pointing into the HDF5 file.
+std::string xdmf_data_item(const std::string& h5_name, const std::string& path,
+                           const std::vector<hsize_t>& dims, const std::string& number_type,
+                           const std::string& precision) {
+  std::ostringstream o;
+  o << "<DataItem Dimensions=\"";
+  for (std::size_t i = 0; i < dims.size(); ++i) o << (i ? " " : "") << dims[i];
+  o << "\" NumberType=\"" << number_type << "\" Precision=\"" << precision << "\" Format=\"HDF\">"
+    << xml_escape(h5_name) << ":" << xml_escape(path) << "</DataItem>";
+  return o.str();
+}
+
+/// Writes `text` to `path` through a temporary file, replacing it at once.
+void write_text_atomically(const std::filesystem::path& path, const std::string& text) {
+  io::AtomicPath file(path);
+  {
+    std::ofstream out(file.temporary());
+    out << text;
+    out.flush();
+    TC_REQUIRE(out.good(), IoError, "cannot write '" << path.string() << "'");
+  }
+  file.commit();
+}
+
 }  // namespace
 
 struct TimeSeriesWriter::State {
@@ -191,14 +288,108 @@ struct TimeSeriesWriter::State {
   std::weak_ptr<const View> last_view;
   std::vector<TopologyRecord> topologies;
   std::vector<Frame> frames;
-  std::vector<std::vector<std::tuple<std::string, std::string, std::string, std::vector<hsize_t>>>>
-      frame_items;
+  std::vector<std::vector<XdmfAttribute>> frame_attributes;
   bool failed = false;
   bool closed = false;
   int dimension = -1;
 
   State(const std::filesystem::path& p, TimeSeriesOptions o) : path(p), options(std::move(o)), h5(p) {}
+
+  void check_frame(const Complex& complex, double time) const;
+  void write_topology(const View& view, const std::vector<double>& xyz);
+  void write_frame(const Complex& complex, const View& view, const std::vector<double>& xyz, double time);
+  std::string xdmf_document() const;
+  void xdmf_frame(std::ostream& x, std::size_t n) const;
 };
+
+void TimeSeriesWriter::State::check_frame(const Complex& complex, double time) const {
+  TC_REQUIRE(!closed, IoError, "TimeSeriesWriter::write: the series '" << path.string() << "' is closed");
+  TC_REQUIRE(std::isfinite(time), ValueError, "TimeSeriesWriter::write: time " << time << " is not finite");
+  TC_REQUIRE(
+      frames.empty() || time >= frames.back().time, ValueError,
+      "TimeSeriesWriter::write: time " << time << " is before the previous frame's " << frames.back().time);
+  TC_REQUIRE(dimension < 0 || dimension == complex.dimension(), ValueError,
+             "TimeSeriesWriter::write: a series holds complexes of one dimension (" << dimension << ")");
+}
+
+/// The cells of a new topology (their faces) and its XDMF connectivity.
+void TimeSeriesWriter::State::write_topology(const View& view, const std::vector<double>& xyz) {
+  io::File& f = *file;
+  const std::string base = "/topologies/" + std::to_string(topologies.size());
+  for (int d = 1; d <= dimension; ++d) {
+    const Csr& faces = view.faces(d);
+    f.write(base + "/cells/" + std::to_string(d) + "/faces_offsets", faces.offsets, {faces.offsets.size()});
+    f.write(base + "/cells/" + std::to_string(d) + "/faces",
+            std::vector<std::int64_t>(faces.indices.begin(), faces.indices.end()), {faces.indices.size()});
+  }
+  const XdmfTopology topo = xdmf_topology(view, xyz);
+  f.write(base + "/connectivity", topo.connectivity, topo.dims);
+  f.set_attribute(base, "xdmf_type", topo.type);
+  topologies.push_back({topo.type, topo.grid_dim, topo.elements, topo.dims, view.count(0)});
+}
+
+/// The points, time and fields of a frame on the latest topology.
+void TimeSeriesWriter::State::write_frame(const Complex& complex, const View& view,
+                                          const std::vector<double>& xyz, double time) {
+  io::File& f = *file;
+  const TopologyRecord& topo = topologies.back();
+  Frame frame{time, topologies.size() - 1, {}};
+  const std::string base = "/frames/" + std::to_string(frames.size());
+  f.write(base + "/points", xyz, {static_cast<hsize_t>(view.count(0)), 3});
+  f.set_attribute(base, "time", time);
+  f.set_attribute(base, "topology", static_cast<std::int64_t>(frame.topology));
+  for (const auto& [d, name] : fields_to_write(options, complex, topo.grid_dim)) {
+    TC_REQUIRE(d == 0 || d == topo.grid_dim, ValueError,
+               "TimeSeriesWriter: field '" << name << "' of dimension " << d
+                                           << " cannot be shown on the XDMF grid (dimensions 0 and "
+                                           << topo.grid_dim << ")");
+    write_column(f, base + "/fields/" + std::to_string(d) + "/" + name, complex.field(d, name));
+    frame.fields.emplace_back(d, name);
+  }
+  frame_attributes.emplace_back();
+  for (const auto& [d, name] : frame.fields)
+    frame_attributes.back().push_back(xdmf_attribute(d, name, complex.field(d, name)));
+  frames.push_back(std::move(frame));
+}
+
+std::string TimeSeriesWriter::State::xdmf_document() const {
+  std::ostringstream x;
+  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n";
+  x << "  <Grid Name=\"series\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  x.precision(17);
+  for (std::size_t n = 0; n < frames.size(); ++n) xdmf_frame(x, n);
+  x << "  </Grid>\n </Domain>\n</Xdmf>\n";
+  return x.str();
+}
+
+/// Frame n as a uniform grid: its time, topology, points and attributes.
+void TimeSeriesWriter::State::xdmf_frame(std::ostream& x, std::size_t n) const {
+  const std::string h5_name = path.filename().string();
+  const Frame& frame = frames[n];
+  const TopologyRecord& topo = topologies[frame.topology];
+  const std::string base = "/frames/" + std::to_string(n);
+  x << "   <Grid Name=\"frame_" << n << "\" GridType=\"Uniform\">\n";
+  x << "    <Time Value=\"" << frame.time << "\"/>\n";
+  x << "    <Topology TopologyType=\"" << topo.type << "\" NumberOfElements=\"" << topo.elements << "\"";
+  if (topo.type == "Polyline") x << " NodesPerElement=\"2\"";
+  x << ">\n     "
+    << xdmf_data_item(h5_name, "/topologies/" + std::to_string(frame.topology) + "/connectivity", topo.dims,
+                      "Int", "8")
+    << "\n    </Topology>\n";
+  x << "    <Geometry GeometryType=\"XYZ\">\n     "
+    << xdmf_data_item(h5_name, base + "/points", {static_cast<hsize_t>(topo.vertices), 3}, "Float", "8")
+    << "\n    </Geometry>\n";
+  for (const auto& [key, number_type, precision, dims] : frame_attributes[n]) {
+    const std::string name = key.substr(key.find('/') + 1);
+    const bool node = key.front() == '0';
+    const char* kind = dims.size() == 1 ? "Scalar" : (dims[1] == 3 ? "Vector" : "Matrix");
+    x << "    <Attribute Name=\"" << xml_escape(name) << "\" AttributeType=\"" << kind << "\" Center=\""
+      << (node ? "Node" : "Cell") << "\">\n     "
+      << xdmf_data_item(h5_name, base + "/fields/" + key, dims, number_type, precision)
+      << "\n    </Attribute>\n";
+  }
+  x << "   </Grid>\n";
+}
 
 TimeSeriesWriter::TimeSeriesWriter(const std::filesystem::path& path, TimeSeriesOptions options)
     : state_(std::make_unique<State>(path, std::move(options))) {
@@ -235,107 +426,17 @@ std::filesystem::path TimeSeriesWriter::xdmf_path() const {
 
 void TimeSeriesWriter::write(const Complex& complex, double time) {
   State& s = *state_;
-  TC_REQUIRE(!s.closed, IoError, "TimeSeriesWriter::write: the series '" << s.path.string() << "' is closed");
-  TC_REQUIRE(std::isfinite(time), ValueError, "TimeSeriesWriter::write: time " << time << " is not finite");
-  TC_REQUIRE(
-      s.frames.empty() || time >= s.frames.back().time, ValueError,
-      "TimeSeriesWriter::write: time " << time << " is before the previous frame's " << s.frames.back().time);
-  TC_REQUIRE(s.dimension < 0 || s.dimension == complex.dimension(), ValueError,
-             "TimeSeriesWriter::write: a series holds complexes of one dimension (" << s.dimension << ")");
+  s.check_frame(complex, time);
   try {
-    io::File& f = *s.file;
     s.dimension = complex.dimension();
-    if (s.frames.empty()) f.set_attribute("/", "dimension", static_cast<std::int64_t>(s.dimension));
+    if (s.frames.empty()) s.file->set_attribute("/", "dimension", static_cast<std::int64_t>(s.dimension));
     auto view = complex.view();
     const std::vector<double> xyz = points_of(complex);
     if (s.last_view.lock() != view) {
-      const std::string base = "/topologies/" + std::to_string(s.topologies.size());
-      for (int d = 1; d <= s.dimension; ++d) {
-        const Csr& faces = view->faces(d);
-        f.write(base + "/cells/" + std::to_string(d) + "/faces_offsets", faces.offsets,
-                {faces.offsets.size()});
-        f.write(base + "/cells/" + std::to_string(d) + "/faces",
-                std::vector<std::int64_t>(faces.indices.begin(), faces.indices.end()),
-                {faces.indices.size()});
-      }
-      const XdmfTopology topo = xdmf_topology(*view, xyz);
-      f.write(base + "/connectivity", topo.connectivity, topo.dims);
-      f.set_attribute(base, "xdmf_type", topo.type);
-      s.topologies.push_back({topo.type, topo.grid_dim, topo.elements, topo.dims, view->count(0)});
+      s.write_topology(*view, xyz);
       s.last_view = view;
     }
-    const TopologyRecord& topo = s.topologies.back();
-    Frame frame{time, s.topologies.size() - 1, {}};
-    const std::string base = "/frames/" + std::to_string(s.frames.size());
-    f.write(base + "/points", xyz, {static_cast<hsize_t>(view->count(0)), 3});
-    f.set_attribute(base, "time", time);
-    f.set_attribute(base, "topology", static_cast<std::int64_t>(frame.topology));
-    std::vector<std::pair<int, std::string>> wanted = s.options.fields;
-    if (wanted.empty())
-      for (int d : {0, topo.grid_dim})
-        for (const auto& c : complex.fields(d).columns())
-          if (!(d == 0 && (c->name() == "px" || c->name() == "py" || c->name() == "pz")))
-            wanted.emplace_back(d, c->name());
-    for (const auto& [d, name] : wanted) {
-      TC_REQUIRE(d == 0 || d == topo.grid_dim, ValueError,
-                 "TimeSeriesWriter: field '" << name << "' of dimension " << d
-                                             << " cannot be shown on the XDMF grid (dimensions 0 and "
-                                             << topo.grid_dim << ")");
-      const Column& c = complex.field(d, name);
-      const std::string path = base + "/fields/" + std::to_string(d) + "/" + name;
-      const hsize_t rows = c.rows();
-      const hsize_t width = static_cast<hsize_t>(c.type().width());
-      switch (c.type().kind()) {
-        case FieldKind::float64:
-        case FieldKind::vector: {
-          auto v = c.values<double>();
-          f.write(path, std::vector<double>(v.begin(), v.end()),
-                  width > 1 ? std::vector<hsize_t>{rows, width} : std::vector<hsize_t>{rows});
-          break;
-        }
-        case FieldKind::int64:
-        case FieldKind::cell: {
-          auto v = c.values<std::int64_t>();
-          f.write(path, std::vector<std::int64_t>(v.begin(), v.end()), {rows});
-          break;
-        }
-        case FieldKind::symbol: {
-          auto v = c.values<std::int32_t>();
-          f.write(path, std::vector<std::int32_t>(v.begin(), v.end()), {rows});
-          break;
-        }
-        case FieldKind::boolean: {
-          auto v = c.values<std::uint8_t>();
-          f.write(path, std::vector<std::uint8_t>(v.begin(), v.end()), {rows});
-          break;
-        }
-      }
-      f.set_attribute(path, "type", c.type().name());
-      frame.fields.emplace_back(d, name);
-    }
-    s.frame_items.emplace_back();
-    for (const auto& [d, name] : frame.fields) {
-      const Column& c = complex.field(d, name);
-      std::string number_type = "Float", precision = "8";
-      switch (c.type().kind()) {
-        case FieldKind::int64:
-        case FieldKind::cell:
-          number_type = "Int";
-          break;
-        case FieldKind::symbol:
-          number_type = "Int", precision = "4";
-          break;
-        case FieldKind::boolean:
-          number_type = "UChar", precision = "1";
-          break;
-        default:
-          break;
-      }
-      std::vector<hsize_t> dims{c.rows()};
-      if (c.type().width() > 1) dims.push_back(static_cast<hsize_t>(c.type().width()));
-      s.frame_items.back().emplace_back(std::to_string(d) + "/" + name, number_type, precision, dims);
-    }
-    s.frames.push_back(std::move(frame));
+    s.write_frame(complex, *view, xyz, time);
   } catch (...) {
     s.failed = true;
     throw;
@@ -354,53 +455,7 @@ void TimeSeriesWriter::close() {
   s.file->close();
   s.h5.commit();
   s.closed = true;
-  const std::string h5_name = s.path.filename().string();
-  std::ostringstream x;
-  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n";
-  x << "  <Grid Name=\"series\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  auto item = [&](const std::string& path, const std::vector<hsize_t>& dims, const std::string& number_type,
-                  const std::string& precision) {
-    std::ostringstream o;
-    o << "<DataItem Dimensions=\"";
-    for (std::size_t i = 0; i < dims.size(); ++i) o << (i ? " " : "") << dims[i];
-    o << "\" NumberType=\"" << number_type << "\" Precision=\"" << precision << "\" Format=\"HDF\">"
-      << xml_escape(h5_name) << ":" << xml_escape(path) << "</DataItem>";
-    return o.str();
-  };
-  for (std::size_t n = 0; n < s.frames.size(); ++n) {
-    const Frame& frame = s.frames[n];
-    const TopologyRecord& topo = s.topologies[frame.topology];
-    const std::string base = "/frames/" + std::to_string(n);
-    x << "   <Grid Name=\"frame_" << n << "\" GridType=\"Uniform\">\n";
-    x.precision(17);
-    x << "    <Time Value=\"" << frame.time << "\"/>\n";
-    x << "    <Topology TopologyType=\"" << topo.type << "\" NumberOfElements=\"" << topo.elements << "\"";
-    if (topo.type == "Polyline") x << " NodesPerElement=\"2\"";
-    x << ">\n     "
-      << item("/topologies/" + std::to_string(frame.topology) + "/connectivity", topo.dims, "Int", "8")
-      << "\n    </Topology>\n";
-    x << "    <Geometry GeometryType=\"XYZ\">\n     "
-      << item(base + "/points", {static_cast<hsize_t>(topo.vertices), 3}, "Float", "8")
-      << "\n    </Geometry>\n";
-    for (const auto& [key, number_type, precision, dims] : s.frame_items[n]) {
-      const std::string name = key.substr(key.find('/') + 1);
-      const bool node = key.front() == '0';
-      const char* kind = dims.size() == 1 ? "Scalar" : (dims[1] == 3 ? "Vector" : "Matrix");
-      x << "    <Attribute Name=\"" << xml_escape(name) << "\" AttributeType=\"" << kind << "\" Center=\""
-        << (node ? "Node" : "Cell") << "\">\n     "
-        << item(base + "/fields/" + key, dims, number_type, precision) << "\n    </Attribute>\n";
-    }
-    x << "   </Grid>\n";
-  }
-  x << "  </Grid>\n </Domain>\n</Xdmf>\n";
-  io::AtomicPath xdmf(xdmf_path());
-  {
-    std::ofstream out(xdmf.temporary());
-    out << x.str();
-    out.flush();
-    TC_REQUIRE(out.good(), IoError, "cannot write '" << xdmf_path().string() << "'");
-  }
-  xdmf.commit();
+  write_text_atomically(xdmf_path(), s.xdmf_document());
   s.quiet.reset();
 }
 

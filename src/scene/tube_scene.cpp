@@ -99,6 +99,37 @@ Index track_cell(const FoldOptions& o, CellId i) {
   return static_cast<Index>(o.dimension == 3 ? i * o.ny : i);
 }
 
+void sort_unique(std::vector<Index>& ids) {
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+}
+
+/// The seam: the corners of the matched end cells (clauses f1, f2, a1, b1, a2, ...),
+/// sorted; `gap` becomes the largest distance of a corner pair, in units of a.
+std::vector<Index> seam_of(const Complex& c, const rewrite::PatchMatches& found, const FoldOptions& o,
+                           double& gap) {
+  const int D = o.dimension;
+  const int corners = D == 3 ? 4 : 2;
+  std::vector<Index> seam;
+  const auto px = c.field(0, "px").values<const double>(), py = c.field(0, "py").values<const double>();
+  const auto pz = D == 3 ? c.field(0, "pz").values<const double>() : std::span<const double>{};
+  for (std::size_t m = 0; m < found.size(); ++m) {
+    const auto cells = found.match(m);
+    for (int i = 0; i < corners; ++i) {
+      const auto a = static_cast<std::size_t>(cells[static_cast<std::size_t>(2 + 2 * i)]);
+      const auto b = static_cast<std::size_t>(cells[static_cast<std::size_t>(3 + 2 * i)]);
+      seam.push_back(static_cast<Index>(a));
+      seam.push_back(static_cast<Index>(b));
+      const double dz = D == 3 ? pz[a] - pz[b] : 0.0;
+      gap = std::max(
+          gap,
+          std::sqrt((px[a] - px[b]) * (px[a] - px[b]) + (py[a] - py[b]) * (py[a] - py[b]) + dz * dz) / o.a);
+    }
+  }
+  sort_unique(seam);
+  return seam;
+}
+
 }  // namespace
 
 TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
@@ -108,69 +139,13 @@ TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
   TubeSummary s;
   Complex& c = complex();
   const FoldOptions& o = options_.fold;
-  const int D = o.dimension;
-  const rewrite::CompiledPatch surgery(models::surgery(D, o.epsilon * o.a), c);
-  ApplyOptions patch_options;
-  patch_options.threads = o.threads;
-  const std::int64_t expected = D == 3 ? o.ny : 1;
+  const rewrite::CompiledPatch surgery(models::surgery(o.dimension, o.epsilon * o.a), c);
+  const std::int64_t expected = o.dimension == 3 ? o.ny : 1;
   s.before = c.counts();
   s.betti_before = c.betti();
 
-  // Fold; whenever the surgery has matches (it is tried every check_every steps),
-  // merge them, until every pair of end cells is merged.
   auto t0 = std::chrono::steady_clock::now();
-  const int corners = D == 3 ? 4 : 2;
-  while (s.merged_pairs < expected && mechanics().steps() < options_.max_fold_steps) {
-    rewrite::PatchMatches found;
-    Mechanics::Run run;
-    run.max_steps = options_.max_fold_steps - mechanics().steps();
-    run.stop = [&](const Mechanics& m) {
-      if (m.steps() % options_.check_every != 0) return false;
-      ++s.surgery_checks;
-      found = surgery.match(c, {}, o.threads);
-      return found.size() > 0;
-    };
-    run.every = every;
-    if (frame) run.progress = [&](const Mechanics&) { frame(*this, Phase::folding); };
-    mechanics().run(run);
-    if (found.size() == 0) break;
-    // The seam: the corners of the matched end cells (clauses f1, f2, a1, b1, a2, ...).
-    MergeEvent ev;
-    ev.step = mechanics().steps();
-    ev.time = mechanics().time();
-    std::vector<Index> seam;
-    const auto px = c.field(0, "px").values<const double>(), py = c.field(0, "py").values<const double>();
-    const auto pz = D == 3 ? c.field(0, "pz").values<const double>() : std::span<const double>{};
-    for (std::size_t m = 0; m < found.size(); ++m) {
-      const auto cells = found.match(m);
-      for (int i = 0; i < corners; ++i) {
-        const auto a = static_cast<std::size_t>(cells[static_cast<std::size_t>(2 + 2 * i)]);
-        const auto b = static_cast<std::size_t>(cells[static_cast<std::size_t>(3 + 2 * i)]);
-        seam.push_back(static_cast<Index>(a));
-        seam.push_back(static_cast<Index>(b));
-        const double dz = D == 3 ? pz[a] - pz[b] : 0.0;
-        ev.gap = std::max(
-            ev.gap,
-            std::sqrt((px[a] - px[b]) * (px[a] - px[b]) + (py[a] - py[b]) * (py[a] - py[b]) + dz * dz) / o.a);
-      }
-    }
-    std::sort(seam.begin(), seam.end());
-    seam.erase(std::unique(seam.begin(), seam.end()), seam.end());
-    ev.before = energy(seam);
-    const ApplyResult r = apply(c, surgery, patch_options);
-    ev.pairs = r.applied[0];
-    std::vector<Index> merged;
-    for (Index v : seam) merged.push_back(r.renamed[0][static_cast<std::size_t>(v)]);
-    std::sort(merged.begin(), merged.end());
-    merged.erase(std::unique(merged.begin(), merged.end()), merged.end());
-    ev.after = energy(merged);
-    ev.elsewhere = (ev.after.total.energy() - ev.before.total.energy()) -
-                   ((ev.after.seam_potential + ev.after.seam_kinetic) -
-                    (ev.before.seam_potential + ev.before.seam_kinetic));
-    s.merged_pairs += ev.pairs;
-    s.merges.push_back(ev);
-    if (frame) frame(*this, Phase::closed);
-  }
+  fold_and_merge(surgery, expected, s, frame, every);
   s.after = c.counts();
   s.betti_after = c.betti();
   s.valid_after = c.is_valid();
@@ -179,27 +154,85 @@ TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
   s.closure_step = s.merges.back().step;
   s.closure_time = s.merges.back().time;
 
-  // The mechanics goes on on the tube.
   t0 = std::chrono::steady_clock::now();
-  {
-    double last = mechanics().diagnostics().energy();
-    Mechanics::Run run;
-    run.max_steps = options_.settle_steps;
-    run.stop = [&](const Mechanics& m) {
-      const double now = m.diagnostics().energy();
-      s.max_energy_rise_after = std::max(s.max_energy_rise_after, now - last);
-      last = now;
-      return false;
-    };
-    run.every = every;
-    if (frame) run.progress = [&](const Mechanics&) { frame(*this, Phase::settling); };
-    if (options_.settle_steps > 0) mechanics().run(run);
-    s.energy_settled = last;
-  }
+  settle(s, frame, every);
   token_lap_run(s, frame);
   s.seconds_after = seconds_since(t0);
   if (frame) frame(*this, Phase::token);
   return s;
+}
+
+// Fold; whenever the surgery has matches (it is tried every check_every steps),
+// merge them, until every pair of end cells is merged.
+void TubeScene::fold_and_merge(const rewrite::CompiledPatch& surgery, std::int64_t expected, TubeSummary& s,
+                               const Frame& frame, std::int64_t every) {
+  while (s.merged_pairs < expected && mechanics().steps() < options_.max_fold_steps) {
+    const rewrite::PatchMatches found = fold_until_match(surgery, s, frame, every);
+    if (found.size() == 0) break;
+    MergeEvent ev = merge(surgery, found);
+    s.merged_pairs += ev.pairs;
+    s.merges.push_back(std::move(ev));
+    if (frame) frame(*this, Phase::closed);
+  }
+}
+
+/// Runs the fold until the surgery, tried every check_every steps, matches (or
+/// max_fold_steps is reached: no matches).
+rewrite::PatchMatches TubeScene::fold_until_match(const rewrite::CompiledPatch& surgery, TubeSummary& s,
+                                                  const Frame& frame, std::int64_t every) {
+  Complex& c = complex();
+  rewrite::PatchMatches found;
+  Mechanics::Run run;
+  run.max_steps = options_.max_fold_steps - mechanics().steps();
+  run.stop = [&](const Mechanics& m) {
+    if (m.steps() % options_.check_every != 0) return false;
+    ++s.surgery_checks;
+    found = surgery.match(c, {}, options_.fold.threads);
+    return found.size() > 0;
+  };
+  run.every = every;
+  if (frame) run.progress = [&](const Mechanics&) { frame(*this, Phase::folding); };
+  mechanics().run(run);
+  return found;
+}
+
+/// Applies the surgery to its matches, with the energy of the seam before and after.
+MergeEvent TubeScene::merge(const rewrite::CompiledPatch& surgery, const rewrite::PatchMatches& found) {
+  Complex& c = complex();
+  MergeEvent ev;
+  ev.step = mechanics().steps();
+  ev.time = mechanics().time();
+  const std::vector<Index> seam = seam_of(c, found, options_.fold, ev.gap);
+  ev.before = energy(seam);
+  ApplyOptions patch_options;
+  patch_options.threads = options_.fold.threads;
+  const ApplyResult r = apply(c, surgery, patch_options);
+  ev.pairs = r.applied[0];
+  std::vector<Index> merged;
+  for (Index v : seam) merged.push_back(r.renamed[0][static_cast<std::size_t>(v)]);
+  sort_unique(merged);
+  ev.after = energy(merged);
+  ev.elsewhere = (ev.after.total.energy() - ev.before.total.energy()) -
+                 ((ev.after.seam_potential + ev.after.seam_kinetic) -
+                  (ev.before.seam_potential + ev.before.seam_kinetic));
+  return ev;
+}
+
+/// The mechanics goes on on the tube, watching the energy rise per step.
+void TubeScene::settle(TubeSummary& s, const Frame& frame, std::int64_t every) {
+  double last = mechanics().diagnostics().energy();
+  Mechanics::Run run;
+  run.max_steps = options_.settle_steps;
+  run.stop = [&](const Mechanics& m) {
+    const double now = m.diagnostics().energy();
+    s.max_energy_rise_after = std::max(s.max_energy_rise_after, now - last);
+    last = now;
+    return false;
+  };
+  run.every = every;
+  if (frame) run.progress = [&](const Mechanics&) { frame(*this, Phase::settling); };
+  if (options_.settle_steps > 0) mechanics().run(run);
+  s.energy_settled = last;
 }
 
 void TubeScene::token_lap_run(TubeSummary& s, const Frame& frame) {

@@ -23,6 +23,11 @@
 
 namespace topocoll {
 
+namespace rewrite {
+class CompiledPatch;
+struct PatchMatches;
+}  // namespace rewrite
+
 struct TubeOptions {
   FoldOptions fold;                           ///< the sheet and its mechanics (3D 20x2 by default)
   std::int64_t max_fold_steps = 1000000;      ///< give up folding after this many steps
@@ -104,6 +109,12 @@ class TubeScene {
 
  private:
   SeamEnergy energy(const std::vector<Index>& seam) const;
+  void fold_and_merge(const rewrite::CompiledPatch& surgery, std::int64_t expected, TubeSummary& s,
+                      const Frame& frame, std::int64_t every);
+  rewrite::PatchMatches fold_until_match(const rewrite::CompiledPatch& surgery, TubeSummary& s,
+                                         const Frame& frame, std::int64_t every);
+  MergeEvent merge(const rewrite::CompiledPatch& surgery, const rewrite::PatchMatches& found);
+  void settle(TubeSummary& s, const Frame& frame, std::int64_t every);
   void token_lap_run(TubeSummary& s, const Frame& frame);
 
   TubeOptions options_;
