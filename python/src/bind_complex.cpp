@@ -42,10 +42,8 @@ Record to_record(Values& values, const py::dict& d) {
   return r;
 }
 
-}  // namespace
-
-void bind_complex(py::module_& m) {
-  py::class_<Complex> c(m, "Complex");
+/// Counts, incidence, relations as CSR views, invariants.
+void bind_topology(py::class_<Complex>& c) {
   c.def_property_readonly("dimension", &Complex::dimension)
       .def_property_readonly("embedding_dimension", &Complex::embedding_dimension)
       .def_property_readonly("topology_version", &Complex::topology_version)
@@ -102,22 +100,24 @@ void bind_complex(py::module_& m) {
              return share(py::dtype::of<std::int8_t>(), {static_cast<py::ssize_t>(s.size())}, s.data(), view,
                           false);
            })
-      .def("face_diagonals",
-           [](const Complex& x) {
-             const Fibers f = face_diagonals(*x.view());
-             py::array_t<std::int64_t> ends({static_cast<py::ssize_t>(f.ends.size()), py::ssize_t{2}});
-             auto w = ends.mutable_unchecked<2>();
-             for (std::size_t i = 0; i < f.ends.size(); ++i) {
-               w(static_cast<py::ssize_t>(i), 0) = f.ends[i][0];
-               w(static_cast<py::ssize_t>(i), 1) = f.ends[i][1];
-             }
-             return py::make_tuple(ends, py::array_t<std::int64_t>(py::cast(
-                                             std::vector<std::int64_t>(f.face.begin(), f.face.end()))));
-           })
-      // Values
-      .def(
-          "field", [](Complex& x, int d, const std::string& name) { return column_view(x.field(d, name)); },
-          py::arg("dim"), py::arg("name"))
+      .def("face_diagonals", [](const Complex& x) {
+        const Fibers f = face_diagonals(*x.view());
+        py::array_t<std::int64_t> ends({static_cast<py::ssize_t>(f.ends.size()), py::ssize_t{2}});
+        auto w = ends.mutable_unchecked<2>();
+        for (std::size_t i = 0; i < f.ends.size(); ++i) {
+          w(static_cast<py::ssize_t>(i), 0) = f.ends[i][0];
+          w(static_cast<py::ssize_t>(i), 1) = f.ends[i][1];
+        }
+        return py::make_tuple(ends, py::array_t<std::int64_t>(
+                                        py::cast(std::vector<std::int64_t>(f.face.begin(), f.face.end()))));
+      });
+}
+
+/// Fields: numpy views of the columns and their presence masks.
+void bind_fields(py::class_<Complex>& c) {
+  c.def(
+       "field", [](Complex& x, int d, const std::string& name) { return column_view(x.field(d, name)); },
+       py::arg("dim"), py::arg("name"))
       .def(
           "present",
           [](Complex& x, int d, const std::string& name) {
@@ -144,15 +144,19 @@ void bind_complex(py::module_& m) {
       .def(
           "set_all_present",
           [](Complex& x, int d, const std::string& name) { x.field(d, name).set_all_present(); },
-          py::arg("dim"), py::arg("name"))
-      .def(
-          "record",
-          [](const Complex& x, int d, CellId i) {
-            py::dict out;
-            for (const auto& [k, v] : x.values().record(d, i)) out[py::str(k)] = from_value(x.values(), v);
-            return out;
-          },
-          py::arg("dim"), py::arg("cell"))
+          py::arg("dim"), py::arg("name"));
+}
+
+/// Records of one cell: read, fused, replaced, one field at a time.
+void bind_records(py::class_<Complex>& c) {
+  c.def(
+       "record",
+       [](const Complex& x, int d, CellId i) {
+         py::dict out;
+         for (const auto& [k, v] : x.values().record(d, i)) out[py::str(k)] = from_value(x.values(), v);
+         return out;
+       },
+       py::arg("dim"), py::arg("cell"))
       .def(
           "fuse",
           [](Complex& x, int d, CellId i, const py::dict& r) {
@@ -176,10 +180,14 @@ void bind_complex(py::module_& m) {
           [](const Complex& x, int d, CellId i, const std::string& name) {
             return from_value(x.values(), x.values().get(d, i, name));
           },
-          py::arg("dim"), py::arg("cell"), py::arg("name"))
-      .def(
-          "symbol", [](Complex& x, const std::string& name) { return x.values().symbols().intern(name).id; },
-          py::arg("name"))
+          py::arg("dim"), py::arg("cell"), py::arg("name"));
+}
+
+/// Interned symbols, record types, merge and split policies.
+void bind_symbols(py::class_<Complex>& c) {
+  c.def(
+       "symbol", [](Complex& x, const std::string& name) { return x.values().symbols().intern(name).id; },
+       py::arg("name"))
       .def(
           "symbol_name",
           [](const Complex& x, std::int32_t id) { return x.values().symbols().name(Symbol{id}); },
@@ -222,18 +230,22 @@ void bind_complex(py::module_& m) {
             const FieldPolicy p = x.values().policy(d, x.field(d, name));
             return py::make_tuple(std::string(topocoll::name(p.merge)), std::string(topocoll::name(p.split)));
           },
-          py::arg("dim"), py::arg("name"))
-      // Topology edits
-      .def(
-          "sew",
-          [](Complex& x, const std::vector<std::array<CellId, 4>>& pairs) {
-            std::vector<SewPair> p;
-            for (const auto& q : pairs) p.push_back({q[0], q[1], q[2], q[3]});
-            x.sew(p);
-          },
-          py::arg("pairs"))
-      .def("sync_map_points", &Complex::sync_map_points);
+          py::arg("dim"), py::arg("name"));
+}
 
+void bind_edits(py::class_<Complex>& c) {
+  c.def(
+       "sew",
+       [](Complex& x, const std::vector<std::array<CellId, 4>>& pairs) {
+         std::vector<SewPair> p;
+         for (const auto& q : pairs) p.push_back({q[0], q[1], q[2], q[3]});
+         return renumbering_arrays(x.sew(p));
+       },
+       py::arg("pairs"))
+      .def("sync_map_points", &Complex::sync_map_points);
+}
+
+void bind_builders(py::module_& m) {
   m.def("sheet", &sheet, py::arg("nx"), py::arg("ny"), py::arg("a") = 1.0,
         py::call_guard<py::gil_scoped_release>());
   m.def("closed_ring_of_cubes", &closed_ring_of_cubes, py::arg("n"), py::arg("ny"), py::arg("a") = 1.0,
@@ -274,6 +286,24 @@ void bind_complex(py::module_& m) {
         return from_polygons(p, dim, o, v);
       },
       py::arg("points"), py::arg("offsets"), py::arg("vertices"));
+}
+
+}  // namespace
+
+py::tuple renumbering_arrays(const Renumbering& renumbering) {
+  py::tuple out(renumbering.size());
+  for (std::size_t d = 0; d < renumbering.size(); ++d) out[d] = ids(renumbering[d]);
+  return out;
+}
+
+void bind_complex(py::module_& m) {
+  py::class_<Complex> c(m, "Complex");
+  bind_topology(c);
+  bind_fields(c);
+  bind_records(c);
+  bind_symbols(c);
+  bind_edits(c);
+  bind_builders(m);
 }
 
 }  // namespace topocoll::python

@@ -53,9 +53,35 @@ py::dict diagnostics(const Diagnostics& d) {
   return out;
 }
 
-}  // namespace
+/// Every spring once, expanded per spring (copies; for checks and baselines).
+py::dict spring_arrays(const Mechanics& x) {
+  const SpringNetwork& net = x.network();
+  const SpringModel& model = x.options().springs;
+  std::vector<std::int64_t> a, b;
+  std::vector<double> start, end, k, mu;
+  for (std::size_t c = 0; c < 2; ++c) {
+    const SpringNetwork::Class& C = net.classes[c];
+    const SpringClass& params = c == 0 ? model.sides : model.diagonals;
+    for (std::size_t s = 0; s < static_cast<std::size_t>(C.springs); ++s) {
+      a.push_back(C.owner[s]);
+      b.push_back(C.other[s]);
+      start.push_back(C.start_of.empty() ? C.start : C.start_of[s]);
+      end.push_back(C.end_of.empty() ? C.end : C.end_of[s]);
+      k.push_back(params.k);
+      mu.push_back(params.mu);
+    }
+  }
+  py::dict out;
+  out["a"] = py::array_t<std::int64_t>(static_cast<py::ssize_t>(a.size()), a.data());
+  out["b"] = py::array_t<std::int64_t>(static_cast<py::ssize_t>(b.size()), b.data());
+  out["rest_start"] = py::array_t<double>(static_cast<py::ssize_t>(start.size()), start.data());
+  out["rest_end"] = py::array_t<double>(static_cast<py::ssize_t>(end.size()), end.data());
+  out["k"] = py::array_t<double>(static_cast<py::ssize_t>(k.size()), k.data());
+  out["mu"] = py::array_t<double>(static_cast<py::ssize_t>(mu.size()), mu.data());
+  return out;
+}
 
-void bind_dynamics(py::module_& m) {
+void bind_integrators(py::module_& m) {
   py::enum_<Integrator>(m, "Integrator")
       .value("paper_euler", Integrator::paper_euler)
       .value("euler", Integrator::euler)
@@ -65,8 +91,18 @@ void bind_dynamics(py::module_& m) {
       .value("implicit_euler", Integrator::implicit_euler)
       .value("dopri5", Integrator::dopri5);
   m.def("parse_integrator", [](const std::string& s) { return parse_integrator(s); }, py::arg("name"));
+  m.def(
+      "integrators",
+      [] {
+        std::vector<std::string> out;
+        for (Integrator i : all_integrators()) out.emplace_back(name(i));
+        return out;
+      },
+      "Every integrator's name, in the engine's order.");
   m.def("integrator_order", [](Integrator i) { return order(i); }, py::arg("integrator"));
+}
 
+void bind_springs(py::module_& m) {
   py::class_<SpringClass>(m, "SpringClass")
       .def(py::init<>())
       .def_readwrite("k", &SpringClass::k)
@@ -84,6 +120,9 @@ void bind_dynamics(py::module_& m) {
       .def_readwrite("mass", &SpringModel::mass)
       .def_readwrite("mass_field", &SpringModel::mass_field)
       .def_readwrite("drag", &SpringModel::drag);
+}
+
+void bind_integrator_options(py::module_& m) {
   py::class_<ExplicitOptions>(m, "ExplicitOptions")
       .def(py::init<>())
       .def_readwrite("dt", &ExplicitOptions::dt);
@@ -116,7 +155,9 @@ void bind_dynamics(py::module_& m) {
       .def_readwrite("springs", &MechanicsOptions::springs)
       .def_readwrite("integrator", &MechanicsOptions::integrator)
       .def_readwrite("threads", &MechanicsOptions::threads);
+}
 
+void bind_mechanics(py::module_& m) {
   py::class_<Mechanics>(m, "Mechanics")
       .def(py::init<Complex&, MechanicsOptions>(), py::arg("complex"), py::arg("options"),
            py::keep_alive<1, 2>())
@@ -131,34 +172,10 @@ void bind_dynamics(py::module_& m) {
       .def_property_readonly("springs", [](const Mechanics& x) { return x.network().springs(); })
       .def("diagnostics", [](const Mechanics& x) { return diagnostics(x.diagnostics()); })
       .def("ramp", &Mechanics::ramp, py::arg("t"))
-      .def("spring_arrays", [](const Mechanics& x) {
-        // Every spring once, expanded per spring (copies; for checks and baselines).
-        const SpringNetwork& net = x.network();
-        const SpringModel& model = x.options().springs;
-        std::vector<std::int64_t> a, b;
-        std::vector<double> start, end, k, mu;
-        for (std::size_t c = 0; c < 2; ++c) {
-          const SpringNetwork::Class& C = net.classes[c];
-          const SpringClass& params = c == 0 ? model.sides : model.diagonals;
-          for (std::size_t s = 0; s < static_cast<std::size_t>(C.springs); ++s) {
-            a.push_back(C.owner[s]);
-            b.push_back(C.other[s]);
-            start.push_back(C.start_of.empty() ? C.start : C.start_of[s]);
-            end.push_back(C.end_of.empty() ? C.end : C.end_of[s]);
-            k.push_back(params.k);
-            mu.push_back(params.mu);
-          }
-        }
-        py::dict out;
-        out["a"] = py::array_t<std::int64_t>(static_cast<py::ssize_t>(a.size()), a.data());
-        out["b"] = py::array_t<std::int64_t>(static_cast<py::ssize_t>(b.size()), b.data());
-        out["rest_start"] = py::array_t<double>(static_cast<py::ssize_t>(start.size()), start.data());
-        out["rest_end"] = py::array_t<double>(static_cast<py::ssize_t>(end.size()), end.data());
-        out["k"] = py::array_t<double>(static_cast<py::ssize_t>(k.size()), k.data());
-        out["mu"] = py::array_t<double>(static_cast<py::ssize_t>(mu.size()), mu.data());
-        return out;
-      });
+      .def("spring_arrays", &spring_arrays);
+}
 
+void bind_fold_scene(py::module_& m) {
   py::class_<FoldOptions>(m, "FoldOptions")
       .def(py::init<>())
       .def_readwrite("dimension", &FoldOptions::dimension)
@@ -193,6 +210,16 @@ void bind_dynamics(py::module_& m) {
             return f.closed() ? f.mechanics().steps() : std::int64_t{-1};
           },
           py::arg("max_steps"), py::arg("progress"), py::arg("every"));
+}
+
+}  // namespace
+
+void bind_dynamics(py::module_& m) {
+  bind_integrators(m);
+  bind_springs(m);
+  bind_integrator_options(m);
+  bind_mechanics(m);
+  bind_fold_scene(m);
 }
 
 }  // namespace topocoll::python

@@ -33,9 +33,7 @@ Assignments wrap_all(const std::vector<std::pair<std::string, Expr>>& a) {
   return out;
 }
 
-}  // namespace
-
-void bind_patch(py::module_& m) {
+void bind_clauses(py::module_& m) {
   py::class_<Clause>(m, "Clause", "One clause of a patch: name:[dim=d, lists, tests].")
       .def(py::init<>())
       .def_readwrite("name", &Clause::name)
@@ -64,7 +62,9 @@ void bind_patch(py::module_& m) {
       .def_readwrite("a", &Near::a)
       .def_readwrite("b", &Near::b)
       .def_readwrite("radius", &Near::radius);
+}
 
+void bind_operations(py::module_& m) {
   py::class_<PatchOp> op(m, "PatchOp", "One operation of a patch's right-hand side.");
   py::enum_<PatchOp::Kind>(op, "Kind")
       .value("merge", PatchOp::Kind::merge)
@@ -111,7 +111,9 @@ void bind_patch(py::module_& m) {
       "patch_with_values",
       [](PatchOp o, const Assignments& values) { return with_values(std::move(o), unwrap(values)); },
       py::arg("op"), py::arg("values"));
+}
 
+void bind_patches(py::module_& m) {
   py::class_<Patch>(m, "Patch", "A patch transformation (IR).")
       .def(py::init<>())
       .def_readwrite("name", &Patch::name)
@@ -157,7 +159,9 @@ void bind_patch(py::module_& m) {
             return out;
           },
           py::arg("complex"), py::arg("parameters"), py::arg("threads"));
+}
 
+void bind_apply_patch(py::module_& m) {
   m.def(
       "apply_patch",
       [](Complex& c, const CompiledPatch& p, const std::string& strategy, std::int64_t iterations,
@@ -175,7 +179,9 @@ void bind_patch(py::module_& m) {
       py::arg("complex"), py::arg("patch"), py::arg("strategy"), py::arg("iterations"),
       py::arg("until_fixpoint"), py::arg("seed"), py::arg("first_step"), py::arg("threads"),
       py::arg("parameters"), py::arg("progress"), py::arg("every"));
+}
 
+void bind_patch_models(py::module_& m) {
   py::class_<models::Subdivision>(m, "Subdivision",
                                   "A subdivision scheme: transformations and patches per level.")
       .def_readonly("name", &models::Subdivision::name)
@@ -202,6 +208,16 @@ void bind_patch(py::module_& m) {
   m.def("model_sierpinski", &models::sierpinski, py::arg("embedding"));
   m.def("model_refine", &models::refine, py::arg("complex"), py::arg("scheme"), py::arg("levels"),
         py::arg("threads"), py::call_guard<py::gil_scoped_release>());
+}
+
+}  // namespace
+
+void bind_patch(py::module_& m) {
+  bind_clauses(m);
+  bind_operations(m);
+  bind_patches(m);
+  bind_apply_patch(m);
+  bind_patch_models(m);
 }
 
 }  // namespace topocoll::python

@@ -1,10 +1,13 @@
-// Transformations: the rule IR, compilation, and the scheduler. Mechanical: the
+// Transformations: the rule IR, compilation, the scheduler and its loop. Mechanical: the
 // Python package (topocoll.rules) builds the IR from its expression objects.
 #include <Python.h>
+
+#include <algorithm>
 
 #include "binding.hpp"
 #include "topocoll/models/models.hpp"
 #include "topocoll/rewrite/apply.hpp"
+#include "topocoll/rewrite/compiled_patch.hpp"
 #include "topocoll/rewrite/compiled_transformation.hpp"
 
 namespace topocoll::python {
@@ -12,6 +15,7 @@ namespace topocoll::python {
 namespace {
 
 using namespace topocoll::rewrite;
+using E = std::shared_ptr<ExprNode>;  // Expr is shared_ptr<const ExprNode>; Python holds shared_ptr<ExprNode>
 
 /// A Python callable as a right-hand side: called with the complex and the matched
 /// cells (int64 array, path order), it returns one mapping per cell.
@@ -96,10 +100,15 @@ py::dict result_dict(const ApplyResult& r) {
   d["fixpoint"] = r.fixpoint;
   d["applied"] = r.applied;
   d["time"] = r.time;
+  const bool renumbered =
+      std::any_of(r.renamed.begin(), r.renamed.end(), [](const auto& ids) { return !ids.empty(); });
+  d["renamed"] = renumbered ? renumbering_arrays(r.renamed) : py::tuple();
   return d;
 }
 
-void bind_pattern(py::module_& m) {
+namespace {
+
+void bind_operators(py::module_& m) {
   py::enum_<Op>(m, "Op")
       .value("add", Op::add)
       .value("sub", Op::sub)
@@ -129,12 +138,12 @@ void bind_pattern(py::module_& m) {
       .value("faces", FoldOver::faces)
       .value("cofaces", FoldOver::cofaces)
       .value("incident", FoldOver::incident);
+}
 
+void bind_expressions(py::module_& m) {
   py::class_<ExprNode, std::shared_ptr<ExprNode>>(m, "Expr", "A rule expression (IR node).")
       .def("__str__", [](const std::shared_ptr<ExprNode>& e) { return to_string(e); });
-  // Expr is shared_ptr<const ExprNode>; the class holds shared_ptr<ExprNode>.
   auto wrap = [](Expr e) { return std::const_pointer_cast<ExprNode>(e); };
-  using E = std::shared_ptr<ExprNode>;
   m.def(
       "expr_constant", [wrap](py::handle v) { return wrap(constant(constant_value(v))); }, py::arg("value"));
   m.def("expr_symbol", [wrap](std::string n) { return wrap(symbol(std::move(n))); }, py::arg("name"));
@@ -175,7 +184,9 @@ void bind_pattern(py::module_& m) {
       "expr_accumulator", [wrap](std::string n) { return wrap(accumulator(std::move(n))); }, py::arg("name"));
   m.def("expr_item_field", [wrap](std::string n) { return wrap(item_field(std::move(n))); }, py::arg("name"));
   m.def("expr_item_cell", [wrap]() { return wrap(item_cell()); });
+}
 
+void bind_rules(py::module_& m) {
   py::class_<Element>(m, "Element")
       .def(py::init<>())
       .def_readwrite("name", &Element::name)
@@ -221,7 +232,9 @@ void bind_pattern(py::module_& m) {
           "set_guard_function",
           [](Rule& r, py::object fn) { r.guard_function = python_guard(std::move(fn)); },
           py::arg("function"));
+}
 
+void bind_transformations(py::module_& m) {
   py::class_<Transformation>(m, "Transformation")
       .def(py::init<>())
       .def_readwrite("name", &Transformation::name)
@@ -263,7 +276,18 @@ void bind_pattern(py::module_& m) {
             return out;
           },
           py::arg("complex"), py::arg("rule"), py::arg("parameters"), py::arg("threads"));
+}
 
+/// The strategies of the scheduler, by the engine's names.
+std::vector<std::string> strategy_names() {
+  std::vector<std::string> out;
+  for (Strategy s : {Strategy::maximal_parallel, Strategy::sequential, Strategy::gillespie})
+    out.emplace_back(name(s));
+  return out;
+}
+
+void bind_apply(py::module_& m) {
+  m.def("strategies", &strategy_names, "The scheduler's strategies, by name.");
   m.def(
       "apply",
       [](Complex& c, const CompiledTransformation& t, const std::string& strategy, std::int64_t iterations,
@@ -281,7 +305,54 @@ void bind_pattern(py::module_& m) {
       py::arg("complex"), py::arg("transformation"), py::arg("strategy"), py::arg("iterations"),
       py::arg("until_fixpoint"), py::arg("seed"), py::arg("first_step"), py::arg("threads"),
       py::arg("parameters"), py::arg("progress"), py::arg("every"));
+}
 
+/// A Python callable as a loop action: called with the GIL, with the complex and the step.
+std::function<void(Complex&, std::int64_t)> python_action(py::object fn) {
+  auto held = std::make_shared<py::object>(std::move(fn));
+  return [held](Complex& c, std::int64_t step) {
+    py::gil_scoped_acquire gil;
+    (*held)(py::cast(&c, py::return_value_policy::reference), step);
+  };
+}
+
+/// The options of one loop entry (the loop sets the iterations and the step).
+ApplyOptions loop_options(const std::string& strategy, std::uint64_t seed, int threads,
+                          const py::dict& parameters) {
+  return python_options(strategy, 1, false, seed, 0, threads, parameters, py::none(), 100);
+}
+
+void bind_loop(py::module_& m) {
+  py::class_<Loop>(m, "Loop", "Transformations, patches and actions run in one loop (topocoll::Loop).")
+      .def(py::init<Complex&>(), py::arg("complex"), py::keep_alive<1, 2>())
+      .def(
+          "add",
+          [](Loop& loop, const CompiledTransformation& t, const std::string& strategy, std::uint64_t seed,
+             int threads, const py::dict& parameters,
+             std::int64_t period) { loop.add(t, loop_options(strategy, seed, threads, parameters), period); },
+          py::arg("transformation"), py::arg("strategy") = "maximal_parallel", py::arg("seed") = 0,
+          py::arg("threads") = 0, py::arg("parameters") = py::dict(), py::arg("period") = 1,
+          py::keep_alive<1, 2>())
+      .def(
+          "add",
+          [](Loop& loop, const CompiledPatch& p, const std::string& strategy, std::uint64_t seed, int threads,
+             const py::dict& parameters,
+             std::int64_t period) { loop.add(p, loop_options(strategy, seed, threads, parameters), period); },
+          py::arg("patch"), py::arg("strategy") = "maximal_parallel", py::arg("seed") = 0,
+          py::arg("threads") = 0, py::arg("parameters") = py::dict(), py::arg("period") = 1,
+          py::keep_alive<1, 2>())
+      .def(
+          "add_action",
+          [](Loop& loop, py::object action, std::int64_t period) {
+            loop.add(python_action(std::move(action)), period);
+          },
+          py::arg("action"), py::arg("period") = 1)
+      .def("run", &Loop::run, py::arg("steps"), py::call_guard<py::gil_scoped_release>())
+      .def_property_readonly("step", &Loop::step)
+      .def_property_readonly("time", &Loop::time);
+}
+
+void bind_transformation_models(py::module_& m) {
   m.def("model_token", &models::token, py::arg("n"), py::arg("p"));
   m.def("model_init_vertices", &models::init_vertices, py::arg("embedding"));
   m.def("model_init_edges", &models::init_edges, py::arg("embedding"));
@@ -293,6 +364,18 @@ void bind_pattern(py::module_& m) {
       "declare_mechanics_records",
       [](Complex& c, int embedding) { models::declare_mechanics_records(c.values(), embedding); },
       py::arg("complex"), py::arg("embedding"));
+}
+
+}  // namespace
+
+void bind_rewrite(py::module_& m) {
+  bind_operators(m);
+  bind_expressions(m);
+  bind_rules(m);
+  bind_transformations(m);
+  bind_apply(m);
+  bind_loop(m);
+  bind_transformation_models(m);
 }
 
 }  // namespace topocoll::python

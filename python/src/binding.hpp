@@ -20,11 +20,11 @@ void bind_values(py::module_& m);
 void bind_complex(py::module_& m);
 void bind_io(py::module_& m);
 void bind_dynamics(py::module_& m);
-void bind_pattern(py::module_& m);
+void bind_rewrite(py::module_& m);
 void bind_patch(py::module_& m);
 void bind_scene(py::module_& m);
 
-// Shared by bind_pattern.cpp and bind_patch.cpp (defined in bind_pattern.cpp).
+// Shared by bind_rewrite.cpp and bind_patch.cpp (defined in bind_rewrite.cpp).
 
 /// A Python callable f(complex, cells: int64 array) -> bool, called with the GIL.
 rewrite::GuardFunction python_guard(py::object fn);
@@ -35,8 +35,13 @@ std::map<std::string, Value> parameter_values(const py::dict& d);
 ApplyOptions python_options(const std::string& strategy, std::int64_t iterations, bool until_fixpoint,
                             std::uint64_t seed, std::int64_t first_step, int threads,
                             const py::dict& parameters, py::object progress, std::int64_t every);
-/// {"steps", "fixpoint", "applied", "time"}.
+/// {"steps", "fixpoint", "applied", "time", "renamed"} ("renamed": renumbering_arrays, or () if
+/// no step changed the topology).
 py::dict result_dict(const ApplyResult& r);
+
+/// A renumbering (per dimension d, the new id of every old d-cell, -1: removed) as a
+/// tuple of int64 arrays, the dtype of cell ids in the Python API (defined in bind_complex.cpp).
+py::tuple renumbering_arrays(const Renumbering& renumbering);
 
 /// The numpy dtype of a field's storage: float64 (float64, vec<n>), int64
 /// (int64, cell<k>), bool (bool), int32 (symbol ids).

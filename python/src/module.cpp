@@ -8,7 +8,7 @@ PYBIND11_MODULE(_core, m) {
   topocoll::python::bind_complex(m);
   topocoll::python::bind_io(m);
   topocoll::python::bind_dynamics(m);
-  topocoll::python::bind_pattern(m);
+  topocoll::python::bind_rewrite(m);
   topocoll::python::bind_patch(m);
   topocoll::python::bind_scene(m);
 }

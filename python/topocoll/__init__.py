@@ -16,7 +16,7 @@ Transformations (rewriting values on paths of cells) and patches (rewriting the
 topology: surgery, subdivision, cell death) are in :mod:`topocoll.rules`.
 """
 
-# ruff: noqa: I001
+from . import patches, rules
 from ._core import CellRef, FieldTypeError, Symbol, TopologyError, __version__
 from .builders import (
     closed_ring_of_cubes,
@@ -32,10 +32,8 @@ from .builders import (
 )
 from .complex import Complex
 from .dynamics import INTEGRATORS, FoldScene, Mechanics
-from .scene import TubeScene
 from .io import TimeSeriesWriter, from_meshio, load, read_mesh, save
-from . import rules  # noqa: I001  (before patches: the two import each other until they are split)
-from . import patches
+from .scene import TubeScene
 
 __all__ = [
     "CellRef",

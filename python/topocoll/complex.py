@@ -6,8 +6,19 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _core
+
+#: Cell ids, given to and returned by the Python API: int64 arrays (the engine's
+#: CellId). The one exception is :meth:`Complex.csr`'s indices, a zero-copy int32
+#: view of the engine's snapshot.
+CellIds = npt.NDArray[np.int64]
+
+#: What a topology change did to the ids: per dimension d (0..3), the new id of
+#: every d-cell of the complex as it was before (-1: removed; merged cells share
+#: their survivor's id).
+Renumbering = tuple[CellIds, ...]
 
 #: How each field type appears in numpy. Views share memory with the engine.
 FIELD_DTYPES: dict[str, str] = {
@@ -23,9 +34,12 @@ FIELD_DTYPES: dict[str, str] = {
 class Complex:
     """A cellular complex (dimension 1, 2 or 3) whose cells carry typed values.
 
-    Cells are numbered densely per dimension, ``0 .. count(d) - 1``. Ids stay
-    valid until the next topology change (``sew``), which renumbers the cells that
-    remain in their previous order and appends new ones.
+    Cells are numbered densely per dimension, ``0 .. count(d) - 1``; ids are
+    ``int64`` wherever the API takes or returns them (:data:`CellIds`; the one
+    exception is :meth:`csr`'s int32 indices). Ids stay valid until the next
+    topology change (``sew``, a patch), which renumbers the cells that remain in
+    their previous order and appends new ones; ``sew`` and ``ApplyResult.renamed``
+    return the :data:`Renumbering`, so that a cell can be followed across it.
 
     Build one with the builders (:func:`topocoll.sheet`, :func:`topocoll.grid`,
     :func:`topocoll.from_arrays`, ...) or :func:`topocoll.load`.
@@ -145,19 +159,22 @@ class Complex:
         """Why the complex is invalid, or ``""``."""
         return self._c.validation_report()
 
-    def sew(self, a: int, b: int, vertex_a: int, vertex_b: int) -> None:
+    def sew(self, a: int, b: int, vertex_a: int, vertex_b: int) -> Renumbering:
         """Identify two boundary (D-1)-cells, pairing ``vertex_a`` of ``a`` with ``vertex_b`` of ``b``.
 
         The other vertices follow around the two cells in opposite directions.
         Merged cells combine their values by the merge policies; ids are then
-        renumbered. Raises :class:`topocoll.TopologyError` (complex unchanged) if
-        the result cannot be held by a combinatorial map.
+        renumbered. Returns the renumbering: ``renamed[d][i]`` is the new id of the
+        old d-cell ``i`` (int64; merged cells share their survivor's id). Raises
+        :class:`topocoll.TopologyError` (complex unchanged) if the result cannot be
+        held by a combinatorial map.
         """
-        self._c.sew([(a, b, vertex_a, vertex_b)])
+        return self.sew_many([(a, b, vertex_a, vertex_b)])
 
-    def sew_many(self, pairs: Iterable[Sequence[int]]) -> None:
-        """Several sews as one edit: ``pairs`` of ``(a, b, vertex_a, vertex_b)``, ids before the edit."""
-        self._c.sew([tuple(int(x) for x in p) for p in pairs])
+    def sew_many(self, pairs: Iterable[Sequence[int]]) -> Renumbering:
+        """Several sews as one edit: ``pairs`` of ``(a, b, vertex_a, vertex_b)``, ids before the edit.
+        Returns the renumbering, as :meth:`sew`."""
+        return tuple(self._c.sew([tuple(int(x) for x in p) for p in pairs]))
 
     def copy(self) -> Complex:
         """A deep copy (topology and values)."""

@@ -23,13 +23,7 @@ from .complex import Complex
 
 #: The integrators, by name, with their nominal order of accuracy.
 INTEGRATORS: dict[str, int] = {
-    "paper_euler": 1,
-    "euler": 1,
-    "symplectic_euler": 1,
-    "verlet": 2,
-    "rk4": 4,
-    "implicit_euler": 1,
-    "dopri5": 5,
+    name: _core.integrator_order(_core.parse_integrator(name)) for name in _core.integrators()
 }
 
 

@@ -47,17 +47,10 @@ from typing import Any, Callable, Union
 import numpy as np
 
 from . import _core
+from ._expr import Expr, _as_expr, _Scope, _Var
+from ._transformation import Transformation, _Built
 from .complex import Complex
-from .rules import (
-    ApplyResult,
-    Expr,
-    Transformation,
-    _as_expr,
-    _Built,
-    _check_strategy,
-    _Scope,
-    _Var,
-)
+from .schedule import ApplyResult, CompiledRewriting, Rewriting, _check_count, _check_strategy, _result
 
 __all__ = ["Clause", "CompiledPatch", "Created", "Patch", "Subdivision"]
 
@@ -74,6 +67,14 @@ class Clause(_Var):
     """
 
     __slots__ = ("_patch", "_dim", "_keep", "_on_boundary", "_faces", "_vertices", "_cofaces", "_clause_test")
+    _patch: Patch
+    _dim: int
+    _keep: bool
+    _on_boundary: bool
+    _faces: list[str]
+    _vertices: list[str]
+    _cofaces: list[str]
+    _clause_test: None | Expr | Callable[[Clause], Any]
 
     def __init__(
         self,
@@ -113,10 +114,10 @@ class Clause(_Var):
         return self._dim
 
     # a < b: incidence, recorded in the patch.
-    def __lt__(self, other: Any) -> Incidence:  # type: ignore[override]
+    def __lt__(self, other: Any) -> Incidence:
         return self._patch._incidence(self, other, "<")
 
-    def __gt__(self, other: Any) -> Incidence:  # type: ignore[override]
+    def __gt__(self, other: Any) -> Incidence:
         return self._patch._incidence(other, self, ">")
 
     def __le__(self, other: Any) -> Any:
@@ -164,6 +165,9 @@ class Created:
     be read: expressions read the matched cells as they were before the patch."""
 
     __slots__ = ("_patch", "_name", "_dim")
+    _patch: Patch
+    _name: str
+    _dim: int
 
     def __init__(self, patch: Patch, name: str, dim: int):
         object.__setattr__(self, "_patch", patch)
@@ -204,10 +208,10 @@ class _PatchScope(_Scope):
 class _Op:
     __slots__ = ("kind", "args", "values")
 
-    def __init__(self, kind: str, args: dict[str, Any], values: list[tuple[Any, Mapping[str, Any]]]):
+    def __init__(self, kind: str, args: dict[str, Any], values: Sequence[tuple[Any, Mapping[str, Any]]]):
         self.kind = kind
         self.args = args
-        self.values = values
+        self.values = list(values)
 
 
 def _fields(values: Mapping[str, Any] | None, kwargs: Mapping[str, Any], where: str) -> dict[str, Any]:
@@ -223,7 +227,7 @@ def _fields(values: Mapping[str, Any] | None, kwargs: Mapping[str, Any], where: 
     return out
 
 
-class Patch:
+class Patch(Rewriting):
     """A patch transformation: clauses (the pattern), relations, a predicate, and a
     right-hand side of operations, applied in order to each match.
 
@@ -582,24 +586,7 @@ class Patch:
         core.name = self.name
         core.rate = self.rate
         core.set_parameters(self.parameters)
-        clauses = []
-        for c in self._clauses:
-            cc = _core.Clause()
-            cc.name = c._name
-            cc.dim = c._dim
-            cc.record_type = c._type
-            cc.keep = c._keep
-            cc.on_boundary = c._on_boundary
-            cc.faces = c._faces
-            cc.vertices = c._vertices
-            cc.cofaces = c._cofaces
-            if c._clause_test is not None:
-                t = c._clause_test if isinstance(c._clause_test, Expr) else c._clause_test(c)
-                cc.test = _PatchScope(self._clauses, f"patch '{self.name}', clause '{c._name}', test").lower(
-                    _as_expr(t)
-                )
-            clauses.append(cc)
-        core.clauses = clauses
+        core.clauses = [self._lower_clause(c) for c in self._clauses]
         core.incidences = [_core.Incidence(a, b) for a, b in self._incidences]
         core.near = [_core.Near(a, b, r) for a, b, r in self._near]
         if self._predicates:
@@ -607,38 +594,57 @@ class Patch:
         if self._predicate_function is not None:
             user = self._predicate_function
             core.set_predicate_function(lambda c, cells: bool(user(Complex(c), cells)))
-        ops = []
-        for k, op in enumerate(self._ops):
-            where = f"patch '{self.name}', operation {k + 1} ({op.kind})"
-            a = op.args
-            if op.kind == "merge":
-                o = _core.patch_merge(a["a"], a["b"])
-            elif op.kind == "split_edge":
-                o = _core.patch_split_edge(a["edge"], a["vertex"], a["new_edge"])
-            elif op.kind == "split_face":
-                o = _core.patch_split_face(a["face"], a["from_"], a["to"], a["edge"], a["new_face"])
-            elif op.kind == "split_volume":
-                o = _core.patch_split_volume(a["volume"], a["loop"], a["face"], a["new_volume"])
-            elif op.kind == "partition":
-                o = _core.patch_partition(a["face"], a["polygons"], a["pieces"], a["inner"])
-            elif op.kind == "remove":
-                o = _core.patch_remove(a["cell"])
-            elif op.kind == "contract":
-                o = _core.patch_contract(a["edge"])
-            else:
-                o = _core.patch_set(a["cell"], [])
-            values = []
-            for target, fields in op.values:
-                name = self._name_of(target, where)
-                lowered = []
-                for field, e in fields.items():
-                    s = _PatchScope(self._clauses, f"{where}, values of '{name}', field {field}")
-                    lowered.append((field, s.lower(_as_expr(e))))
-                values.append((name, lowered))
-            o.values = values
-            ops.append(o)
-        core.rhs = ops
+        core.rhs = [self._lower_op(k, op) for k, op in enumerate(self._ops)]
         return core
+
+    def _lower_clause(self, c: Clause) -> Any:
+        cc = _core.Clause()
+        cc.name = c._name
+        cc.dim = c._dim
+        cc.record_type = c._type
+        cc.keep = c._keep
+        cc.on_boundary = c._on_boundary
+        cc.faces = c._faces
+        cc.vertices = c._vertices
+        cc.cofaces = c._cofaces
+        if c._clause_test is not None:
+            t = c._clause_test if isinstance(c._clause_test, Expr) else c._clause_test(c)
+            scope = _PatchScope(self._clauses, f"patch '{self.name}', clause '{c._name}', test")
+            cc.test = scope.lower(_as_expr(t))
+        return cc
+
+    @staticmethod
+    def _lower_operation(op: _Op) -> Any:
+        a = op.args
+        if op.kind == "merge":
+            return _core.patch_merge(a["a"], a["b"])
+        if op.kind == "split_edge":
+            return _core.patch_split_edge(a["edge"], a["vertex"], a["new_edge"])
+        if op.kind == "split_face":
+            return _core.patch_split_face(a["face"], a["from_"], a["to"], a["edge"], a["new_face"])
+        if op.kind == "split_volume":
+            return _core.patch_split_volume(a["volume"], a["loop"], a["face"], a["new_volume"])
+        if op.kind == "partition":
+            return _core.patch_partition(a["face"], a["polygons"], a["pieces"], a["inner"])
+        if op.kind == "remove":
+            return _core.patch_remove(a["cell"])
+        if op.kind == "contract":
+            return _core.patch_contract(a["edge"])
+        return _core.patch_set(a["cell"], [])
+
+    def _lower_op(self, k: int, op: _Op) -> Any:
+        where = f"patch '{self.name}', operation {k + 1} ({op.kind})"
+        o = self._lower_operation(op)
+        values = []
+        for target, fields in op.values:
+            name = self._name_of(target, where)
+            lowered = []
+            for field, e in fields.items():
+                s = _PatchScope(self._clauses, f"{where}, values of '{name}', field {field}")
+                lowered.append((field, s.lower(_as_expr(e))))
+            values.append((name, lowered))
+        o.values = values
+        return o
 
     def compile(self, complex: Complex) -> CompiledPatch:
         """Compiles against the complex: names resolved, dimensions and lists
@@ -693,11 +699,11 @@ class _BuiltPatch(Patch):
     def _frozen(self, *args: Any, **kwargs: Any) -> Any:
         raise TypeError(f"patch '{self.name}' comes from the model library and cannot be extended; write a Patch")
 
-    cell = vertex = vertices = face_of = near = where = _incidence = _frozen  # type: ignore[assignment]
-    merge = split_edge = split_face = split_volume = partition = remove = contract = set = _frozen  # type: ignore[assignment]
+    cell = vertex = vertices = face_of = near = where = _incidence = _frozen
+    merge = split_edge = split_face = split_volume = partition = remove = contract = set = _frozen
 
 
-class CompiledPatch:
+class CompiledPatch(CompiledRewriting):
     """A patch compiled against a complex's fields: names resolved, lists checked,
     expressions typed. It applies to any complex of the same dimension with the
     fields it reads."""
@@ -705,6 +711,7 @@ class CompiledPatch:
     def __init__(self, source: Patch, core: Any):
         self.source = source
         self._p = core
+        self._engine = core
 
     @property
     def clauses(self) -> list[str]:
@@ -754,13 +761,11 @@ class CompiledPatch:
         done since its last call (tqdm's ``update``); Ctrl-C stops the run there with
         KeyboardInterrupt. ``ApplyResult.applied`` has one entry: matches rewritten.
         """
-        if int(iterations) != iterations or iterations < 0:
-            raise ValueError(f"iterations = {iterations} must be a non-negative integer")
         r = _core.apply_patch(
             complex._c,
             self._p,
             _check_strategy(strategy),
-            int(iterations),
+            _check_count("iterations", iterations),
             bool(until_fixpoint),
             int(seed),
             int(first_step),
@@ -769,7 +774,7 @@ class CompiledPatch:
             progress,
             int(every),
         )
-        return ApplyResult(r["steps"], r["fixpoint"], list(r["applied"]), r["time"])
+        return _result(r)
 
 
 class Subdivision:
@@ -790,10 +795,11 @@ class Subdivision:
         self.records: list[tuple[str, list[tuple[str, str]]]] = [(n, list(f)) for n, f in core.records]
 
     def refine(self, complex: Complex, levels: int = 1, threads: int = 0) -> None:
-        """Applies ``levels`` levels in place (see ``R.models.refine``)."""
-        from .rules import models
-
-        models.refine(complex, self, levels, threads)
+        """Applies ``levels`` levels of the scheme (maximal-parallel, each patch once
+        per level) in place; releases the GIL. Declares the scheme's record types and
+        the bool vertex field ``edge_point`` (true on the vertices the last level
+        made)."""
+        _core.model_refine(complex._c, self._core, _check_count("levels", levels), int(threads))
 
     def __repr__(self) -> str:
         return f"Subdivision({self.name!r})"

@@ -179,3 +179,36 @@ def test_bad_input_raises_clear_errors(sheet):
         tc.from_arrays(np.random.rand(5, 3), np.array([[0, 1, 2], [0, 1, 3], [0, 1, 4]]))
     with pytest.raises(TypeError):
         tc.Complex(42)
+
+
+# -- Following cells across a topology change ------------------------------------------
+
+
+def test_sew_returns_the_renumbering_to_follow_a_cell():
+    row = tc.grid(5, 1)
+    old_counts = row.counts
+    tags = row.add_field(2, "tag", "int64", default=0)
+    tags[:] = np.arange(row.count(2)) * 10
+    px = row.field(0, "px").copy()
+    renamed = row.sew(0, 15, 0, 10)
+    assert len(renamed) == 4
+    assert all(r.dtype == np.int64 for r in renamed)
+    assert [len(r) for r in renamed[: row.dimension + 1]] == list(old_counts)
+    # The two edges sewn become one; every other edge keeps an id of its own.
+    assert renamed[1][0] == renamed[1][15]
+    assert len(set(renamed[1].tolist())) == row.count(1)
+    # A face and its value, followed by its new id.
+    for old in range(old_counts[2]):
+        assert row.field(2, "tag")[renamed[2][old]] == old * 10
+    # A vertex not merged keeps its position at its new id.
+    merged = np.bincount(renamed[0], minlength=row.count(0)) > 1
+    for old in range(old_counts[0]):
+        if not merged[renamed[0][old]]:
+            assert row.field(0, "px")[renamed[0][old]] == px[old]
+
+
+def test_sew_many_returns_one_renumbering_for_the_batch():
+    s = tc.sheet(4, 1)
+    renamed = s.sew_many([(0, 4 * 5, 0, 16)])
+    assert len(renamed[0]) == 20 and renamed[0].max() == s.count(0) - 1
+    assert renamed[0][0] == renamed[0][16]

@@ -694,3 +694,30 @@ def test_refine_rejects_a_surface_it_cannot_take_and_changes_nothing():
     assert np.array_equal(s.field(0, "px"), before)
     with pytest.raises(ValueError, match="closed surfaces only"):
         R.models.refine(tc.grid(2, 2), R.models.catmull_clark(), 1)
+
+
+# -- Following cells across a patch ----------------------------------------------------
+
+
+def test_apply_result_renamed_follows_cells_across_a_patch():
+    s = curled_sheet(20, 2)
+    before = s.counts
+    age = s.add_field(3, "age", "float64", default=0.0)
+    age[:] = np.arange(s.count(3), dtype=float)
+    r = R.models.surgery(3, EPS, corners=4).apply(s)
+    assert r.applied == [2] and len(r.renamed) == 4
+    assert all(ids.dtype == np.int64 for ids in r.renamed)
+    assert [len(ids) for ids in r.renamed] == list(before)
+    assert r.renamed[0].max() == s.count(0) - 1
+    for old in range(before[3]):
+        assert s.field(3, "age")[r.renamed[3][old]] == old
+
+
+def test_apply_result_renamed_is_empty_without_a_topology_change():
+    s = tc.sheet(2, 1)
+    x = R.var("x")
+    s.add_field(3, "u", "float64", default=0.0)
+    grow = R.Transformation("grow", n=3, rules=[R.rule([x], [x + {"u": x.u + 1.0}])])
+    assert grow.apply(s).renamed == ()
+    s.add_field(3, "dead", "bool")
+    assert death_patch().apply(s).renamed == ()  # nothing matched: no step changed the topology

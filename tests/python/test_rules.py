@@ -289,3 +289,45 @@ def test_progress_and_ctrl_c():
     with pytest.raises(KeyboardInterrupt):
         t.apply(line, 10**6, progress=interrupt, every=100)
     assert t.apply(line, 3).steps == 3  # still usable
+
+
+def test_loop_runs_python_actions_with_their_periods_on_the_engines_loop():
+    s = tc.line(4)
+    u = s.add_field(0, "u", "float64", default=0.0)
+    x = R.var("x")
+    bump = R.Transformation("bump", n=0, rules=[R.rule([x], [x + {"u": x.u + 1.0}])])
+    seen = []
+    ticks = []
+    loop = R.Loop(s).add(bump, period=2).add(lambda c, step: seen.append((c is s, step)))
+    assert loop.run(5, progress=ticks.append) == [3 * s.count(0), 0]
+    assert seen == [(True, k) for k in range(5)] and ticks == [1] * 5
+    assert loop.step == 5 and loop.time == 0.0
+    assert np.all(u == 3.0)
+    assert loop.run(1) == [0, 0] and seen[-1] == (True, 5)
+
+
+def test_an_exception_in_a_loop_action_stops_the_run():
+    s = tc.line(3)
+
+    def fail(c, step):
+        if step == 2:
+            raise RuntimeError("stop here")
+
+    loop = R.Loop(s).add(fail)
+    with pytest.raises(RuntimeError, match="stop here"):
+        loop.run(10)
+    assert loop.step == 2
+
+
+def test_strategies_and_integrators_are_the_engines():
+    assert R.STRATEGIES == ("maximal_parallel", "sequential", "gillespie")
+    assert list(tc.INTEGRATORS) == [
+        "paper_euler",
+        "euler",
+        "symplectic_euler",
+        "verlet",
+        "rk4",
+        "implicit_euler",
+        "dopri5",
+    ]
+    assert tc.INTEGRATORS["rk4"] == 4 and tc.INTEGRATORS["dopri5"] == 5
