@@ -17,7 +17,8 @@ py::array ids(const std::vector<CellId>& s) {
 
 /// A CSR relation as two read-only numpy views (offsets int64, indices int32)
 /// that keep the view snapshot alive.
-py::tuple csr_views(std::shared_ptr<const View> view, const Csr& csr) {
+py::typing::Tuple<py::array_t<std::int64_t>, py::array_t<std::int32_t>> csr_views(
+    std::shared_ptr<const View> view, const Csr& csr) {
   auto offsets = share(py::dtype::of<std::int64_t>(), {static_cast<py::ssize_t>(csr.offsets.size())},
                        csr.offsets.data(), view, false);
   auto indices = share(py::dtype::of<std::int32_t>(), {static_cast<py::ssize_t>(csr.indices.size())},
@@ -33,7 +34,7 @@ std::vector<double> flat_points(const py::array_t<double, py::array::c_style | p
   return std::vector<double>(points.data(), points.data() + points.size());
 }
 
-Record to_record(Values& values, const py::dict& d) {
+Record to_record(Values& values, const Dict& d) {
   Record r;
   for (auto [k, v] : d) {
     const std::string name = py::str(k);
@@ -152,20 +153,18 @@ void bind_records(py::class_<Complex>& c) {
   c.def(
        "record",
        [](const Complex& x, int d, CellId i) {
-         py::dict out;
+         Dict out;
          for (const auto& [k, v] : x.values().record(d, i)) out[py::str(k)] = from_value(x.values(), v);
          return out;
        },
        py::arg("dim"), py::arg("cell"))
       .def(
           "fuse",
-          [](Complex& x, int d, CellId i, const py::dict& r) {
-            x.values().fuse(d, i, to_record(x.values(), r));
-          },
+          [](Complex& x, int d, CellId i, const Dict& r) { x.values().fuse(d, i, to_record(x.values(), r)); },
           py::arg("dim"), py::arg("cell"), py::arg("record"))
       .def(
           "replace",
-          [](Complex& x, int d, CellId i, const py::dict& r) {
+          [](Complex& x, int d, CellId i, const Dict& r) {
             x.values().replace(d, i, to_record(x.values(), r));
           },
           py::arg("dim"), py::arg("cell"), py::arg("record"))
@@ -204,7 +203,7 @@ void bind_symbols(py::class_<Complex>& c) {
           py::arg("name"), py::arg("fields"))
       .def("record_types",
            [](const Complex& x) {
-             py::dict out;
+             Dict out;
              for (const RecordType& t : x.values().record_types().all()) {
                py::list fields;
                for (const auto& [f, type] : t.fields) fields.append(py::make_tuple(f, type.name()));
@@ -290,7 +289,7 @@ void bind_builders(py::module_& m) {
 
 }  // namespace
 
-py::tuple renumbering_arrays(const Renumbering& renumbering) {
+Renumbered renumbering_arrays(const Renumbering& renumbering) {
   py::tuple out(renumbering.size());
   for (std::size_t d = 0; d < renumbering.size(); ++d) out[d] = ids(renumbering[d]);
   return out;

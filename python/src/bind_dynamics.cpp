@@ -40,7 +40,7 @@ std::int64_t run_mechanics(Mechanics& m, std::int64_t max_steps, double until_ti
   return m.run(run);
 }
 
-py::dict diagnostics(const Diagnostics& d) {
+Dict diagnostics(const Diagnostics& d) {
   py::dict out;
   out["step"] = d.step;
   out["time"] = d.time;
@@ -54,7 +54,7 @@ py::dict diagnostics(const Diagnostics& d) {
 }
 
 /// Every spring once, expanded per spring (copies; for checks and baselines).
-py::dict spring_arrays(const Mechanics& x) {
+Dict spring_arrays(const Mechanics& x) {
   const SpringNetwork& net = x.network();
   const SpringModel& model = x.options().springs;
   std::vector<std::int64_t> a, b;

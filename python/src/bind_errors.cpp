@@ -5,10 +5,10 @@ namespace topocoll::python {
 void bind_errors(py::module_& m) {
   // FieldTypeError is a TypeError and a ValueError; TopologyError a ValueError.
   static py::object field_type_error = py::reinterpret_steal<py::object>(PyErr_NewExceptionWithDoc(
-      "topocoll.FieldTypeError", "A value of the wrong type for a field.",
+      "topocoll._core.FieldTypeError", "A value of the wrong type for a field.",
       py::make_tuple(py::handle(PyExc_TypeError), py::handle(PyExc_ValueError)).release().ptr(), nullptr));
   static py::object topology_error = py::reinterpret_steal<py::object>(PyErr_NewExceptionWithDoc(
-      "topocoll.TopologyError",
+      "topocoll._core.TopologyError",
       "An edit or input the combinatorial map cannot hold (non-manifold, non-orientable).", PyExc_ValueError,
       nullptr));
   m.attr("FieldTypeError") = field_type_error;

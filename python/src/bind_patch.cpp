@@ -132,7 +132,7 @@ void bind_patches(py::module_& m) {
       .def_readwrite("rhs", &Patch::rhs)
       .def_readwrite("rate", &Patch::rate)
       .def(
-          "set_parameters", [](Patch& p, const py::dict& d) { p.parameters = parameter_values(d); },
+          "set_parameters", [](Patch& p, const Dict& d) { p.parameters = parameter_values(d); },
           py::arg("parameters"))
       .def("parameter_names", [](const Patch& p) {
         std::vector<std::string> out;
@@ -146,7 +146,7 @@ void bind_patches(py::module_& m) {
       .def("explain", &CompiledPatch::explain, py::arg("complex"))
       .def(
           "match",
-          [](const CompiledPatch& p, Complex& c, const py::dict& params, int threads) {
+          [](const CompiledPatch& p, Complex& c, const Dict& params, int threads) {
             PatchMatches ms;
             {
               const auto values = parameter_values(params);
@@ -166,7 +166,7 @@ void bind_apply_patch(py::module_& m) {
       "apply_patch",
       [](Complex& c, const CompiledPatch& p, const std::string& strategy, std::int64_t iterations,
          bool until_fixpoint, std::uint64_t seed, std::int64_t first_step, int threads,
-         const py::dict& parameters, py::object progress, std::int64_t every) {
+         const Dict& parameters, py::object progress, std::int64_t every) {
         const ApplyOptions o = python_options(strategy, iterations, until_fixpoint, seed, first_step, threads,
                                               parameters, std::move(progress), every);
         ApplyResult r;

@@ -61,7 +61,7 @@ Value constant_value(py::handle o) {
                   py::str(py::type::of(o).attr("__name__")).cast<std::string>());
 }
 
-std::map<std::string, Value> parameter_values(const py::dict& d) {
+std::map<std::string, Value> parameter_values(const Dict& d) {
   std::map<std::string, Value> out;
   for (auto [k, v] : d) out[k.cast<std::string>()] = constant_value(v);
   return out;
@@ -71,8 +71,8 @@ std::map<std::string, Value> parameter_values(const py::dict& d) {
 /// steps, receives the steps done since its last call (tqdm's update) and is where
 /// Ctrl-C is noticed.
 ApplyOptions python_options(const std::string& strategy, std::int64_t iterations, bool until_fixpoint,
-                            std::uint64_t seed, std::int64_t first_step, int threads,
-                            const py::dict& parameters, py::object progress, std::int64_t every) {
+                            std::uint64_t seed, std::int64_t first_step, int threads, const Dict& parameters,
+                            py::object progress, std::int64_t every) {
   ApplyOptions o;
   o.strategy = parse_strategy(strategy);
   o.iterations = iterations;
@@ -94,7 +94,7 @@ ApplyOptions python_options(const std::string& strategy, std::int64_t iterations
   return o;
 }
 
-py::dict result_dict(const ApplyResult& r) {
+Dict result_dict(const ApplyResult& r) {
   py::dict d;
   d["steps"] = r.steps;
   d["fixpoint"] = r.fixpoint;
@@ -243,7 +243,7 @@ void bind_transformations(py::module_& m) {
       .def_readwrite("value_field", &Transformation::value_field)
       .def_readwrite("rules", &Transformation::rules)
       .def(
-          "set_parameters", [](Transformation& t, const py::dict& d) { t.parameters = parameter_values(d); },
+          "set_parameters", [](Transformation& t, const Dict& d) { t.parameters = parameter_values(d); },
           py::arg("parameters"));
 
   py::class_<CompiledTransformation>(m, "CompiledTransformation")
@@ -258,15 +258,14 @@ void bind_transformations(py::module_& m) {
            })
       .def(
           "match",
-          [](const CompiledTransformation& t, Complex& c, std::size_t rule, const py::dict& params,
-             int threads) {
+          [](const CompiledTransformation& t, Complex& c, std::size_t rule, const Dict& params, int threads) {
             MatchSet ms;
             {
               const auto p = parameter_values(params);
               py::gil_scoped_release release;
               ms = t.match(c, rule, {}, p, threads);
             }
-            py::list out;
+            py::typing::List<py::array_t<CellId>> out;
             for (std::size_t k = 0; k < ms.size(); ++k) {
               auto cells = ms.match(k);
               py::array_t<CellId> a(static_cast<py::ssize_t>(cells.size()));
@@ -292,7 +291,7 @@ void bind_apply(py::module_& m) {
       "apply",
       [](Complex& c, const CompiledTransformation& t, const std::string& strategy, std::int64_t iterations,
          bool until_fixpoint, std::uint64_t seed, std::int64_t first_step, int threads,
-         const py::dict& parameters, py::object progress, std::int64_t every) {
+         const Dict& parameters, py::object progress, std::int64_t every) {
         const ApplyOptions o = python_options(strategy, iterations, until_fixpoint, seed, first_step, threads,
                                               parameters, std::move(progress), every);
         ApplyResult r;
@@ -305,51 +304,6 @@ void bind_apply(py::module_& m) {
       py::arg("complex"), py::arg("transformation"), py::arg("strategy"), py::arg("iterations"),
       py::arg("until_fixpoint"), py::arg("seed"), py::arg("first_step"), py::arg("threads"),
       py::arg("parameters"), py::arg("progress"), py::arg("every"));
-}
-
-/// A Python callable as a loop action: called with the GIL, with the complex and the step.
-std::function<void(Complex&, std::int64_t)> python_action(py::object fn) {
-  auto held = std::make_shared<py::object>(std::move(fn));
-  return [held](Complex& c, std::int64_t step) {
-    py::gil_scoped_acquire gil;
-    (*held)(py::cast(&c, py::return_value_policy::reference), step);
-  };
-}
-
-/// The options of one loop entry (the loop sets the iterations and the step).
-ApplyOptions loop_options(const std::string& strategy, std::uint64_t seed, int threads,
-                          const py::dict& parameters) {
-  return python_options(strategy, 1, false, seed, 0, threads, parameters, py::none(), 100);
-}
-
-void bind_loop(py::module_& m) {
-  py::class_<Loop>(m, "Loop", "Transformations, patches and actions run in one loop (topocoll::Loop).")
-      .def(py::init<Complex&>(), py::arg("complex"), py::keep_alive<1, 2>())
-      .def(
-          "add",
-          [](Loop& loop, const CompiledTransformation& t, const std::string& strategy, std::uint64_t seed,
-             int threads, const py::dict& parameters,
-             std::int64_t period) { loop.add(t, loop_options(strategy, seed, threads, parameters), period); },
-          py::arg("transformation"), py::arg("strategy") = "maximal_parallel", py::arg("seed") = 0,
-          py::arg("threads") = 0, py::arg("parameters") = py::dict(), py::arg("period") = 1,
-          py::keep_alive<1, 2>())
-      .def(
-          "add",
-          [](Loop& loop, const CompiledPatch& p, const std::string& strategy, std::uint64_t seed, int threads,
-             const py::dict& parameters,
-             std::int64_t period) { loop.add(p, loop_options(strategy, seed, threads, parameters), period); },
-          py::arg("patch"), py::arg("strategy") = "maximal_parallel", py::arg("seed") = 0,
-          py::arg("threads") = 0, py::arg("parameters") = py::dict(), py::arg("period") = 1,
-          py::keep_alive<1, 2>())
-      .def(
-          "add_action",
-          [](Loop& loop, py::object action, std::int64_t period) {
-            loop.add(python_action(std::move(action)), period);
-          },
-          py::arg("action"), py::arg("period") = 1)
-      .def("run", &Loop::run, py::arg("steps"), py::call_guard<py::gil_scoped_release>())
-      .def_property_readonly("step", &Loop::step)
-      .def_property_readonly("time", &Loop::time);
 }
 
 void bind_transformation_models(py::module_& m) {
@@ -366,6 +320,21 @@ void bind_transformation_models(py::module_& m) {
       py::arg("complex"), py::arg("embedding"));
 }
 
+/// A Python callable as a loop action: called with the GIL, with the complex and the step.
+std::function<void(Complex&, std::int64_t)> python_action(py::object fn) {
+  auto held = std::make_shared<py::object>(std::move(fn));
+  return [held](Complex& c, std::int64_t step) {
+    py::gil_scoped_acquire gil;
+    (*held)(py::cast(&c, py::return_value_policy::reference), step);
+  };
+}
+
+/// The options of one loop entry (the loop sets the iterations and the step).
+ApplyOptions loop_options(const std::string& strategy, std::uint64_t seed, int threads,
+                          const Dict& parameters) {
+  return python_options(strategy, 1, false, seed, 0, threads, parameters, py::none(), 100);
+}
+
 }  // namespace
 
 void bind_rewrite(py::module_& m) {
@@ -374,8 +343,37 @@ void bind_rewrite(py::module_& m) {
   bind_rules(m);
   bind_transformations(m);
   bind_apply(m);
-  bind_loop(m);
   bind_transformation_models(m);
+}
+
+void bind_loop(py::module_& m) {
+  py::class_<Loop>(m, "Loop", "Transformations, patches and actions run in one loop (topocoll::Loop).")
+      .def(py::init<Complex&>(), py::arg("complex"), py::keep_alive<1, 2>())
+      .def(
+          "add",
+          [](Loop& loop, const CompiledTransformation& t, const std::string& strategy, std::uint64_t seed,
+             int threads, const Dict& parameters,
+             std::int64_t period) { loop.add(t, loop_options(strategy, seed, threads, parameters), period); },
+          py::arg("transformation"), py::arg("strategy") = "maximal_parallel", py::arg("seed") = 0,
+          py::arg("threads") = 0, py::arg("parameters") = Dict(), py::arg("period") = 1,
+          py::keep_alive<1, 2>())
+      .def(
+          "add",
+          [](Loop& loop, const CompiledPatch& p, const std::string& strategy, std::uint64_t seed, int threads,
+             const Dict& parameters,
+             std::int64_t period) { loop.add(p, loop_options(strategy, seed, threads, parameters), period); },
+          py::arg("patch"), py::arg("strategy") = "maximal_parallel", py::arg("seed") = 0,
+          py::arg("threads") = 0, py::arg("parameters") = Dict(), py::arg("period") = 1,
+          py::keep_alive<1, 2>())
+      .def(
+          "add_action",
+          [](Loop& loop, py::object action, std::int64_t period) {
+            loop.add(python_action(std::move(action)), period);
+          },
+          py::arg("action"), py::arg("period") = 1)
+      .def("run", &Loop::run, py::arg("steps"), py::call_guard<py::gil_scoped_release>())
+      .def_property_readonly("step", &Loop::step)
+      .def_property_readonly("time", &Loop::time);
 }
 
 }  // namespace topocoll::python

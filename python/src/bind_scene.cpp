@@ -19,7 +19,7 @@ const char* phase_name(TubeScene::Phase p) {
   return "?";
 }
 
-py::dict energy_dict(const SeamEnergy& e) {
+Dict energy_dict(const SeamEnergy& e) {
   py::dict out;
   out["energy"] = e.total.energy();
   out["kinetic"] = e.total.kinetic;
@@ -35,7 +35,7 @@ py::tuple as_tuple(const std::vector<CellId>& v) {
   return t;
 }
 
-py::dict summary_dict(const TubeSummary& s, int D) {
+Dict summary_dict(const TubeSummary& s, int D) {
   py::dict out;
   auto counts = [D](const Counts& n) {
     py::tuple t(static_cast<std::size_t>(D + 1));
@@ -107,7 +107,7 @@ void bind_scene(py::module_& m) {
               py::gil_scoped_release release;
               s = scene.run(f, every);
             }
-            py::dict out = summary_dict(s, scene.options().fold.dimension);
+            Dict out = summary_dict(s, scene.options().fold.dimension);
             out["text"] = describe(s, scene.options());
             return out;
           },

@@ -5,6 +5,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <pybind11/typing.h>
 
 #include <memory>
 #include <span>
@@ -15,6 +16,12 @@ namespace topocoll::python {
 
 namespace py = pybind11;
 
+// Typed Python containers: the same objects at run time, but the signatures (and so
+// the generated stub, python/topocoll/_core.pyi) say what they hold.
+using Dict = py::typing::Dict<py::str, py::object>;  ///< dict[str, Any]
+/// A renumbering: tuple[NDArray[int64], ...], one array per dimension.
+using Renumbered = py::typing::Tuple<py::array_t<std::int64_t>, py::ellipsis>;
+
 void bind_errors(py::module_& m);
 void bind_values(py::module_& m);
 void bind_complex(py::module_& m);
@@ -22,6 +29,8 @@ void bind_io(py::module_& m);
 void bind_dynamics(py::module_& m);
 void bind_rewrite(py::module_& m);
 void bind_patch(py::module_& m);
+/// After bind_rewrite and bind_patch: the loop takes compiled transformations and patches.
+void bind_loop(py::module_& m);
 void bind_scene(py::module_& m);
 
 // Shared by bind_rewrite.cpp and bind_patch.cpp (defined in bind_rewrite.cpp).
@@ -29,19 +38,19 @@ void bind_scene(py::module_& m);
 /// A Python callable f(complex, cells: int64 array) -> bool, called with the GIL.
 rewrite::GuardFunction python_guard(py::object fn);
 /// Parameter overrides from a dict of Python constants (float, int, bool, CellRef).
-std::map<std::string, Value> parameter_values(const py::dict& d);
+std::map<std::string, Value> parameter_values(const Dict& d);
 /// Apply options; `progress(n)` gets the steps done since its last call, and is
 /// where Ctrl-C is noticed (KeyboardInterrupt).
 ApplyOptions python_options(const std::string& strategy, std::int64_t iterations, bool until_fixpoint,
-                            std::uint64_t seed, std::int64_t first_step, int threads,
-                            const py::dict& parameters, py::object progress, std::int64_t every);
+                            std::uint64_t seed, std::int64_t first_step, int threads, const Dict& parameters,
+                            py::object progress, std::int64_t every);
 /// {"steps", "fixpoint", "applied", "time", "renamed"} ("renamed": renumbering_arrays, or () if
 /// no step changed the topology).
-py::dict result_dict(const ApplyResult& r);
+Dict result_dict(const ApplyResult& r);
 
 /// A renumbering (per dimension d, the new id of every old d-cell, -1: removed) as a
 /// tuple of int64 arrays, the dtype of cell ids in the Python API (defined in bind_complex.cpp).
-py::tuple renumbering_arrays(const Renumbering& renumbering);
+Renumbered renumbering_arrays(const Renumbering& renumbering);
 
 /// The numpy dtype of a field's storage: float64 (float64, vec<n>), int64
 /// (int64, cell<k>), bool (bool), int32 (symbol ids).

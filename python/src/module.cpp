@@ -10,5 +10,6 @@ PYBIND11_MODULE(_core, m) {
   topocoll::python::bind_dynamics(m);
   topocoll::python::bind_rewrite(m);
   topocoll::python::bind_patch(m);
+  topocoll::python::bind_loop(m);
   topocoll::python::bind_scene(m);
 }

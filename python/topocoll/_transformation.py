@@ -42,7 +42,7 @@ class Rule:
         self.guard = guard
         self.rate = float(rate)
 
-    def _lower(self, position: int) -> Any:
+    def _lower(self, position: int) -> _core.Rule:
         where = f"rule '{self.name}'" if self.name else f"rule {position + 1}"
         scope = _Scope(self.pattern, where)
         r = _core.Rule()
@@ -129,7 +129,7 @@ class CompiledTransformation(CompiledRewriting):
     It applies to any complex with the fields it reads.
     """
 
-    def __init__(self, source: Transformation, core: Any):
+    def __init__(self, source: Transformation, core: _core.CompiledTransformation):
         self.source = source
         self._t = core
         self._engine = core
@@ -227,7 +227,7 @@ class Transformation(Rewriting):
         self.parameters = dict(parameters or {})
         self.value_field = value_field
 
-    def _lower(self) -> Any:
+    def _lower(self) -> _core.Transformation:
         t = _core.Transformation()
         t.name = self.name
         t.n = self.n
@@ -254,9 +254,9 @@ class Transformation(Rewriting):
 class _Built(Transformation):
     """A transformation of the engine's model library (already in IR form)."""
 
-    def __init__(self, core: Any):
+    def __init__(self, core: _core.Transformation):
         super().__init__(core.name, core.n, core.p)
         self._core = core
 
-    def _lower(self) -> Any:
+    def _lower(self) -> _core.Transformation:
         return self._core

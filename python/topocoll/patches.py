@@ -580,7 +580,7 @@ class Patch(Rewriting):
 
     # -- Lowering, compiling, applying ---------------------------------------------------
 
-    def _lower(self) -> Any:
+    def _lower(self) -> _core.Patch:
         scope = _PatchScope(self._clauses, f"patch '{self.name}'")
         core = _core.Patch()
         core.name = self.name
@@ -597,7 +597,7 @@ class Patch(Rewriting):
         core.rhs = [self._lower_op(k, op) for k, op in enumerate(self._ops)]
         return core
 
-    def _lower_clause(self, c: Clause) -> Any:
+    def _lower_clause(self, c: Clause) -> _core.Clause:
         cc = _core.Clause()
         cc.name = c._name
         cc.dim = c._dim
@@ -614,7 +614,7 @@ class Patch(Rewriting):
         return cc
 
     @staticmethod
-    def _lower_operation(op: _Op) -> Any:
+    def _lower_operation(op: _Op) -> _core.PatchOp:
         a = op.args
         if op.kind == "merge":
             return _core.patch_merge(a["a"], a["b"])
@@ -632,7 +632,7 @@ class Patch(Rewriting):
             return _core.patch_contract(a["edge"])
         return _core.patch_set(a["cell"], [])
 
-    def _lower_op(self, k: int, op: _Op) -> Any:
+    def _lower_op(self, k: int, op: _Op) -> _core.PatchOp:
         where = f"patch '{self.name}', operation {k + 1} ({op.kind})"
         o = self._lower_operation(op)
         values = []
@@ -675,7 +675,7 @@ class Patch(Rewriting):
 class _BuiltPatch(Patch):
     """A patch of the engine's model library (already in IR form): read-only."""
 
-    def __init__(self, core: Any):
+    def __init__(self, core: _core.Patch):
         super().__init__(core.name, rate=core.rate)
         self._core = core
         for c in core.clauses:
@@ -693,7 +693,7 @@ class _BuiltPatch(Patch):
                 )
             )
 
-    def _lower(self) -> Any:
+    def _lower(self) -> _core.Patch:
         return self._core
 
     def _frozen(self, *args: Any, **kwargs: Any) -> Any:
@@ -708,7 +708,7 @@ class CompiledPatch(CompiledRewriting):
     expressions typed. It applies to any complex of the same dimension with the
     fields it reads."""
 
-    def __init__(self, source: Patch, core: Any):
+    def __init__(self, source: Patch, core: _core.CompiledPatch):
         self.source = source
         self._p = core
         self._engine = core
@@ -784,7 +784,7 @@ class Subdivision:
     then the ``after`` transformations (old vertices moved). Apply it with
     :meth:`refine` (or ``R.models.refine``)."""
 
-    def __init__(self, core: Any):
+    def __init__(self, core: _core.Subdivision):
         self._core = core
         self.name: str = core.name
         self.before: list[Transformation] = [_Built(t) for t in core.before]
