@@ -280,8 +280,7 @@ void bind_transformations(py::module_& m) {
 /// The strategies of the scheduler, by the engine's names.
 std::vector<std::string> strategy_names() {
   std::vector<std::string> out;
-  for (Strategy s : {Strategy::maximal_parallel, Strategy::sequential, Strategy::gillespie})
-    out.emplace_back(name(s));
+  for (Strategy s : all_strategies()) out.emplace_back(name(s));
   return out;
 }
 

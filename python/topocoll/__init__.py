@@ -31,9 +31,9 @@ from .builders import (
     triangle,
 )
 from .complex import Complex
-from .dynamics import INTEGRATORS, FoldScene, Mechanics
+from .dynamics import INTEGRATORS, Mechanics
 from .io import TimeSeriesWriter, from_meshio, load, read_mesh, save
-from .scene import TubeScene
+from .scene import FoldScene, TubeScene
 
 __all__ = [
     "CellRef",

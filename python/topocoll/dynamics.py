@@ -1,4 +1,4 @@
-"""Mass-spring mechanics (Odell 1981, Nagpal 2001) and the folding scene.
+"""Mass-spring mechanics (Odell 1981, Nagpal 2001).
 
 Every side edge and every face-diagonal fiber of a complex is a spring; every vertex
 a mass. For a spring (i, j): ``L = |pj - pi|``, ``e = (pj - pi) / L``,
@@ -242,66 +242,3 @@ def _fold_options(
     o.integrator = _integrator_options(integrator, dt, **integrator_options)
     o.threads = int(threads)
     return o
-
-
-class FoldScene:
-    """The flagship scene: a sheet of ``nx x ny`` cubes (or, ``dimension=2``, a row of
-    ``nx`` Odell squares) curls by apical contraction until its ends meet.
-
-    The target geometry closes the sheet exactly into a ring; rest lengths ramp from
-    the flat ones to the target ones over ``ramp_time``. ``epsilon`` (in units of
-    ``a``) is the closure threshold on :attr:`gap`.
-    """
-
-    def __init__(
-        self,
-        nx: int = 20,
-        ny: int = 2,
-        *,
-        dimension: int = 3,
-        a: float = 1.0,
-        k: float = 10.0,
-        mu: float = 2.0,
-        m: float = 1.0,
-        ramp_time: float = 50.0,
-        epsilon: float = 0.05,
-        drag: float = 0.0,
-        integrator: str = "paper_euler",
-        dt: float = 0.01,
-        threads: int = 0,
-        **integrator_options: Any,
-    ):
-        o = _fold_options(
-            nx, ny, dimension, a, k, mu, m, ramp_time, epsilon, drag, integrator, dt, threads, integrator_options
-        )
-        self._f = _core.FoldScene(o)
-        self._complex = Complex(self._f.complex)
-        self._mechanics = Mechanics._wrap(self._f.mechanics, self._complex)
-
-    @property
-    def complex(self) -> Complex:
-        return self._complex
-
-    @property
-    def mechanics(self) -> Mechanics:
-        return self._mechanics
-
-    @property
-    def gap(self) -> float:
-        """The largest distance between corresponding vertices of the two end faces."""
-        return self._f.gap()
-
-    @property
-    def closed(self) -> bool:
-        return self._f.closed()
-
-    def run_until_closed(
-        self, max_steps: int = 1_000_000, *, progress: Callable[[int], Any] | None = None, every: int = 100
-    ) -> int | None:
-        """Step until the gap is below epsilon a; returns the closure step, or None."""
-        step = self._f.run_until_closed(int(max_steps), progress, int(every))
-        return None if step < 0 else step
-
-    def run(self, steps: int | None = None, **kwargs: Any) -> int:
-        """As :meth:`Mechanics.run`."""
-        return self._mechanics.run(steps, **kwargs)

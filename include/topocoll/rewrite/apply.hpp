@@ -27,6 +27,8 @@ namespace topocoll {
 
 enum class Strategy { maximal_parallel, sequential, gillespie };
 std::string_view name(Strategy s);
+/// Every strategy, in declaration order (for front ends that list them).
+const std::vector<Strategy>& all_strategies();
 Strategy parse_strategy(std::string_view name);
 
 struct ApplyOptions {
@@ -57,6 +59,8 @@ struct ApplyResult {
 };
 
 /// Applies `t` (compiled against this complex's fields) to `complex`.
+/// Cost per step: O(anchor candidates + rewritten cells); the topology is unchanged, so
+/// views are reused.
 ApplyResult apply(Complex& complex, const rewrite::CompiledTransformation& t,
                   const ApplyOptions& options = {});
 
@@ -66,6 +70,10 @@ ApplyResult apply(Complex& complex, const rewrite::CompiledTransformation& t,
 /// the collection as it was, then commits: the merges of the step as one sewing
 /// batch, the other operations as one edit, then the values. A step that fails
 /// leaves the complex as it was. `applied` has one entry: matches rewritten.
+/// Cost: matching is O(anchor candidates) per step; a step that changes the topology
+/// also costs O(size of the complex) today (Complex::sew and Complex::edit copy the
+/// complex for rollback, renumber every id and derive the view), whatever the number of
+/// matches.
 ApplyResult apply(Complex& complex, const rewrite::CompiledPatch& patch, const ApplyOptions& options = {});
 
 /// Several transformations, each with its own strategy, in one loop: every step

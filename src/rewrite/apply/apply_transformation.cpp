@@ -35,8 +35,14 @@ std::string_view name(Strategy s) {
   return "?";
 }
 
+const std::vector<Strategy>& all_strategies() {
+  static const std::vector<Strategy> all{Strategy::maximal_parallel, Strategy::sequential,
+                                         Strategy::gillespie};
+  return all;
+}
+
 Strategy parse_strategy(std::string_view text) {
-  for (Strategy s : {Strategy::maximal_parallel, Strategy::sequential, Strategy::gillespie})
+  for (Strategy s : all_strategies())
     if (name(s) == text) return s;
   TC_FAIL(ValueError, "unknown strategy '" << text << "' (maximal_parallel, sequential, gillespie)");
 }
