@@ -12,7 +12,7 @@ py="$root/.venv/bin/python"
 # Debug (assertions, debug info) at -O1: ASan's recommended level, several times faster
 # than -O0 on the long tests (10^6 integrator steps) and still exact in its reports.
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" \
-  -DTOPOCOLL_SANITIZE=address,undefined \
+  -DTOPOCOLL_SANITIZE=address,undefined -DCGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE=TRUE \
   -DTOPOCOLL_WERROR=ON -DTOPOCOLL_BUILD_PYTHON=ON -DPython_EXECUTABLE="$py" \
   -Dpybind11_DIR="$("$py" -m pybind11 --cmakedir)"
 cmake --build "$build"

@@ -36,7 +36,7 @@ topocoll_test(test_io
 # The installed package works for a project of one's own (find_package + link).
 add_test(NAME "install: find_package(topocoll) from examples/consumer"
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-          -DWORK=${PROJECT_BINARY_DIR}/consumer_test -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.cmake)
+          -DWORK=${PROJECT_BINARY_DIR}/consumer_test -DSANITIZE=${TOPOCOLL_SANITIZE} -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.cmake)
 
 topocoll_test(test_dynamics
   dynamics/test_forces.cpp
