@@ -162,23 +162,10 @@ void bind_patches(py::module_& m) {
 }
 
 void bind_apply_patch(py::module_& m) {
-  m.def(
-      "apply_patch",
-      [](Complex& c, const CompiledPatch& p, const std::string& strategy, std::int64_t iterations,
-         bool until_fixpoint, std::uint64_t seed, std::int64_t first_step, int threads,
-         const Dict& parameters, py::object progress, std::int64_t every) {
-        const ApplyOptions o = python_options(strategy, iterations, until_fixpoint, seed, first_step, threads,
-                                              parameters, std::move(progress), every);
-        ApplyResult r;
-        {
-          py::gil_scoped_release release;
-          r = apply(c, p, o);
-        }
-        return result_dict(r);
-      },
-      py::arg("complex"), py::arg("patch"), py::arg("strategy"), py::arg("iterations"),
-      py::arg("until_fixpoint"), py::arg("seed"), py::arg("first_step"), py::arg("threads"),
-      py::arg("parameters"), py::arg("progress"), py::arg("every"));
+  m.def("apply_patch", &apply_from_python<CompiledPatch>, py::arg("complex"), py::arg("patch"),
+        py::arg("strategy"), py::arg("iterations"), py::arg("until_fixpoint"), py::arg("seed"),
+        py::arg("first_step"), py::arg("threads"), py::arg("parameters"), py::arg("progress"),
+        py::arg("every"));
 }
 
 void bind_patch_models(py::module_& m) {

@@ -286,23 +286,10 @@ std::vector<std::string> strategy_names() {
 
 void bind_apply(py::module_& m) {
   m.def("strategies", &strategy_names, "The scheduler's strategies, by name.");
-  m.def(
-      "apply",
-      [](Complex& c, const CompiledTransformation& t, const std::string& strategy, std::int64_t iterations,
-         bool until_fixpoint, std::uint64_t seed, std::int64_t first_step, int threads,
-         const Dict& parameters, py::object progress, std::int64_t every) {
-        const ApplyOptions o = python_options(strategy, iterations, until_fixpoint, seed, first_step, threads,
-                                              parameters, std::move(progress), every);
-        ApplyResult r;
-        {
-          py::gil_scoped_release release;
-          r = apply(c, t, o);
-        }
-        return result_dict(r);
-      },
-      py::arg("complex"), py::arg("transformation"), py::arg("strategy"), py::arg("iterations"),
-      py::arg("until_fixpoint"), py::arg("seed"), py::arg("first_step"), py::arg("threads"),
-      py::arg("parameters"), py::arg("progress"), py::arg("every"));
+  m.def("apply", &apply_from_python<CompiledTransformation>, py::arg("complex"), py::arg("transformation"),
+        py::arg("strategy"), py::arg("iterations"), py::arg("until_fixpoint"), py::arg("seed"),
+        py::arg("first_step"), py::arg("threads"), py::arg("parameters"), py::arg("progress"),
+        py::arg("every"));
 }
 
 void bind_transformation_models(py::module_& m) {

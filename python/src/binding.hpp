@@ -48,6 +48,23 @@ ApplyOptions python_options(const std::string& strategy, std::int64_t iterations
 /// no step changed the topology).
 Dict result_dict(const ApplyResult& r);
 
+/// `apply(complex, rewriting, options)` for a transformation or a patch, with the GIL
+/// released while the engine runs: what the two Python `apply` bindings share.
+template <class Compiled>
+Dict apply_from_python(Complex& c, const Compiled& rewriting, const std::string& strategy,
+                       std::int64_t iterations, bool until_fixpoint, std::uint64_t seed,
+                       std::int64_t first_step, int threads, const Dict& parameters, py::object progress,
+                       std::int64_t every) {
+  const ApplyOptions o = python_options(strategy, iterations, until_fixpoint, seed, first_step, threads,
+                                        parameters, std::move(progress), every);
+  ApplyResult r;
+  {
+    py::gil_scoped_release release;
+    r = apply(c, rewriting, o);
+  }
+  return result_dict(r);
+}
+
 /// A renumbering (per dimension d, the new id of every old d-cell, -1: removed) as a
 /// tuple of int64 arrays, the dtype of cell ids in the Python API (defined in bind_complex.cpp).
 Renumbered renumbering_arrays(const Renumbering& renumbering);
