@@ -97,6 +97,7 @@ endif()
 
 set(topocoll_sources
   src/core/error.cpp
+  src/core/renaming.cpp
   src/values/field_type.cpp
   src/values/column.cpp
   src/values/field_table.cpp

@@ -289,9 +289,9 @@ void bind_builders(py::module_& m) {
 
 }  // namespace
 
-Renumbered renumbering_arrays(const Renumbering& renumbering) {
-  py::tuple out(renumbering.size());
-  for (std::size_t d = 0; d < renumbering.size(); ++d) out[d] = ids(renumbering[d]);
+Renumbered renumbering_arrays(const Renaming& renaming) {
+  py::tuple out(max_dimension + 1);
+  for (int d = 0; d <= max_dimension; ++d) out[static_cast<std::size_t>(d)] = ids(renaming.table(d));
   return out;
 }
 

@@ -101,8 +101,8 @@ Dict result_dict(const ApplyResult& r) {
   d["applied"] = r.applied;
   d["time"] = r.time;
   const bool renumbered =
-      std::any_of(r.renamed.begin(), r.renamed.end(), [](const auto& ids) { return !ids.empty(); });
-  d["renamed"] = renumbered ? renumbering_arrays(r.renamed) : py::tuple();
+      r.renamed.has_value();
+  d["renamed"] = renumbered ? renumbering_arrays(*r.renamed) : py::tuple();
   return d;
 }
 

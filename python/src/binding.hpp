@@ -67,7 +67,7 @@ Dict apply_from_python(Complex& c, const Compiled& rewriting, const std::string&
 
 /// A renumbering (per dimension d, the new id of every old d-cell, -1: removed) as a
 /// tuple of int64 arrays, the dtype of cell ids in the Python API (defined in bind_complex.cpp).
-Renumbered renumbering_arrays(const Renumbering& renumbering);
+Renumbered renumbering_arrays(const Renaming& renaming);
 
 /// The numpy dtype of a field's storage: float64 (float64, vec<n>), int64
 /// (int64, cell<k>), bool (bool), int32 (symbol ids).

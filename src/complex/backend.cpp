@@ -18,6 +18,8 @@ std::unique_ptr<View> Backend::view_after_ops(const View&, const Renumbering&, s
   return nullptr;
 }
 void Backend::end_ops() {}
+void Backend::abort_ops() {}
+void Backend::set_points_of(std::span<const Index>, std::span<const double>) {}
 Backend::Slot Backend::cell_slot(int, Index) {
   unsupported("local operations");
 }

@@ -5,11 +5,13 @@
 //
 // Every cell carries its dense id. During a topology edit the backend reports what
 // happens to cells (splits, merges) to an EditSink, which keeps the values in step;
-// afterwards Complex renumbers (renumber) so that ids are dense again.
+// afterwards Complex moves the last ids into the freed ones (move_ids) so that ids
+// are dense again at the cost of the cells that changed.
 #include <array>
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "topocoll/complex/incidence.hpp"
@@ -41,10 +43,11 @@ class Backend {
   virtual std::unique_ptr<View> snapshot(std::uint64_t version) const = 0;
   /// Empty if valid, else why not.
   virtual std::string validate() const = 0;
+  /// For white-box tests: where each cell's own dart (the one its attribute names)
+  /// sits, as ids, so that two backends with the same cells can be compared.
+  virtual std::vector<std::array<Index, 5>> cell_darts() const { return {}; }
   virtual std::unique_ptr<Backend> clone() const = 0;
   virtual std::size_t memory_bytes() const = 0;
-  /// Sets the embedding of vertex v to (x, y, z) for every v (xyz has 3 per vertex).
-  virtual void set_points(std::span<const double> xyz) = 0;
 
   /// See Complex::sew. Ids refer to the complex before the batch. Checks every
   /// precondition of the whole batch before changing anything.
@@ -88,10 +91,21 @@ class Backend {
   /// The vertices around a 2-cell, in its loop order from the slot's dart.
   virtual std::vector<Slot> face_vertices(Slot face);
 
-  /// After an edit: for each dimension, how many live cells carry each provisional id.
-  virtual std::array<std::vector<std::uint32_t>, 4> id_use(const Counts& rows) const = 0;
-  /// Rewrites every cell id as old_to_new[d][id].
-  virtual void renumber(const Renumbering& old_to_new) = 0;
+  /// Puts the map back as it was at begin_ops (the operations so far undone), then
+  /// ends the batch. Costs what the operations touched.
+  virtual void abort_ops();
+
+  // -- Ids after a change (Complex compacts them: see Complex::edit) -----------------
+  /// Whether (provisional) id `id` of dimension d names a cell after the operations.
+  virtual bool id_alive(int d, Index id) const = 0;
+  /// The ids of the cells the last local operations touched, as they were: with
+  /// the new and merged cells, the only ones an edit can have removed.
+  virtual std::array<std::vector<Index>, 4> touched_ids() const { return {}; }
+  /// Gives each cell `from` of dimension d the id `to` (one no cell holds), after
+  /// which the d-cells hold the ids 0..count-1.
+  virtual void move_ids(int d, std::span<const std::pair<Index, Index>> moves, CellId count) = 0;
+  /// Sets the embedding of the listed vertices (xyz: 3 per listed vertex).
+  virtual void set_points_of(std::span<const Index> vertices, std::span<const double> xyz);
 };
 
 std::unique_ptr<Backend> make_graph_backend(const IncidenceData& incidence);

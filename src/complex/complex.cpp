@@ -1,6 +1,9 @@
 #include "topocoll/complex/complex.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <unordered_map>
+#include <unordered_set>
 
 #include "complex/backend.hpp"
 #include "core/check.hpp"
@@ -15,31 +18,47 @@ constexpr const char* position_names[3] = {"px", "py", "pz"};
 }  // namespace
 
 namespace detail {
-/// Keeps the values in step with a topology edit and records which cell each
-/// merged cell went into, so that ids can be remapped afterwards.
+/// Keeps the values in step with a topology edit, records which cell each merged
+/// cell went into, and (for an edit that may fail half-way) saves each row of the
+/// cells before the edit the first time the edit changes it.
 class EditTracker final : public EditSink {
  public:
-  explicit EditTracker(Values& values) : values_(values) {
-    for (int d = 0; d <= values.dimension(); ++d) merged_into_[d].assign(values.table(d).rows(), -1);
+  EditTracker(Values& values, bool undoable) : values_(values), undoable_(undoable) {
+    for (int d = 0; d <= values.dimension(); ++d)
+      rows_before_[static_cast<std::size_t>(d)] = static_cast<CellId>(values.table(d).rows());
   }
   Index split(int d, Index source) override {
-    merged_into_[d].push_back(-1);
+    save(d, source);
     return ValuesEditAccess::on_split(values_, d, source);
   }
-  Index create(int d) override {
-    merged_into_[d].push_back(-1);
-    return ValuesEditAccess::on_create(values_, d);
-  }
+  Index create(int d) override { return ValuesEditAccess::on_create(values_, d); }
   void merge(int d, Index survivor, Index absorbed) override {
+    save(d, survivor);
+    save(d, absorbed);
     ValuesEditAccess::on_merge(values_, d, survivor, absorbed);
-    merged_into_[d][static_cast<std::size_t>(absorbed)] = survivor;
+    merged_into_[static_cast<std::size_t>(d)][absorbed] = survivor;
   }
-  /// The row each merged row went into (-1: not merged), per dimension.
-  const Renumbering& merged_into() const { return merged_into_; }
+  /// Puts the rows back as they were and drops the rows the edit added.
+  void undo() {
+    for (const auto& saved : saved_) ValuesEditAccess::restore_row(values_, saved);
+    ValuesEditAccess::abort_edit(values_, rows_before_);
+  }
+  const Counts& rows_before() const { return rows_before_; }
+  const std::array<std::unordered_map<Index, Index>, 4>& merged_into() const { return merged_into_; }
 
  private:
+  void save(int d, Index row) {
+    if (!undoable_ || row >= rows_before_[static_cast<std::size_t>(d)]) return;
+    if (saved_rows_[static_cast<std::size_t>(d)].insert(row).second)
+      saved_.push_back(ValuesEditAccess::save_row(values_, d, row));
+  }
+
   Values& values_;
-  Renumbering merged_into_;
+  bool undoable_;
+  Counts rows_before_{};
+  std::array<std::unordered_map<Index, Index>, 4> merged_into_;
+  std::array<std::unordered_set<Index>, 4> saved_rows_;
+  std::vector<ValuesEditAccess::SavedRow> saved_;
 };
 }  // namespace detail
 
@@ -229,7 +248,7 @@ void Complex::sew(CellId a, CellId b, CellId vertex_a, CellId vertex_b) {
   sew(std::span<const SewPair>(&pair, 1));
 }
 
-Renumbering Complex::sew(std::span<const SewPair> pairs) {
+Renaming Complex::sew(std::span<const SewPair> pairs) {
   const int D = dimension();
   const CellId n = count(D - 1), nv = count(0);
   for (std::size_t i = 0; i < pairs.size(); ++i) {
@@ -241,89 +260,116 @@ Renumbering Complex::sew(std::span<const SewPair> pairs) {
                "Complex::sew: pair " << i << ": vertex ids " << p.vertex_a << ", " << p.vertex_b
                                      << " are not both in 0.." << nv);
   }
-  if (pairs.empty()) {
-    Renumbering identity;
-    for (int d = 0; d <= D; ++d) {
-      identity[d].resize(static_cast<std::size_t>(count(d)));
-      for (std::size_t i = 0; i < identity[d].size(); ++i) identity[d][i] = static_cast<Index>(i);
-    }
-    return identity;
-  }
+  if (pairs.empty()) return Renaming(counts());
   const std::shared_ptr<const View> before = cached_view();
   detail::ValuesEditAccess::begin_edit(values_);
-  detail::EditTracker tracker(values_);
+  detail::EditTracker tracker(values_, false);
   try {
     backend_->sew(pairs, tracker);
   } catch (...) {
     // The backend checks the whole batch before it changes anything.
-    detail::ValuesEditAccess::abort_edit(values_);
+    tracker.undo();
     throw;
   }
-  auto old_to_new = finish_edit(tracker.merged_into());
+  const Renaming renaming = finish_edit(tracker, {});
   // Sewing only identifies cells: the new view follows from the old one by renaming
   // (O(cells) array work, no walk over the darts).
   if (before && !backend_->sew_reoriented())
-    adopt_view(detail::view_after_identification(*before, old_to_new, counts(), topology_version_));
-  return old_to_new;
+    adopt_view(detail::view_after_identification(*before, renaming.tables(), counts(), topology_version_));
+  return renaming;
 }
 
-Renumbering Complex::finish_edit(const Renumbering& merged_into) {
+namespace {
+
+/// The ids of dimension d an edit may have removed, sorted: those it touched, the
+/// merged ones, and the ones it created.
+std::vector<Index> candidates(const std::vector<Index>& touched, const std::unordered_map<Index, Index>& merged,
+                              CellId before, CellId rows) {
+  std::vector<Index> out(touched);
+  for (const auto& [absorbed, survivor] : merged) out.push_back(absorbed);
+  for (CellId x = before; x < rows; ++x) out.push_back(static_cast<Index>(x));
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+}  // namespace
+
+Renaming Complex::finish_edit(const detail::EditTracker& tracker, const std::array<std::vector<Index>, 4>& touched) {
   const int D = dimension();
-  // Renumber: live cells keep their order, merged ones point to their survivor.
-  Counts rows{};
-  for (int d = 0; d <= D; ++d) rows[d] = static_cast<CellId>(values_.table(d).rows());
-  const auto use = backend_->id_use(rows);
-  Renumbering new_to_old, old_to_new;
+  std::array<std::vector<std::pair<Index, Index>>, 4> moves;
+  std::array<std::vector<Renaming::Change>, 4> changes;
+  Counts after{};
+  std::vector<Index> synced_vertices;
   for (int d = 0; d <= D; ++d) {
-    old_to_new[d].assign(static_cast<std::size_t>(rows[d]), -1);
-    for (std::size_t r = 0; r < use[d].size(); ++r) {
-      if (use[d][r] > 1)
-        TC_FAIL(std::logic_error,
-                "internal error: id " << r << " of dimension " << d << " is used twice after an edit");
-      if (use[d][r] == 1) {
-        old_to_new[d][r] = static_cast<Index>(new_to_old[d].size());
-        new_to_old[d].push_back(static_cast<Index>(r));
+    const auto k = static_cast<std::size_t>(d);
+    const auto rows = static_cast<CellId>(values_.table(d).rows());
+    std::vector<Index> dead;
+    for (Index x : candidates(touched[k], tracker.merged_into()[k], tracker.rows_before()[k], rows))
+      if (!backend_->id_alive(d, x)) dead.push_back(x);
+    after[k] = rows - static_cast<CellId>(dead.size());
+    // Dense again at the cost of the change: the live ids at or above the new count
+    // move into the freed ids below it, both in increasing order.
+    const auto below = static_cast<std::size_t>(std::lower_bound(dead.begin(), dead.end(), after[k]) - dead.begin());
+    std::size_t next_dead = below, hole = 0;
+    for (auto x = static_cast<Index>(after[k]); x < rows && hole < below; ++x) {
+      if (next_dead < dead.size() && dead[next_dead] == x) {
+        ++next_dead;
+        continue;
       }
+      moves[k].push_back({x, dead[hole++]});
     }
-    for (std::size_t r = 0; r < use[d].size(); ++r) {
-      if (use[d][r] == 1) continue;
-      Index x = static_cast<Index>(r);
-      while (x >= 0 && use[d][static_cast<std::size_t>(x)] == 0)
-        x = merged_into[d][static_cast<std::size_t>(x)];
-      old_to_new[d][r] = x >= 0 ? old_to_new[d][static_cast<std::size_t>(x)] : -1;
-    }
+    // What each removed id became: its merge survivor's final id, or nothing.
+    std::unordered_map<Index, Index> moved_to;
+    for (const auto& [from, to] : moves[k]) moved_to[from] = to;
+    const auto final_id = [&](Index x) {
+      const auto& merged = tracker.merged_into()[k];
+      for (auto it = merged.find(x); it != merged.end() && !backend_->id_alive(d, x); it = merged.find(x))
+        x = it->second;
+      if (!backend_->id_alive(d, x)) return Index{-1};
+      const auto m = moved_to.find(x);
+      return m == moved_to.end() ? x : m->second;
+    };
+    for (Index x : dead) changes[k].push_back({x, final_id(x)});
+    for (const auto& [from, to] : moves[k]) changes[k].push_back({from, to});
+    std::sort(changes[k].begin(), changes[k].end(),
+              [](const Renaming::Change& a, const Renaming::Change& b) { return a.from < b.from; });
+    if (d == 0 && embedding_dim_ > 0)
+      for (Index x : candidates(touched[k], tracker.merged_into()[k], tracker.rows_before()[k], rows))
+        if (const Index now = final_id(x); now >= 0) synced_vertices.push_back(now);
   }
-  detail::ValuesEditAccess::finish_edit(values_, new_to_old, old_to_new);
-  backend_->renumber(old_to_new);
+  Renaming renaming(tracker.rows_before(), after, std::move(changes));
+  detail::ValuesEditAccess::finish_edit(values_, moves, after, renaming);
+  for (int d = 0; d <= D; ++d)
+    backend_->move_ids(d, moves[static_cast<std::size_t>(d)], after[static_cast<std::size_t>(d)]);
   topology_changed();
-  sync_map_points();
-  return old_to_new;
+  sync_points_of(synced_vertices);
+  return renaming;
 }
 
-Renumbering Complex::edit(const std::function<void(Editor&)>& body) {
+Renaming Complex::edit(const std::function<void(Editor&)>& body) {
   TC_REQUIRE(static_cast<bool>(body), ValueError, "Complex::edit: an empty body");
   // Operations check their preconditions as they go; a later one failing must leave
-  // nothing of the earlier ones, so the edit works on the state it can go back to.
-  std::unique_ptr<detail::Backend> saved_backend = backend_->clone();
-  Values saved_values = values_.clone();
+  // nothing of the earlier ones: the backend keeps an undo log of what they changed
+  // and the tracker the value rows, both the size of the change.
   const std::shared_ptr<const View> before = cached_view();
   detail::ValuesEditAccess::begin_edit(values_);
-  detail::EditTracker tracker(values_);
+  detail::EditTracker tracker(values_, true);
   try {
     backend_->begin_ops(tracker);
     Editor editor(*backend_, values_);
     body(editor);
     backend_->end_ops();
   } catch (...) {
-    backend_ = std::move(saved_backend);
-    values_ = std::move(saved_values);
+    backend_->abort_ops();
+    tracker.undo();
     throw;
   }
-  auto old_to_new = finish_edit(tracker.merged_into());
+  const Renaming renaming = finish_edit(tracker, backend_->touched_ids());
   // The cells the operations touched are read from the map again, the others only
   // renamed: no walk over every dart.
-  if (before) adopt_view(backend_->view_after_ops(*before, old_to_new, topology_version_));
-  return old_to_new;
+  if (before) adopt_view(backend_->view_after_ops(*before, renaming.tables(), topology_version_));
+  return renaming;
 }
 
 EditCell Editor::checked(EditCell c, int dim, const char* what) const {
@@ -388,15 +434,22 @@ std::vector<EditCell> Editor::vertices_of(EditCell face) {
 
 void Complex::sync_map_points() {
   if (dimension() == 1) return;
-  const auto n0 = values_.table(0).rows();
-  std::vector<double> xyz(3 * n0, 0.0);
+  std::vector<Index> all(values_.table(0).rows());
+  for (std::size_t v = 0; v < all.size(); ++v) all[v] = static_cast<Index>(v);
+  sync_points_of(all);
+}
+
+void Complex::sync_points_of(std::span<const Index> vertices) {
+  if (dimension() == 1 || vertices.empty()) return;
+  std::vector<double> xyz(3 * vertices.size(), 0.0);
   for (int k = 0; k < embedding_dim_; ++k) {
     const Column* column = values_.table(0).find(position_names[k]);
     if (!column || column->type() != FieldType::float64()) continue;
     auto p = column->values<double>();
-    for (std::size_t v = 0; v < n0; ++v) xyz[3 * v + static_cast<std::size_t>(k)] = p[v];
+    for (std::size_t i = 0; i < vertices.size(); ++i)
+      xyz[3 * i + static_cast<std::size_t>(k)] = p[static_cast<std::size_t>(vertices[i])];
   }
-  backend_->set_points(xyz);
+  backend_->set_points_of(vertices, xyz);
 }
 
 std::size_t Complex::memory_bytes() const {

@@ -67,7 +67,6 @@ class GraphBackend final : public Backend {
 
   std::unique_ptr<Backend> clone() const override { return std::make_unique<GraphBackend>(*this); }
   std::size_t memory_bytes() const override { return edges_.capacity() * sizeof(Edge); }
-  void set_points(std::span<const double>) override {}
 
   void sew(std::span<const SewPair> pairs, EditSink& sink) override {
     const Index n = vertex_count_;
@@ -102,30 +101,27 @@ class GraphBackend final : public Backend {
       }
       merged_.push_back(b);
     }
+    std::sort(merged_.begin(), merged_.end());
   }
 
-  std::array<std::vector<std::uint32_t>, 4> id_use(const Counts& rows) const override {
-    std::array<std::vector<std::uint32_t>, 4> use;
-    use[0].assign(static_cast<std::size_t>(rows[0]), 0);
-    for (Index v = 0; v < vertex_count_; ++v) ++use[0][static_cast<std::size_t>(v)];
-    for (Index v : merged_) use[0][static_cast<std::size_t>(v)] = 0;
-    use[1].assign(static_cast<std::size_t>(rows[1]), 0);
-    for (const Edge& e : edges_) ++use[1][static_cast<std::size_t>(e.id)];
-    return use;
+  bool id_alive(int d, Index id) const override {
+    if (d == 1) return id >= 0 && static_cast<std::size_t>(id) < edges_.size();
+    return d == 0 && id >= 0 && id < vertex_count_ && !std::binary_search(merged_.begin(), merged_.end(), id);
   }
 
-  void renumber(const Renumbering& old_to_new) override {
-    const auto& v_map = old_to_new[0];
-    Index live = 0;
-    for (Index v : v_map) live = std::max<Index>(live, v + 1);
-    for (Edge& e : edges_) {
-      e.a = v_map[static_cast<std::size_t>(e.a)];
-      e.b = v_map[static_cast<std::size_t>(e.b)];
-      e.id = old_to_new[1][static_cast<std::size_t>(e.id)];
+  void move_ids(int d, std::span<const std::pair<Index, Index>> moves, CellId count) override {
+    // A sew of a 1-complex already walks every edge; the renaming does too.
+    if (d == 0) {
+      std::vector<Index> to(static_cast<std::size_t>(vertex_count_));
+      for (std::size_t v = 0; v < to.size(); ++v) to[v] = static_cast<Index>(v);
+      for (const auto& [from, into] : moves) to[static_cast<std::size_t>(from)] = into;
+      for (Edge& e : edges_) {
+        e.a = to[static_cast<std::size_t>(e.a)];
+        e.b = to[static_cast<std::size_t>(e.b)];
+      }
+      vertex_count_ = static_cast<Index>(count);
+      merged_.clear();
     }
-    std::sort(edges_.begin(), edges_.end(), [](const Edge& x, const Edge& y) { return x.id < y.id; });
-    vertex_count_ = live;
-    merged_.clear();
   }
 
  private:

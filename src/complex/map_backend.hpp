@@ -21,6 +21,7 @@
 #include "complex/backend.hpp"
 #include "core/check.hpp"
 #include "core/union_find.hpp"
+#include "complex/map_undo.hpp"
 
 namespace topocoll::detail {
 
@@ -41,17 +42,34 @@ template <int D>
 using Lcc =
     CGAL::Linear_cell_complex_for_combinatorial_map<D, 3, CGAL::Linear_cell_complex_traits<3>, MapItems<D>>;
 
+/// The map with the low-level writes the undo log of an edit needs (CGAL keeps them
+/// protected: they can leave the map inconsistent until every saved dart is back).
+template <int D>
+class EditableLcc : public Lcc<D> {
+ public:
+  using Dart_handle = typename Lcc<D>::Dart_handle;
+  using Lcc<D>::Lcc;
+
+  void raw_link_beta(Dart_handle a, Dart_handle b, unsigned i) { this->dart_link_beta(a, b, i); }
+  void raw_unlink_beta(Dart_handle a, unsigned i) { this->dart_unlink_beta(a, i); }
+  template <int i>
+  void raw_set_attribute(Dart_handle a, typename Lcc<D>::template Attribute_handle<i>::type h) {
+    this->template basic_set_dart_attribute<i>(a, h);
+  }
+  void raw_set_automatic_attributes_management(bool on) { this->automatic_attributes_management = on; }
+};
+
 template <int D>
 class MapBackend final : public Backend {
  public:
-  using Map = Lcc<D>;
+  using Map = EditableLcc<D>;
   using Dart = typename Map::Dart_handle;
   using Point = typename Map::Point;
   template <int i>
   using Handle = typename Map::template Attribute_handle<i>::type;
 
   MapBackend() = default;
-  MapBackend(const MapBackend& other) : map_(other.map_) {}
+  MapBackend(const MapBackend& other) : map_(other.map_) { index_cells(); }
 
   // map_build.hpp
   void build(const IncidenceData& in, std::span<const double> xyz);
@@ -68,6 +86,7 @@ class MapBackend final : public Backend {
   // map_edit.hpp
   void begin_ops(EditSink& sink) override;
   void end_ops() override;
+  void abort_ops() override;
   Slot cell_slot(int d, Index id) override;
   Index slot_id(int d, Slot s) const override { return cell_id(d, dart(s)); }
   bool slot_alive(Slot s) const override;
@@ -83,11 +102,13 @@ class MapBackend final : public Backend {
   int dimension() const override { return D; }
   Counts counts() const override;
   std::string validate() const override;
+  std::vector<std::array<Index, 5>> cell_darts() const override;
   std::unique_ptr<Backend> clone() const override { return std::make_unique<MapBackend>(*this); }
   std::size_t memory_bytes() const override;
-  void set_points(std::span<const double> xyz) override;
-  std::array<std::vector<std::uint32_t>, 4> id_use(const Counts& rows) const override;
-  void renumber(const Renumbering& old_to_new) override;
+  bool id_alive(int d, Index id) const override;
+  std::array<std::vector<Index>, 4> touched_ids() const override;
+  void move_ids(int d, std::span<const std::pair<Index, Index>> moves, CellId count) override;
+  void set_points_of(std::span<const Index> vertices, std::span<const double> xyz) override;
 
   Map& map() { return map_; }
   const Map& map() const { return map_; }
@@ -148,27 +169,55 @@ class MapBackend final : public Backend {
     return best;
   }
 
+  /// The i-attribute of each cell id, kept up to date by every change (the id
+  /// table: no walk over the map to find a cell).
+  template <int i>
+  std::vector<Handle<i>>& cells() {
+    return std::get<i>(cells_);
+  }
+  template <int i>
+  const std::vector<Handle<i>>& cells() const {
+    return std::get<i>(cells_);
+  }
+  Dart dart_of_cell(int d, Index id) const {
+    switch (d) {
+      case 0:
+        return cells<0>()[static_cast<std::size_t>(id)]->dart();
+      case 1:
+        return cells<1>()[static_cast<std::size_t>(id)]->dart();
+      case 2:
+        return cells<2>()[static_cast<std::size_t>(id)]->dart();
+      default:
+        if constexpr (D == 3) return cells<3>()[static_cast<std::size_t>(id)]->dart();
+        return Map::null_handle;
+    }
+  }
+  template <int i>
+  bool cell_alive(Index id) const {
+    const auto& table = cells<i>();
+    if (id < 0 || static_cast<std::size_t>(id) >= table.size()) return false;
+    const Handle<i> h = table[static_cast<std::size_t>(id)];
+    return m().template is_attribute_used<i>(h) && h->info() == id;
+  }
+  /// A cell made during an edit: its attribute takes the next id of its dimension.
+  template <int i>
+  void register_cell(Handle<i> h) {
+    TC_REQUIRE(static_cast<std::size_t>(h->info()) == cells<i>().size(), std::logic_error,
+               "internal error: a new " << i << "-cell got id " << h->info() << ", expected "
+                                        << cells<i>().size());
+    cells<i>().push_back(h);
+    undo_.template created_attribute<i>(h);
+  }
+  /// Builds the id table from the attributes (after a build or a copy).
+  void index_cells();
+
   /// One dart of each i-cell, by id.
   template <int i>
   std::vector<Dart> darts_by_id(CellId count) const {
     std::vector<Dart> out(static_cast<std::size_t>(count), Map::null_handle);
-    auto& cells = m().template attributes<i>();
-    for (auto it = cells.begin(); it != cells.end(); ++it)
-      out[static_cast<std::size_t>(it->info())] = it->dart();
+    const auto& table = cells<i>();
+    for (std::size_t k = 0; k < out.size(); ++k) out[k] = table[k]->dart();
     return out;
-  }
-  std::vector<Dart> darts_by_id_dim(int d, CellId count) const {
-    switch (d) {
-      case 0:
-        return darts_by_id<0>(count);
-      case 1:
-        return darts_by_id<1>(count);
-      case 2:
-        return darts_by_id<2>(count);
-      default:
-        if constexpr (D == 3) return darts_by_id<3>(count);
-        return {};
-    }
   }
 
   template <int i>
@@ -237,22 +286,28 @@ class MapBackend final : public Backend {
 
   // -- map_ids.hpp ---------------------------------------------------------------
   template <int i>
-  void count_ids(CellId rows, std::vector<std::uint32_t>& use) const;
+  void index_cells_of();
   template <int i>
   void check_ids(CellId count, std::string& problem) const;
   template <int i>
-  void renumber_ids(const std::vector<Index>& old_to_new);
+  void check_references(std::string& problem) const;
+  template <int i>
+  void move_ids_of(std::span<const std::pair<Index, Index>> moves, CellId count);
 
   Map map_;
-  std::array<std::vector<Dart>, 4> dart_cache_;
-  bool dart_cache_valid_ = false;
+  std::conditional_t<D == 3,
+                     std::tuple<std::vector<Handle<0>>, std::vector<Handle<1>>, std::vector<Handle<2>>,
+                                std::vector<Handle<D>>>,
+                     std::tuple<std::vector<Handle<0>>, std::vector<Handle<1>>, std::vector<Handle<2>>>>
+      cells_;
+  MapUndoLog<Map, D> undo_;
   EditSink* sink_ = nullptr;
+  Counts counts_before_ops_{};
   bool reoriented_ = false;
   std::vector<Dart> touched_;  // darts of the cells the local operations changed (and of their other sides)
   typename Map::size_type touched_mark_ = 0;
   std::vector<Dart> slots_;
   std::unordered_map<const void*, Slot> slot_of_dart_;  // the slot of each dart, by its address
-  std::array<std::vector<Dart>, 4> dart_of_;
 };
 
 }  // namespace topocoll::detail

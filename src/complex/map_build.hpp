@@ -121,6 +121,11 @@ void MapBackend<D>::build(const IncidenceData& in, std::span<const double> xyz) 
     else
       link_2_cell(t, local, first);
   });
+  // The handles by id are the id table the edits keep up to date.
+  this->template cells<0>() = std::move(cells.vertices);
+  this->template cells<1>() = std::move(cells.edges);
+  this->template cells<2>() = std::move(cells.faces);
+  if constexpr (D == 3) this->template cells<3>() = std::move(cells.volumes);
 }
 
 }  // namespace topocoll::detail

@@ -9,12 +9,14 @@ namespace topocoll::detail {
 template <int D>
 void MapBackend<D>::begin_ops(EditSink& sink) {
   sink_ = &sink;
+  counts_before_ops_ = {static_cast<CellId>(cells<0>().size()), static_cast<CellId>(cells<1>().size()),
+                        static_cast<CellId>(cells<2>().size()), 0};
+  if constexpr (D == 3) counts_before_ops_[3] = static_cast<CellId>(cells<3>().size());
   slots_.clear();
   slot_of_dart_.clear();
   touched_.clear();
   touched_mark_ = map_.get_new_mark();
-  const Counts n = counts();
-  for (int d = 0; d <= D; ++d) dart_of_[d] = darts_by_id_dim(d, n[d]);
+  undo_.begin();
   install_merge_hooks(sink);
   install_split_hooks(sink);
 }
@@ -30,7 +32,21 @@ void MapBackend<D>::end_ops() {
   sink_ = nullptr;
   slots_.clear();
   slot_of_dart_.clear();
-  dart_cache_valid_ = false;
+}
+
+template <int D>
+void MapBackend<D>::abort_ops() {
+  const Counts rows = counts_before_ops_;
+  end_ops();
+  touched_.clear();
+  undo_.rollback(map_, [this](auto dim, auto handle) {
+    cells<decltype(dim)::value>()[static_cast<std::size_t>(handle->info())] = handle;
+  });
+  // The ids the operations handed out are free again.
+  cells<0>().resize(static_cast<std::size_t>(rows[0]));
+  cells<1>().resize(static_cast<std::size_t>(rows[1]));
+  cells<2>().resize(static_cast<std::size_t>(rows[2]));
+  if constexpr (D == 3) cells<3>().resize(static_cast<std::size_t>(rows[3]));
 }
 
 /// Records the darts of cell `x` of dimension i, and the darts across them, whose
@@ -63,14 +79,13 @@ void MapBackend<D>::touch(Dart x) {
 template <int D>
 auto MapBackend<D>::cell_slot(int d, Index id) -> Slot {
   TC_REQUIRE(d >= 0 && d <= D, ValueError, "Complex::edit: no " << d << "-cells in a " << D << "-complex");
-  const auto& table = dart_of_[static_cast<std::size_t>(d)];
-  TC_REQUIRE(id >= 0 && static_cast<std::size_t>(id) < table.size(), IndexError,
-             "Complex::edit: " << d << "-cell " << id << " does not exist (0.." << table.size() << ")");
-  const Dart x = table[static_cast<std::size_t>(id)];
-  // A cell whose dart went with a removal earlier in the edit is gone.
-  TC_REQUIRE(x != Map::null_handle && map_.is_dart_used(x), TopologyError,
+  const auto before = static_cast<std::size_t>(counts_before_ops_[static_cast<std::size_t>(d)]);
+  TC_REQUIRE(id >= 0 && static_cast<std::size_t>(id) < before, IndexError,
+             "Complex::edit: " << d << "-cell " << id << " does not exist (0.." << before << ")");
+  // A cell a removal or a merge took earlier in the edit is gone.
+  TC_REQUIRE(id_alive(d, id), TopologyError,
              "Complex::edit: " << d << "-cell " << id << " was removed (or merged) earlier in this edit");
-  return keep(x);
+  return keep(dart_of_cell(d, id));
 }
 
 template <int D>
@@ -91,10 +106,13 @@ template <int D>
 auto MapBackend<D>::split_edge(Slot edge) -> std::pair<Slot, Slot> {
   const Dart d = dart(edge);
   const Index old = edge_id(d);
+  undo_.template save_star<1>(map_, d);
   auto vertex = map_.create_vertex_attribute(map_.point(d));
   vertex->info() = sink_->create(0);
+  register_cell<0>(vertex);
   touch<1>(d);
   const Dart v = map_.insert_cell_0_in_cell_1(d, vertex);
+  undo_.created(darts_of<0>(v));
   touch<0>(v);
   // v starts the half after the new vertex, d stays on the first: the new edge
   // is v's half whichever of them the split hook gave the new id.
@@ -135,8 +153,10 @@ auto MapBackend<D>::split_face(Slot face, Slot a, Slot b) -> std::pair<Slot, Slo
   TC_REQUIRE(map_.is_insertable_cell_1_in_cell_2(da, db), TopologyError,
              "Complex::edit: split_face: CGAL cannot insert an edge between vertices "
                  << va->info() << " and " << vb->info() << " of 2-cell " << fid);
+  undo_.template save_star<2>(map_, da);
   touch<2>(da);
   const Dart e = map_.insert_cell_1_in_cell_2(da, db);
+  undo_.created(darts_of<1>(e));
   name_new_cells(e);
   touch<1>(e);
   // The part the handle's dart f is not in, whichever of them kept the old id.
@@ -171,8 +191,10 @@ auto MapBackend<D>::split_volume(Slot volume, std::span<const Slot> loop) -> std
     }
     TC_REQUIRE(map_.is_insertable_cell_2_in_cell_3(path.begin(), path.end()), TopologyError,
                "Complex::edit: split_volume: CGAL cannot insert a 2-cell along this loop in 3-cell " << cid);
+    undo_.template save_star<3>(map_, c);
     touch<3>(c);
     const Dart f = map_.insert_cell_2_in_cell_3(path.begin(), path.end());
+    undo_.created(darts_of<2>(f));
     name_new_cells(f);
     touch<2>(f);
     const Dart part = volume_id(f) != volume_id(c) ? f : map_.template beta<3>(f);
@@ -200,6 +222,7 @@ bool MapBackend<D>::removable(int d, Dart x) {
 template <int D>
 template <int i>
 void MapBackend<D>::remove_cell_at(Dart x) {
+  undo_.template save_star<i>(map_, x);
   touch<i>(x);
   const std::vector<Dart> going = darts_of<i>(x);
   map_.template remove_cell<i>(x);
@@ -213,6 +236,11 @@ void MapBackend<D>::remove(int d, Slot cell) {
              "Complex::edit: remove: " << d << "-cell " << cell_id(d, x)
                                        << " cannot be removed (more than two " << d + 1
                                        << "-cells meet on it)");
+  // A (D-1)-cell with a single D-cell has nothing to merge: removing it would leave
+  // that D-cell open.
+  TC_REQUIRE(d != D - 1 || !map_.template is_free<D>(x), TopologyError,
+             "Complex::edit: remove: " << d << "-cell " << cell_id(d, x) << " is on the boundary (one " << D
+                                       << "-cell); removing it would open that " << D << "-cell");
   switch (d) {
     case 0:
       remove_cell_at<0>(x);
@@ -235,6 +263,7 @@ void MapBackend<D>::contract_edge(Slot edge) {
   const Index id = edge_id(x);
   TC_REQUIRE(map_.template is_contractible<1>(x), TopologyError,
              "Complex::edit: contract: edge " << id << " cannot be contracted");
+  undo_.template save_star<1>(map_, x);
   touch<1>(x);
   const std::vector<Dart> going = darts_of<1>(x);
   map_.template contract_cell<1>(x);
@@ -262,11 +291,13 @@ void MapBackend<D>::name_new_cells(Dart d) {
   if (map_.template attribute<1>(d) == Map::null_handle) {
     auto e = map_.template create_attribute<1>();
     e->info() = sink_->create(1);
+    register_cell<1>(e);
     map_.template set_attribute<1>(d, e);
   }
   if (map_.template attribute<2>(d) == Map::null_handle) {
     auto f = map_.template create_attribute<2>();
     f->info() = sink_->create(2);
+    register_cell<2>(f);
     map_.template set_attribute<2>(d, f);
   }
 }
@@ -287,11 +318,18 @@ void MapBackend<D>::kill_slots_of(const std::vector<Dart>& going) {
 
 template <int D>
 void MapBackend<D>::install_split_hooks(EditSink& sink) {
-  map_.template onsplit_functor<0>() = [&sink](auto& a, auto& b) { b.info() = sink.split(0, a.info()); };
-  map_.template onsplit_functor<1>() = [&sink](auto& a, auto& b) { b.info() = sink.split(1, a.info()); };
-  map_.template onsplit_functor<2>() = [&sink](auto& a, auto& b) { b.info() = sink.split(2, a.info()); };
-  if constexpr (D == 3)
-    map_.template onsplit_functor<3>() = [&sink](auto& a, auto& b) { b.info() = sink.split(3, a.info()); };
+  // The part split off gets the next id and joins the id table.
+  auto hook = [this, &sink](auto dim) {
+    constexpr int i = decltype(dim)::value;
+    map_.template onsplit_functor<i>() = [this, &sink](auto& a, auto& b) {
+      b.info() = sink.split(i, a.info());
+      register_cell<i>(map_.template attributes<i>().iterator_to(b));
+    };
+  };
+  hook(std::integral_constant<int, 0>{});
+  hook(std::integral_constant<int, 1>{});
+  hook(std::integral_constant<int, 2>{});
+  if constexpr (D == 3) hook(std::integral_constant<int, 3>{});
 }
 
 template <int D>

@@ -19,40 +19,84 @@ Counts MapBackend<D>::counts() const {
 
 template <int D>
 template <int i>
-void MapBackend<D>::count_ids(CellId rows, std::vector<std::uint32_t>& use) const {
-  use.assign(static_cast<std::size_t>(rows), 0);
-  auto& cells = m().template attributes<i>();
-  for (auto it = cells.begin(); it != cells.end(); ++it) {
+void MapBackend<D>::index_cells_of() {
+  auto& table = cells<i>();
+  table.assign(static_cast<std::size_t>(map_.template number_of_attributes<i>()), Handle<i>());
+  auto& all = map_.template attributes<i>();
+  for (auto it = all.begin(); it != all.end(); ++it) {
     const Index id = it->info();
-    if (id >= 0 && static_cast<CellId>(id) < rows) ++use[static_cast<std::size_t>(id)];
+    TC_REQUIRE(id >= 0 && static_cast<std::size_t>(id) < table.size(), std::logic_error,
+               "internal error: " << i << "-cell id " << id << " is out of range");
+    table[static_cast<std::size_t>(id)] = it;
   }
 }
 
 template <int D>
-std::array<std::vector<std::uint32_t>, 4> MapBackend<D>::id_use(const Counts& rows) const {
-  std::array<std::vector<std::uint32_t>, 4> use;
-  count_ids<0>(rows[0], use[0]);
-  count_ids<1>(rows[1], use[1]);
-  count_ids<2>(rows[2], use[2]);
-  if constexpr (D == 3) count_ids<3>(rows[3], use[3]);
-  return use;
+void MapBackend<D>::index_cells() {
+  index_cells_of<0>();
+  index_cells_of<1>();
+  index_cells_of<2>();
+  if constexpr (D == 3) index_cells_of<3>();
+}
+
+template <int D>
+bool MapBackend<D>::id_alive(int d, Index id) const {
+  switch (d) {
+    case 0:
+      return cell_alive<0>(id);
+    case 1:
+      return cell_alive<1>(id);
+    case 2:
+      return cell_alive<2>(id);
+    default:
+      if constexpr (D == 3) return cell_alive<3>(id);
+      return false;
+  }
+}
+
+template <int D>
+std::array<std::vector<Index>, 4> MapBackend<D>::touched_ids() const {
+  std::array<std::vector<Index>, 4> out;
+  out[0] = undo_.template saved_ids<0>();
+  out[1] = undo_.template saved_ids<1>();
+  out[2] = undo_.template saved_ids<2>();
+  if constexpr (D == 3) out[3] = undo_.template saved_ids<3>();
+  return out;
 }
 
 template <int D>
 template <int i>
-void MapBackend<D>::renumber_ids(const std::vector<Index>& old_to_new) {
-  auto& cells = map_.template attributes<i>();
-  for (auto it = cells.begin(); it != cells.end(); ++it)
-    it->info() = old_to_new[static_cast<std::size_t>(it->info())];
+void MapBackend<D>::move_ids_of(std::span<const std::pair<Index, Index>> moves, CellId count) {
+  auto& table = cells<i>();
+  for (const auto& [from, to] : moves) {
+    const Handle<i> h = table[static_cast<std::size_t>(from)];
+    h->info() = to;
+    table[static_cast<std::size_t>(to)] = h;
+    if constexpr (i == D && D == 3) {
+      // A 3-cell's new id can change which side of its 2-cells is canonical (seen
+      // from the lower-id 3-cell): its rows and its neighbours' are read again.
+      for (auto it = map_.template darts_of_cell<3>(h->dart()).begin();
+           it != map_.template darts_of_cell<3>(h->dart()).end(); ++it) {
+        touched_.push_back(it);
+        if (!map_.template is_free<3>(it)) touched_.push_back(map_.template beta<3>(it));
+      }
+    }
+  }
+  table.resize(static_cast<std::size_t>(count));
 }
 
 template <int D>
-void MapBackend<D>::renumber(const Renumbering& old_to_new) {
-  renumber_ids<0>(old_to_new[0]);
-  renumber_ids<1>(old_to_new[1]);
-  renumber_ids<2>(old_to_new[2]);
-  if constexpr (D == 3) renumber_ids<3>(old_to_new[3]);
-  dart_cache_valid_ = false;
+void MapBackend<D>::move_ids(int d, std::span<const std::pair<Index, Index>> moves, CellId count) {
+  switch (d) {
+    case 0:
+      return move_ids_of<0>(moves, count);
+    case 1:
+      return move_ids_of<1>(moves, count);
+    case 2:
+      return move_ids_of<2>(moves, count);
+    default:
+      if constexpr (D == 3) return move_ids_of<3>(moves, count);
+  }
 }
 
 template <int D>
@@ -96,7 +140,54 @@ std::string MapBackend<D>::validate() const {
   check_ids<1>(n[1], problem);
   check_ids<2>(n[2], problem);
   if constexpr (D == 3) check_ids<3>(n[3], problem);
+  if (!problem.empty()) return problem;
+  // Each attribute's count of the darts that carry it: CGAL erases an attribute when
+  // it drops to zero, so a wrong count would free a live cell later.
+  check_references<0>(problem);
+  check_references<1>(problem);
+  check_references<2>(problem);
+  if constexpr (D == 3) check_references<3>(problem);
   return problem;
+}
+
+template <int D>
+template <int i>
+void MapBackend<D>::check_references(std::string& problem) const {
+  if (!problem.empty()) return;
+  const auto& table = cells<i>();
+  std::vector<std::size_t> uses(table.size(), 0);
+  for (auto it = m().darts().begin(); it != m().darts().end(); ++it)
+    ++uses[static_cast<std::size_t>(m().template attribute<i>(it)->info())];
+  for (std::size_t id = 0; id < table.size(); ++id) {
+    if (table[id] == Map::null_handle || !m().template is_attribute_used<i>(table[id]) ||
+        table[id]->info() != static_cast<Index>(id)) {
+      problem = "the id table of the " + std::to_string(i) + "-cells is stale at id " + std::to_string(id);
+      return;
+    }
+    const Dart x = table[id]->dart();
+    if (!m().is_dart_used(x) || m().template attribute<i>(x) != table[id]) {
+      problem = "the " + std::to_string(i) + "-cell " + std::to_string(id) + " names a dart that is not its own";
+      return;
+    }
+    if (m().template get_attribute_ref_counting<i>(table[id]) != uses[id]) {
+      problem = "the " + std::to_string(i) + "-cell " + std::to_string(id) + " is carried by " +
+                std::to_string(uses[id]) + " darts but counts " +
+                std::to_string(m().template get_attribute_ref_counting<i>(table[id]));
+      return;
+    }
+  }
+}
+
+template <int D>
+std::vector<std::array<Index, 5>> MapBackend<D>::cell_darts() const {
+  std::vector<std::array<Index, 5>> out;
+  const Counts n = counts();
+  for (int d = 0; d <= D; ++d)
+    for (Index id = 0; id < n[static_cast<std::size_t>(d)]; ++id) {
+      const Dart x = dart_of_cell(d, id);
+      out.push_back({vertex_id(x), edge_id(x), face_id(x), volume_id(x), vertex_id(m().template beta<1>(x))});
+    }
+  return out;
 }
 
 template <int D>
@@ -112,12 +203,9 @@ std::size_t MapBackend<D>::memory_bytes() const {
 }
 
 template <int D>
-void MapBackend<D>::set_points(std::span<const double> xyz) {
-  auto& vs = map_.template attributes<0>();
-  for (auto it = vs.begin(); it != vs.end(); ++it) {
-    const auto v = static_cast<std::size_t>(it->info());
-    it->point() = Point(xyz[3 * v], xyz[3 * v + 1], xyz[3 * v + 2]);
-  }
+void MapBackend<D>::set_points_of(std::span<const Index> vertices, std::span<const double> xyz) {
+  for (std::size_t i = 0; i < vertices.size(); ++i)
+    cells<0>()[static_cast<std::size_t>(vertices[i])]->point() = Point(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
 }
 
 }  // namespace topocoll::detail

@@ -20,15 +20,7 @@ struct MapBackend<D>::SewPairCheck {
 template <int D>
 template <int i>
 auto MapBackend<D>::find_dart(Index id) -> Dart {
-  if (!dart_cache_valid_) {
-    const Counts n = counts();
-    dart_cache_[0] = darts_by_id<0>(n[0]);
-    dart_cache_[1] = darts_by_id<1>(n[1]);
-    dart_cache_[2] = darts_by_id<2>(n[2]);
-    if constexpr (D == 3) dart_cache_[3] = darts_by_id<3>(n[3]);
-    dart_cache_valid_ = true;
-  }
-  return dart_cache_[i][static_cast<std::size_t>(id)];
+  return cells<i>()[static_cast<std::size_t>(id)]->dart();
 }
 
 template <int D>
@@ -107,7 +99,6 @@ void MapBackend<D>::pair_edge_darts(const SewPairCheck& c, Dart da, Dart& db, st
                                                           : ""));
     reoriented_ = true;
     map_.reverse_orientation_connected_component(db);
-    dart_cache_valid_ = false;
     db = find_dart<D - 1>(c.b);
   }
   xs = {da};
@@ -186,7 +177,6 @@ void MapBackend<D>::sew(std::span<const SewPair> pairs, EditSink& sink) {
   install_merge_hooks(sink);
   for (auto [d1, d2] : plan) map_.template sew<D>(d1, d2);
   remove_merge_hooks();
-  dart_cache_valid_ = false;
 }
 
 template <int D>

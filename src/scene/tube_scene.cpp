@@ -209,7 +209,7 @@ MergeEvent TubeScene::merge(const rewrite::CompiledPatch& surgery, const rewrite
   const ApplyResult r = apply(c, surgery, patch_options);
   ev.pairs = r.applied[0];
   std::vector<Index> merged;
-  for (Index v : seam) merged.push_back(r.renamed[0][static_cast<std::size_t>(v)]);
+  for (Index v : seam) merged.push_back(r.renamed ? (*r.renamed)(0, v) : v);
   sort_unique(merged);
   ev.after = energy(merged);
   ev.elsewhere = (ev.after.total.energy() - ev.before.total.energy()) -

@@ -1,6 +1,8 @@
 #include "values/values_edit.hpp"
 
 #include <algorithm>
+#include <cstring>
+#include <limits>
 
 namespace topocoll::detail {
 
@@ -13,7 +15,6 @@ Index ValuesEditAccess::on_split(Values& values, int d, Index source) {
   FieldTable& t = values.table(d);
   const Index created = static_cast<Index>(t.rows());
   t.resize(t.rows() + 1);
-  if (!values.merge_weights_[d].empty()) values.merge_weights_[d].resize(t.rows(), 1.0);
   for (const auto& column : t.columns()) {
     const FieldPolicy p = values.policy(d, *column);
     if (p.split == SplitRule::absent) continue;
@@ -35,7 +36,6 @@ Index ValuesEditAccess::on_create(Values& values, int d) {
   FieldTable& t = values.table(d);
   const Index created = static_cast<Index>(t.rows());
   t.resize(t.rows() + 1);
-  if (!values.merge_weights_[d].empty()) values.merge_weights_[d].resize(t.rows(), 1.0);
   return created;
 }
 
@@ -67,8 +67,11 @@ void ValuesEditAccess::on_merge(Values& values, int d, Index survivor, Index abs
   FieldTable& t = values.table(d);
   const auto s = static_cast<std::size_t>(survivor), a = static_cast<std::size_t>(absorbed);
   auto& weights = values.merge_weights_[d];
-  if (weights.empty()) weights.assign(t.rows(), 1.0);
-  const double ws = weights[s], wa = weights[a];
+  const auto weight = [&](Index row) {
+    const auto it = weights.find(row);
+    return it == weights.end() ? 1.0 : it->second;
+  };
+  const double ws = weight(survivor), wa = weight(absorbed);
   for (const auto& column : t.columns()) {
     if (!column->present(a)) continue;
     if (!column->present(s)) {
@@ -99,32 +102,59 @@ void ValuesEditAccess::on_merge(Values& values, int d, Index survivor, Index abs
         break;  // keep
     }
   }
-  weights[s] = ws + wa;
+  weights[survivor] = ws + wa;
   for (auto& hook : values.merge_hooks_[d]) hook(t, survivor, absorbed);
 }
 
-void ValuesEditAccess::finish_edit(Values& values, const Renumbering& new_to_old,
-                                   const Renumbering& old_to_new) {
-  for (int d = 0; d <= values.dimension_; ++d) values.tables_[d].gather(new_to_old[d]);
+void ValuesEditAccess::finish_edit(Values& values,
+                                   const std::array<std::vector<std::pair<Index, Index>>, 4>& moves,
+                                   const Counts& counts, const Renaming& renaming) {
+  for (int d = 0; d <= values.dimension_; ++d) {
+    FieldTable& t = values.tables_[d];
+    for (const auto& [from, to] : moves[static_cast<std::size_t>(d)])
+      t.copy_row(static_cast<std::size_t>(from), static_cast<std::size_t>(to));
+    t.resize(static_cast<std::size_t>(counts[d]));
+  }
   for (int d = 0; d <= values.dimension_; ++d) {
     for (const auto& column : values.tables_[d].columns()) {
       if (column->type().kind() != FieldKind::cell) continue;
-      const auto& map = old_to_new[column->type().cell_dim()];
+      const int target = column->type().cell_dim();
+      if (renaming.changes(target).empty() && renaming.before()[target] == renaming.after()[target]) continue;
       auto refs = column->values<std::int64_t>();
-      for (std::size_t i = 0; i < refs.size(); ++i) {
-        const std::int64_t r = refs[i];
-        refs[i] =
-            (r >= 0 && static_cast<std::size_t>(r) < map.size()) ? map[static_cast<std::size_t>(r)] : -1;
-      }
+      for (std::int64_t& r : refs)
+        r = r >= 0 && r < std::numeric_limits<Index>::max() ? renaming(target, static_cast<Index>(r)) : -1;
     }
   }
   for (auto& w : values.merge_weights_) w.clear();
   values.editing_ = false;
 }
 
-void ValuesEditAccess::abort_edit(Values& values) {
+void ValuesEditAccess::abort_edit(Values& values, const Counts& rows) {
+  for (int d = 0; d <= values.dimension_; ++d) values.tables_[d].resize(static_cast<std::size_t>(rows[d]));
   for (auto& w : values.merge_weights_) w.clear();
   values.editing_ = false;
+}
+
+ValuesEditAccess::SavedRow ValuesEditAccess::save_row(const Values& values, int d, Index row) {
+  SavedRow saved{d, row, {}, {}};
+  const auto r = static_cast<std::size_t>(row);
+  for (const auto& column : values.table(d).columns()) {
+    const std::byte* bytes = column->row_bytes(r);
+    saved.bytes.insert(saved.bytes.end(), bytes, bytes + column->type().row_size());
+    saved.present.push_back(column->present(r) ? 1 : 0);
+  }
+  return saved;
+}
+
+void ValuesEditAccess::restore_row(Values& values, const SavedRow& saved) {
+  const auto r = static_cast<std::size_t>(saved.row);
+  std::size_t offset = 0, k = 0;
+  for (const auto& column : values.table(saved.dim).columns()) {
+    const std::size_t size = column->type().row_size();
+    std::memcpy(column->row_bytes(r), saved.bytes.data() + offset, size);
+    column->set_present(r, saved.present[k++] != 0);
+    offset += size;
+  }
 }
 
 void ValuesEditAccess::set_rows(Values& values, const Counts& rows) {

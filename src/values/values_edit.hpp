@@ -1,8 +1,15 @@
 #pragma once
 // The edit protocol of Values, driven by Complex during a topology change: between
 // begin_edit and finish_edit rows may be appended (provisional ids) and merged;
-// finish_edit renumbers densely and remaps cell-reference fields. Not part of the
+// finish_edit moves the last rows into the freed ones and remaps cell-reference
+// fields; abort_edit drops the appended rows. Not part of the
 // public API (a user changes topology through Complex, which keeps values in step).
+#include <array>
+#include <cstddef>
+#include <utility>
+#include <vector>
+
+#include "topocoll/core/renaming.hpp"
 #include "topocoll/values/values.hpp"
 
 namespace topocoll::detail {
@@ -15,11 +22,25 @@ struct ValuesEditAccess {
   static Index on_create(Values& values, int d);
   /// Row `absorbed` merges into row `survivor` by the merge policies, then the hooks.
   static void on_merge(Values& values, int d, Index survivor, Index absorbed);
-  /// new_to_old[d][i]: the old row of new cell i (-1: a new cell with no row, absent);
-  /// old_to_new[d][r]: the new id of old row r, or of the cell it merged into; -1 if gone.
-  static void finish_edit(Values& values, const Renumbering& new_to_old, const Renumbering& old_to_new);
-  /// Ends an edit that changed no cell (its preconditions failed).
-  static void abort_edit(Values& values);
+  /// Ends the edit: moves[d] lists (from, to) row moves into freed rows, after which
+  /// dimension d keeps its first counts[d] rows; cell-reference fields follow
+  /// `renaming`. Cost: the moved rows, plus a pass over the cell-reference fields of
+  /// dimensions whose ids changed.
+  static void finish_edit(Values& values, const std::array<std::vector<std::pair<Index, Index>>, 4>& moves,
+                          const Counts& counts, const Renaming& renaming);
+  /// Ends an edit that is undone: rows above `rows` are dropped (the caller puts
+  /// back the rows it saved).
+  static void abort_edit(Values& values, const Counts& rows);
+
+  /// One row of every field of a dimension, as it was (for undoing an edit).
+  struct SavedRow {
+    int dim = 0;
+    Index row = 0;
+    std::vector<std::byte> bytes;
+    std::vector<std::uint8_t> present;
+  };
+  static SavedRow save_row(const Values& values, int d, Index row);
+  static void restore_row(Values& values, const SavedRow& saved);
   static bool editing(const Values& values) { return values.editing_; }
   /// Row counts per dimension (for builders and loaders).
   static void set_rows(Values& values, const Counts& rows);

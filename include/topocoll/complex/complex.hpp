@@ -3,16 +3,16 @@
 // Cell Complex over a combinatorial map, dimension 2 or 3; a plain graph for
 // dimension 1) whose cells carry values (typed structure-of-arrays fields).
 //
-// Cell ids are dense per dimension (0..count(d)-1) and stay valid until the next
-// topology change; every topology change renumbers the survivors in their previous
-// order and appends the new cells. Queries read a flat View that is rebuilt only
-// when the topology changes. No CGAL header is part of this interface.
+// Cell ids are dense per dimension (0..count(d)-1). A topology change keeps them
+// dense at the cost of what it changed: new cells take the next ids, and the ids a
+// change frees (removed cells, cells merged into others) are filled by moving the
+// cells with the highest ids into them. Every other cell keeps its id. Each change
+// returns a Renaming listing only the ids that changed (see docs/complex.md).
+// Queries read a flat View that is derived again after a topology change. No CGAL
+// header is part of this interface.
 //
 // Costs below: "the size of the complex" is its cells, their darts (a cell's darts
-// are its vertex uses on the top cells around it) and its value rows. A topology
-// change costs at least that much (ids are renumbered densely and the value rows
-// gathered), so batching sews into one call, or local operations into one edit, is
-// what keeps many small changes cheap.
+// are its vertex uses on the top cells around it) and its value rows.
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -25,6 +25,7 @@
 
 #include "topocoll/complex/incidence.hpp"
 #include "topocoll/core/error.hpp"
+#include "topocoll/core/renaming.hpp"
 #include "topocoll/core/types.hpp"
 #include "topocoll/values/values.hpp"
 #include "topocoll/view/view.hpp"
@@ -33,6 +34,7 @@ namespace topocoll {
 
 namespace detail {
 class Backend;
+class EditTracker;
 struct ComplexAccess;
 }  // namespace detail
 
@@ -51,7 +53,8 @@ struct EditCell {
 /// complex as it was when the edit began (cell()), and those operations return.
 /// During the edit a cell's values are at row id(cell) of its dimension (new cells
 /// have appended rows, initialised by the split policies or absent); ids are made
-/// dense again when the edit ends.
+/// dense again when the edit ends (the Renaming edit() returns maps id(cell) of
+/// new cells to their final ids too).
 ///
 /// Cost: each operation costs the darts of the cells it changes (split_volume: the
 /// darts of the 3-cell times the loop length), not the size of the complex; what
@@ -72,7 +75,8 @@ class Editor {
   /// vertices `loop`; returns it (and the 3-cell's new part).
   EditCell split_volume(EditCell volume, std::span<const EditCell> loop, EditCell* new_volume = nullptr);
   /// Removes the cell (a top cell always; a lower cell where at most two cells of
-  /// the next dimension meet, which then merge).
+  /// the next dimension meet, which then merge; a (D-1)-cell only between two
+  /// D-cells: on the boundary it would leave its D-cell open).
   void remove(EditCell c);
   /// Contracts an edge: its two vertices become one (values merged by policy).
   void contract(EditCell edge);
@@ -176,35 +180,35 @@ class Complex {
   /// Identifies two boundary (D-1)-cells (faces in 3D, edges in 2D, vertices in 1D),
   /// pairing vertex_a of a with vertex_b of b; the other vertices follow around the
   /// two cells in opposite turning directions, as the orientation requires. Merged
-  /// cells combine their values by the merge policies; ids are renumbered after.
+  /// cells combine their values by the merge policies; the absorbed cells' ids are
+  /// freed (and filled by the last cells, see above).
   /// Throws TopologyError, with the complex unchanged, if a cell is not on the
   /// boundary, the two differ in size, the pairing would fold an edge onto another
   /// edge of the same cells, or it would make the complex non-orientable.
-  /// Cost: O(size of the complex) whatever the batch (ids renumbered, value rows
-  /// gathered, the view derived by renaming), plus O(k^2) per pair of k-edge cells
-  /// (the fold check); sew many pairs in one batch rather than one by one. A 2D pair
-  /// that turns a component over also walks that component's darts.
+  /// Cost: O(pairs x k^2) for k-edge cells (the checks and the fold check) plus the
+  /// merged cells' rows; a view held by the complex is derived again by renaming,
+  /// O(cells) array work. A 2D pair that turns a component over also walks that
+  /// component's darts. (A 1-complex's sew walks its edges.)
   void sew(CellId a, CellId b, CellId vertex_a, CellId vertex_b);
   /// Several sews as one edit: all ids refer to the complex before the batch, and
-  /// the whole batch is checked before anything changes. Returns, per dimension, the
-  /// new id of every old cell (merged cells: their survivor's).
-  Renumbering sew(std::span<const SewPair> pairs);
+  /// the whole batch is checked before anything changes. Returns the ids that
+  /// changed (merged cells: their survivor's id).
+  Renaming sew(std::span<const SewPair> pairs);
 
   /// Local operations (splits, removals, contractions) made as one edit: `body`
-  /// calls the Editor's operations, ids are renumbered once at the end (survivors in
-  /// their order, new cells after them). If `body` or an operation throws, the
-  /// complex and its values are left as they were. Returns, per dimension, the
-  /// final id of every row the values had at the end of the edit (-1: gone), which
-  /// maps Editor::id of new cells to their ids.
-  /// Cost: O(size of the complex) per edit, however few operations `body` makes:
-  /// the whole map and every value column are copied first (the rollback state),
-  /// and ids are renumbered and rows gathered at the end; the view is then derived
-  /// by re-reading only the touched cells (O(cells) array work). Make many local
-  /// operations in one edit rather than one edit each.
-  Renumbering edit(const std::function<void(Editor&)>& body);
+  /// calls the Editor's operations; ids are made dense once at the end. If `body`
+  /// or an operation throws, the complex and its values are left as they were
+  /// (an undo log, not a copy: each operation first saves the cells around the one
+  /// it changes). Returns the ids that changed, Editor::id of new cells included.
+  /// Cost: what the operations touch (the cells around each changed cell, their
+  /// darts and value rows), not the size of the complex. A view held by the complex
+  /// is derived again: the touched rows re-read from the map, the others renamed,
+  /// O(cells) array work (no walk over the darts).
+  Renaming edit(const std::function<void(Editor&)>& body);
 
   /// Writes the position fields into the map's vertex points (the map embedding),
-  /// for code that uses CGAL geometry on the map directly. Cost: O(vertices).
+  /// for code that uses CGAL geometry on the map directly (edits keep the points of
+  /// the vertices they change in step). Cost: O(vertices).
   void sync_map_points();
 
   /// Bytes held by the map and the values (not counting the view cache).
@@ -221,8 +225,10 @@ class Complex {
   std::shared_ptr<const View> cached_view() const;
   /// Installs a view derived after an edit (null: the next view() snapshots).
   void adopt_view(std::shared_ptr<const View> view);
-  /// Renumbers after an edit; merged_into[d][row]: the row each merged row went into.
-  Renumbering finish_edit(const Renumbering& merged_into);
+  /// Makes ids dense after an edit: the ids the tracker saw created and merged and
+  /// the backend's touched ids are the only ones checked.
+  Renaming finish_edit(const detail::EditTracker& tracker, const std::array<std::vector<Index>, 4>& touched);
+  void sync_points_of(std::span<const Index> vertices);
 
   std::unique_ptr<detail::Backend> backend_;
   Values values_;

@@ -17,9 +17,11 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "topocoll/core/renaming.hpp"
 #include "topocoll/rewrite/compiled_patch.hpp"
 #include "topocoll/rewrite/compiled_transformation.hpp"
 
@@ -52,10 +54,10 @@ struct ApplyResult {
   bool fixpoint = false;              ///< the last step found no match
   std::vector<std::int64_t> applied;  ///< matches rewritten, per rule
   double time = 0;                    ///< gillespie: the simulated time elapsed
-  /// Patches: the new id of every d-cell of the complex as it was before the last
-  /// step that changed the topology (-1: removed; merged cells share their
-  /// survivor's). Empty if no step did.
-  Renumbering renamed;
+  /// Patches: the ids the last step that changed the topology changed (see
+  /// Renaming: -1 for removed cells, merged cells give their survivor's id); empty
+  /// if no step did.
+  std::optional<Renaming> renamed;
 };
 
 /// Applies `t` (compiled against this complex's fields) to `complex`.

@@ -6,6 +6,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <unordered_map>
 #include <string_view>
 #include <vector>
 
@@ -116,7 +117,8 @@ class Values {
   std::array<std::vector<MergeHook>, max_dimension + 1> merge_hooks_;
   std::array<std::vector<SplitHook>, max_dimension + 1> split_hooks_;
   bool editing_ = false;
-  std::array<std::vector<double>, max_dimension + 1> merge_weights_;  // during an edit
+  // During an edit: the weight of each merged row (1 for rows not listed).
+  std::array<std::unordered_map<Index, double>, max_dimension + 1> merge_weights_;
 };
 
 }  // namespace topocoll

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "core/check.hpp"
@@ -221,7 +222,7 @@ class PatchStepper {
   }
 
   /// The renaming of the last commit that changed the topology (see ApplyResult).
-  const Renumbering& renamed() const { return renamed_; }
+  const std::optional<Renaming>& renamed() const { return renamed_; }
 
  private:
   /// A maximal set of matches sharing no cell of a clause that is not kept, greedy
@@ -288,7 +289,7 @@ class PatchStepper {
 
   void commit(const PatchMatches& all, const std::vector<std::size_t>& chosen,
               const std::vector<Staged>& staged) {
-    renamed_ = {};
+    renamed_.reset();
     bool merges = false, others = false;
     for (const auto& op : d_.ops) {
       if (op.kind == PatchOp::Kind::merge)
@@ -296,10 +297,7 @@ class PatchStepper {
       else if (op.kind != PatchOp::Kind::set)
         others = true;
     }
-    Renumbering renamed;
-    std::array<std::size_t, 4> before{};
-    for (int d = 0; d <= c_.dimension(); ++d)
-      before[static_cast<std::size_t>(d)] = static_cast<std::size_t>(c_.count(d));
+    std::optional<Renaming> renamed;
     // Two edits in one step: only their snapshot makes the step atomic.
     std::unique_ptr<Complex> saved;
     if (merges && others) saved = std::make_unique<Complex>(c_.copy());
@@ -312,9 +310,12 @@ class PatchStepper {
       }
       if (merges) renamed = sew_merges(cell);
       std::vector<std::vector<CellId>> made(chosen.size(), std::vector<CellId>(d_.created.size(), -1));
-      if (others) edit_matches(cell, made, renamed, before);
+      if (others) {
+        const Renaming step = edit_matches(cell, made);
+        renamed = renamed ? renamed->then(step) : step;
+      }
       write_values(staged, cell, made);
-      if (merges || others) renamed_ = std::move(renamed);
+      renamed_ = std::move(renamed);
     } catch (...) {
       if (saved) c_ = std::move(*saved);
       throw;
@@ -322,7 +323,7 @@ class PatchStepper {
   }
 
   /// Sews the merged cells of every match in one edit; the clause cells follow.
-  Renumbering sew_merges(std::vector<std::vector<Index>>& cell) {
+  Renaming sew_merges(std::vector<std::vector<Index>>& cell) {
     const std::size_t K = d_.clauses.size();
     std::vector<SewPair> pairs;
     for (std::size_t r = 0; r < cell.size(); ++r)
@@ -335,41 +336,24 @@ class PatchStepper {
                          cell[r][static_cast<std::size_t>(a.ordered[0])],
                          cell[r][static_cast<std::size_t>(b.ordered[0])]});
       }
-    const auto map = c_.sew(pairs);
+    Renaming renaming = c_.sew(pairs);
     for (auto& row : cell)
-      for (std::size_t k = 0; k < K; ++k)
-        row[k] = map[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(row[k])];
-    return map;
+      for (std::size_t k = 0; k < K; ++k) row[k] = renaming(d_.clauses[k].dim, row[k]);
+    return renaming;
   }
 
   /// Runs the other operations of every match in one edit; the clause cells and the
-  /// created ones follow, and `renamed` (the merges' renumbering, if any) composes
-  /// with the edit's.
-  void edit_matches(std::vector<std::vector<Index>>& cell, std::vector<std::vector<CellId>>& made,
-                    Renumbering& renamed, const std::array<std::size_t, 4>& before) {
-    const auto map = c_.edit([&](Editor& ed) { run_all_ops(ed, cell, made); });
-    for (int d = 0; d < 4; ++d) {
-      auto& total = renamed[static_cast<std::size_t>(d)];
-      const auto& step = map[static_cast<std::size_t>(d)];
-      if (total.empty()) {
-        // The cells before this step are the first rows of the edit.
-        total.assign(step.begin(), step.begin() + std::min(step.size(), before[static_cast<std::size_t>(d)]));
-      } else {
-        for (Index& x : total) x = x >= 0 ? step[static_cast<std::size_t>(x)] : -1;
-      }
-    }
+  /// created ones follow.
+  Renaming edit_matches(std::vector<std::vector<Index>>& cell, std::vector<std::vector<CellId>>& made) {
+    Renaming renaming = c_.edit([&](Editor& ed) { run_all_ops(ed, cell, made); });
     const std::size_t K = d_.clauses.size();
     for (std::size_t r = 0; r < cell.size(); ++r) {
       for (std::size_t k = 0; k < K; ++k)
-        cell[r][k] =
-            cell[r][k] >= 0
-                ? map[static_cast<std::size_t>(d_.clauses[k].dim)][static_cast<std::size_t>(cell[r][k])]
-                : -1;
+        if (cell[r][k] >= 0) cell[r][k] = renaming(d_.clauses[k].dim, cell[r][k]);
       for (std::size_t x = 0; x < d_.created.size(); ++x)
-        if (made[r][x] >= 0)
-          made[r][x] =
-              map[static_cast<std::size_t>(d_.created[x].second)][static_cast<std::size_t>(made[r][x])];
+        if (made[r][x] >= 0) made[r][x] = renaming(d_.created[x].second, static_cast<Index>(made[r][x]));
     }
+    return renaming;
   }
 
   // Cells are followed through the edit by handles taken before any operation (a
@@ -506,7 +490,7 @@ class PatchStepper {
   const CompiledPatch& p_;
   const CompiledPatchData& d_;
   const ApplyOptions& o_;
-  Renumbering renamed_;
+  std::optional<Renaming> renamed_;
 };
 
 }  // namespace
@@ -524,7 +508,7 @@ ApplyResult apply(Complex& complex, const CompiledPatch& patch, const ApplyOptio
   for (std::int64_t k = 0; k < o.iterations; ++k) {
     const std::int64_t n = stepper.step(o.first_step + k, &result.time);
     result.applied[0] += n;
-    if (n > 0 && !stepper.renamed()[0].empty()) result.renamed = stepper.renamed();
+    if (n > 0 && stepper.renamed()) result.renamed = stepper.renamed();
     ++result.steps;
     result.fixpoint = n == 0;
     if (result.fixpoint && !o.until_fixpoint) result.steps = o.iterations;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <functional>
+#include <set>
 
 #include "check_complex.hpp"
 #include "complex/complex_access.hpp"
@@ -31,11 +32,11 @@ void require_same(const View& a, const View& b) {
 
 /// Edits with the view cached before, and checks that the view derived from it (the
 /// touched cells read from the map, the others renamed) is the fresh snapshot.
-Renumbering edit_checked(Complex& c, const std::function<void(Editor&)>& body) {
+Renaming edit_checked(Complex& c, const std::function<void(Editor&)>& body) {
   const std::shared_ptr<const View> before = c.view();
   const auto old_to_new = c.edit(body);
   const auto derived =
-      detail::ComplexAccess::backend(c).view_after_ops(*before, old_to_new, c.topology_version());
+      detail::ComplexAccess::backend(c).view_after_ops(*before, old_to_new.tables(), c.topology_version());
   const std::shared_ptr<const View> fresh = c.copy().view();
   REQUIRE(derived);
   require_same(*derived, *fresh);
@@ -107,9 +108,11 @@ TEST_CASE("edit: cell division cuts a cube by a face through its middle") {
       REQUIRE(cut);
     }
     EditCell other;
-    const EditCell wall = ed.split_volume(ed.cell(3, 0), mid, &other);
+    const EditCell volume = ed.cell(3, 0);
+    const EditCell wall = ed.split_volume(volume, mid, &other);
     REQUIRE(wall.dim == 2);
-    REQUIRE(ed.id(other) == 1);
+    // The two halves: one kept the id, the other took the next one.
+    REQUIRE(std::set<CellId>{ed.id(other), ed.id(volume)} == std::set<CellId>{0, 1});
   });
   require_valid(c, {12, 20, 11, 2});
   REQUIRE(betti(c) == std::vector<CellId>{1, 0, 0, 0});

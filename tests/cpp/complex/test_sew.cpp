@@ -52,7 +52,8 @@ TEST_CASE("sewing two cubes merges the facing faces and their values") {
   require_valid(c, {12, 20, 11, 2});
   REQUIRE(hook_calls == 4);
   REQUIRE(c.betti() == std::vector<CellId>{1, 0, 0, 0});
-  // Survivors keep their order: vertices 0..7 of A, then B's four unmerged ones.
+  // Merged-away ids are filled by the last cells: A keeps 0..7, B's 9 and 10 keep
+  // theirs, 13 and 14 move into the freed 8 and 11.
   auto px = c.field(0, "px").values<double>();
   auto tag = c.field(0, "tag").values<std::int64_t>();
   auto mass = c.field(0, "mass").values<double>();
@@ -60,7 +61,7 @@ TEST_CASE("sewing two cubes merges the facing faces and their values") {
   for (CellId v = 0; v < 8; ++v) REQUIRE(tag[static_cast<std::size_t>(v)] == v);
   for (CellId v = 8; v < 12; ++v)
     REQUIRE(tag[static_cast<std::size_t>(v)] ==
-            std::vector<std::int64_t>{9, 10, 13, 14}[static_cast<std::size_t>(v - 8)]);
+            std::vector<std::int64_t>{13, 9, 10, 14}[static_cast<std::size_t>(v - 8)]);
   // Merged vertices: positions averaged (default), mass summed (policy), tag kept.
   // The pairing is geometric: 1-8, 2-11, 5-12, 6-15 (y and z agree).
   auto py = c.field(0, "py").values<double>();
@@ -74,8 +75,8 @@ TEST_CASE("sewing two cubes merges the facing faces and their values") {
   REQUIRE(mass[6] == 7.0 + 16.0);
   // Cell references follow the renumbering; one to a merged cell names its survivor.
   REQUIRE(partner[0] == 6);   // was 15, merged into 6
-  REQUIRE(partner[1] == 11);  // was 14, renumbered to 11
-  REQUIRE(partner[6] == 8);   // was 9
+  REQUIRE(partner[1] == 11);  // was 14, moved into the freed 11
+  REQUIRE(partner[6] == 9);   // was 9, kept
   // Edges and faces of the seam merged too: one 2-cell with two 3-cell sides.
   REQUIRE(c.boundary(2).size() == 10);
   REQUIRE(c.neighbors(3, 0, 2).size() == 1);

@@ -36,7 +36,7 @@ void sew_and_check(Complex& c, std::span<const SewPair> pairs, bool derivable = 
   const auto old_to_new = c.sew(pairs);
   const std::shared_ptr<const View> fresh = c.copy().view();
   const auto derived =
-      detail::view_after_identification(*before, old_to_new, c.counts(), c.topology_version());
+      detail::view_after_identification(*before, old_to_new.tables(), c.counts(), c.topology_version());
   if (derivable) {
     REQUIRE(derived);
     require_same(*derived, *fresh);
@@ -63,7 +63,7 @@ TEST_CASE("identified view: one pair at a time, the second sharing an edge with 
   const auto map = s.sew(std::span(&first, 1));
   require_same(*s.view(), *s.copy().view());
   // The second pair, renamed by the first sewing.
-  const SewPair second{map[2][1], map[2][5 * 9 + 1], map[0][2], map[0][(5 * 3 + 1) * 2]};
+  const SewPair second{map(2, 1), map(2, 5 * 9 + 1), map(0, 2), map(0, (5 * 3 + 1) * 2)};
   sew_and_check(s, std::span(&second, 1));
   testing::require_valid(s, {30, 65, 45, 10});
   REQUIRE(s.betti() == std::vector<CellId>{1, 1, 0, 0});
