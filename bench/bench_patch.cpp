@@ -10,7 +10,8 @@
 //     second on 1 and 2 threads;
 //  4. where a refine level spends its time (before rules, compiling, matching,
 //     committing each patch, after rules, rebuilding the view);
-//  5. one local edit on the 316x316 sheet beside the copy it keeps for rollback;
+//  5. one local edit (a death, a face split) on sheets from 20x2 to 1000x1000 beside
+//     Complex::copy, the rollback copy an edit used to make;
 // The flagship scene end to end is bench_scene.cpp (the scene module's bench).
 //
 //   bench_patch [--repeats N] [--sizes 20x2,100x10,316x316,1000x100] [--generations 14]
@@ -28,6 +29,7 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <unordered_map>
@@ -563,26 +565,76 @@ std::vector<double> refine_phases(Complex& c, const models::Subdivision& scheme,
   return t;
 }
 
-/// One local edit on a big sheet: what a commit costs beyond its operation. The
-/// baseline is Complex::copy, the snapshot every edit takes to be able to roll back.
-void edit_table(CellId n, int repeats) {
+/// Median microseconds of `count` edits made by `edit(k)`, k = 0..count-1.
+double per_edit_us(int count, const std::function<void(int)>& edit) {
+  std::vector<double> t;
+  for (int k = 0; k < count; ++k) t.push_back(bench::seconds_of([&] { edit(k); }));
+  return bench::median(t) * 1e6;
+}
+
+/// A diagonal of a 2-cell picked from a spread of them (the first with four
+/// vertices or more from there), in one edit.
+void split_a_face(Complex& c, int k) {
+  c.edit([&](Editor& ed) {
+    for (CellId f = (static_cast<CellId>(k) * 7919) % c.count(2);; f = (f + 1) % c.count(2)) {
+      const EditCell face = ed.cell(2, f);
+      const auto vs = ed.vertices_of(face);
+      if (vs.size() < 4) continue;
+      ed.split_face(face, vs[0], vs[2]);
+      return;
+    }
+  });
+}
+
+void remove_a_volume(Complex& c, int k) {
+  const CellId v = (static_cast<CellId>(k) * 7919) % c.count(3);
+  c.edit([&](Editor& ed) { ed.remove(ed.cell(3, v)); });
+}
+
+/// One local edit on sheets of every size: what a commit costs beyond its
+/// operation, which should not grow with the sheet. The baseline is Complex::copy,
+/// which every edit used to make to be able to roll back.
+void edit_table(const std::vector<std::pair<CellId, CellId>>& sizes, int edits) {
   std::printf(
-      "== 5. one local edit on sheet(%lld, %lld): Complex::edit removing one volume (death), with the view\n"
-      "   cached before it, beside Complex::copy (the copy the edit keeps to roll back); in-process medians "
-      "of %d\n",
-      static_cast<long long>(n), static_cast<long long>(n), repeats);
-  std::vector<double> edit, copy;
-  for (int r = 0; r < repeats; ++r) {
-    Complex c = sheet(n, n);
+      "== 5. one local edit per Complex::edit on sheets of cubes (in-process medians of up to %d edits, each on "
+      "another cell):\n"
+      "   death = remove one volume; split = cut one 2-cell by a diagonal; both with no view held, then death "
+      "with the view\n"
+      "   held (the edit derives the new view: O(cells) array work); copy = Complex::copy, what an edit "
+      "cost before (its rollback copy)\n",
+      edits);
+  std::printf("%-10s | %10s | %9s | %9s | %13s | %9s | %10s | %s\n", "sheet", "cubes", "death us", "split us",
+              "death+view us", "copy ms", "copy/death", "peak RSS / complex");
+  double first = 0, last = 0;
+  for (const auto& [nx, ny] : sizes) {
+    Complex c = sheet(nx, ny);
+    // Small sheets have few volumes to remove: at most a third of them go.
+    const int n = static_cast<int>(std::min<CellId>(edits, c.count(3) / 3));
+    const double complex_bytes = static_cast<double>(c.memory_bytes());
+    const double peak_before = peak_rss_bytes();
+    // Warm-up (not timed): the first edit of a process pays its heap's page faults.
+    remove_a_volume(c, n);
+    const double death = per_edit_us(n, [&](int k) { remove_a_volume(c, k); });
+    const double split = per_edit_us(n, [&](int k) { split_a_face(c, k); });
+    const double peak_after = peak_rss_bytes();
     c.view();
-    edit.push_back(bench::seconds_of([&] { c.edit([](Editor& ed) { ed.remove(ed.cell(3, 5)); }); }));
-    copy.push_back(bench::seconds_of([&] { const Complex d = c.copy(); }));
+    const double with_view = per_edit_us(std::min(n, 9), [&](int k) {
+      remove_a_volume(c, n + 1 + k);
+      c.view();
+    });
+    std::vector<double> copies;
+    for (int r = 0; r < 3; ++r) copies.push_back(bench::seconds_of([&] { const Complex d = c.copy(); }));
+    const double copy_ms = bench::median(copies) * 1e3;
+    if (first == 0) first = death;
+    last = death;
+    std::printf("%4lldx%-5lld | %10lld | %9.1f | %9.1f | %13.1f | %9.2f | %10.0f | %.2f (edits added %.0f MB)\n",
+                static_cast<long long>(nx), static_cast<long long>(ny), static_cast<long long>(nx * ny), death,
+                split, with_view, copy_ms, copy_ms * 1e3 / death, peak_after / complex_bytes,
+                (peak_after - peak_before) / 1e6);
   }
-  const double e = bench::median(edit), k = bench::median(copy);
   std::printf(
-      "cubes %10lld | edit %8.3f s | copy %8.3f s | copy / edit %5.2f | no goal (the cost a local commit "
-      "should not have)\n\n",
-      static_cast<long long>(n * n), e, k, k / e);
+      "goal: death and split <= 50 us at every size, the largest within 2x of the smallest (death: %.2fx)\n\n",
+      last / first);
 }
 
 void phases_table(int sierpinski_level, int loop_level, int threads, int repeats, const ChildLimits& limits) {
@@ -653,6 +705,7 @@ int main(int argc, char** argv) {
   std::vector<int> threads{1, 2};
   ChildLimits limits{120, 12e9};
   std::string only = "surgery,sierpinski,loop,phases,edit";
+  std::string edit_sizes = "20x2,316x316,1000x1000";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -675,10 +728,12 @@ int main(int argc, char** argv) {
       limits.bytes = std::stod(next()) * 1e9;
     else if (a == "--only")
       only = next();
+    else if (a == "--edit-sizes")
+      edit_sizes = next();
     else {
       std::fprintf(stderr,
                    "usage: bench_patch [--repeats N] [--sizes 20x2,...] [--generations N] [--levels N] "
-                   "[--threads 1,2]\n"
+                   "[--threads 1,2] [--edit-sizes 20x2,316x316,1000x1000]\n"
                    "                   [--limit-seconds S] [--limit-gb G] [--only "
                    "surgery,sierpinski,loop,phases,edit]\n");
       return 2;
@@ -696,7 +751,7 @@ int main(int argc, char** argv) {
   if (wanted("loop")) loop_table(levels, threads, std::min(repeats, 3), limits);
   if (wanted("phases"))
     phases_table(std::max(sierpinski_ran, 1), std::min(levels, 7), 1, std::min(repeats, 3), limits);
-  if (wanted("edit")) edit_table(316, std::min(repeats, 3));
+  if (wanted("edit")) edit_table(bench::parse_sizes(edit_sizes), 51);
 
   return 0;
 }

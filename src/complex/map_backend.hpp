@@ -270,6 +270,8 @@ class MapBackend final : public Backend {
   // -- map_edit.hpp --------------------------------------------------------------
   template <int i>
   void touch(Dart x);
+  /// Ends a batch: the touched darts' mark, the hooks, the slots.
+  void release_ops();
   Dart dart(Slot s) const {
     TC_REQUIRE(slot_alive(s), TopologyError,
                "Complex::edit: a cell handle that an earlier operation removed");

@@ -16,13 +16,19 @@ void MapBackend<D>::begin_ops(EditSink& sink) {
   slot_of_dart_.clear();
   touched_.clear();
   touched_mark_ = map_.get_new_mark();
-  undo_.begin();
+  undo_.begin(map_, counts_before_ops_);
   install_merge_hooks(sink);
   install_split_hooks(sink);
 }
 
 template <int D>
 void MapBackend<D>::end_ops() {
+  undo_.release_marks(map_);
+  release_ops();
+}
+
+template <int D>
+void MapBackend<D>::release_ops() {
   // Removed darts took their marks with them; the others give theirs back.
   for (Dart x : touched_)
     if (map_.is_dart_used(x) && map_.is_marked(x, touched_mark_)) map_.unmark(x, touched_mark_);
@@ -37,11 +43,13 @@ void MapBackend<D>::end_ops() {
 template <int D>
 void MapBackend<D>::abort_ops() {
   const Counts rows = counts_before_ops_;
-  end_ops();
-  touched_.clear();
+  remove_merge_hooks();
+  remove_split_hooks();
   undo_.rollback(map_, [this](auto dim, auto handle) {
     cells<decltype(dim)::value>()[static_cast<std::size_t>(handle->info())] = handle;
   });
+  release_ops();
+  touched_.clear();
   // The ids the operations handed out are free again.
   cells<0>().resize(static_cast<std::size_t>(rows[0]));
   cells<1>().resize(static_cast<std::size_t>(rows[1]));
@@ -112,7 +120,7 @@ auto MapBackend<D>::split_edge(Slot edge) -> std::pair<Slot, Slot> {
   register_cell<0>(vertex);
   touch<1>(d);
   const Dart v = map_.insert_cell_0_in_cell_1(d, vertex);
-  undo_.created(darts_of<0>(v));
+  undo_.created(map_, darts_of<0>(v));
   touch<0>(v);
   // v starts the half after the new vertex, d stays on the first: the new edge
   // is v's half whichever of them the split hook gave the new id.
@@ -156,7 +164,7 @@ auto MapBackend<D>::split_face(Slot face, Slot a, Slot b) -> std::pair<Slot, Slo
   undo_.template save_star<2>(map_, da);
   touch<2>(da);
   const Dart e = map_.insert_cell_1_in_cell_2(da, db);
-  undo_.created(darts_of<1>(e));
+  undo_.created(map_, darts_of<1>(e));
   name_new_cells(e);
   touch<1>(e);
   // The part the handle's dart f is not in, whichever of them kept the old id.
@@ -194,7 +202,7 @@ auto MapBackend<D>::split_volume(Slot volume, std::span<const Slot> loop) -> std
     undo_.template save_star<3>(map_, c);
     touch<3>(c);
     const Dart f = map_.insert_cell_2_in_cell_3(path.begin(), path.end());
-    undo_.created(darts_of<2>(f));
+    undo_.created(map_, darts_of<2>(f));
     name_new_cells(f);
     touch<2>(f);
     const Dart part = volume_id(f) != volume_id(c) ? f : map_.template beta<3>(f);

@@ -9,6 +9,7 @@
 // one before the edit up to the addresses of recreated darts.
 //
 // The log costs what the operations touch; it never walks the map.
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <tuple>
@@ -30,21 +31,40 @@ class MapUndoLog {
   using Attr = typename Map::template Attribute_handle<i>::type;
 
   bool active() const { return active_; }
-  void begin() {
+  /// Starts the log of an edit of a map whose cells of dimension d hold the ids
+  /// 0..ids_before[d]-1.
+  void begin(Map& m, const Counts& ids_before) {
     clear();
     active_ = true;
+    set_ids_before(ids_before, std::make_integer_sequence<int, D + 1>{});
+    // Two marks on the calling thread tell saved and created darts apart without
+    // a lookup (an address may be freed and taken again within one edit).
+    saved_mark_ = m.get_new_mark();
+    created_mark_ = m.get_new_mark();
+  }
+  /// Gives the marks back (after the edit succeeded or was undone); the saved ids
+  /// stay readable until the next begin().
+  void release_marks(Map& m) {
+    if (!active_) return;
+    for (const SavedDart& s : darts_)
+      if (m.is_dart_used(s.handle) && m.is_marked(s.handle, saved_mark_)) m.unmark(s.handle, saved_mark_);
+    for (Dart x : created_darts_)
+      if (m.is_dart_used(x) && m.is_marked(x, created_mark_)) m.unmark(x, created_mark_);
+    m.free_mark(saved_mark_);
+    m.free_mark(created_mark_);
+    active_ = false;
   }
   void clear() {
     active_ = false;
     darts_.clear();
-    dart_index_.clear();
     created_darts_.clear();
     clear_attributes(std::make_integer_sequence<int, D + 1>{});
   }
 
   /// Saves every cell that shares a dart with the i-cell of x or with the darts
   /// before and after them around their 2-cells (its star, its boundary included):
-  /// their darts, as they are now, and the attributes these darts carry.
+  /// their darts, as they are now, and the attributes these darts carry. (Fewer
+  /// cells do not do: CGAL's operations relink and reassign darts across the star.)
   template <int i>
   void save_star(Map& m, Dart x) {
     if (!active_) return;
@@ -56,22 +76,26 @@ class MapUndoLog {
     // boundary (no dart runs back) is reached through its neighbours in the loop.
     for (Dart y : own)
       for (Dart z : {y, m.template beta<1>(y), m.template beta<0>(y)})
-        if (z != m.null_dart_handle) save_cells_of(m, z, std::make_integer_sequence<int, D + 1>{});
+        if (z != m.null_dart_handle) save_cells_from<0>(m, z, std::make_integer_sequence<int, D + 1>{});
   }
 
   /// The darts an operation created (all of them new; an address may be one a
   /// removal freed earlier in the edit).
-  void created(const std::vector<Dart>& darts) {
+  void created(Map& m, const std::vector<Dart>& darts) {
     if (!active_) return;
-    for (Dart x : darts) created_darts_.insert(&*x);
+    for (Dart x : darts) {
+      m.mark(x, created_mark_);
+      created_darts_.push_back(x);
+    }
   }
   template <int i>
   void created_attribute(Attr<i> a) {
     if (!active_) return;
-    std::get<i>(attributes_).created.insert(&*a);
+    std::get<i>(attributes_).created.push_back(a);
   }
 
-  /// Puts the map back as it was when begin() was called, then clears the log.
+  /// Puts the map back as it was when begin() was called, then gives the marks
+  /// back and clears the log.
   /// `recreated(std::integral_constant<int, i>, handle)` is called for each
   /// i-attribute that had to be made again (its old handle is gone).
   template <class Recreated>
@@ -106,22 +130,47 @@ class MapUndoLog {
   template <int i>
   struct AttributeLog {
     std::vector<SavedAttribute<i>> saved;
-    std::unordered_map<const void*, std::size_t> index;  // saved attribute by address
-    std::unordered_set<const void*> expanded;            // cells whose darts are saved
-    std::unordered_set<const void*> created;
+    // The position in `saved` of each saved cell id (-1: not saved). Kept across
+    // edits and reset entry by entry, so that an edit never clears a whole table.
+    std::vector<std::int32_t> position_of_id;
+    std::unordered_map<const void*, std::size_t> index;  // by address, built by rollback
+    std::vector<const void*> expanded;                   // cells whose darts this call saved
+    std::vector<Attr<i>> created;
+    Index ids_before = 0;  // ids from here on are cells of this edit
   };
   template <int... i>
   void clear_expanded(std::integer_sequence<int, i...>) {
     (std::get<i>(attributes_).expanded.clear(), ...);
   }
   template <int... i>
+  void set_ids_before(const Counts& n, std::integer_sequence<int, i...>) {
+    ((std::get<i>(attributes_).ids_before = static_cast<Index>(n[static_cast<std::size_t>(i)])), ...);
+  }
+  template <int... i>
+  void index_saved_attributes(std::integer_sequence<int, i...>) {
+    auto each = [](auto& log) {
+      log.index.clear();
+      for (std::size_t k = 0; k < log.saved.size(); ++k) log.index.emplace(&*log.saved[k].handle, k);
+    };
+    (each(std::get<i>(attributes_)), ...);
+  }
+  template <int... i>
   void clear_attributes(std::integer_sequence<int, i...>) {
-    ((std::get<i>(attributes_) = AttributeLog<i>{}), ...);
+    (clear_attribute_log(std::get<i>(attributes_)), ...);
+  }
+  template <class Log>
+  static void clear_attribute_log(Log& log) {
+    for (const auto& s : log.saved) log.position_of_id[static_cast<std::size_t>(s.info)] = -1;
+    log.saved.clear();
+    log.index.clear();
+    log.expanded.clear();
+    log.created.clear();
   }
 
-  template <int... i>
-  void save_cells_of(Map& m, Dart y, std::integer_sequence<int, i...>) {
-    (save_cell<i>(m, y), ...);
+  /// The cells of dimension `from` and above through dart y.
+  template <int from, int... i>
+  void save_cells_from(Map& m, Dart y, std::integer_sequence<int, i...>) {
+    ((i >= from ? save_cell<i>(m, y) : void()), ...);
   }
   template <int i>
   void save_cell(Map& m, Dart y) {
@@ -129,18 +178,24 @@ class MapUndoLog {
     // The cell's darts, once per call of save_star (a later operation may have
     // merged more darts into the cell, so each operation expands it again).
     const Attr<i> a = m.template attribute<i>(y);
-    if (a == Map::null_handle || log.expanded.insert(&*a).second)
-      for (auto it = m.template darts_of_cell<i>(y).begin(); it != m.template darts_of_cell<i>(y).end(); ++it)
-        save_dart(m, it);
+    if (a != Map::null_handle) {
+      // A star has a few dozen cells: a scan beats a hash set here.
+      if (std::find(log.expanded.begin(), log.expanded.end(), &*a) != log.expanded.end()) return;
+      log.expanded.push_back(&*a);
+    }
+    for (auto it = m.template darts_of_cell<i>(y).begin(); it != m.template darts_of_cell<i>(y).end(); ++it)
+      save_dart(m, it);
   }
+  /// Cells this edit made hold the ids from the count before it on.
   template <int i>
-  bool created_attr(const void* a) const {
-    return std::get<i>(attributes_).created.count(a) != 0;
+  bool created_attr(Attr<i> a) const {
+    return a->info() >= std::get<i>(attributes_).ids_before;
   }
 
   void save_dart(Map& m, Dart x) {
-    if (created_darts_.count(&*x)) return;  // new in this edit
-    if (!dart_index_.try_emplace(&*x, darts_.size()).second) return;
+    // New in this edit (erased on rollback), or saved already.
+    if (m.is_marked(x, created_mark_) || m.is_marked(x, saved_mark_)) return;
+    m.mark(x, saved_mark_);
     SavedDart s{x, {}, {}, Map::null_handle};
     for (int j = 0; j <= D; ++j) s.beta[static_cast<std::size_t>(j)] = m.beta(x, static_cast<unsigned>(j));
     save_attributes_of(m, s, std::make_integer_sequence<int, D + 1>{});
@@ -154,9 +209,12 @@ class MapUndoLog {
   void save_attribute(Map& m, SavedDart& s) {
     const Attr<i> a = m.template attribute<i>(s.handle);
     s.attribute[i] = a == Map::null_handle ? nullptr : &*a;
-    if (a == Map::null_handle || created_attr<i>(&*a)) return;
+    if (a == Map::null_handle || created_attr<i>(a)) return;
     auto& log = std::get<i>(attributes_);
-    if (!log.index.try_emplace(&*a, log.saved.size()).second) return;
+    const auto id = static_cast<std::size_t>(a->info());
+    if (id >= log.position_of_id.size()) log.position_of_id.resize(std::max(id + 1, 2 * log.position_of_id.size()), -1);
+    if (log.position_of_id[id] >= 0) return;
+    log.position_of_id[id] = static_cast<std::int32_t>(log.saved.size());
     SavedAttribute<i> saved{a, a->info(), {}, a->dart(), m.template get_attribute_ref_counting<i>(a),
                             Map::null_handle};
     if constexpr (i == 0) saved.point = a->point();
@@ -212,16 +270,17 @@ class MapUndoLog {
   }
   Dart dart_now(Dart x) const {
     const auto it = dart_index_.find(&*x);
-    if (it == dart_index_.end()) return x;  // never changed
+    if (it == dart_index_.end()) return x;  // never changed (dart_index_ is built by rollback)
     const SavedDart& s = darts_[it->second];
     return s.replacement != Map::null_handle ? s.replacement : s.handle;
   }
-  bool original_alive(Map& m, Dart x) const { return m.is_dart_used(x) && !created_darts_.count(&*x); }
+  bool original_alive(Map& m, Dart x) const { return m.is_dart_used(x) && !m.is_marked(x, created_mark_); }
 
   bool active_ = false;
   std::vector<SavedDart> darts_;
   std::unordered_map<const void*, std::size_t> dart_index_;
-  std::unordered_set<const void*> created_darts_;
+  std::vector<Dart> created_darts_;
+  typename Map::size_type saved_mark_ = 0, created_mark_ = 0;
   // One log per attribute dimension.
   template <int... i>
   static auto attribute_logs(std::integer_sequence<int, i...>) -> std::tuple<AttributeLog<i>...>;
@@ -231,23 +290,17 @@ class MapUndoLog {
 template <class Map, int D>
 template <int i>
 void MapUndoLog<Map, D>::erase_created(Map& m) {
-  auto& log = std::get<i>(attributes_);
-  auto& container = m.template attributes<i>();
-  for (const void* address : log.created) {
-    // Still in use: an attribute the edit made (an address the edit freed reads as
-    // unused and was erased already).
-    auto* object = const_cast<typename SavedAttribute<i>::Type*>(
-        static_cast<const typename SavedAttribute<i>::Type*>(address));
-    const Attr<i> a = container.iterator_to(*object);
-    if (m.template is_attribute_used<i>(a)) m.template erase_attribute<i>(a);
-  }
+  // Still in use with an id of this edit: an attribute the edit made (an address
+  // freed again reads as unused, or holds another new cell, erased once).
+  for (const Attr<i> a : std::get<i>(attributes_).created)
+    if (m.template is_attribute_used<i>(a) && created_attr<i>(a)) m.template erase_attribute<i>(a);
 }
 
 template <class Map, int D>
 template <int i>
 void MapUndoLog<Map, D>::find_erased(Map& m) {
   for (auto& s : std::get<i>(attributes_).saved)
-    s.erased = created_attr<i>(&*s.handle) || !m.template is_attribute_used<i>(s.handle);
+    s.erased = !m.template is_attribute_used<i>(s.handle) || s.handle->info() != s.info;
 }
 
 template <class Map, int D>
@@ -282,15 +335,21 @@ void MapUndoLog<Map, D>::rollback(Map& m, Recreated&& recreated) {
   // freed or allocated (a new element may take a freed address).
   std::vector<std::uint8_t> erased(darts_.size());
   for (std::size_t k = 0; k < darts_.size(); ++k) erased[k] = !original_alive(m, darts_[k].handle);
+  dart_index_.clear();
+  for (std::size_t k = 0; k < darts_.size(); ++k) dart_index_.emplace(&*darts_[k].handle, k);
   find_erased_attributes(m, std::make_integer_sequence<int, D + 1>{});
+  index_saved_attributes(std::make_integer_sequence<int, D + 1>{});
   // Attribute counts are restored from the log below; erasing must not free any.
   const bool automatic = m.are_attributes_automatically_managed();
   m.raw_set_automatic_attributes_management(false);
-  for (const void* address : created_darts_) {
-    auto* object = const_cast<typename Map::Dart*>(static_cast<const typename Map::Dart*>(address));
-    const Dart x = m.darts().iterator_to(*object);
-    if (m.is_dart_used(x)) m.erase_dart(x);
-  }
+  // Saved darts give their mark back before new darts go (an erased dart takes
+  // its mark's count with it; the recreated ones start unmarked).
+  for (std::size_t k = 0; k < darts_.size(); ++k)
+    if (!erased[k] && m.is_marked(darts_[k].handle, saved_mark_)) m.unmark(darts_[k].handle, saved_mark_);
+  for (Dart x : created_darts_)
+    if (m.is_dart_used(x) && m.is_marked(x, created_mark_)) m.erase_dart(x);
+  m.free_mark(saved_mark_);
+  m.free_mark(created_mark_);
   erase_created_attributes(m, std::make_integer_sequence<int, D + 1>{});
   recreate_attributes(m, std::make_integer_sequence<int, D + 1>{});
   for (std::size_t k = 0; k < darts_.size(); ++k)
@@ -309,6 +368,7 @@ void MapUndoLog<Map, D>::rollback(Map& m, Recreated&& recreated) {
   restore_attributes(m, std::make_integer_sequence<int, D + 1>{});
   m.raw_set_automatic_attributes_management(automatic);
   report_recreated(recreated, std::make_integer_sequence<int, D + 1>{});
+  active_ = false;
   clear();
 }
 

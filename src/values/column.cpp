@@ -135,6 +135,17 @@ void Column::gather(std::span<const Index> source) {
   rows_ = rows;
 }
 
+void Column::unshare() {
+  const auto own = [](std::shared_ptr<Buffer>& buffer) {
+    if (!buffer || buffer.use_count() == 1) return;
+    auto copy = std::make_shared<Buffer>(buffer->size());
+    std::memcpy(copy->data(), buffer->data(), buffer->size());
+    buffer = std::move(copy);
+  };
+  own(data_);
+  own(mask_);
+}
+
 void Column::copy_row(std::size_t from, std::size_t to) {
   index_valid_ = false;
   const std::size_t row_size = type_.row_size();

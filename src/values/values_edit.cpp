@@ -8,6 +8,9 @@ namespace topocoll::detail {
 
 void ValuesEditAccess::begin_edit(Values& values) {
   values.editing_ = true;
+  // Rows move in place during the edit: numpy views taken before it keep theirs.
+  for (int d = 0; d <= values.dimension_; ++d)
+    for (const auto& column : values.tables_[d].columns()) column->unshare();
   for (auto& w : values.merge_weights_) w.clear();
 }
 

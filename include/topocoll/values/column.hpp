@@ -66,6 +66,10 @@ class Column {
     index_valid_ = false;
     return data_;
   }
+  /// Gives the column buffers of its own where another owner (a numpy view) shares
+  /// them, so that a topology change, which moves rows in place, leaves that owner
+  /// the values it had. Cost: O(rows) for a shared buffer, else O(1).
+  void unshare();
   /// The presence buffer (one byte per row, 0 or 1); created on first request.
   const std::shared_ptr<Buffer>& mask_buffer();
 
