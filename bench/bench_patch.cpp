@@ -596,9 +596,11 @@ void remove_a_volume(Complex& c, int k) {
 /// which every edit used to make to be able to roll back.
 void edit_table(const std::vector<std::pair<CellId, CellId>>& sizes, int edits) {
   std::printf(
-      "== 5. one local edit per Complex::edit on sheets of cubes (in-process medians of up to %d edits, each on "
+      "== 5. one local edit per Complex::edit on sheets of cubes (in-process medians of up to %d edits, each "
+      "on "
       "another cell):\n"
-      "   death = remove one volume; split = cut one 2-cell by a diagonal; both with no view held, then death "
+      "   death = remove one volume; split = cut one 2-cell by a diagonal; both with no view held, then "
+      "death "
       "with the view\n"
       "   held (the edit derives the new view: O(cells) array work); copy = Complex::copy, what an edit "
       "cost before (its rollback copy)\n",
@@ -627,13 +629,15 @@ void edit_table(const std::vector<std::pair<CellId, CellId>>& sizes, int edits) 
     const double copy_ms = bench::median(copies) * 1e3;
     if (first == 0) first = death;
     last = death;
-    std::printf("%4lldx%-5lld | %10lld | %9.1f | %9.1f | %13.1f | %9.2f | %10.0f | %.2f (edits added %.0f MB)\n",
-                static_cast<long long>(nx), static_cast<long long>(ny), static_cast<long long>(nx * ny), death,
-                split, with_view, copy_ms, copy_ms * 1e3 / death, peak_after / complex_bytes,
-                (peak_after - peak_before) / 1e6);
+    std::printf(
+        "%4lldx%-5lld | %10lld | %9.1f | %9.1f | %13.1f | %9.2f | %10.0f | %.2f (edits added %.0f MB)\n",
+        static_cast<long long>(nx), static_cast<long long>(ny), static_cast<long long>(nx * ny), death, split,
+        with_view, copy_ms, copy_ms * 1e3 / death, peak_after / complex_bytes,
+        (peak_after - peak_before) / 1e6);
   }
   std::printf(
-      "goal: death and split <= 50 us at every size, the largest within 2x of the smallest (death: %.2fx)\n\n",
+      "goal: death and split <= 50 us at every size, the largest within 2x of the smallest (death: "
+      "%.2fx)\n\n",
       last / first);
 }
 

@@ -100,8 +100,7 @@ Dict result_dict(const ApplyResult& r) {
   d["fixpoint"] = r.fixpoint;
   d["applied"] = r.applied;
   d["time"] = r.time;
-  const bool renumbered =
-      r.renamed.has_value();
+  const bool renumbered = r.renamed.has_value();
   d["renamed"] = renumbered ? renumbering_arrays(*r.renamed) : py::tuple();
   return d;
 }

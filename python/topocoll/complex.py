@@ -36,10 +36,11 @@ class Complex:
 
     Cells are numbered densely per dimension, ``0 .. count(d) - 1``; ids are
     ``int64`` wherever the API takes or returns them (:data:`CellIds`; the one
-    exception is :meth:`csr`'s int32 indices). Ids stay valid until the next
-    topology change (``sew``, a patch), which renumbers the cells that remain in
-    their previous order and appends new ones; ``sew`` and ``ApplyResult.renamed``
-    return the :data:`Renumbering`, so that a cell can be followed across it.
+    exception is :meth:`csr`'s int32 indices). A topology change (``sew``, a
+    patch) gives new cells the next ids and moves the cells with the highest ids
+    into the ids of the cells that went; every other cell keeps its id. ``sew`` and
+    ``ApplyResult.renamed`` return the :data:`Renumbering`, so that a cell can be
+    followed across it.
 
     Build one with the builders (:func:`topocoll.sheet`, :func:`topocoll.grid`,
     :func:`topocoll.from_arrays`, ...) or :func:`topocoll.load`.
@@ -78,7 +79,7 @@ class Complex:
 
     @property
     def topology_version(self) -> int:
-        """Incremented by every topology change (ids are renumbered then)."""
+        """Incremented by every topology change (ids may move then)."""
         return self._c.topology_version
 
     # -- Incidence ----------------------------------------------------------------
@@ -163,8 +164,8 @@ class Complex:
         """Identify two boundary (D-1)-cells, pairing ``vertex_a`` of ``a`` with ``vertex_b`` of ``b``.
 
         The other vertices follow around the two cells in opposite directions.
-        Merged cells combine their values by the merge policies; ids are then
-        renumbered. Returns the renumbering: ``renamed[d][i]`` is the new id of the
+        Merged cells combine their values by the merge policies; the last cells then
+        move into the freed ids. Returns the renumbering: ``renamed[d][i]`` is the new id of the
         old d-cell ``i`` (int64; merged cells share their survivor's id). Raises
         :class:`topocoll.TopologyError` (complex unchanged) if the result cannot be
         held by a combinatorial map.

@@ -283,8 +283,8 @@ namespace {
 
 /// The ids of dimension d an edit may have removed, sorted: those it touched, the
 /// merged ones, and the ones it created.
-std::vector<Index> candidates(const std::vector<Index>& touched, const std::unordered_map<Index, Index>& merged,
-                              CellId before, CellId rows) {
+std::vector<Index> candidates(const std::vector<Index>& touched,
+                              const std::unordered_map<Index, Index>& merged, CellId before, CellId rows) {
   std::vector<Index> out(touched);
   for (const auto& [absorbed, survivor] : merged) out.push_back(absorbed);
   for (CellId x = before; x < rows; ++x) out.push_back(static_cast<Index>(x));
@@ -295,7 +295,8 @@ std::vector<Index> candidates(const std::vector<Index>& touched, const std::unor
 
 }  // namespace
 
-Renaming Complex::finish_edit(const detail::EditTracker& tracker, const std::array<std::vector<Index>, 4>& touched) {
+Renaming Complex::finish_edit(const detail::EditTracker& tracker,
+                              const std::array<std::vector<Index>, 4>& touched) {
   const int D = dimension();
   std::array<std::vector<std::pair<Index, Index>>, 4> moves;
   std::array<std::vector<Renaming::Change>, 4> changes;
@@ -310,7 +311,8 @@ Renaming Complex::finish_edit(const detail::EditTracker& tracker, const std::arr
     after[k] = rows - static_cast<CellId>(dead.size());
     // Dense again at the cost of the change: the live ids at or above the new count
     // move into the freed ids below it, both in increasing order.
-    const auto below = static_cast<std::size_t>(std::lower_bound(dead.begin(), dead.end(), after[k]) - dead.begin());
+    const auto below =
+        static_cast<std::size_t>(std::lower_bound(dead.begin(), dead.end(), after[k]) - dead.begin());
     std::size_t next_dead = below, hole = 0;
     for (auto x = static_cast<Index>(after[k]); x < rows && hole < below; ++x) {
       if (next_dead < dead.size() && dead[next_dead] == x) {

@@ -19,9 +19,9 @@
 #include <vector>
 
 #include "complex/backend.hpp"
+#include "complex/map_undo.hpp"
 #include "core/check.hpp"
 #include "core/union_find.hpp"
-#include "complex/map_undo.hpp"
 
 namespace topocoll::detail {
 
@@ -202,9 +202,9 @@ class MapBackend final : public Backend {
   /// A cell made during an edit: its attribute takes the next id of its dimension.
   template <int i>
   void register_cell(Handle<i> h) {
-    TC_REQUIRE(static_cast<std::size_t>(h->info()) == cells<i>().size(), std::logic_error,
-               "internal error: a new " << i << "-cell got id " << h->info() << ", expected "
-                                        << cells<i>().size());
+    TC_REQUIRE(
+        static_cast<std::size_t>(h->info()) == cells<i>().size(), std::logic_error,
+        "internal error: a new " << i << "-cell got id " << h->info() << ", expected " << cells<i>().size());
     cells<i>().push_back(h);
     undo_.template created_attribute<i>(h);
   }

@@ -166,7 +166,8 @@ void MapBackend<D>::check_references(std::string& problem) const {
     }
     const Dart x = table[id]->dart();
     if (!m().is_dart_used(x) || m().template attribute<i>(x) != table[id]) {
-      problem = "the " + std::to_string(i) + "-cell " + std::to_string(id) + " names a dart that is not its own";
+      problem =
+          "the " + std::to_string(i) + "-cell " + std::to_string(id) + " names a dart that is not its own";
       return;
     }
     if (m().template get_attribute_ref_counting<i>(table[id]) != uses[id]) {
@@ -205,7 +206,8 @@ std::size_t MapBackend<D>::memory_bytes() const {
 template <int D>
 void MapBackend<D>::set_points_of(std::span<const Index> vertices, std::span<const double> xyz) {
   for (std::size_t i = 0; i < vertices.size(); ++i)
-    cells<0>()[static_cast<std::size_t>(vertices[i])]->point() = Point(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+    cells<0>()[static_cast<std::size_t>(vertices[i])]->point() =
+        Point(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
 }
 
 }  // namespace topocoll::detail

@@ -212,11 +212,12 @@ class MapUndoLog {
     if (a == Map::null_handle || created_attr<i>(a)) return;
     auto& log = std::get<i>(attributes_);
     const auto id = static_cast<std::size_t>(a->info());
-    if (id >= log.position_of_id.size()) log.position_of_id.resize(std::max(id + 1, 2 * log.position_of_id.size()), -1);
+    if (id >= log.position_of_id.size())
+      log.position_of_id.resize(std::max(id + 1, 2 * log.position_of_id.size()), -1);
     if (log.position_of_id[id] >= 0) return;
     log.position_of_id[id] = static_cast<std::int32_t>(log.saved.size());
-    SavedAttribute<i> saved{a, a->info(), {}, a->dart(), m.template get_attribute_ref_counting<i>(a),
-                            Map::null_handle};
+    SavedAttribute<i> saved{
+        a, a->info(), {}, a->dart(), m.template get_attribute_ref_counting<i>(a), Map::null_handle};
     if constexpr (i == 0) saved.point = a->point();
     log.saved.push_back(saved);
   }

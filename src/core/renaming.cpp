@@ -23,7 +23,8 @@ Renaming::Renaming(const Counts& before, const Counts& after,
 Index Renaming::operator()(int d, Index id) const {
   TC_REQUIRE(d >= 0 && d <= max_dimension, IndexError, "Renaming: dimension " << d << " is not in 0..3");
   const auto& c = changes_[static_cast<std::size_t>(d)];
-  const auto it = std::lower_bound(c.begin(), c.end(), id, [](const Change& x, Index v) { return x.from < v; });
+  const auto it =
+      std::lower_bound(c.begin(), c.end(), id, [](const Change& x, Index v) { return x.from < v; });
   if (it != c.end() && it->from == id) return it->to;
   return id >= 0 && id < after_[static_cast<std::size_t>(d)] ? id : -1;
 }

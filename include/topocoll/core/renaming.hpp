@@ -23,7 +23,8 @@ class Renaming {
   /// The identity on a complex of `counts` cells.
   explicit Renaming(const Counts& counts) : before_(counts), after_(counts) {}
   /// `changes[d]` sorted by `from`, each id at most once. Throws ValueError otherwise.
-  Renaming(const Counts& before, const Counts& after, std::array<std::vector<Change>, max_dimension + 1> changes);
+  Renaming(const Counts& before, const Counts& after,
+           std::array<std::vector<Change>, max_dimension + 1> changes);
 
   /// The id after the change of d-cell `id` before it (ids of cells created during
   /// an edit included): itself when unlisted, -1 when gone; merged cells give their

@@ -72,10 +72,10 @@ ApplyResult apply(Complex& complex, const rewrite::CompiledTransformation& t,
 /// the collection as it was, then commits: the merges of the step as one sewing
 /// batch, the other operations as one edit, then the values. A step that fails
 /// leaves the complex as it was. `applied` has one entry: matches rewritten.
-/// Cost: matching is O(anchor candidates) per step; a step that changes the topology
-/// also costs O(size of the complex) today (Complex::sew and Complex::edit copy the
-/// complex for rollback, renumber every id and derive the view), whatever the number of
-/// matches.
+/// Cost: matching is O(anchor candidates) per step; the commit costs the cells it
+/// changes (see Complex::sew and Complex::edit), plus O(cells) array work to derive
+/// the view again, and a copy of the complex for a step that both merges and splits
+/// (its only way back if the edit after the sewing fails).
 ApplyResult apply(Complex& complex, const rewrite::CompiledPatch& patch, const ApplyOptions& options = {});
 
 /// Several transformations, each with its own strategy, in one loop: every step

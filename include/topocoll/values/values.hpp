@@ -6,8 +6,8 @@
 #include <functional>
 #include <map>
 #include <string>
-#include <unordered_map>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include "topocoll/core/types.hpp"

@@ -51,9 +51,9 @@ void require_same(const Complex& a, const Complex& b) {
   const auto da = detail::ComplexAccess::backend(a).cell_darts();
   const auto db = detail::ComplexAccess::backend(b).cell_darts();
   for (std::size_t k = 0; k < da.size() && k < db.size(); ++k) {
-    INFO("cell entry " << k << ": " << da[k][0] << " " << da[k][1] << " " << da[k][2] << " " << da[k][3] << " "
-                       << da[k][4] << " vs " << db[k][0] << " " << db[k][1] << " " << db[k][2] << " " << db[k][3]
-                       << " " << db[k][4]);
+    INFO("cell entry " << k << ": " << da[k][0] << " " << da[k][1] << " " << da[k][2] << " " << da[k][3]
+                       << " " << da[k][4] << " vs " << db[k][0] << " " << db[k][1] << " " << db[k][2] << " "
+                       << db[k][3] << " " << db[k][4]);
     REQUIRE(da[k] == db[k]);
   }
 }

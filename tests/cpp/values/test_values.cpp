@@ -82,7 +82,8 @@ TEST_CASE("merge and split policies") {
   REQUIRE(std::get<double>(values.get(0, 3, "m")) == 3.0);
   REQUIRE(!t.get("alive").present(3));
   // Compact: 1 and 2 merged into 0; the new cell 3 moves into the freed id 1.
-  const Renaming renaming({3, 0, 0, 0}, {2, 0, 0, 0}, {std::vector<Renaming::Change>{{1, 0}, {2, 0}, {3, 1}}});
+  const Renaming renaming({3, 0, 0, 0}, {2, 0, 0, 0},
+                          {std::vector<Renaming::Change>{{1, 0}, {2, 0}, {3, 1}}});
   Edit::finish_edit(values, {std::vector<std::pair<Index, Index>>{{3, 1}}, {}, {}, {}}, {2, 0, 0, 0},
                     renaming);
   REQUIRE(t.rows() == 2);
