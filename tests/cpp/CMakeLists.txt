@@ -12,7 +12,8 @@ function(topocoll_test name)
 endfunction()
 
 topocoll_test(test_core
-  core/test_errors.cpp)
+  core/test_errors.cpp
+  core/test_renaming.cpp)
 topocoll_test(test_values
   values/test_field_table.cpp
   values/test_record.cpp
