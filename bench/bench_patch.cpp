@@ -368,7 +368,7 @@ void surgery_table(const std::vector<std::pair<CellId, CellId>>& sizes, int repe
       "   view-bld = building the view of the fresh copy (before apply, not in it); match = "
       "CompiledPatch::match\n");
   std::printf(
-      "   alone; sew = Complex::sew of the same pairs, the commit (CGAL sew<3>, merge hooks, renumbering,\n");
+      "   alone; sew = Complex::sew of the same pairs, the commit (CGAL sew<3>, merge hooks, id moves,\n");
   std::printf(
       "   values); apply = the whole apply call; view-aft = c.view() after the apply (about 0: the commit\n");
   std::printf("   derives the new view itself, inside sew and apply).\n");
