@@ -305,8 +305,10 @@ Renaming Complex::finish_edit(const detail::EditTracker& tracker,
   for (int d = 0; d <= D; ++d) {
     const auto k = static_cast<std::size_t>(d);
     const auto rows = static_cast<CellId>(values_.table(d).rows());
+    const std::vector<Index> maybe_gone =
+        candidates(touched[k], tracker.merged_into()[k], tracker.rows_before()[k], rows);
     std::vector<Index> dead;
-    for (Index x : candidates(touched[k], tracker.merged_into()[k], tracker.rows_before()[k], rows))
+    for (Index x : maybe_gone)
       if (!backend_->id_alive(d, x)) dead.push_back(x);
     after[k] = rows - static_cast<CellId>(dead.size());
     // Dense again at the cost of the change: the live ids at or above the new count
@@ -337,7 +339,7 @@ Renaming Complex::finish_edit(const detail::EditTracker& tracker,
     std::sort(changes[k].begin(), changes[k].end(),
               [](const Renaming::Change& a, const Renaming::Change& b) { return a.from < b.from; });
     if (d == 0 && embedding_dim_ > 0)
-      for (Index x : candidates(touched[k], tracker.merged_into()[k], tracker.rows_before()[k], rows))
+      for (Index x : maybe_gone)
         if (const Index now = final_id(x); now >= 0) synced_vertices.push_back(now);
   }
   Renaming renaming(tracker.rows_before(), after, std::move(changes));

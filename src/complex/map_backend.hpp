@@ -15,7 +15,9 @@
 #include <array>
 #include <cstdint>
 #include <tuple>
+#include <type_traits>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "complex/backend.hpp"
@@ -179,18 +181,29 @@ class MapBackend final : public Backend {
   const std::vector<Handle<i>>& cells() const {
     return std::get<i>(cells_);
   }
-  Dart dart_of_cell(int d, Index id) const {
+  /// Calls f(std::integral_constant<int, i>) for every cell dimension i = 0..D.
+  template <class F>
+  static void for_each_dim(F&& f) {
+    [&]<int... i>(std::integer_sequence<int, i...>) {
+      (f(std::integral_constant<int, i>{}), ...);
+    }(std::make_integer_sequence<int, D + 1>{});
+  }
+  /// f(std::integral_constant<int, d>) for a dimension known at run time (0..D).
+  template <class F>
+  static decltype(auto) on_dim(int d, F&& f) {
     switch (d) {
       case 0:
-        return cells<0>()[static_cast<std::size_t>(id)]->dart();
+        return f(std::integral_constant<int, 0>{});
       case 1:
-        return cells<1>()[static_cast<std::size_t>(id)]->dart();
+        return f(std::integral_constant<int, 1>{});
       case 2:
-        return cells<2>()[static_cast<std::size_t>(id)]->dart();
+        return f(std::integral_constant<int, 2>{});
       default:
-        if constexpr (D == 3) return cells<3>()[static_cast<std::size_t>(id)]->dart();
-        return Map::null_handle;
+        return f(std::integral_constant<int, D>{});
     }
+  }
+  Dart dart_of_cell(int d, Index id) const {
+    return on_dim(d, [&](auto i) { return cells<i>()[static_cast<std::size_t>(id)]->dart(); });
   }
   template <int i>
   bool cell_alive(Index id) const {

@@ -9,9 +9,8 @@ namespace topocoll::detail {
 template <int D>
 void MapBackend<D>::begin_ops(EditSink& sink) {
   sink_ = &sink;
-  counts_before_ops_ = {static_cast<CellId>(cells<0>().size()), static_cast<CellId>(cells<1>().size()),
-                        static_cast<CellId>(cells<2>().size()), 0};
-  if constexpr (D == 3) counts_before_ops_[3] = static_cast<CellId>(cells<3>().size());
+  counts_before_ops_ = {};
+  for_each_dim([&](auto i) { counts_before_ops_[i] = static_cast<CellId>(cells<i>().size()); });
   slots_.clear();
   slot_of_dart_.clear();
   touched_.clear();
@@ -51,10 +50,7 @@ void MapBackend<D>::abort_ops() {
   release_ops();
   touched_.clear();
   // The ids the operations handed out are free again.
-  cells<0>().resize(static_cast<std::size_t>(rows[0]));
-  cells<1>().resize(static_cast<std::size_t>(rows[1]));
-  cells<2>().resize(static_cast<std::size_t>(rows[2]));
-  if constexpr (D == 3) cells<3>().resize(static_cast<std::size_t>(rows[3]));
+  for_each_dim([&](auto i) { cells<i>().resize(static_cast<std::size_t>(rows[i])); });
 }
 
 /// Records the darts of cell `x` of dimension i, and the darts across them, whose
@@ -334,10 +330,7 @@ void MapBackend<D>::install_split_hooks(EditSink& sink) {
       register_cell<i>(map_.template attributes<i>().iterator_to(b));
     };
   };
-  hook(std::integral_constant<int, 0>{});
-  hook(std::integral_constant<int, 1>{});
-  hook(std::integral_constant<int, 2>{});
-  if constexpr (D == 3) hook(std::integral_constant<int, 3>{});
+  for_each_dim(hook);
 }
 
 template <int D>

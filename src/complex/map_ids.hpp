@@ -33,34 +33,18 @@ void MapBackend<D>::index_cells_of() {
 
 template <int D>
 void MapBackend<D>::index_cells() {
-  index_cells_of<0>();
-  index_cells_of<1>();
-  index_cells_of<2>();
-  if constexpr (D == 3) index_cells_of<3>();
+  for_each_dim([&](auto i) { index_cells_of<i>(); });
 }
 
 template <int D>
 bool MapBackend<D>::id_alive(int d, Index id) const {
-  switch (d) {
-    case 0:
-      return cell_alive<0>(id);
-    case 1:
-      return cell_alive<1>(id);
-    case 2:
-      return cell_alive<2>(id);
-    default:
-      if constexpr (D == 3) return cell_alive<3>(id);
-      return false;
-  }
+  return d >= 0 && d <= D && on_dim(d, [&](auto i) { return cell_alive<i>(id); });
 }
 
 template <int D>
 std::array<std::vector<Index>, 4> MapBackend<D>::touched_ids() const {
   std::array<std::vector<Index>, 4> out;
-  out[0] = undo_.template saved_ids<0>();
-  out[1] = undo_.template saved_ids<1>();
-  out[2] = undo_.template saved_ids<2>();
-  if constexpr (D == 3) out[3] = undo_.template saved_ids<3>();
+  for_each_dim([&](auto i) { out[i] = undo_.template saved_ids<i>(); });
   return out;
 }
 
@@ -87,16 +71,7 @@ void MapBackend<D>::move_ids_of(std::span<const std::pair<Index, Index>> moves, 
 
 template <int D>
 void MapBackend<D>::move_ids(int d, std::span<const std::pair<Index, Index>> moves, CellId count) {
-  switch (d) {
-    case 0:
-      return move_ids_of<0>(moves, count);
-    case 1:
-      return move_ids_of<1>(moves, count);
-    case 2:
-      return move_ids_of<2>(moves, count);
-    default:
-      if constexpr (D == 3) return move_ids_of<3>(moves, count);
-  }
+  on_dim(d, [&](auto i) { move_ids_of<i>(moves, count); });
 }
 
 template <int D>

@@ -15,7 +15,6 @@
 #include <tuple>
 #include <type_traits>
 #include <unordered_map>
-#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -36,7 +35,7 @@ class MapUndoLog {
   void begin(Map& m, const Counts& ids_before) {
     clear();
     active_ = true;
-    set_ids_before(ids_before, std::make_integer_sequence<int, D + 1>{});
+    for_each_dim([&](auto i) { log<i>().ids_before = static_cast<Index>(ids_before[i]); });
     // Two marks on the calling thread tell saved and created darts apart without
     // a lookup (an address may be freed and taken again within one edit).
     saved_mark_ = m.get_new_mark();
@@ -58,7 +57,14 @@ class MapUndoLog {
     active_ = false;
     darts_.clear();
     created_darts_.clear();
-    clear_attributes(std::make_integer_sequence<int, D + 1>{});
+    for_each_dim([&](auto i) {
+      auto& l = log<i>();
+      for (const auto& s : l.saved) l.position_of_id[static_cast<std::size_t>(s.info)] = -1;
+      l.saved.clear();
+      l.index.clear();
+      l.expanded.clear();
+      l.created.clear();
+    });
   }
 
   /// Saves every cell that shares a dart with the i-cell of x or with the darts
@@ -71,12 +77,12 @@ class MapUndoLog {
     std::vector<Dart> own;
     for (auto it = m.template darts_of_cell<i>(x).begin(); it != m.template darts_of_cell<i>(x).end(); ++it)
       own.push_back(it);
-    clear_expanded(std::make_integer_sequence<int, D + 1>{});
+    for_each_dim([&](auto j) { log<j>().expanded.clear(); });
     // A dart belongs to the vertex it starts at: the end vertex of a dart on the
     // boundary (no dart runs back) is reached through its neighbours in the loop.
     for (Dart y : own)
       for (Dart z : {y, m.template beta<1>(y), m.template beta<0>(y)})
-        if (z != m.null_dart_handle) save_cells_from<0>(m, z, std::make_integer_sequence<int, D + 1>{});
+        if (z != m.null_dart_handle) for_each_dim([&](auto j) { save_cell<j>(m, z); });
   }
 
   /// The darts an operation created (all of them new; an address may be one a
@@ -91,7 +97,7 @@ class MapUndoLog {
   template <int i>
   void created_attribute(Attr<i> a) {
     if (!active_) return;
-    std::get<i>(attributes_).created.push_back(a);
+    log<i>().created.push_back(a);
   }
 
   /// Puts the map back as it was when begin() was called, then gives the marks
@@ -105,7 +111,7 @@ class MapUndoLog {
   template <int i>
   std::vector<Index> saved_ids() const {
     std::vector<Index> out;
-    for (const auto& s : std::get<i>(attributes_).saved) out.push_back(s.info);
+    for (const auto& s : log<i>().saved) out.push_back(s.info);
     return out;
   }
 
@@ -118,7 +124,6 @@ class MapUndoLog {
   };
   template <int i>
   struct SavedAttribute {
-    using Type = typename Map::template Attribute_type<i>::type;
     Attr<i> handle;
     Index info = 0;
     typename Map::Point point{};
@@ -138,50 +143,32 @@ class MapUndoLog {
     std::vector<Attr<i>> created;
     Index ids_before = 0;  // ids from here on are cells of this edit
   };
-  template <int... i>
-  void clear_expanded(std::integer_sequence<int, i...>) {
-    (std::get<i>(attributes_).expanded.clear(), ...);
-  }
-  template <int... i>
-  void set_ids_before(const Counts& n, std::integer_sequence<int, i...>) {
-    ((std::get<i>(attributes_).ids_before = static_cast<Index>(n[static_cast<std::size_t>(i)])), ...);
-  }
-  template <int... i>
-  void index_saved_attributes(std::integer_sequence<int, i...>) {
-    auto each = [](auto& log) {
-      log.index.clear();
-      for (std::size_t k = 0; k < log.saved.size(); ++k) log.index.emplace(&*log.saved[k].handle, k);
-    };
-    (each(std::get<i>(attributes_)), ...);
-  }
-  template <int... i>
-  void clear_attributes(std::integer_sequence<int, i...>) {
-    (clear_attribute_log(std::get<i>(attributes_)), ...);
-  }
-  template <class Log>
-  static void clear_attribute_log(Log& log) {
-    for (const auto& s : log.saved) log.position_of_id[static_cast<std::size_t>(s.info)] = -1;
-    log.saved.clear();
-    log.index.clear();
-    log.expanded.clear();
-    log.created.clear();
-  }
-
-  /// The cells of dimension `from` and above through dart y.
-  template <int from, int... i>
-  void save_cells_from(Map& m, Dart y, std::integer_sequence<int, i...>) {
-    ((i >= from ? save_cell<i>(m, y) : void()), ...);
+  /// Calls f(std::integral_constant<int, i>) for every cell dimension i = 0..D.
+  template <class F>
+  static void for_each_dim(F&& f) {
+    [&]<int... i>(std::integer_sequence<int, i...>) {
+      (f(std::integral_constant<int, i>{}), ...);
+    }(std::make_integer_sequence<int, D + 1>{});
   }
   template <int i>
+  AttributeLog<i>& log() {
+    return std::get<i>(attributes_);
+  }
+  template <int i>
+  const AttributeLog<i>& log() const {
+    return std::get<i>(attributes_);
+  }
+
+  template <int i>
   void save_cell(Map& m, Dart y) {
-    auto& log = std::get<i>(attributes_);
+    auto& l = log<i>();
     // The cell's darts, once per call of save_star (a later operation may have
     // merged more darts into the cell, so each operation expands it again).
     const Attr<i> a = m.template attribute<i>(y);
     if (a != Map::null_handle) {
       // A star has a few dozen cells: a scan beats a hash set here.
-      if (std::find(log.expanded.begin(), log.expanded.end(), &*a) != log.expanded.end()) return;
-      log.expanded.push_back(&*a);
+      if (std::find(l.expanded.begin(), l.expanded.end(), &*a) != l.expanded.end()) return;
+      l.expanded.push_back(&*a);
     }
     for (auto it = m.template darts_of_cell<i>(y).begin(); it != m.template darts_of_cell<i>(y).end(); ++it)
       save_dart(m, it);
@@ -189,7 +176,7 @@ class MapUndoLog {
   /// Cells this edit made hold the ids from the count before it on.
   template <int i>
   bool created_attr(Attr<i> a) const {
-    return a->info() >= std::get<i>(attributes_).ids_before;
+    return a->info() >= log<i>().ids_before;
   }
 
   void save_dart(Map& m, Dart x) {
@@ -198,75 +185,44 @@ class MapUndoLog {
     m.mark(x, saved_mark_);
     SavedDart s{x, {}, {}, Map::null_handle};
     for (int j = 0; j <= D; ++j) s.beta[static_cast<std::size_t>(j)] = m.beta(x, static_cast<unsigned>(j));
-    save_attributes_of(m, s, std::make_integer_sequence<int, D + 1>{});
+    for_each_dim([&](auto i) { save_attribute<i>(m, s); });
     darts_.push_back(s);
-  }
-  template <int... i>
-  void save_attributes_of(Map& m, SavedDart& s, std::integer_sequence<int, i...>) {
-    (save_attribute<i>(m, s), ...);
   }
   template <int i>
   void save_attribute(Map& m, SavedDart& s) {
     const Attr<i> a = m.template attribute<i>(s.handle);
     s.attribute[i] = a == Map::null_handle ? nullptr : &*a;
     if (a == Map::null_handle || created_attr<i>(a)) return;
-    auto& log = std::get<i>(attributes_);
+    auto& l = log<i>();
     const auto id = static_cast<std::size_t>(a->info());
-    if (id >= log.position_of_id.size())
-      log.position_of_id.resize(std::max(id + 1, 2 * log.position_of_id.size()), -1);
-    if (log.position_of_id[id] >= 0) return;
-    log.position_of_id[id] = static_cast<std::int32_t>(log.saved.size());
+    if (id >= l.position_of_id.size())
+      l.position_of_id.resize(std::max(id + 1, 2 * l.position_of_id.size()), -1);
+    if (l.position_of_id[id] >= 0) return;
+    l.position_of_id[id] = static_cast<std::int32_t>(l.saved.size());
     SavedAttribute<i> saved{
         a, a->info(), {}, a->dart(), m.template get_attribute_ref_counting<i>(a), Map::null_handle};
     if constexpr (i == 0) saved.point = a->point();
-    log.saved.push_back(saved);
+    l.saved.push_back(saved);
   }
 
   // -- rollback, in its order ----------------------------------------------------
-  template <int... i>
-  void erase_created_attributes(Map& m, std::integer_sequence<int, i...>) {
-    (erase_created<i>(m), ...);
-  }
   template <int i>
   void erase_created(Map& m);
-  template <int... i>
-  void recreate_attributes(Map& m, std::integer_sequence<int, i...>) {
-    (recreate<i>(m), ...);
-  }
-  template <int i>
-  void recreate(Map& m);
-  template <int... i>
-  void find_erased_attributes(Map& m, std::integer_sequence<int, i...>) {
-    (find_erased<i>(m), ...);
-  }
   template <int i>
   void find_erased(Map& m);
-  template <int... i>
-  void restore_attributes(Map& m, std::integer_sequence<int, i...>) {
-    (restore_attribute_state<i>(m), ...);
-  }
+  template <int i>
+  void recreate(Map& m);
   template <int i>
   void restore_attribute_state(Map& m);
-  template <int... i>
-  void relink_attributes(Map& m, const SavedDart& s, Dart target, std::integer_sequence<int, i...>) {
-    (m.template raw_set_attribute<i>(target, attribute_now<i>(s.attribute[i])), ...);
-  }
-  template <class Recreated, int... i>
-  void report_recreated(Recreated& recreated, std::integer_sequence<int, i...>) const {
-    auto each = [&](auto dim) {
-      for (const auto& s : std::get<decltype(dim)::value>(attributes_).saved)
-        if (s.replacement != Map::null_handle) recreated(dim, s.replacement);
-    };
-    (each(std::integral_constant<int, i>{}), ...);
-  }
+
   template <int i>
   Attr<i> attribute_now(const void* a) const {
     if (!a) return Map::null_handle;
-    const auto& log = std::get<i>(attributes_);
-    const auto it = log.index.find(a);
-    TC_REQUIRE(it != log.index.end(), std::logic_error,
+    const auto& l = log<i>();
+    const auto it = l.index.find(a);
+    TC_REQUIRE(it != l.index.end(), std::logic_error,
                "internal error: the undo log of an edit lost a " << i << "-attribute");
-    const auto& saved = log.saved[it->second];
+    const auto& saved = l.saved[it->second];
     return saved.replacement != Map::null_handle ? saved.replacement : saved.handle;
   }
   Dart dart_now(Dart x) const {
@@ -293,21 +249,21 @@ template <int i>
 void MapUndoLog<Map, D>::erase_created(Map& m) {
   // Still in use with an id of this edit: an attribute the edit made (an address
   // freed again reads as unused, or holds another new cell, erased once).
-  for (const Attr<i> a : std::get<i>(attributes_).created)
+  for (const Attr<i> a : log<i>().created)
     if (m.template is_attribute_used<i>(a) && created_attr<i>(a)) m.template erase_attribute<i>(a);
 }
 
 template <class Map, int D>
 template <int i>
 void MapUndoLog<Map, D>::find_erased(Map& m) {
-  for (auto& s : std::get<i>(attributes_).saved)
+  for (auto& s : log<i>().saved)
     s.erased = !m.template is_attribute_used<i>(s.handle) || s.handle->info() != s.info;
 }
 
 template <class Map, int D>
 template <int i>
 void MapUndoLog<Map, D>::recreate(Map& m) {
-  for (auto& s : std::get<i>(attributes_).saved) {
+  for (auto& s : log<i>().saved) {
     if (!s.erased) continue;
     if constexpr (i == 0)
       s.replacement = m.template create_attribute<0>(s.point);
@@ -319,7 +275,7 @@ void MapUndoLog<Map, D>::recreate(Map& m) {
 template <class Map, int D>
 template <int i>
 void MapUndoLog<Map, D>::restore_attribute_state(Map& m) {
-  for (auto& s : std::get<i>(attributes_).saved) {
+  for (auto& s : log<i>().saved) {
     const Attr<i> a = s.replacement != Map::null_handle ? s.replacement : s.handle;
     a->info() = s.info;
     if constexpr (i == 0) a->point() = s.point;
@@ -338,8 +294,12 @@ void MapUndoLog<Map, D>::rollback(Map& m, Recreated&& recreated) {
   for (std::size_t k = 0; k < darts_.size(); ++k) erased[k] = !original_alive(m, darts_[k].handle);
   dart_index_.clear();
   for (std::size_t k = 0; k < darts_.size(); ++k) dart_index_.emplace(&*darts_[k].handle, k);
-  find_erased_attributes(m, std::make_integer_sequence<int, D + 1>{});
-  index_saved_attributes(std::make_integer_sequence<int, D + 1>{});
+  for_each_dim([&](auto i) {
+    find_erased<i>(m);
+    auto& l = log<i>();
+    l.index.clear();
+    for (std::size_t k = 0; k < l.saved.size(); ++k) l.index.emplace(&*l.saved[k].handle, k);
+  });
   // Attribute counts are restored from the log below; erasing must not free any.
   const bool automatic = m.are_attributes_automatically_managed();
   m.raw_set_automatic_attributes_management(false);
@@ -351,8 +311,10 @@ void MapUndoLog<Map, D>::rollback(Map& m, Recreated&& recreated) {
     if (m.is_dart_used(x) && m.is_marked(x, created_mark_)) m.erase_dart(x);
   m.free_mark(saved_mark_);
   m.free_mark(created_mark_);
-  erase_created_attributes(m, std::make_integer_sequence<int, D + 1>{});
-  recreate_attributes(m, std::make_integer_sequence<int, D + 1>{});
+  for_each_dim([&](auto i) {
+    erase_created<i>(m);
+    recreate<i>(m);
+  });
   for (std::size_t k = 0; k < darts_.size(); ++k)
     if (erased[k]) darts_[k].replacement = m.create_dart();
   for (const SavedDart& s : darts_) {
@@ -364,11 +326,14 @@ void MapUndoLog<Map, D>::rollback(Map& m, Recreated&& recreated) {
       else
         m.raw_link_beta(target, dart_now(b), static_cast<unsigned>(j));
     }
-    relink_attributes(m, s, target, std::make_integer_sequence<int, D + 1>{});
+    for_each_dim([&](auto i) { m.template raw_set_attribute<i>(target, attribute_now<i>(s.attribute[i])); });
   }
-  restore_attributes(m, std::make_integer_sequence<int, D + 1>{});
+  for_each_dim([&](auto i) { restore_attribute_state<i>(m); });
   m.raw_set_automatic_attributes_management(automatic);
-  report_recreated(recreated, std::make_integer_sequence<int, D + 1>{});
+  for_each_dim([&](auto i) {
+    for (const auto& s : log<i>().saved)
+      if (s.replacement != Map::null_handle) recreated(i, s.replacement);
+  });
   active_ = false;
   clear();
 }
