@@ -147,6 +147,7 @@ set(topocoll_sources
   src/rewrite/apply/apply_transformation.cpp
   src/rewrite/apply/apply_patch.cpp
   src/scene/tube_scene.cpp
+  src/scene/growth_scene.cpp
 )
 
 add_library(topocoll_objects OBJECT ${topocoll_sources})

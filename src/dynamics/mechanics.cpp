@@ -54,6 +54,15 @@ double Mechanics::ramp(double t) const {
   return detail::ramp_fraction(options_.springs, t);
 }
 
+void Mechanics::reload_rest_lengths() {
+  TC_REQUIRE(options_.springs.varying_rest_lengths, ValueError,
+             "Mechanics::reload_rest_lengths: set springs.varying_rest_lengths when the rest lengths change");
+  detail::MechanicsWorkspace& w = *work_;
+  // A stale network is recompiled from the fields by the next step anyway.
+  if (w.compiled && w.net.topology_version == complex_.topology_version())
+    topocoll::reload_rest_lengths(complex_, options_.springs, w.net);
+}
+
 void Mechanics::refresh() {
   detail::MechanicsWorkspace& w = *work_;
   if (!w.compiled || w.net.topology_version != complex_.topology_version()) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 
 #include "core/check.hpp"
 
@@ -43,7 +44,7 @@ std::size_t SpringNetwork::bytes() const {
   for (const Class& c : classes)
     total += (c.begin.capacity() + c.in_begin.capacity()) * 8 +
              (c.other.capacity() + c.owner.capacity() + c.incoming.capacity()) * sizeof(Index) +
-             (c.start_of.capacity() + c.end_of.capacity()) * 8;
+             (c.start_of.capacity() + c.end_of.capacity()) * 8 + c.source.capacity() * sizeof(Index);
   for (const auto& f : force) total += f.capacity() * 8;
   return total;
 }
@@ -54,6 +55,7 @@ namespace {
 struct Spring {
   Index a, b;
   double start, end;
+  Index source;  // its edge, or its 2-cell for a diagonal
 };
 
 /// The rest lengths of the edges: a field, or the uniform value.
@@ -80,9 +82,16 @@ std::vector<Spring> side_springs(const Csr& edges, const std::vector<double>& st
   springs.reserve(edges.rows());
   for (std::size_t e = 0; e < edges.rows(); ++e) {
     const Index a = edges.row(e)[0], b = edges.row(e)[1];
-    if (a != b) springs.push_back({a, b, start[e], end[e]});  // a loop edge has no length to keep
+    if (a != b) springs.push_back({a, b, start[e], end[e], static_cast<Index>(e)});  // a loop edge has no length to keep
   }
   return springs;
+}
+
+/// The diagonal rest length of a quad whose edges `es` (in loop order) rest at `r`.
+double quad_diagonal(std::span<const Index> es, const std::vector<double>& r) {
+  std::array<double, 4> sides;
+  for (std::size_t i = 0; i < 4; ++i) sides[i] = r[static_cast<std::size_t>(es[i])];
+  return trapezoid_diagonal(sides);
 }
 
 /// The two diagonals of each quadrilateral 2-cell, resting at the trapezoid diagonal of its sides.
@@ -96,14 +105,10 @@ std::vector<Spring> diagonal_springs(const View& view, const std::vector<double>
     if (loops.row_size(f) != 4) continue;
     auto v = loops.row(f);
     auto es = face_edges.row(f);
-    std::array<double, 4> rs, re;
-    for (std::size_t i = 0; i < 4; ++i) {
-      rs[i] = start[static_cast<std::size_t>(es[i])];
-      re[i] = end[static_cast<std::size_t>(es[i])];
-    }
-    const double ds = trapezoid_diagonal(rs), de = trapezoid_diagonal(re);
-    if (v[0] != v[2]) springs.push_back({v[0], v[2], ds, de});
-    if (v[1] != v[3]) springs.push_back({v[1], v[3], ds, de});
+    const double ds = quad_diagonal(es, start), de = quad_diagonal(es, end);
+    const auto face = static_cast<Index>(f);
+    if (v[0] != v[2]) springs.push_back({v[0], v[2], ds, de, face});
+    if (v[1] != v[3]) springs.push_back({v[1], v[3], ds, de, face});
   }
   return springs;
 }
@@ -119,7 +124,8 @@ void sort_by_owner(std::vector<Spring>& list) {
 /// The ends and rest lengths of each spring, and the count of springs each vertex owns
 /// and is the other end of (prefix-summed into begin, in_begin). What is equal over the
 /// class is stored once.
-void store_springs(SpringNetwork::Class& cls, const std::vector<Spring>& list, std::size_t vertices) {
+void store_springs(SpringNetwork::Class& cls, const std::vector<Spring>& list, std::size_t vertices,
+                   bool keep_sources) {
   bool uniform_start = true, uniform_end = true;
   if (!list.empty()) {
     cls.start = list[0].start;
@@ -136,6 +142,7 @@ void store_springs(SpringNetwork::Class& cls, const std::vector<Spring>& list, s
   cls.owner.resize(m);
   if (!uniform_start) cls.start_of.resize(m);
   if (!uniform_end) cls.end_of.resize(m);
+  if (keep_sources) cls.source.resize(m);
   for (std::size_t k = 0; k < m; ++k) {
     const Spring& sp = list[k];
     ++cls.begin[static_cast<std::size_t>(sp.a) + 1];
@@ -144,6 +151,7 @@ void store_springs(SpringNetwork::Class& cls, const std::vector<Spring>& list, s
     cls.other[k] = sp.b;
     if (!uniform_start) cls.start_of[k] = sp.start;
     if (!uniform_end) cls.end_of[k] = sp.end;
+    if (keep_sources) cls.source[k] = sp.source;
   }
   for (std::size_t v = 0; v < vertices; ++v) {
     cls.begin[v + 1] += cls.begin[v];
@@ -162,11 +170,11 @@ void list_incoming(SpringNetwork::Class& cls, const std::vector<Spring>& list) {
         static_cast<Index>(k);
 }
 
-SpringNetwork::Class compile_class(std::vector<Spring>& list, std::size_t vertices) {
+SpringNetwork::Class compile_class(std::vector<Spring>& list, std::size_t vertices, bool keep_sources) {
   SpringNetwork::Class cls;
   sort_by_owner(list);
   cls.springs = static_cast<std::int64_t>(list.size());
-  store_springs(cls, list, vertices);
+  store_springs(cls, list, vertices, keep_sources);
   list_incoming(cls, list);
   return cls;
 }
@@ -191,10 +199,41 @@ SpringNetwork compile_springs(const Complex& complex, const SpringModel& model) 
   net.topology_version = view->topology_version();
   net.vertices = static_cast<Index>(n0);
   for (std::size_t c = 0; c < 2; ++c) {
-    net.classes[c] = compile_class(springs[c], n0);
+    net.classes[c] = compile_class(springs[c], n0, model.varying_rest_lengths);
     std::vector<Spring>().swap(springs[c]);
   }
   return net;
+}
+
+void reload_rest_lengths(const Complex& complex, const SpringModel& model, SpringNetwork& net) {
+  TC_REQUIRE(model.varying_rest_lengths, ValueError,
+             "reload_rest_lengths: the springs were compiled without varying_rest_lengths (no sources kept)");
+  auto view = complex.view();
+  TC_REQUIRE(net.topology_version == view->topology_version(), ValueError,
+             "reload_rest_lengths: the springs are of topology version "
+                 << net.topology_version << ", the complex is at " << view->topology_version());
+  const auto n1 = static_cast<std::size_t>(view->count(1));
+  const std::vector<double> start = edge_rest_lengths(complex, n1, model.rest_start_field, model.rest_start);
+  const std::vector<double> end =
+      model.ramp_time > 0 ? edge_rest_lengths(complex, n1, model.rest_end_field, model.rest_end) : start;
+  for (std::size_t c = 0; c < 2; ++c) {
+    SpringNetwork::Class& cls = net.classes[c];
+    const auto m = static_cast<std::size_t>(cls.springs);
+    // Per spring from now on: the fields may no longer be uniform.
+    cls.start_of.resize(m);
+    cls.end_of.resize(m);
+    for (std::size_t s = 0; s < m; ++s) {
+      const auto x = cls.source[s];
+      if (c == 0) {
+        cls.start_of[s] = start[static_cast<std::size_t>(x)];
+        cls.end_of[s] = end[static_cast<std::size_t>(x)];
+      } else {
+        const auto es = view->faces(2).row(static_cast<std::size_t>(x));
+        cls.start_of[s] = quad_diagonal(es, start);
+        cls.end_of[s] = quad_diagonal(es, end);
+      }
+    }
+  }
 }
 
 void set_rest_lengths_to_current(Complex& complex, const std::string& field) {

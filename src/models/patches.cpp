@@ -90,6 +90,56 @@ Patch division(const std::string& flag) {
   return p;
 }
 
+Patch quad_division(double min_area, const std::string& axis, const std::string& rest_length,
+                    const std::vector<std::string>& vertex_means) {
+  TC_REQUIRE(std::isfinite(min_area) && min_area > 0, ValueError,
+             "quad_division: min_area = " << min_area << " must be finite and > 0");
+  TC_REQUIRE(!axis.empty() && !rest_length.empty(), ValueError,
+             "quad_division: the axis and rest-length fields need names");
+  Patch p;
+  p.name = "quad_division";
+  const std::vector<std::string> u{"u1", "u2", "u3", "u4"}, e{"e1", "e2", "e3", "e4"};
+  Clause c;
+  c.name = "c";
+  c.dim = 2;
+  c.faces = e;
+  c.vertices = u;
+  p.clauses.push_back(c);
+  for (int k = 0; k < 4; ++k) {
+    Clause edge = cell_clause(e[static_cast<std::size_t>(k)], 1, {}, false);
+    if (k % 2 == 0) {
+      edge.test = field(static_cast<int>(p.clauses.size()), axis);
+    } else {
+      // The sides are only read: two neighbours dividing in one step share one.
+      edge.keep = true;
+    }
+    p.clauses.push_back(edge);
+  }
+  for (const auto& x : u) p.clauses.push_back(cell_clause(x, 0, {}, true));
+  auto at = [&](const std::string& name, const char* f) { return field(element(p, name), f); };
+  // Twice the signed area (the shoelace formula over the loop u1 u2 u3 u4).
+  Expr twice_area;
+  for (int k = 0; k < 4; ++k) {
+    const auto& a = u[static_cast<std::size_t>(k)];
+    const auto& b = u[static_cast<std::size_t>((k + 1) % 4)];
+    const Expr term = at(a, "px") * at(b, "py") - at(b, "px") * at(a, "py");
+    twice_area = k == 0 ? term : twice_area + term;
+  }
+  p.predicate = gt(unary(Op::abs, twice_area), constant(2 * min_area));
+  auto means = [&](const std::string& a, const std::string& b) {
+    std::vector<std::pair<std::string, Expr>> values;
+    for (const auto& f : vertex_means)
+      values.emplace_back(f, 0.5 * (field(element(p, a), f) + field(element(p, b), f)));
+    return values;
+  };
+  p.rhs.push_back(with_values(split_edge("e1", "m1"), means("u1", "u2")));
+  p.rhs.push_back(with_values(split_edge("e3", "m3"), means("u3", "u4")));
+  const Expr side_rest = 0.5 * (field(element(p, "e2"), rest_length) + field(element(p, "e4"), rest_length));
+  p.rhs.push_back(with_values(split_face("c", "m1", "m3", "s", "c2"),
+                              {{rest_length, side_rest}, {axis, constant(false)}}));
+  return p;
+}
+
 Patch death(int dimension, const std::string& flag) {
   TC_REQUIRE(dimension >= 1 && dimension <= 3, ValueError, "death: dimension = " << dimension << " (1 to 3)");
   Patch p;

@@ -57,4 +57,5 @@ topocoll_test(test_models
   models/test_workloads.cpp)
 topocoll_test(test_scene
   scene/test_fold_scene.cpp
-  scene/test_tube_scene.cpp)
+  scene/test_tube_scene.cpp
+  scene/test_growth_scene.cpp)

@@ -78,6 +78,11 @@ class Mechanics {
   /// The spring rest length scale at time t: min(1, t / ramp_time).
   double ramp(double t) const;
 
+  /// The scene changed the rest-length fields (growth): the springs take the new
+  /// rest lengths before the next step. Needs options.springs.varying_rest_lengths.
+  /// Cost: O(springs); a topology change since the last step recompiles instead.
+  void reload_rest_lengths();
+
   const MechanicsOptions& options() const { return options_; }
   Complex& complex() { return complex_; }
   const SpringNetwork& network() const;

@@ -53,6 +53,10 @@ struct SpringModel {
   double mass = 1.0;             ///< uniform vertex mass, when the vertices lack `mass_field`
   std::string mass_field = "m";  ///< a float64 vertex field of masses, used if present
   double drag = 0.0;             ///< global viscous drag gamma: force -gamma v on every vertex (off)
+  /// The scene changes the rest-length fields between steps (growth): each spring
+  /// keeps its source (its edge, or its 2-cell for a diagonal; 8 bytes per spring)
+  /// so that reload_rest_lengths re-reads the fields without recompiling.
+  bool varying_rest_lengths = false;
 
   /// Throws ValueError naming the parameter at fault (negative or non-finite k, mu,
   /// rest lengths, mass, drag or ramp time).
@@ -79,6 +83,7 @@ struct SpringNetwork {
     std::vector<Index> incoming;           ///< ... by spring id, in increasing owner order
     double start = 0, end = 0;             ///< rest lengths, when uniform over the class
     std::vector<double> start_of, end_of;  ///< per spring, when not (else empty)
+    std::vector<Index> source;             ///< edge (sides) or 2-cell (diagonals); varying_rest_lengths only
   };
   std::uint64_t topology_version = 0;
   Index vertices = 0;
@@ -93,6 +98,12 @@ struct SpringNetwork {
 /// Compiles the springs of `complex` under `model` (fields checked, ValueError if a
 /// rest length is negative or not finite).
 SpringNetwork compile_springs(const Complex& complex, const SpringModel& model);
+
+/// Re-reads the rest lengths of every spring of `net` from the fields `model` names,
+/// after a scene changed them (a network compiled with model.varying_rest_lengths,
+/// for the complex's current topology; ValueError otherwise). Cost: O(springs), no
+/// topology work.
+void reload_rest_lengths(const Complex& complex, const SpringModel& model, SpringNetwork& net);
 
 /// Writes into the edge field `field` (float64, created if needed) the current length
 /// of every edge: a spring network at rest in its current shape.

@@ -2,6 +2,7 @@
 // Patches on the topology itself: the paper's surgery, cell division, death and
 // edge collapse, written in the IR.
 #include <string>
+#include <vector>
 
 #include "topocoll/rewrite/patch.hpp"
 
@@ -26,6 +27,19 @@ Patch surgery(int dimension, double epsilon, int corners = 0);
 /// fields stay absent until a rule writes them). Which of the three mid-planes is chosen follows
 /// the scheduler's seeded choice among the overlapping matches of one cell.
 Patch division(const std::string& flag = "divide");
+/// Division of the quadrilateral 2-cells of a 2D tissue whose area (from px, py)
+/// exceeds `min_area`, across their growth axis: the two opposite edges whose bool
+/// field `axis` is true are cut at their midpoints and a new edge joins the midpoints.
+///   c:[dim=2, edges (e1, ~e2, e3, ~e4), vertices (~u1..~u4)], e1.axis, e3.axis,
+///   area(u1..u4) > min_area  =>  split_edge(e1, m1), split_edge(e3, m3),
+///   split_face(c, m1, m3, s) with s.rest_length = (e2 + e4) / 2, s.axis = false
+/// Each new vertex takes the mean of its edge's ends for every field of
+/// `vertex_means`; the halves of a cut edge and the two daughters take their other
+/// fields by the fields' split policies (SplitRule::divide halves a rest length or a
+/// mass). In a row of squares (Odell's epithelium) the cut edges are the apical and
+/// basal sides, which no other cell shares: the daughters and their neighbours stay quads.
+Patch quad_division(double min_area, const std::string& axis = "grows", const std::string& rest_length = "L0",
+                    const std::vector<std::string>& vertex_means = {"px", "py", "vx", "vy"});
 /// Cell death: every d-cell whose bool field `flag` is true is removed; its faces
 /// that no other cell needs go with it, its neighbours stay.
 Patch death(int dimension, const std::string& flag = "dead");

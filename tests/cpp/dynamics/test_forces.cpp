@@ -154,3 +154,24 @@ TEST_CASE("spring parameters are checked") {
   unknown.integrator.integrator = parse_integrator("verlet");
   CHECK_THROWS_AS(parse_integrator("leapfrog"), ValueError);
 }
+
+TEST_CASE("springs reload changed rest lengths as a fresh compile reads them") {
+  Complex c = grid(3, 2, 1.0);
+  auto L0 = c.fields(1).add("L0", FieldType::float64(), true).values<double>();
+  for (double& x : L0) x = 1.0;
+  SpringModel model;
+  model.rest_start_field = "L0";
+  SpringNetwork net = compile_springs(c, model);
+  REQUIRE_THROWS_AS(reload_rest_lengths(c, model, net), ValueError);
+  model.varying_rest_lengths = true;
+  net = compile_springs(c, model);
+  for (std::size_t e = 0; e < L0.size(); ++e) L0[e] = 1.0 + 0.1 * static_cast<double>(e);
+  reload_rest_lengths(c, model, net);
+  const SpringNetwork fresh = compile_springs(c, model);
+  for (std::size_t k = 0; k < 2; ++k) {
+    REQUIRE(net.classes[k].start_of == fresh.classes[k].start_of);
+    REQUIRE(net.classes[k].end_of == fresh.classes[k].end_of);
+  }
+  c.edit([](Editor& e) { e.split_edge(e.cell(1, 0)); });
+  REQUIRE_THROWS_AS(reload_rest_lengths(c, model, net), ValueError);
+}
