@@ -17,3 +17,4 @@ topocoll_bench(bench_patch bench_patch.cpp)
 target_link_libraries(bench_patch PRIVATE CGAL::CGAL)  # the raw CGAL sewing baseline
 topocoll_bench(bench_scene bench_scene.cpp)
 topocoll_bench(bench_triad bench_triad.cpp)
+topocoll_bench(bench_growth bench_growth.cpp)

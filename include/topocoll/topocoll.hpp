@@ -18,6 +18,7 @@
 #include "topocoll/rewrite/patch.hpp"
 #include "topocoll/rewrite/transformation.hpp"
 #include "topocoll/scene/fold_scene.hpp"
+#include "topocoll/scene/growth_scene.hpp"
 #include "topocoll/scene/tube_scene.hpp"
 #include "topocoll/values/values.hpp"
 #include "topocoll/view/view.hpp"

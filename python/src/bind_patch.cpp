@@ -188,6 +188,8 @@ void bind_patch_models(py::module_& m) {
 
   m.def("model_surgery", &models::surgery, py::arg("dimension"), py::arg("epsilon"), py::arg("corners"));
   m.def("model_division", &models::division, py::arg("flag"));
+  m.def("model_quad_division", &models::quad_division, py::arg("min_area"), py::arg("axis"),
+        py::arg("rest_length"), py::arg("vertex_means"));
   m.def("model_death", &models::death, py::arg("dimension"), py::arg("flag"));
   m.def("model_collapse", &models::collapse, py::arg("flag"));
   m.def("model_loop_subdivision", &models::loop_subdivision);

@@ -1,4 +1,4 @@
-// Binding of the scene module: the flagship tube scene.
+// Binding of the scene module: the flagship tube scene and the growing tissue.
 #include "binding.hpp"
 
 namespace topocoll::python {
@@ -75,9 +75,75 @@ Dict summary_dict(const TubeSummary& s, int D) {
   return out;
 }
 
+Dict stats_dict(const GrowthStats& s) {
+  py::dict out;
+  out["divisions"] = s.divisions;
+  out["division_batches"] = s.division_batches;
+  out["division_tries"] = s.division_tries;
+  out["mass_before_division"] = s.mass_before_division;
+  out["seconds_mechanics"] = s.seconds_mechanics;
+  out["seconds_growth"] = s.seconds_growth;
+  out["seconds_division"] = s.seconds_division;
+  return out;
+}
+
+void bind_growth(py::module_& m) {
+  py::class_<GrowthOptions>(m, "GrowthOptions")
+      .def(py::init<>())
+      .def_readwrite("initial_cells", &GrowthOptions::initial_cells)
+      .def_readwrite("a", &GrowthOptions::a)
+      .def_readwrite("k", &GrowthOptions::k)
+      .def_readwrite("mu", &GrowthOptions::mu)
+      .def_readwrite("cell_mass", &GrowthOptions::cell_mass)
+      .def_readwrite("growth_rate", &GrowthOptions::growth_rate)
+      .def_readwrite("rate_spread", &GrowthOptions::rate_spread)
+      .def_readwrite("division_area", &GrowthOptions::division_area)
+      .def_readwrite("grow_every", &GrowthOptions::grow_every)
+      .def_readwrite("divide_every", &GrowthOptions::divide_every)
+      .def_readwrite("drag", &GrowthOptions::drag)
+      .def_readwrite("integrator", &GrowthOptions::integrator)
+      .def_readwrite("seed", &GrowthOptions::seed)
+      .def_readwrite("threads", &GrowthOptions::threads);
+  py::class_<GrowthScene>(m, "GrowthScene")
+      .def(py::init<const GrowthOptions&>(), py::arg("options"))
+      .def_property_readonly("complex", py::overload_cast<>(&GrowthScene::complex),
+                             py::return_value_policy::reference_internal)
+      .def_property_readonly("mechanics", py::overload_cast<>(&GrowthScene::mechanics),
+                             py::return_value_policy::reference_internal)
+      .def_property_readonly("cells", &GrowthScene::cells)
+      .def_property_readonly("mass", &GrowthScene::mass)
+      .def_property_readonly("stats", [](const GrowthScene& s) { return stats_dict(s.stats()); })
+      .def("step", [](GrowthScene& s) {
+        py::gil_scoped_release release;
+        return s.step();
+      })
+      .def(
+          "run",
+          [](GrowthScene& scene, CellId until_cells, std::int64_t max_steps, py::object progress,
+             std::int64_t every, std::string series, std::int64_t frame_every) {
+            GrowthScene::Run run;
+            run.until_cells = until_cells;
+            run.max_steps = max_steps;
+            run.every = every;
+            run.series = series;
+            run.frame_every = frame_every;
+            // Progress calls are where Ctrl-C is noticed; without a callback, a check alone.
+            run.progress = [progress](const GrowthScene& s) {
+              py::gil_scoped_acquire gil;
+              if (!progress.is_none()) progress(s.cells(), s.mechanics().steps());
+              if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+            };
+            py::gil_scoped_release release;
+            return scene.run(run);
+          },
+          py::arg("until_cells"), py::arg("max_steps"), py::arg("progress"), py::arg("every"),
+          py::arg("series"), py::arg("frame_every"));
+}
+
 }  // namespace
 
 void bind_scene(py::module_& m) {
+  bind_growth(m);
   py::class_<TubeOptions>(m, "TubeOptions")
       .def(py::init<>())
       .def_readwrite("fold", &TubeOptions::fold)

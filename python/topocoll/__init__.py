@@ -33,12 +33,13 @@ from .builders import (
 from .complex import Complex
 from .dynamics import INTEGRATORS, Mechanics
 from .io import TimeSeriesWriter, from_meshio, load, read_mesh, save
-from .scene import FoldScene, TubeScene
+from .scene import FoldScene, GrowthScene, TubeScene
 
 __all__ = [
     "CellRef",
     "Complex",
     "FoldScene",
+    "GrowthScene",
     "TubeScene",
     "INTEGRATORS",
     "Mechanics",

@@ -3,6 +3,8 @@ workloads, built by the engine, ready to apply (``R.models`` in :mod:`topocoll.r
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from . import _core
 from ._transformation import Transformation, _Built
 from .complex import Complex
@@ -75,6 +77,23 @@ class models:
         vertices at the midpoints; both parts get ``flag = false``). Which mid-plane
         follows the scheduler's seeded choice."""
         return _BuiltPatch(_core.model_division(flag))
+
+    @staticmethod
+    def quad_division(
+        min_area: float,
+        axis: str = "grows",
+        rest_length: str = "L0",
+        vertex_means: Sequence[str] = ("px", "py", "vx", "vy"),
+    ) -> Patch:
+        """Division of the quadrilateral 2-cells of a 2D tissue whose area (from
+        ``px``, ``py``) exceeds ``min_area``: the two opposite edges whose bool field
+        ``axis`` is true are cut at their midpoints, joined by a new edge whose
+        ``rest_length`` is the mean of the cell's two other edges' (and ``axis`` false).
+        New vertices take the mean of their edge's ends for each field of
+        ``vertex_means``; other fields follow the split policies. In a row of Odell
+        squares the cut edges are the apical and basal sides: every cell stays a quad.
+        :class:`GrowthScene` divides with it."""
+        return _BuiltPatch(_core.model_quad_division(float(min_area), axis, rest_length, list(vertex_means)))
 
     @staticmethod
     def death(dimension: int, flag: str = "dead") -> Patch:

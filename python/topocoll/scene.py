@@ -1,15 +1,17 @@
-"""The scenes: the sheet that folds (FoldScene) and the flagship end to end (TubeScene):
-fold, surgery, mechanics on the tube, a token round it."""
+"""The scenes: the sheet that folds (FoldScene), the flagship end to end (TubeScene):
+fold, surgery, mechanics on the tube, a token round it; and a growing tissue
+(GrowthScene): a row of cells that grow and divide."""
 
 from __future__ import annotations
 
+import os
 from typing import Any, Callable
 
 from . import _core
 from .complex import Complex
-from .dynamics import Mechanics, _fold_options
+from .dynamics import Mechanics, _fold_options, _integrator_options
 
-__all__ = ["FoldScene", "TubeScene"]
+__all__ = ["FoldScene", "GrowthScene", "TubeScene"]
 
 
 class FoldScene:
@@ -145,3 +147,125 @@ class TubeScene:
         phases are ``"folding"``, ``"closed"``, ``"settling"``, ``"token"``. Ctrl-C
         stops the run at the next frame (KeyboardInterrupt)."""
         return dict(self._s.run(frame, int(every)))
+
+
+class GrowthScene:
+    """A growing tissue: a row of Odell square cells (a 2D epithelium one cell thick),
+    from ``initial_cells`` cells, whose cells grow and divide under the mass-spring
+    mechanics.
+
+    Each cell draws a growth rate in ``growth_rate * (1 +- rate_spread)`` at its birth
+    (from ``seed``); its apical and basal edges (edge field ``grows``) have rest
+    lengths ``L0`` (edge field, float64) growing as ``dL0/dt = rate * L0``, and its
+    mass (face field ``mass``) grows alike. Every ``divide_every`` steps the
+    :meth:`Models.quad_division` patch cuts every cell whose area exceeds
+    ``division_area * a**2`` across its growing edges, all at once; a division halves
+    the mass and the cut edges' rest lengths, so it conserves the tissue's mass. The
+    vertex masses ``m`` are the cells' masses shared among their corners.
+
+    The row stays a row of quads: ``F`` cells, ``3F + 1`` edges, ``2F + 2`` vertices.
+    Grown to 10^5 cells it buckles in its plane (the mechanics has no contact: the row
+    may cross itself); see docs/scene.md.
+    """
+
+    def __init__(
+        self,
+        initial_cells: int = 1,
+        *,
+        a: float = 1.0,
+        k: float = 10.0,
+        mu: float = 2.0,
+        cell_mass: float = 1.0,
+        growth_rate: float = 0.05,
+        rate_spread: float = 0.2,
+        division_area: float = 2.0,
+        grow_every: int = 10,
+        divide_every: int = 50,
+        drag: float = 0.0,
+        integrator: str = "paper_euler",
+        dt: float = 0.01,
+        seed: int = 0,
+        threads: int = 0,
+        **integrator_options: Any,
+    ):
+        o = _core.GrowthOptions()
+        o.initial_cells = int(initial_cells)
+        o.a, o.k, o.mu, o.cell_mass = float(a), float(k), float(mu), float(cell_mass)
+        o.growth_rate, o.rate_spread = float(growth_rate), float(rate_spread)
+        o.division_area = float(division_area)
+        o.grow_every, o.divide_every = int(grow_every), int(divide_every)
+        o.drag = float(drag)
+        o.integrator = _integrator_options(integrator, dt, **integrator_options)
+        o.seed, o.threads = int(seed), int(threads)
+        self._s = _core.GrowthScene(o)
+        self._complex = Complex(self._s.complex)
+        self._mechanics = Mechanics._wrap(self._s.mechanics, self._complex)
+
+    @property
+    def complex(self) -> Complex:
+        """The tissue (its topology changes at every division)."""
+        return self._complex
+
+    @property
+    def mechanics(self) -> Mechanics:
+        return self._mechanics
+
+    @property
+    def cells(self) -> int:
+        """The number of cells (2-cells)."""
+        return int(self._s.cells)
+
+    @property
+    def mass(self) -> float:
+        """The tissue's mass: the sum of the cells' masses."""
+        return float(self._s.mass)
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """``divisions``, ``division_batches`` (tries that divided), ``division_tries``,
+        ``mass_before_division`` (the mass right before the last batch), and the
+        seconds spent in the mechanics, the growth updates and the divisions."""
+        return dict(self._s.stats)
+
+    def step(self) -> int:
+        """One mechanics step, then the growth and the division when due; returns the
+        cells divided."""
+        return int(self._s.step())
+
+    def run(
+        self,
+        cells: int | None = None,
+        *,
+        max_steps: int | None = None,
+        progress: Callable[[int], Any] | None = None,
+        every: int = 100,
+        series: str | os.PathLike[str] | None = None,
+        frame_every: int = 500,
+    ) -> int:
+        """Steps until the tissue has at least ``cells`` cells, or ``max_steps`` steps
+        were taken (give one or both); returns the steps taken.
+
+        ``progress(n)`` is called after every division and every ``every`` steps with
+        the cells gained since its last call, so ``progress=tqdm(total=cells).update``
+        drives a bar. ``series``: an HDF5 time series (with its ``.xdmf`` sidecar for
+        ParaView) written every ``frame_every`` steps and at the end. Ctrl-C stops the
+        run at the next progress call (KeyboardInterrupt); the series is then discarded."""
+        if cells is None and max_steps is None:
+            raise ValueError("GrowthScene.run: give cells or max_steps (or both)")
+        last = [self.cells]
+
+        def report(now: int, _step: int) -> None:
+            if progress is not None and now != last[0]:
+                progress(now - last[0])
+                last[0] = now
+
+        return int(
+            self._s.run(
+                int(cells or 0),
+                int(max_steps or 0),
+                report,
+                int(every),
+                os.fspath(series) if series is not None else "",
+                int(frame_every),
+            )
+        )

@@ -12,6 +12,9 @@ void add_demo(CLI::App& app, Action& action);
 void add_tube(CLI::App& app, Action& action);
 void add_fold(CLI::App& app, Action& action);
 
+// growth_command.cpp: the growing tissue.
+void add_grow(CLI::App& app, Action& action);
+
 // collection_commands.cpp: saved topological collections.
 void add_info(CLI::App& app, Action& action);
 void add_build(CLI::App& app, Action& action);

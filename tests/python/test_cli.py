@@ -22,6 +22,7 @@ SUBCOMMANDS = {
     "demo": ["--out"],
     "tube": ["--nx", "--check-every", "--settle", "--laps", "--max-steps", "--every"],
     "fold": ["--nx", "--ny", "--dim", "--dt", "--integrator", "--steps", "--max-steps"],
+    "grow": ["--cells", "--rate", "--division-area", "--divide-every", "--out", "--every"],
     "info": ["FILE"],
     "build": ["sheet", "ring", "tube", "grid"],
     "build sheet": ["NX", "NY", "--a", "--out"],
@@ -44,7 +45,7 @@ def test_version():
 def test_help_lists_the_subcommands_and_the_exit_statuses():
     r = topocoll("--help")
     assert r.returncode == 0
-    for name in ("demo", "tube", "fold", "info", "build"):
+    for name in ("demo", "tube", "fold", "grow", "info", "build"):
         assert name in r.stdout
     assert "Exit status" in r.stdout
 
@@ -96,6 +97,22 @@ def test_tube_on_a_small_sheet_closes(tmp_path):
     assert "1 lap back to its start" in r.stdout
     assert "trajectory:" in r.stdout
     assert (tmp_path / "run.h5").exists()
+
+
+def test_grow_writes_a_series_paraview_opens(tmp_path):
+    r = topocoll("grow", "--cells", "12", "--rate", "0.2", "--out", "grow.h5", "--every", "200", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "valid: yes" in r.stdout
+    assert "betti 1 0 0" in r.stdout
+    assert (tmp_path / "grow.h5").exists()
+    xdmf = (tmp_path / "grow.xdmf").read_text()
+    assert "Quadrilateral" in xdmf and "grow.h5" in xdmf
+
+
+def test_grow_that_does_not_reach_its_cells_exits_1():
+    r = topocoll("grow", "--cells", "1000", "--max-steps", "10")
+    assert r.returncode == 1
+    assert "did not reach 1000 cells" in r.stdout
 
 
 def test_tube_that_does_not_close_exits_1():

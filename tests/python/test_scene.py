@@ -1,5 +1,7 @@
 """The flagship scene from Python: fold, surgery, token round the tube."""
 
+import io
+
 import pytest
 import topocoll as tc
 
@@ -49,3 +51,46 @@ def test_bad_options():
         tc.TubeScene(check_every=0)
     with pytest.raises(ValueError, match="nx"):
         tc.TubeScene(2, 2)
+
+
+def _row_counts(F):
+    return (2 * F + 2, 3 * F + 1, F)
+
+
+def test_a_tissue_grows_and_divides_staying_a_row_of_quads():
+    g = tc.GrowthScene(3, growth_rate=0.2, divide_every=20, threads=1)
+    assert g.complex.counts == _row_counts(3)
+    batches = 0
+    while g.cells < 40:
+        if g.step() == 0:
+            continue
+        batches += 1
+        F = g.cells
+        assert g.complex.counts == _row_counts(F)
+        assert g.complex.is_valid()
+        assert g.complex.betti() == (1, 0, 0)
+        assert g.stats["mass_before_division"] == pytest.approx(g.mass, rel=1e-14)
+        # Vertex masses are the cells' shared among their corners.
+        assert g.complex.field(0, "m").sum() == pytest.approx(g.mass, rel=1e-12)
+    assert batches > 4
+    assert g.stats["divisions"] == g.cells - 3
+
+
+def test_growth_runs_with_a_progress_bar_and_writes_a_series(tmp_path):
+    tqdm = pytest.importorskip("tqdm")
+    g = tc.GrowthScene(2, growth_rate=0.2)
+    with tqdm.tqdm(total=20, file=io.StringIO()) as bar:
+        steps = g.run(20, progress=bar.update, series=tmp_path / "g.h5", frame_every=100)
+    # The bar counts the cells gained: from 2 to where the run stopped.
+    assert bar.n == g.cells - 2 and g.cells >= 20
+    assert steps == g.mechanics.steps
+    assert (tmp_path / "g.h5").exists() and (tmp_path / "g.xdmf").exists()
+
+
+def test_growth_run_needs_a_limit_and_checks_its_options():
+    with pytest.raises(ValueError, match="cells or max_steps"):
+        tc.GrowthScene().run()
+    with pytest.raises(ValueError, match="division_area"):
+        tc.GrowthScene(division_area=0.5)
+    with pytest.raises(ValueError, match="initial_cells"):
+        tc.GrowthScene(0)

@@ -586,14 +586,23 @@ class Search {
     const std::size_t n = vs.size();
     if (c.ordered.size() != n) return;  // a list binds cells of exactly that size
     const bool vertices = c.ordered_dim == 0;
+    // Allocated once per call, not per rotation: this loop is a patch's inner loop.
+    std::vector<std::pair<int, Index>> pairs;
+    pairs.reserve(2 * n);
+    std::vector<int> made;
+    made.reserve(2 * n);
     for (int dir : {1, -1}) {
       if (n == 2 && dir < 0 && c.dim == 2) continue;
       for (std::size_t r = 0; r < n; ++r) {
-        std::vector<std::pair<int, Index>> pairs;
+        pairs.clear();
+        made.clear();
         for (std::size_t i = 0; i < n; ++i) {
+          // Positions around the loop, wrapped by one add or subtract (a division per
+          // index was half of a patch's matching time).
           const auto N = static_cast<long>(n), R = static_cast<long>(r), I = static_cast<long>(i);
-          const auto vi = static_cast<std::size_t>(((R + dir * I) % N + N) % N);
-          const auto ei = static_cast<std::size_t>(dir > 0 ? (R + I) % N : ((R - 1 - I) % N + N) % N);
+          const auto wrap = [N](long x) { return static_cast<std::size_t>(x < 0 ? x + N : x >= N ? x - N : x); };
+          const std::size_t vi = wrap(R + dir * I);
+          const std::size_t ei = dir > 0 ? vi : wrap(R - 1 - I);
           if (vertices) {
             pairs.emplace_back(c.ordered[i], vs[vi]);
             if (!c.ordered2.empty()) pairs.emplace_back(c.ordered2[i], es[ei]);
@@ -601,7 +610,6 @@ class Search {
             pairs.emplace_back(c.ordered[i], es[ei]);
           }
         }
-        std::vector<int> made;
         if (!bind_all(bound, pairs, made)) continue;
         descend(bound, s + 1);
         for (int j : made) bound[static_cast<std::size_t>(j)] = -1;
