@@ -57,9 +57,10 @@ int main(int argc, char** argv) {
     }
   }
   const std::vector<int> targets = bench::parse_ints(sizes);
-  std::printf("growth scene from one cell (growth_rate 0.05, paper_euler dt 0.01), %d thread(s); a window of %lld "
-              "steps once the row first holds N cells\n",
-              threads, static_cast<long long>(window));
+  std::printf(
+      "growth scene from one cell (growth_rate 0.05, paper_euler dt 0.01), %d thread(s); a window of %lld "
+      "steps once the row first holds N cells\n",
+      threads, static_cast<long long>(window));
   for (int every : bench::parse_ints(every_list)) {
     GrowthOptions o;
     o.divide_every = every;
@@ -96,12 +97,13 @@ int main(int argc, char** argv) {
       const double step_ms = 1e3 * d.seconds_mechanics / static_cast<double>(window);
       const double div_us = d.divisions > 0 ? 1e6 * batch_seconds / static_cast<double>(d.divisions) : 0;
       per_division.push_back(div_us);
-      std::printf("%-8d %8lld %10lld %8lld %12.3f %12.2f %12.3f %12.3f %10.2f\n", target,
-                  static_cast<long long>(start), static_cast<long long>(d.divisions),
-                  static_cast<long long>(d.division_batches), step_ms, div_us,
-                  d.division_batches > 0 ? 1e3 * batch_seconds / static_cast<double>(d.division_batches) : 0.0,
-                  empty_tries > 0 ? 1e3 * empty_seconds / static_cast<double>(empty_tries) : 0.0,
-                  step_ms > 0 ? 1e-3 * div_us / step_ms : 0.0);
+      std::printf(
+          "%-8d %8lld %10lld %8lld %12.3f %12.2f %12.3f %12.3f %10.2f\n", target,
+          static_cast<long long>(start), static_cast<long long>(d.divisions),
+          static_cast<long long>(d.division_batches), step_ms, div_us,
+          d.division_batches > 0 ? 1e3 * batch_seconds / static_cast<double>(d.division_batches) : 0.0,
+          empty_tries > 0 ? 1e3 * empty_seconds / static_cast<double>(empty_tries) : 0.0,
+          step_ms > 0 ? 1e-3 * div_us / step_ms : 0.0);
     }
     if (per_division.size() >= 2 && per_division.front() > 0) {
       const double ratio = per_division.back() / per_division.front();

@@ -113,10 +113,11 @@ void bind_growth(py::module_& m) {
       .def_property_readonly("cells", &GrowthScene::cells)
       .def_property_readonly("mass", &GrowthScene::mass)
       .def_property_readonly("stats", [](const GrowthScene& s) { return stats_dict(s.stats()); })
-      .def("step", [](GrowthScene& s) {
-        py::gil_scoped_release release;
-        return s.step();
-      })
+      .def("step",
+           [](GrowthScene& s) {
+             py::gil_scoped_release release;
+             return s.step();
+           })
       .def(
           "run",
           [](GrowthScene& scene, CellId until_cells, std::int64_t max_steps, py::object progress,

@@ -249,7 +249,7 @@ class GrowthScene:
         the cells gained since its last call, so ``progress=tqdm(total=cells).update``
         drives a bar. ``series``: an HDF5 time series (with its ``.xdmf`` sidecar for
         ParaView) written every ``frame_every`` steps and at the end. Ctrl-C stops the
-        run at the next progress call (KeyboardInterrupt); the series is then discarded."""
+        run at the next progress call (KeyboardInterrupt); the series keeps the frames written."""
         if cells is None and max_steps is None:
             raise ValueError("GrowthScene.run: give cells or max_steps (or both)")
         last = [self.cells]

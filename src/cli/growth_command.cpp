@@ -74,10 +74,10 @@ int grow(const GrowArgs& a) {
   const Complex& c = scene.complex();
   const GrowthStats& st = scene.stats();
   const bool valid = c.is_valid();
-  std::cout << "grow: a row of Odell cells from " << a.growth.initial_cells << ", " << name(a.options().integrator.integrator)
-            << " dt=" << a.dt << "\n";
-  std::cout << "  " << c.count(2) << " cells after " << scene.mechanics().steps() << " steps (t = "
-            << scene.mechanics().time() << "), " << seconds << " s\n";
+  std::cout << "grow: a row of Odell cells from " << a.growth.initial_cells << ", "
+            << name(a.options().integrator.integrator) << " dt=" << a.dt << "\n";
+  std::cout << "  " << c.count(2) << " cells after " << scene.mechanics().steps()
+            << " steps (t = " << scene.mechanics().time() << "), " << seconds << " s\n";
   std::cout << "  " << st.divisions << " divisions in " << st.division_batches << " batches ("
             << st.division_tries << " tries of the patch)\n";
   describe(c, std::cout);
@@ -100,7 +100,8 @@ void add_grow(CLI::App& app, Action& action) {
   CLI::App* command = add_command(
       app, "grow", "A row of Odell cells grows and divides under the mechanics until it has N cells");
   add_checked(*command, "--cells", a->cells, "stop once the tissue has this many cells", at_least(1));
-  add_checked(*command, "--max-steps", a->max_steps, "give up after this many steps (0: no limit)", at_least(0));
+  add_checked(*command, "--max-steps", a->max_steps, "give up after this many steps (0: no limit)",
+              at_least(0));
   add_checked(*command, "--initial", o.initial_cells, "cells of the row at the start", at_least(1));
   add_checked(*command, "--rate", o.growth_rate, "mean relative growth rate per unit time", non_negative());
   add_checked(*command, "--spread", o.rate_spread, "a cell's rate is rate (1 +- spread), drawn at its birth",
@@ -118,7 +119,8 @@ void add_grow(CLI::App& app, Action& action) {
   add_checked(*command, "--threads", o.threads, "threads (0: every core)", at_least(0));
   command->add_option("--out", a->out, "write the growth to this HDF5 file and its .xdmf")->type_name("FILE");
   add_checked(*command, "--every", a->frame_every, "write a frame every this many steps", at_least(1));
-  command->footer("Exit status: 0 success; 1 wrong arguments, a failed run, or the tissue did not reach --cells.");
+  command->footer(
+      "Exit status: 0 success; 1 wrong arguments, a failed run, or the tissue did not reach --cells.");
   command->callback([a, &action] { action = [a] { return grow(*a); }; });
 }
 

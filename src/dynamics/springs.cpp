@@ -82,7 +82,9 @@ std::vector<Spring> side_springs(const Csr& edges, const std::vector<double>& st
   springs.reserve(edges.rows());
   for (std::size_t e = 0; e < edges.rows(); ++e) {
     const Index a = edges.row(e)[0], b = edges.row(e)[1];
-    if (a != b) springs.push_back({a, b, start[e], end[e], static_cast<Index>(e)});  // a loop edge has no length to keep
+    if (a != b)
+      springs.push_back(
+          {a, b, start[e], end[e], static_cast<Index>(e)});  // a loop edge has no length to keep
   }
   return springs;
 }

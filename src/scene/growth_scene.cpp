@@ -213,7 +213,8 @@ std::int64_t GrowthScene::run(const Run& run) {
     series->write(*complex_, mechanics_->time());
   }
   auto done = [&](std::int64_t taken) {
-    return (run.until_cells > 0 && cells() >= run.until_cells) || (run.max_steps > 0 && taken >= run.max_steps);
+    return (run.until_cells > 0 && cells() >= run.until_cells) ||
+           (run.max_steps > 0 && taken >= run.max_steps);
   };
   std::int64_t taken = 0;
   while (!done(taken)) {

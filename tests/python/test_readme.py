@@ -32,4 +32,5 @@ def test_python_sample_runs(tmp_path, capsys):
     assert "(126, 267, 182, 40) (1, 0, 0, 0)" in out
     assert "39" in out and "(1, 1, 0, 0)" in out
     assert "7965" in out
+    assert "9750 102 (206, 307, 102) (1, 0, 0)" in out
     assert (tmp_path / "tube.h5").exists()

@@ -94,3 +94,18 @@ def test_growth_run_needs_a_limit_and_checks_its_options():
         tc.GrowthScene(division_area=0.5)
     with pytest.raises(ValueError, match="initial_cells"):
         tc.GrowthScene(0)
+
+
+def test_a_growth_run_stopped_by_its_progress_keeps_the_frames_written(tmp_path):
+    class Stop(Exception):
+        pass
+
+    def progress(gained):
+        raise Stop()
+
+    g = tc.GrowthScene(2, growth_rate=0.2)
+    with pytest.raises(Stop):
+        g.run(1000, progress=progress, series=tmp_path / "g.h5", frame_every=10)
+    assert g.complex.is_valid()
+    assert (tmp_path / "g.h5").exists() and (tmp_path / "g.xdmf").exists()
+    assert "frame_1" in (tmp_path / "g.xdmf").read_text()

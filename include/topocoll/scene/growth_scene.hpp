@@ -35,20 +35,20 @@ class CompiledPatch;
 }
 
 struct GrowthOptions {
-  CellId initial_cells = 1;         ///< the row it starts from (>= 1)
-  double a = 1.0;                   ///< cell size at the start
-  double k = 10.0;                  ///< stiffness of every spring
-  double mu = 2.0;                  ///< damping of every spring
-  double cell_mass = 1.0;           ///< mass of each initial cell
-  double growth_rate = 0.05;        ///< mean relative growth rate of the growing edges, per unit time
-  double rate_spread = 0.2;         ///< a cell's rate is growth_rate (1 + spread (2u - 1)), u uniform
-  double division_area = 2.0;       ///< cells larger than this (in units of a^2) divide
-  std::int64_t grow_every = 10;     ///< steps between two updates of the rest lengths
-  std::int64_t divide_every = 50;   ///< steps between two tries of the division patch
-  double drag = 0.0;                ///< global viscous drag (off)
-  IntegratorOptions integrator;     ///< default paper_euler with dt = 0.01
-  std::uint64_t seed = 0;           ///< the cells' rates and the scheduler's choices
-  int threads = 0;                  ///< 0: every core; results do not depend on it
+  CellId initial_cells = 1;        ///< the row it starts from (>= 1)
+  double a = 1.0;                  ///< cell size at the start
+  double k = 10.0;                 ///< stiffness of every spring
+  double mu = 2.0;                 ///< damping of every spring
+  double cell_mass = 1.0;          ///< mass of each initial cell
+  double growth_rate = 0.05;       ///< mean relative growth rate of the growing edges, per unit time
+  double rate_spread = 0.2;        ///< a cell's rate is growth_rate (1 + spread (2u - 1)), u uniform
+  double division_area = 2.0;      ///< cells larger than this (in units of a^2) divide
+  std::int64_t grow_every = 10;    ///< steps between two updates of the rest lengths
+  std::int64_t divide_every = 50;  ///< steps between two tries of the division patch
+  double drag = 0.0;               ///< global viscous drag (off)
+  IntegratorOptions integrator;    ///< default paper_euler with dt = 0.01
+  std::uint64_t seed = 0;          ///< the cells' rates and the scheduler's choices
+  int threads = 0;                 ///< 0: every core; results do not depend on it
   void validate() const;
 };
 
@@ -87,8 +87,8 @@ class GrowthScene {
 
   /// What a run does.
   struct Run {
-    CellId until_cells = 0;         ///< stop once the tissue has at least this many cells (0: no limit)
-    std::int64_t max_steps = 0;     ///< stop after this many steps of this run (0: no limit; one is needed)
+    CellId until_cells = 0;      ///< stop once the tissue has at least this many cells (0: no limit)
+    std::int64_t max_steps = 0;  ///< stop after this many steps of this run (0: no limit; one is needed)
     /// Called after every division and every `every` steps; may throw to stop the run.
     std::function<void(const GrowthScene&)> progress;
     std::int64_t every = 100;

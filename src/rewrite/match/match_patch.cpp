@@ -600,7 +600,9 @@ class Search {
           // Positions around the loop, wrapped by one add or subtract (a division per
           // index was half of a patch's matching time).
           const auto N = static_cast<long>(n), R = static_cast<long>(r), I = static_cast<long>(i);
-          const auto wrap = [N](long x) { return static_cast<std::size_t>(x < 0 ? x + N : x >= N ? x - N : x); };
+          const auto wrap = [N](long x) {
+            return static_cast<std::size_t>(x < 0 ? x + N : x >= N ? x - N : x);
+          };
           const std::size_t vi = wrap(R + dir * I);
           const std::size_t ei = dir > 0 ? vi : wrap(R - 1 - I);
           if (vertices) {
