@@ -7,7 +7,8 @@
 //  2. Sierpinski generations from one triangle: the time of each refine level and the
 //     peak memory of a process that has run that many generations;
 //  3. Loop subdivision of the icosahedron: per level, time and faces created per
-//     second on 1 and 2 threads;
+//     second on 1 and 2 threads, beside CGAL's own Subdivision_method_3::Loop_subdivision
+//     on a Surface_mesh of the same icosahedron;
 //  4. where a refine level spends its time (before rules, compiling, matching,
 //     committing each patch, after rules, rebuilding the view);
 //  5. one local edit (a death, a face split) on sheets from 20x2 to 1000x1000 beside
@@ -34,6 +35,10 @@
 #include <string>
 #include <unordered_map>
 #include <vector>
+
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/subdivision_method_3.h>
 
 #include "complex/map_backend.hpp"
 #include "measure.hpp"
@@ -492,6 +497,36 @@ std::vector<double> loop_levels(int levels, int threads) {
   return out;
 }
 
+/// CGAL's Loop subdivision of the same icosahedron (its points and triangles read off
+/// topocoll's), one level at a time on a Surface_mesh; per level its seconds, then
+/// the peak RSS.
+std::vector<double> cgal_loop_levels(int levels) {
+  using Kernel = CGAL::Simple_cartesian<double>;
+  using Mesh = CGAL::Surface_mesh<Kernel::Point_3>;
+  const Complex ico = icosahedron();
+  Mesh mesh;
+  std::vector<Mesh::Vertex_index> vertex;
+  const auto px = ico.field(0, "px").values<const double>(), py = ico.field(0, "py").values<const double>(),
+             pz = ico.field(0, "pz").values<const double>();
+  for (std::size_t v = 0; v < px.size(); ++v) vertex.push_back(mesh.add_vertex({px[v], py[v], pz[v]}));
+  const auto view = ico.view();
+  for (std::size_t f = 0; f < static_cast<std::size_t>(ico.count(2)); ++f) {
+    const auto loop = view->loops().row(f);
+    mesh.add_face(vertex[static_cast<std::size_t>(loop[0])], vertex[static_cast<std::size_t>(loop[1])],
+                  vertex[static_cast<std::size_t>(loop[2])]);
+  }
+  if (mesh.number_of_faces() != 20) throw std::runtime_error("cgal loop: the icosahedron did not load");
+  std::vector<double> out;
+  for (int l = 1; l <= levels; ++l)
+    out.push_back(bench::seconds_of([&] {
+      CGAL::Subdivision_method_3::Loop_subdivision(mesh, CGAL::parameters::number_of_iterations(1));
+    }));
+  if (mesh.number_of_faces() != 20 * (std::size_t(1) << (2 * levels)))
+    throw std::runtime_error("cgal loop: wrong face count");
+  out.push_back(peak_rss_bytes());
+  return out;
+}
+
 void loop_table(int levels, const std::vector<int>& threads, int repeats, const ChildLimits& limits) {
   std::printf(
       "\n== 3. Loop subdivision of icosahedron(): models::refine one level at a time; faces created = "
@@ -506,10 +541,11 @@ void loop_table(int levels, const std::vector<int>& threads, int repeats, const 
     failures.push_back(c.failure);
     runs.push_back(c.values);
   }
+  const ChildResult cgal = medians(repeats, limits, [&] { return cgal_loop_levels(levels); });
   std::printf("%5s %10s", "level", "faces");
   for (int t : threads) std::printf(" | %9s %12s", ("s " + std::to_string(t) + "t").c_str(), "created/s");
   if (threads.size() >= 2) std::printf(" | %7s", "speedup");
-  std::printf("\n");
+  std::printf(" | %9s %12s %9s\n", "CGAL s", "created/s", "CGAL/1t");
   for (int l = 1; l <= levels; ++l) {
     const double faces = 20.0 * std::pow(4.0, l), created = faces - faces / 4;
     std::printf("%5d %10.0f", l, faces);
@@ -524,6 +560,14 @@ void loop_table(int levels, const std::vector<int>& threads, int repeats, const 
     if (threads.size() >= 2 && failures[0].empty() && failures[1].empty())
       std::printf(" | %6.2fx", runs[0][static_cast<std::size_t>(2 * (l - 1))] /
                                    runs[1][static_cast<std::size_t>(2 * (l - 1))]);
+    if (cgal.failure.empty()) {
+      const double cs = cgal.values[static_cast<std::size_t>(l - 1)];
+      // How many times faster CGAL creates faces than topocoll on the first thread count.
+      const double ratio = failures[0].empty() ? runs[0][static_cast<std::size_t>(2 * (l - 1))] / cs : 0.0;
+      std::printf(" | %9.4f %12.3g %8.2fx", cs, created / cs, ratio);
+    } else {
+      std::printf(" | %32s", cgal.failure.c_str());
+    }
     std::printf("\n");
   }
   std::printf("%16s", "total / peak");
@@ -533,7 +577,22 @@ void loop_table(int levels, const std::vector<int>& threads, int repeats, const 
     for (int l = 1; l <= levels; ++l) total += runs[k][static_cast<std::size_t>(2 * (l - 1))];
     std::printf(" | %8.3fs %9.0f MB", total, runs[k].back() / 1e6);
   }
-  std::printf("\n");
+  if (cgal.failure.empty()) {
+    double total = 0;
+    for (int l = 1; l <= levels; ++l) total += cgal.values[static_cast<std::size_t>(l - 1)];
+    const double ours = failures[0].empty() ? [&] {
+      double t = 0;
+      for (int l = 1; l <= levels; ++l) t += runs[0][static_cast<std::size_t>(2 * (l - 1))];
+      return t;
+    }()
+                                            : 0.0;
+    std::printf(" | CGAL %8.3fs %9.0f MB\n", total, cgal.values.back() / 1e6);
+    if (ours > 0)
+      std::printf("goal: faces created per second within 3x of CGAL's (all levels): %.2fx, %s\n",
+                  ours / total, ours / total <= 3 ? "met" : "NOT met");
+  } else {
+    std::printf("\n");
+  }
 }
 
 // -- 4. Where a refine level spends its time -----------------------------------------
