@@ -55,12 +55,11 @@ void GrowthOptions::validate() const {
   TC_REQUIRE(threads >= 0, ValueError, "growth: threads = " << threads << " must be >= 0");
 }
 
-GrowthScene::GrowthScene(const GrowthOptions& options) : options_(options) {
-  options_.validate();
-  const double a = options_.a;
-  complex_ = std::make_unique<Complex>(grid(options_.initial_cells, 1, a));
-  Complex& c = *complex_;
+namespace {
 
+/// The row's fields beyond positions: rest lengths and the growth axis on the edges,
+/// mass and rate on the cells, the vertex masses; and how they split.
+void add_tissue_fields(Complex& c, double a, double cell_mass) {
   // The growing edges are the apical and basal sides: horizontal in the flat row.
   auto view = c.view();
   const auto py = c.field(0, "py").values<const double>();
@@ -72,7 +71,7 @@ GrowthScene::GrowthScene(const GrowthOptions& options) : options_(options) {
     grows[e] = py[static_cast<std::size_t>(ends[0])] == py[static_cast<std::size_t>(ends[1])] ? 1 : 0;
   }
   auto mass = c.fields(2).add("mass", FieldType::float64(), true).values<double>();
-  for (double& x : mass) x = options_.cell_mass;
+  for (double& x : mass) x = cell_mass;
   c.fields(2).add("rate", FieldType::float64(), true);
   c.fields(0).add("m", FieldType::float64(), true);
   // Extensive quantities halve when their cell splits; the growth axis and rate are inherited.
@@ -80,26 +79,39 @@ GrowthScene::GrowthScene(const GrowthOptions& options) : options_(options) {
   c.values().set_policy(1, "grows", {MergeRule::keep, SplitRule::copy});
   c.values().set_policy(2, "mass", {MergeRule::sum, SplitRule::divide});
   c.values().set_policy(2, "rate", {MergeRule::average, SplitRule::copy});
-  draw_rates(0);
-  share_masses();
+}
 
+MechanicsOptions tissue_mechanics(const GrowthOptions& o) {
   MechanicsOptions mo;
-  mo.springs.sides = {options_.k, options_.mu};
-  mo.springs.diagonals = {options_.k, options_.mu};
+  mo.springs.sides = {o.k, o.mu};
+  mo.springs.diagonals = {o.k, o.mu};
   mo.springs.rest_start_field = "L0";
   mo.springs.varying_rest_lengths = true;
   mo.springs.mass_field = "m";
-  mo.springs.drag = options_.drag;
-  mo.integrator = options_.integrator;
-  mo.threads = options_.threads;
-  mechanics_ = std::make_unique<Mechanics>(c, mo);
+  mo.springs.drag = o.drag;
+  mo.integrator = o.integrator;
+  mo.threads = o.threads;
+  return mo;
+}
 
+rewrite::Patch tissue_division(const GrowthOptions& o) {
   // The new vertices take the mean of their edge's ends: position, velocity and,
   // for the integrators that carry one, acceleration.
   std::vector<std::string> means{"px", "py", "vx", "vy"};
-  if (carries_acceleration(options_.integrator.integrator)) means.insert(means.end(), {"ax", "ay"});
-  division_ = std::make_unique<rewrite::CompiledPatch>(
-      models::quad_division(options_.division_area * a * a, "grows", "L0", means), c);
+  if (carries_acceleration(o.integrator.integrator)) means.insert(means.end(), {"ax", "ay"});
+  return models::quad_division(o.division_area * o.a * o.a, "grows", "L0", means);
+}
+
+}  // namespace
+
+GrowthScene::GrowthScene(const GrowthOptions& options) : options_(options) {
+  options_.validate();
+  complex_ = std::make_unique<Complex>(grid(options_.initial_cells, 1, options_.a));
+  add_tissue_fields(*complex_, options_.a, options_.cell_mass);
+  draw_rates(0);
+  share_masses();
+  mechanics_ = std::make_unique<Mechanics>(*complex_, tissue_mechanics(options_));
+  division_ = std::make_unique<rewrite::CompiledPatch>(tissue_division(options_), *complex_);
 }
 
 GrowthScene::~GrowthScene() = default;
