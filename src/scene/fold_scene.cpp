@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/check.hpp"
+#include "scene/scene_checks.hpp"
 #include "topocoll/complex/builders.hpp"
 
 namespace topocoll {
@@ -12,14 +13,8 @@ void FoldOptions::validate() const {
              "fold: dimension " << dimension << " is not 2 or 3");
   TC_REQUIRE(nx >= 3, ValueError, "fold: nx = " << nx << " must be at least 3");
   TC_REQUIRE(dimension == 2 || ny >= 1, ValueError, "fold: ny = " << ny << " must be at least 1");
-  auto positive = [](double x, const char* what) {
-    TC_REQUIRE(std::isfinite(x) && x > 0, ValueError,
-               "fold: " << what << " = " << x << " must be finite and > 0");
-  };
-  auto non_negative = [](double x, const char* what) {
-    TC_REQUIRE(std::isfinite(x) && x >= 0, ValueError,
-               "fold: " << what << " = " << x << " must be finite and >= 0");
-  };
+  auto positive = [](double x, const char* what) { detail::require_positive("fold", what, x); };
+  auto non_negative = [](double x, const char* what) { detail::require_non_negative("fold", what, x); };
   positive(a, "a");
   non_negative(k, "k");
   non_negative(mu, "mu");

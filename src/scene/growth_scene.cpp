@@ -6,6 +6,7 @@
 
 #include "core/check.hpp"
 #include "rewrite/apply/random.hpp"
+#include "scene/scene_checks.hpp"
 #include "topocoll/complex/builders.hpp"
 #include "topocoll/io/time_series.hpp"
 #include "topocoll/models/models.hpp"
@@ -16,29 +17,15 @@ namespace topocoll {
 
 namespace {
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 // The purpose tag of the rate stream (random.hpp draws from (seed, step, purpose)).
 constexpr std::uint64_t rate_stream = 0x67726f77;  // "grow"
-
-bool carries_acceleration(Integrator i) {
-  return i == Integrator::paper_euler || i == Integrator::verlet;
-}
 
 }  // namespace
 
 void GrowthOptions::validate() const {
   TC_REQUIRE(initial_cells >= 1, ValueError, "growth: initial_cells = " << initial_cells << " must be >= 1");
-  auto positive = [](double x, const char* what) {
-    TC_REQUIRE(std::isfinite(x) && x > 0, ValueError,
-               "growth: " << what << " = " << x << " must be finite and > 0");
-  };
-  auto non_negative = [](double x, const char* what) {
-    TC_REQUIRE(std::isfinite(x) && x >= 0, ValueError,
-               "growth: " << what << " = " << x << " must be finite and >= 0");
-  };
+  auto positive = [](double x, const char* what) { detail::require_positive("growth", what, x); };
+  auto non_negative = [](double x, const char* what) { detail::require_non_negative("growth", what, x); };
   positive(a, "a");
   non_negative(k, "k");
   non_negative(mu, "mu");
@@ -94,11 +81,12 @@ MechanicsOptions tissue_mechanics(const GrowthOptions& o) {
   return mo;
 }
 
-rewrite::Patch tissue_division(const GrowthOptions& o) {
-  // The new vertices take the mean of their edge's ends: position, velocity and,
-  // for the integrators that carry one, acceleration.
+rewrite::Patch tissue_division(const GrowthOptions& o, const Complex& c) {
+  // The new vertices take the mean of their edge's ends: position, velocity and the
+  // accelerations the mechanics added for integrators that carry them.
   std::vector<std::string> means{"px", "py", "vx", "vy"};
-  if (carries_acceleration(o.integrator.integrator)) means.insert(means.end(), {"ax", "ay"});
+  for (const char* f : {"ax", "ay"})
+    if (c.fields(0).contains(f)) means.emplace_back(f);
   return models::quad_division(o.division_area * o.a * o.a, "grows", "L0", means);
 }
 
@@ -111,7 +99,7 @@ GrowthScene::GrowthScene(const GrowthOptions& options) : options_(options) {
   draw_rates(0);
   share_masses();
   mechanics_ = std::make_unique<Mechanics>(*complex_, tissue_mechanics(options_));
-  division_ = std::make_unique<rewrite::CompiledPatch>(tissue_division(options_), *complex_);
+  division_ = std::make_unique<rewrite::CompiledPatch>(tissue_division(options_, *complex_), *complex_);
 }
 
 GrowthScene::~GrowthScene() = default;
@@ -195,18 +183,18 @@ std::int64_t GrowthScene::divide() {
 std::int64_t GrowthScene::step() {
   auto t0 = std::chrono::steady_clock::now();
   mechanics_->step();
-  stats_.seconds_mechanics += seconds_since(t0);
+  stats_.seconds_mechanics += detail::seconds_since(t0);
   const std::int64_t n = mechanics_->steps();
   std::int64_t divided = 0;
   if (n % options_.grow_every == 0) {
     t0 = std::chrono::steady_clock::now();
     grow();
-    stats_.seconds_growth += seconds_since(t0);
+    stats_.seconds_growth += detail::seconds_since(t0);
   }
   if (n % options_.divide_every == 0) {
     t0 = std::chrono::steady_clock::now();
     divided = divide();
-    stats_.seconds_division += seconds_since(t0);
+    stats_.seconds_division += detail::seconds_since(t0);
   }
   return divided;
 }

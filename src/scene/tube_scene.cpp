@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/check.hpp"
+#include "scene/scene_checks.hpp"
 #include "topocoll/dynamics/springs.hpp"
 #include "topocoll/models/models.hpp"
 #include "topocoll/rewrite/apply.hpp"
@@ -15,14 +16,6 @@
 #include "topocoll/rewrite/compiled_transformation.hpp"
 
 namespace topocoll {
-
-namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-}  // namespace
 
 void TubeOptions::validate() const {
   fold.validate();
@@ -149,7 +142,7 @@ TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
   s.after = c.counts();
   s.betti_after = c.betti();
   s.valid_after = c.is_valid();
-  s.seconds_fold = seconds_since(t0);
+  s.seconds_fold = detail::seconds_since(t0);
   if (s.merged_pairs < expected) return s;  // did not close within max_fold_steps
   s.closure_step = s.merges.back().step;
   s.closure_time = s.merges.back().time;
@@ -157,7 +150,7 @@ TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
   t0 = std::chrono::steady_clock::now();
   settle(s, frame, every);
   token_lap_run(s, frame);
-  s.seconds_after = seconds_since(t0);
+  s.seconds_after = detail::seconds_since(t0);
   if (frame) frame(*this, Phase::token);
   return s;
 }
