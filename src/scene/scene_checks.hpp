@@ -9,7 +9,8 @@
 namespace topocoll::detail {
 
 inline void require_positive(const char* scene, const char* what, double x) {
-  TC_REQUIRE(std::isfinite(x) && x > 0, ValueError, scene << ": " << what << " = " << x << " must be finite and > 0");
+  TC_REQUIRE(std::isfinite(x) && x > 0, ValueError,
+             scene << ": " << what << " = " << x << " must be finite and > 0");
 }
 
 inline void require_non_negative(const char* scene, const char* what, double x) {
