@@ -656,21 +656,28 @@ void remove_a_volume(Complex& c, int k) {
 void edit_table(const std::vector<std::pair<CellId, CellId>>& sizes, int edits) {
   std::printf(
       "== 5. one local edit per Complex::edit on sheets of cubes (in-process medians of up to %d edits, each "
-      "on "
-      "another cell):\n"
-      "   death = remove one volume; split = cut one 2-cell by a diagonal; both with no view held, then "
-      "death "
-      "with the view\n"
-      "   held (the edit derives the new view: O(cells) array work); copy = Complex::copy, what an edit "
-      "cost before (its rollback copy)\n",
+      "on another cell):\n"
+      "   death = remove one volume; split = cut one 2-cell by a diagonal; both with no view, then both with "
+      "the complex's\n"
+      "   view built (+view: the edit derives the new view from it, taking its unchanged blocks of rows); "
+      "held "
+      "= death while a\n"
+      "   reader holds the old view (the new view shares the old one's blocks: their pointers are copied); "
+      "flat "
+      "= then assembling\n"
+      "   every flat array of that view (faces, cofaces, loops, signs: what a kernel reading the whole view "
+      "pays once per\n"
+      "   topology version); copy = Complex::copy, what an edit cost before (its rollback copy)\n",
       edits);
-  std::printf("%-10s | %10s | %9s | %9s | %13s | %9s | %10s | %s\n", "sheet", "cubes", "death us", "split us",
-              "death+view us", "copy ms", "copy/death", "peak RSS / complex");
-  double first = 0, last = 0;
+  std::printf("%-10s | %10s | %9s | %9s | %12s | %12s | %9s | %9s | %10s | %s\n", "sheet", "cubes",
+              "death us", "split us", "death+view us", "split+view us", "flat ms", "copy ms", "copy/death",
+              "peak RSS / complex");
+  double first = 0, last = 0, first_view = 0, last_view = 0;
   for (const auto& [nx, ny] : sizes) {
     Complex c = sheet(nx, ny);
-    // Small sheets have few volumes to remove: at most a third of them go.
-    const int n = static_cast<int>(std::min<CellId>(edits, c.count(3) / 3));
+    // Small sheets have few volumes to remove: four batches of n deaths (and 3 more)
+    // take at most two thirds of them.
+    const int n = static_cast<int>(std::min<CellId>(edits, c.count(3) / 6));
     const double complex_bytes = static_cast<double>(c.memory_bytes());
     const double peak_before = peak_rss_bytes();
     // Warm-up (not timed): the first edit of a process pays its heap's page faults.
@@ -679,25 +686,48 @@ void edit_table(const std::vector<std::pair<CellId, CellId>>& sizes, int edits) 
     const double split = per_edit_us(n, [&](int k) { split_a_face(c, k); });
     const double peak_after = peak_rss_bytes();
     c.view();
-    const double with_view = per_edit_us(std::min(n, 9), [&](int k) {
+    const int held = std::min(n, 25);  // deaths: n warm-up, n, held, held, 3
+    const double with_view = per_edit_us(held, [&](int k) {
       remove_a_volume(c, n + 1 + k);
       c.view();
     });
+    const double split_view = per_edit_us(held, [&](int k) {
+      split_a_face(c, n + 1 + k);
+      c.view();
+    });
+    const double held_view = per_edit_us(held, [&](int k) {
+      const auto reader = c.view();
+      remove_a_volume(c, 3 * n + k);
+      c.view();
+    });
+    std::vector<double> flats;
+    for (int r = 0; r < 3; ++r) {
+      remove_a_volume(c, 2 * n + r);
+      const auto view = c.view();
+      flats.push_back(bench::seconds_of([&] {
+        for (int d = 1; d <= 3; ++d) view->faces(d), view->cofaces(d - 1);
+        view->loops();
+        view->top_orientation();
+      }));
+    }
     std::vector<double> copies;
     for (int r = 0; r < 3; ++r) copies.push_back(bench::seconds_of([&] { const Complex d = c.copy(); }));
     const double copy_ms = bench::median(copies) * 1e3;
-    if (first == 0) first = death;
+    if (first == 0) first = death, first_view = with_view;
     last = death;
+    last_view = with_view;
     std::printf(
-        "%4lldx%-5lld | %10lld | %9.1f | %9.1f | %13.1f | %9.2f | %10.0f | %.2f (edits added %.0f MB)\n",
+        "%4lldx%-5lld | %10lld | %9.1f | %9.1f | %12.1f | %12.1f | %10.1f | %9.2f | %9.2f | %10.0f | %.2f "
+        "(edits "
+        "added %.0f MB)\n",
         static_cast<long long>(nx), static_cast<long long>(ny), static_cast<long long>(nx * ny), death, split,
-        with_view, copy_ms, copy_ms * 1e3 / death, peak_after / complex_bytes,
-        (peak_after - peak_before) / 1e6);
+        with_view, split_view, held_view, bench::median(flats) * 1e3, copy_ms, copy_ms * 1e3 / death,
+        peak_after / complex_bytes, (peak_after - peak_before) / 1e6);
   }
   std::printf(
-      "goal: death and split <= 50 us at every size, the largest within 2x of the smallest (death: "
-      "%.2fx)\n\n",
-      last / first);
+      "goal: death and split <= 50 us at every size, the largest within 2x of the smallest (death: %.2fx; "
+      "with the complex's view: %.2fx)\n\n",
+      last / first, last_view / first_view);
 }
 
 void phases_table(int sierpinski_level, int loop_level, int threads, int repeats, const ChildLimits& limits) {

@@ -14,7 +14,8 @@ namespace {
 void Backend::begin_ops(EditSink&) {
   unsupported("local operations");
 }
-std::unique_ptr<View> Backend::view_after_ops(const View&, const Renumbering&, std::uint64_t) const {
+std::unique_ptr<View> Backend::view_after_ops(std::shared_ptr<const View>, const Renaming&, std::uint64_t,
+                                              double) const {
   return nullptr;
 }
 void Backend::end_ops() {}

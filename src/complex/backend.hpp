@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "topocoll/complex/incidence.hpp"
+#include "topocoll/core/renaming.hpp"
 #include "topocoll/view/view.hpp"
 
 namespace topocoll {
@@ -62,11 +63,15 @@ class Backend {
   virtual void begin_ops(EditSink& sink);
   virtual void end_ops();
   /// The view after the last local operations (begin_ops .. end_ops, then
-  /// renumber), derived from `old`, the view before them: the rows of the cells the
-  /// operations touched are read from the map, the others renamed. Null where the
-  /// backend cannot (the caller then snapshots).
-  virtual std::unique_ptr<View> view_after_ops(const View& old, const Renumbering& old_to_new,
-                                               std::uint64_t version) const;
+  /// move_ids), derived from `old`, the view before them: the rows the operations
+  /// changed are read from the map, every other block of rows is shared with `old`.
+  /// Null where the backend cannot (the caller then snapshots). An edit that changed
+  /// more than `snapshot_above` of all rows is snapshot instead: one pass over the
+  /// map then costs less than the sets of changed rows.
+  /// When `old` is its last reference, the new view takes its blocks instead of
+  /// sharing them (`old` is gutted: it has no other reader).
+  virtual std::unique_ptr<View> view_after_ops(std::shared_ptr<const View> old, const Renaming& renaming,
+                                               std::uint64_t version, double snapshot_above = 0.25) const;
   /// A slot for cell (d, id) of the complex as it was when the batch began.
   virtual Slot cell_slot(int d, Index id);
   /// The (provisional) id of the d-cell containing the slot's dart.

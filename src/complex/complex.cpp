@@ -356,7 +356,7 @@ Renaming Complex::edit(const std::function<void(Editor&)>& body) {
   // Operations check their preconditions as they go; a later one failing must leave
   // nothing of the earlier ones: the backend keeps an undo log of what they changed
   // and the tracker the value rows, both the size of the change.
-  const std::shared_ptr<const View> before = cached_view();
+  std::shared_ptr<const View> before = cached_view();
   detail::ValuesEditAccess::begin_edit(values_);
   detail::EditTracker tracker(values_, true);
   try {
@@ -370,9 +370,11 @@ Renaming Complex::edit(const std::function<void(Editor&)>& body) {
     throw;
   }
   const Renaming renaming = finish_edit(tracker, backend_->touched_ids());
-  // The cells the operations touched are read from the map again, the others only
-  // renamed: no walk over every dart.
-  if (before) adopt_view(backend_->view_after_ops(*before, renaming.tables(), topology_version_));
+  // The rows the operations changed are read from the map again; the view shares
+  // every other block of rows with the one before: no walk over every dart.
+  // finish_edit dropped the complex's own reference: a view no reader holds gives
+  // its blocks to the next one.
+  if (before) adopt_view(backend_->view_after_ops(std::move(before), renaming, topology_version_));
   return renaming;
 }
 

@@ -78,8 +78,8 @@ class MapBackend final : public Backend {
 
   // map_snapshot.hpp
   std::unique_ptr<View> snapshot(std::uint64_t version) const override;
-  std::unique_ptr<View> view_after_ops(const View& old, const Renumbering& old_to_new,
-                                       std::uint64_t version) const override;
+  std::unique_ptr<View> view_after_ops(std::shared_ptr<const View> old, const Renaming& renaming,
+                                       std::uint64_t version, double snapshot_above) const override;
 
   // map_sew.hpp
   bool sew_reoriented() const override { return reoriented_; }
@@ -258,9 +258,11 @@ class MapBackend final : public Backend {
   void snapshot_loops(const std::vector<Dart>& face_darts, Csr& loops, Csr& loop_vertices) const;
   void snapshot_volumes(const std::vector<Dart>& face_darts, CellId volumes, Csr& vols,
                         std::vector<std::int8_t>& sign) const;
-  bool derive_edges(const OpsDerivation& from, Csr& edges) const;
-  bool derive_loops(const OpsDerivation& from, Csr& loops, Csr& loop_vertices) const;
-  bool derive_volumes(const OpsDerivation& from, Csr& vols, std::vector<std::int8_t>& sign) const;
+  struct OpsRows;
+  bool read_dirty_rows(int d, const std::vector<Index>& ids, OpsRows& out) const;
+  using Replacement = BlockedRows<Index>::Replacement;
+  std::vector<Replacement> changed_cofaces(const OpsDerivation& from, int d,
+                                           const std::vector<Replacement>& up) const;
   bool read_volume_row(Dart x, std::vector<std::pair<Index, std::int8_t>>& row,
                        std::vector<Dart>& seen) const;
 

@@ -1,6 +1,7 @@
 #include "topocoll/view/view.hpp"
 
 #include <algorithm>
+#include <type_traits>
 
 #include "core/check.hpp"
 #include "view/view_access.hpp"
@@ -16,25 +17,72 @@ void View::check_dim(int d, int lo, int hi, const char* what) const {
                   << "-complex");
 }
 
+const Csr& View::flat(const BlockedRows<Index>& rows, const Flat<Csr>& cache) const {
+  if (const Csr* ready = cache.ready.load(std::memory_order_acquire)) return *ready;
+  std::lock_guard lock(cache_mutex_);
+  if (!cache.owned) {
+    cache.owned = std::make_unique<Csr>();
+    rows.flatten(cache.owned->offsets, cache.owned->indices);
+  }
+  cache.ready.store(cache.owned.get(), std::memory_order_release);
+  return *cache.owned;
+}
+
 const Csr& View::faces(int d) const {
   check_dim(d, 1, dimension_, "View::faces");
-  return faces_[static_cast<std::size_t>(d)];
+  const auto i = static_cast<std::size_t>(d);
+  return flat(face_rows_[i], faces_flat_[i]);
 }
 
 const Csr& View::cofaces(int d) const {
   check_dim(d, 0, dimension_ - 1, "View::cofaces");
-  return cofaces_[static_cast<std::size_t>(d)];
+  const auto i = static_cast<std::size_t>(d);
+  return flat(coface_rows_[i], cofaces_flat_[i]);
 }
 
 const Csr& View::loops() const {
   TC_REQUIRE(dimension_ >= 2, IndexError, "View::loops: a " << dimension_ << "-complex has no 2-cells");
-  return loops_;
+  return flat(loop_rows_, loops_flat_);
+}
+
+std::span<const std::int8_t> View::top_orientation() const {
+  if (const auto* ready = signs_flat_.ready.load(std::memory_order_acquire)) return *ready;
+  std::lock_guard lock(cache_mutex_);
+  if (!signs_flat_.owned) {
+    signs_flat_.owned = std::make_unique<std::vector<std::int8_t>>();
+    std::vector<std::int64_t> offsets;
+    sign_rows_.flatten(offsets, *signs_flat_.owned);
+  }
+  signs_flat_.ready.store(signs_flat_.owned.get(), std::memory_order_release);
+  return *signs_flat_.owned;
 }
 
 void detail::ViewAccess::finish(View& view) {
-  for (int d = 0; d < view.dimension_; ++d)
-    view.cofaces_[static_cast<std::size_t>(d)] =
-        view.faces_[static_cast<std::size_t>(d + 1)].transpose(static_cast<std::size_t>(view.counts_[d]));
+  const int D = view.dimension_;
+  // The staged flat arrays stay as the flat forms: a fresh view is usually read flat.
+  auto publish = [](const auto& flat) { flat.ready.store(flat.owned.get(), std::memory_order_release); };
+  auto& faces = view.faces_flat_;
+  for (int d = 1; d <= D; ++d) {
+    const auto i = static_cast<std::size_t>(d);
+    Csr& f = staged(faces[i]);
+    view.face_rows_[i] = BlockedRows<Index>(f.offsets, f.indices);
+    publish(faces[i]);
+    Csr& c = staged(view.cofaces_flat_[i - 1]);
+    c = f.transpose(static_cast<std::size_t>(view.counts_[d - 1]));
+    view.coface_rows_[i - 1] = BlockedRows<Index>(c.offsets, c.indices);
+    publish(view.cofaces_flat_[i - 1]);
+  }
+  if (D >= 2) {
+    const Csr& l = staged(view.loops_flat_);
+    view.loop_rows_ = BlockedRows<Index>(l.offsets, l.indices);
+    publish(view.loops_flat_);
+  }
+  const Csr& top = staged(faces[static_cast<std::size_t>(D)]);
+  const auto& signs = staged(view.signs_flat_);
+  if (signs.size() == top.indices.size()) {
+    view.sign_rows_ = BlockedRows<std::int8_t>(top.offsets, signs);
+    publish(view.signs_flat_);
+  }
 }
 
 namespace {
@@ -65,9 +113,9 @@ const Csr& View::incident(int from, int to) const {
   // Compose one dimension at a time; the recursive calls fill the cache themselves.
   Csr result;
   if (to == from - 1) {
-    result = distinct_rows(faces_[static_cast<std::size_t>(from)]);
+    result = distinct_rows(faces(from));
   } else if (to == from + 1) {
-    result = distinct_rows(cofaces_[static_cast<std::size_t>(from)]);
+    result = distinct_rows(cofaces(from));
   } else {
     const int step = to < from ? from - 1 : from + 1;
     const Csr& first = incident(from, step);
@@ -113,9 +161,19 @@ const Stencil& View::neighbor_stencil(int n, int p) const {
 }
 
 std::size_t View::bytes() const {
-  std::size_t total = top_orientation_.capacity() + loops_.bytes();
-  for (const auto& c : faces_) total += c.bytes();
-  for (const auto& c : cofaces_) total += c.bytes();
+  std::size_t total = loop_rows_.bytes() + sign_rows_.bytes();
+  for (const auto& r : face_rows_) total += r.bytes();
+  for (const auto& r : coface_rows_) total += r.bytes();
+  auto flat_bytes = [](const auto& f) {
+    const auto* p = f.ready.load(std::memory_order_acquire);
+    if constexpr (std::is_same_v<std::decay_t<decltype(*p)>, Csr>)
+      return p ? p->bytes() : 0;
+    else
+      return p ? p->capacity() : 0;
+  };
+  total += flat_bytes(loops_flat_) + flat_bytes(signs_flat_);
+  for (const auto& f : faces_flat_) total += flat_bytes(f);
+  for (const auto& f : cofaces_flat_) total += flat_bytes(f);
   std::lock_guard lock(cache_mutex_);
   for (const auto& [k, c] : incident_cache_) total += c->bytes();
   for (const auto& [k, c] : neighbor_cache_) total += c->bytes();

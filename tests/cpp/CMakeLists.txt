@@ -19,6 +19,7 @@ topocoll_test(test_values
   values/test_record.cpp
   values/test_values.cpp)
 topocoll_test(test_view
+  view/test_blocked_rows.cpp
   view/test_csr.cpp
   view/test_neighbors.cpp
   view/test_identified.cpp)

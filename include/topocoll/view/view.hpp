@@ -1,8 +1,14 @@
 #pragma once
-// A flat, immutable snapshot of a complex's incidence: the arrays that parallel
-// matchers and kernels read. A view is built from the combinatorial map once per
-// topology version and never touches the map again, so any number of threads may
-// read it at once.
+// An immutable snapshot of a complex's incidence: the arrays that parallel matchers
+// and kernels read. A view never touches the combinatorial map once built, so any
+// number of threads may read it at once.
+//
+// Its relations are kept as blocked rows (BlockedRows): the view after an edit
+// shares every block the edit did not touch with the view before it, and costs what
+// the edit touched. The flat CSR form (faces(d), cofaces(d), loops(),
+// top_orientation()) is assembled from the blocks on first use and cached, O(entries)
+// once per view; the row accessors (faces_of, cofaces_of, loop_of, orientation_of)
+// read the blocks directly, O(1), and never assemble anything.
 //
 // Canonical orders (the same after a save/load round trip):
 //  - faces of an edge: its two vertices, smaller id first;
@@ -12,6 +18,8 @@
 //  - faces of a 3-cell: its 2-cells in increasing id order;
 //  - cofaces, incident cells and neighbours: increasing id order.
 // A cell incident twice to another (a degenerate gluing) is listed twice in faces.
+#include <array>
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -21,6 +29,7 @@
 #include <vector>
 
 #include "topocoll/core/types.hpp"
+#include "topocoll/view/blocked_rows.hpp"
 #include "topocoll/view/csr.hpp"
 
 namespace topocoll {
@@ -49,7 +58,19 @@ class View {
   /// +1 when the 3-cell sees the 2-cell's canonical loop turning its own way, -1
   /// when reversed; for D = 2, +1 when the 2-cell runs the edge from its first
   /// (smaller) vertex to its second. These are the signs of the boundary operator.
-  std::span<const std::int8_t> top_orientation() const { return top_orientation_; }
+  std::span<const std::int8_t> top_orientation() const;
+
+  /// One row of the relations above, read from the blocks: O(1), no flat array built.
+  /// Preconditions (unchecked, as Csr::row): d and c in range.
+  std::span<const Index> faces_of(int d, std::size_t c) const {
+    return face_rows_[static_cast<std::size_t>(d)].row(c);
+  }
+  std::span<const Index> cofaces_of(int d, std::size_t c) const {
+    return coface_rows_[static_cast<std::size_t>(d)].row(c);
+  }
+  std::span<const Index> loop_of(std::size_t c) const { return loop_rows_.row(c); }
+  /// The signs of top cell c's faces, entry k for faces_of(D, c)[k].
+  std::span<const std::int8_t> orientation_of(std::size_t c) const { return sign_rows_.row(c); }
 
   /// All `to`-cells incident to each `from`-cell (to < from: on its boundary;
   /// to > from: having it on theirs), distinct and sorted. Built on first use and
@@ -75,13 +96,26 @@ class View {
   friend struct detail::ViewAccess;
   void check_dim(int d, int lo, int hi, const char* what) const;
 
+  /// A flat form assembled on first use: readers after the first take the fast path
+  /// (one atomic load).
+  template <class T>
+  struct Flat {
+    mutable std::atomic<const T*> ready{nullptr};
+    mutable std::unique_ptr<T> owned;
+  };
+  const Csr& flat(const BlockedRows<Index>& rows, const Flat<Csr>& cache) const;
+
   int dimension_;
   std::uint64_t topology_version_;
   Counts counts_{};
-  std::array<Csr, max_dimension + 1> faces_;
-  std::array<Csr, max_dimension + 1> cofaces_;
-  Csr loops_;
-  std::vector<std::int8_t> top_orientation_;
+  std::array<BlockedRows<Index>, max_dimension + 1> face_rows_;
+  std::array<BlockedRows<Index>, max_dimension + 1> coface_rows_;
+  BlockedRows<Index> loop_rows_;
+  BlockedRows<std::int8_t> sign_rows_;
+  std::array<Flat<Csr>, max_dimension + 1> faces_flat_;
+  std::array<Flat<Csr>, max_dimension + 1> cofaces_flat_;
+  Flat<Csr> loops_flat_;
+  Flat<std::vector<std::int8_t>> signs_flat_;
 
   mutable std::mutex cache_mutex_;
   mutable std::map<std::pair<int, int>, std::unique_ptr<Csr>> incident_cache_;

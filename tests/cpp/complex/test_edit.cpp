@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <functional>
+#include <random>
 #include <set>
+#include <sstream>
 
 #include "check_complex.hpp"
 #include "complex/complex_access.hpp"
@@ -20,9 +22,35 @@ std::vector<CellId> betti(const Complex& c) {
   return c.betti();
 }
 
+template <class T>
+std::vector<T> as_vector(std::span<const T> s) {
+  return {s.begin(), s.end()};
+}
+
+/// The rows of `a` read from its blocks (faces_of, ...) against the flat arrays of `b`.
+void require_rows_equal(const View& a, const View& b) {
+  const int D = a.dimension();
+  for (int d = 1; d <= D; ++d)
+    for (std::size_t i = 0; i < static_cast<std::size_t>(b.count(d)); ++i)
+      REQUIRE(as_vector(a.faces_of(d, i)) == as_vector(b.faces(d).row(i)));
+  for (int d = 0; d < D; ++d)
+    for (std::size_t i = 0; i < static_cast<std::size_t>(b.count(d)); ++i)
+      REQUIRE(as_vector(a.cofaces_of(d, i)) == as_vector(b.cofaces(d).row(i)));
+  const auto signs = b.top_orientation();
+  for (std::size_t i = 0; i < static_cast<std::size_t>(b.count(D)); ++i) {
+    const auto offset = static_cast<std::size_t>(b.faces(D).offsets[i]);
+    REQUIRE(as_vector(a.orientation_of(i)) ==
+            std::vector<std::int8_t>(
+                signs.begin() + static_cast<std::ptrdiff_t>(offset),
+                signs.begin() + static_cast<std::ptrdiff_t>(offset + b.faces(D).row_size(i))));
+    if (D >= 2) REQUIRE(as_vector(a.loop_of(i)) == as_vector(b.loops().row(i)));
+  }
+}
+
 void require_same(const View& a, const View& b) {
   const int D = a.dimension();
   REQUIRE(a.counts() == b.counts());
+  require_rows_equal(a, b);
   for (int d = 1; d <= D; ++d) REQUIRE(a.faces(d) == b.faces(d));
   for (int d = 0; d < D; ++d) REQUIRE(a.cofaces(d) == b.cofaces(d));
   REQUIRE(a.loops() == b.loops());
@@ -31,17 +59,36 @@ void require_same(const View& a, const View& b) {
 }
 
 /// Edits with the view cached before, and checks that the view derived from it (the
-/// touched cells read from the map, the others renamed) is the fresh snapshot.
+/// changed rows read from the map, the other blocks shared) is the fresh snapshot,
+/// and that the view held before the edit still reads as it did.
 Renaming edit_checked(Complex& c, const std::function<void(Editor&)>& body) {
   const std::shared_ptr<const View> before = c.view();
-  const auto old_to_new = c.edit(body);
+  const std::shared_ptr<const View> before_copy = c.copy().view();
+  const auto renaming = c.edit(body);
+  // The derivation itself, never falling back to a snapshot (the complexes here are
+  // small: an edit changes a large part of them).
   const auto derived =
-      detail::ComplexAccess::backend(c).view_after_ops(*before, old_to_new.tables(), c.topology_version());
+      detail::ComplexAccess::backend(c).view_after_ops(before, renaming, c.topology_version(), 1.0);
   const std::shared_ptr<const View> fresh = c.copy().view();
   REQUIRE(derived);
-  require_same(*derived, *fresh);
-  require_same(*c.view(), *fresh);
-  return old_to_new;
+  std::ostringstream changes;
+  for (int d = 0; d <= c.dimension(); ++d) {
+    changes << "d" << d << " before " << renaming.before()[d] << " after " << renaming.after()[d] << ":";
+    for (const auto& ch : renaming.changes(d)) changes << " " << ch.from << "->" << ch.to;
+    changes << "\n";
+  }
+  INFO(changes.str());
+  {
+    INFO("the view derived from the one before");
+    require_same(*derived, *fresh);
+  }
+  {
+    INFO("the complex's own view");
+    require_same(*c.view(), *fresh);
+  }
+  INFO("the view held before the edit");
+  require_rows_equal(*before, *before_copy);
+  return renaming;
 }
 
 CellId find_vertex(const Complex& c, double x, double y, double z) {
@@ -225,5 +272,80 @@ TEST_CASE("edit: the derived view after many operations in one edit and after se
     const CellId e = edge_between(c, find_vertex(c, 0, 0, 0), find_vertex(c, 1, 0, 0));
     edit_checked(c, [&](Editor& ed) { ed.split_edge(ed.cell(1, e)); });
     REQUIRE(c.is_valid());
+  }
+}
+
+namespace {
+
+/// One random local edit: a split edge, a chord across a 2-cell (exact counts known)
+/// or the removal of a top cell; returns the counts expected after it (-1: unknown).
+Counts random_edit(Complex& c, std::mt19937& random, bool hold_view) {
+  const int D = c.dimension();
+  // Without a reader holding the view, the edit's new view takes the old one's blocks.
+  auto edit_checked = [&](Complex& x, const std::function<void(Editor&)>& body) {
+    if (hold_view) return ::edit_checked(x, body);
+    x.view();
+    const Renaming r = x.edit(body);
+    require_same(*x.view(), *x.copy().view());
+    return r;
+  };
+  Counts expected = c.counts();
+  auto pick = [&](int d) { return static_cast<CellId>(random() % static_cast<std::uint32_t>(c.count(d))); };
+  const auto kind = random() % 3;
+  INFO("kind " << kind);
+  switch (kind) {
+    case 0: {
+      const CellId e = pick(1);
+      edit_checked(c, [&](Editor& ed) { ed.split_edge(ed.cell(1, e)); });
+      ++expected[0];
+      ++expected[1];
+      break;
+    }
+    case 1: {
+      CellId f = pick(2);
+      while (c.faces(2, f).size() < 4) f = pick(2);
+      edit_checked(c, [&](Editor& ed) {
+        const auto vs = ed.vertices_of(ed.cell(2, f));
+        ed.split_face(ed.cell(2, f), vs[0], vs[2]);
+      });
+      ++expected[1];
+      ++expected[2];
+      break;
+    }
+    default: {
+      const CellId top = pick(D);
+      edit_checked(c, [&](Editor& ed) { ed.remove(ed.cell(D, top)); });
+      --expected[static_cast<std::size_t>(D)];
+      for (int d = 0; d < D; ++d) expected[static_cast<std::size_t>(d)] = -1;
+    }
+  }
+  return expected;
+}
+
+void random_edits(Complex& c, int edits, std::uint32_t seed) {
+  std::mt19937 random(seed);
+  for (int k = 0; k < edits && c.count(c.dimension()) > 1; ++k) {
+    INFO("edit " << k);
+    const Counts expected = random_edit(c, random, k % 2 == 0);
+    REQUIRE(c.is_valid());
+    for (int d = 0; d <= c.dimension(); ++d)
+      if (expected[static_cast<std::size_t>(d)] >= 0)
+        REQUIRE(c.count(d) == expected[static_cast<std::size_t>(d)]);
+  }
+}
+
+}  // namespace
+
+TEST_CASE(
+    "edit: the derived view equals a snapshot after random edits, and the view held before is unchanged") {
+  // Large enough that an edit changes a small part of the complex, so that the view
+  // is derived (not snapshot) on c.view() too, across more than one block of rows.
+  SECTION("2D grid of 40 x 30 squares") {
+    Complex g = grid(40, 30);
+    random_edits(g, 60, 7);
+  }
+  SECTION("3D sheet of 40 x 30 cubes") {
+    Complex c = sheet(40, 30);
+    random_edits(c, 40, 11);
   }
 }
