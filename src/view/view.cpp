@@ -17,15 +17,23 @@ void View::check_dim(int d, int lo, int hi, const char* what) const {
                   << "-complex");
 }
 
-const Csr& View::flat(const BlockedRows<Index>& rows, const Flat<Csr>& cache) const {
-  if (const Csr* ready = cache.ready.load(std::memory_order_acquire)) return *ready;
-  std::lock_guard lock(cache_mutex_);
+namespace {
+/// The flat form in `cache`, assembled by `fill` under `mutex` by the first reader.
+template <class Cache, class Fill>
+const auto& assembled_once(std::mutex& mutex, const Cache& cache, Fill&& fill) {
+  if (const auto* ready = cache.ready.load(std::memory_order_acquire)) return *ready;
+  std::lock_guard lock(mutex);
   if (!cache.owned) {
-    cache.owned = std::make_unique<Csr>();
-    rows.flatten(cache.owned->offsets, cache.owned->indices);
+    cache.owned = std::make_unique<std::remove_cvref_t<decltype(*cache.owned)>>();
+    fill(*cache.owned);
   }
   cache.ready.store(cache.owned.get(), std::memory_order_release);
   return *cache.owned;
+}
+}  // namespace
+
+const Csr& View::flat(const BlockedRows<Index>& rows, const Flat<Csr>& cache) const {
+  return assembled_once(cache_mutex_, cache, [&](Csr& out) { rows.flatten(out.offsets, out.indices); });
 }
 
 const Csr& View::faces(int d) const {
@@ -46,15 +54,10 @@ const Csr& View::loops() const {
 }
 
 std::span<const std::int8_t> View::top_orientation() const {
-  if (const auto* ready = signs_flat_.ready.load(std::memory_order_acquire)) return *ready;
-  std::lock_guard lock(cache_mutex_);
-  if (!signs_flat_.owned) {
-    signs_flat_.owned = std::make_unique<std::vector<std::int8_t>>();
+  return assembled_once(cache_mutex_, signs_flat_, [&](std::vector<std::int8_t>& out) {
     std::vector<std::int64_t> offsets;
-    sign_rows_.flatten(offsets, *signs_flat_.owned);
-  }
-  signs_flat_.ready.store(signs_flat_.owned.get(), std::memory_order_release);
-  return *signs_flat_.owned;
+    sign_rows_.flatten(offsets, out);
+  });
 }
 
 void detail::ViewAccess::finish(View& view) {
