@@ -13,11 +13,13 @@
 //     committing each patch, after rules, rebuilding the view);
 //  5. one local edit (a death, a face split) on sheets from 20x2 to 1000x1000 beside
 //     Complex::copy, the rollback copy an edit used to make;
+//  6. the springs after one local edit: update_springs beside a full compile and a
+//     mechanics step, on the same sheets.
 // The flagship scene end to end is bench_scene.cpp (the scene module's bench).
 //
 //   bench_patch [--repeats N] [--sizes 20x2,100x10,316x316,1000x100] [--generations 14]
 //               [--levels 8] [--threads 1,2] [--limit-seconds 120] [--limit-gb 12]
-//               [--only surgery,sierpinski,loop,phases,edit]
+//               [--only surgery,sierpinski,loop,phases,edit,springs]
 #include <sys/resource.h>
 #include <sys/utsname.h>
 #include <sys/wait.h>
@@ -44,6 +46,7 @@
 #include "measure.hpp"
 #include "raw_cgal.hpp"
 #include "topocoll/complex/builders.hpp"
+#include "topocoll/dynamics/mechanics.hpp"
 #include "topocoll/models/models.hpp"
 #include "topocoll/rewrite/apply.hpp"
 #include "topocoll/rewrite/compiled_patch.hpp"
@@ -730,6 +733,76 @@ void edit_table(const std::vector<std::pair<CellId, CellId>>& sizes, int edits) 
       last / first, last_view / first_view);
 }
 
+/// The springs after one local edit: update_springs beside a full compile (what
+/// every topology change cost before) and one mechanics step, on sheets of every size.
+void springs_table(const std::vector<std::pair<CellId, CellId>>& sizes, int edits) {
+  std::printf(
+      "== 6. the springs after one local edit (a death) on sheets of cubes, sides and diagonals, rest "
+      "lengths\n"
+      "   from an edge field; in-process medians of up to %d edits, each on another cell, 1 thread:\n"
+      "   edit = Complex::edit and c.view() while the springs hold the view they follow; update = "
+      "update_springs\n"
+      "   (the springs of the vertices around the changed cells, their blocks of 512 vertices rebuilt);\n"
+      "   compile = compile_springs, what every topology change cost before; step = one symplectic Euler "
+      "step;\n"
+      "   recompiles = updates that compiled afresh because the edit changed more than a quarter of the "
+      "vertices\n",
+      edits);
+  std::printf("%-10s | %10s | %9s | %9s | %8s | %7s | %10s | %10s | %9s | %14s | %s\n", "sheet", "springs",
+              "edit us", "update us", "vertices", "blocks", "recompiles", "compile ms", "step ms",
+              "compile/update", "update/step");
+  double first = 0, last = 0;
+  for (const auto& [nx, ny] : sizes) {
+    Complex c = sheet(nx, ny);
+    set_rest_lengths_to_current(c, "L0");
+    MechanicsOptions o;
+    o.springs.rest_start_field = "L0";
+    o.threads = 1;
+    o.integrator.set_dt(1e-3);
+    std::vector<double> compiles;
+    for (int r = 0; r < 3; ++r)
+      compiles.push_back(bench::seconds_of([&] { const SpringNetwork n = compile_springs(c, o.springs); }));
+    SpringNetwork net = compile_springs(c, o.springs);
+    const int n = static_cast<int>(std::min<CellId>(edits, c.count(3) / 3));
+    remove_a_volume(c, n);  // warm-up (not timed)
+    update_springs(c, o.springs, net);
+    std::vector<double> edit_s, update_s, vertices, blocks;
+    int recompiles = 0;
+    for (int k = 0; k < n; ++k) {
+      edit_s.push_back(bench::seconds_of([&] {
+        remove_a_volume(c, k);
+        c.view();
+      }));
+      SpringUpdate u;
+      update_s.push_back(bench::seconds_of([&] { u = update_springs(c, o.springs, net); }));
+      recompiles += u.recompiled ? 1 : 0;
+      vertices.push_back(static_cast<double>(u.vertices));
+      blocks.push_back(static_cast<double>(u.blocks));
+    }
+    Mechanics m(c, o);
+    m.step();
+    std::vector<double> steps;
+    for (int r = 0; r < 5; ++r) steps.push_back(bench::seconds_of([&] { m.step(); }));
+    const double update_us = bench::median(update_s) * 1e6, step_ms = bench::median(steps) * 1e3;
+    const double compile_ms = bench::median(compiles) * 1e3;
+    if (recompiles == 0) {
+      if (first == 0) first = update_us;
+      last = update_us;
+    }
+    std::printf(
+        "%4lldx%-5lld | %10lld | %9.1f | %9.1f | %8.0f | %7.0f | %6d of %-2d | %10.2f | %9.2f | %13.0fx | "
+        "%.4f\n",
+        static_cast<long long>(nx), static_cast<long long>(ny), static_cast<long long>(net.springs()),
+        bench::median(edit_s) * 1e6, update_us, bench::median(vertices), bench::median(blocks), recompiles, n,
+        compile_ms, step_ms, compile_ms * 1e3 / update_us, update_us * 1e-3 / step_ms);
+  }
+  std::printf(
+      "goal: the springs of the touched cells, not all: the update flat across the sheets it does not "
+      "recompile,\n"
+      "the largest within 2x of the smallest: %.2fx, %s\n\n",
+      last / first, last <= 2 * first ? "met" : "NOT met");
+}
+
 void phases_table(int sierpinski_level, int loop_level, int threads, int repeats, const ChildLimits& limits) {
   std::printf(
       "\n== 4. where one refine level goes, %d thread%s (ms; medians of %d runs, each in its own process):\n",
@@ -797,7 +870,7 @@ int main(int argc, char** argv) {
   int repeats = 5, generations = 14, levels = 8;
   std::vector<int> threads{1, 2};
   ChildLimits limits{120, 12e9};
-  std::string only = "surgery,sierpinski,loop,phases,edit";
+  std::string only = "surgery,sierpinski,loop,phases,edit,springs";
   std::string edit_sizes = "20x2,316x316,1000x1000";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -828,7 +901,7 @@ int main(int argc, char** argv) {
                    "usage: bench_patch [--repeats N] [--sizes 20x2,...] [--generations N] [--levels N] "
                    "[--threads 1,2] [--edit-sizes 20x2,316x316,1000x1000]\n"
                    "                   [--limit-seconds S] [--limit-gb G] [--only "
-                   "surgery,sierpinski,loop,phases,edit]\n");
+                   "surgery,sierpinski,loop,phases,edit,springs]\n");
       return 2;
     }
   }
@@ -845,6 +918,7 @@ int main(int argc, char** argv) {
   if (wanted("phases"))
     phases_table(std::max(sierpinski_ran, 1), std::min(levels, 7), 1, std::min(repeats, 3), limits);
   if (wanted("edit")) edit_table(bench::parse_sizes(edit_sizes), 51);
+  if (wanted("springs")) springs_table(bench::parse_sizes(edit_sizes), 51);
 
   return 0;
 }

@@ -60,16 +60,15 @@ Dict spring_arrays(const Mechanics& x) {
   std::vector<std::int64_t> a, b;
   std::vector<double> start, end, k, mu;
   for (std::size_t c = 0; c < 2; ++c) {
-    const SpringNetwork::Class& C = net.classes[c];
     const SpringClass& params = c == 0 ? model.sides : model.diagonals;
-    for (std::size_t s = 0; s < static_cast<std::size_t>(C.springs); ++s) {
-      a.push_back(C.owner[s]);
-      b.push_back(C.other[s]);
-      start.push_back(C.start_of.empty() ? C.start : C.start_of[s]);
-      end.push_back(C.end_of.empty() ? C.end : C.end_of[s]);
+    net.classes[c].for_each_spring([&](Index owner, Index other, double s0, double s1, Index) {
+      a.push_back(owner);
+      b.push_back(other);
+      start.push_back(s0);
+      end.push_back(s1);
       k.push_back(params.k);
       mu.push_back(params.mu);
-    }
+    });
   }
   py::dict out;
   out["a"] = py::array_t<std::int64_t>(static_cast<py::ssize_t>(a.size()), a.data());

@@ -82,13 +82,14 @@ __attribute__((noinline)) void staged_forces(std::size_t count, const double* __
   }
 }
 
-/// Row c of `rows`: p_c(other) - p_c(owner) for the springs owned by vertices
-/// [b, e); row Dim + c the same for the velocities. Scalar loads, the owner's once
-/// per vertex: on this hardware a gather instruction per operand costs more.
+/// Row c of `rows`: p_c(other) - p_c(owner) for the springs owned by the local
+/// vertices [b, e) of a block whose first vertex is `base`; row Dim + c the same for
+/// the velocities. Scalar loads, the owner's once per vertex: on this hardware a
+/// gather instruction per operand costs more.
 template <int Dim>
 __attribute__((noinline, optimize("no-tree-vectorize"))) void stage_differences(
-    const std::int64_t* __restrict begin, std::size_t b, std::size_t e, const Index* __restrict other,
-    const double* const* p, const double* const* v, double* const* rows) {
+    const std::uint32_t* __restrict begin, std::size_t base, std::size_t b, std::size_t e,
+    const Index* __restrict other, const double* const* p, const double* const* v, double* const* rows) {
   const double* __restrict P[Dim];
   const double* __restrict V[Dim];
   double* __restrict D[2 * Dim];
@@ -98,15 +99,15 @@ __attribute__((noinline, optimize("no-tree-vectorize"))) void stage_differences(
     D[c] = rows[c];
     D[Dim + c] = rows[Dim + c];
   }
-  const auto s0 = static_cast<std::size_t>(begin[b]);
-  for (std::size_t i = b; i < e; ++i) {
+  const std::size_t s0 = begin[b];
+  for (std::size_t r = b; r < e; ++r) {
+    const std::size_t i = base + r;
     double pi[Dim], vi[Dim];
     for (int c = 0; c < Dim; ++c) {
       pi[c] = P[c][i];
       vi[c] = V[c][i];
     }
-    const auto s1 = static_cast<std::size_t>(begin[i + 1]);
-    for (auto sp = static_cast<std::size_t>(begin[i]); sp < s1; ++sp) {
+    for (std::size_t sp = begin[r]; sp < begin[r + 1]; ++sp) {
       const Index j = other[sp];
       for (int c = 0; c < Dim; ++c) {
         D[c][sp - s0] = P[c][j] - pi[c];
@@ -116,10 +117,10 @@ __attribute__((noinline, optimize("no-tree-vectorize"))) void stage_differences(
   }
 }
 
-/// Phase 1: the force of every spring owned by vertices [b, e) on its owner, into
-/// the class's force rows (for the other end), and each owner's sum of them added
-/// to `owned` (Dim rows over the vertices). Vertices go in runs small enough that
-/// the staged rows stay in cache.
+/// Phase 1: the force of every spring of block B (vertices from `base`) on its
+/// owner, into the block's force rows (for the other end), and each owner's sum of
+/// them added to `owned` (Dim rows over the vertices). Vertices go in runs small
+/// enough that the staged rows stay in cache.
 constexpr std::size_t run_vertices = 256;
 
 template <int Dim>
@@ -128,63 +129,90 @@ struct Staging {
 };
 
 template <int Dim, bool VarStart, bool VarEnd>
-void spring_forces(const SpringNetwork::Class& C, const SpringClass& params, double frac, const StateRef& s,
-                   std::size_t b, std::size_t e, std::vector<double>& force, double* const* owned,
-                   Staging<Dim>& w) {
-  const auto m = static_cast<std::size_t>(C.springs);
-  for (std::size_t r = b; r < e; r += run_vertices) {
-    const std::size_t re = std::min(e, r + run_vertices);
-    const auto s0 = static_cast<std::size_t>(C.begin[r]);
-    const std::size_t count = static_cast<std::size_t>(C.begin[re]) - s0;
+void block_forces(const SpringNetwork::Class& C, const SpringNetwork::Block& B, std::size_t base,
+                  const SpringClass& params, double frac, const StateRef& s, double* const* owned,
+                  Staging<Dim>& w) {
+  const std::size_t m = B.springs();
+  if (B.force.size() != Dim * m) B.force.assign(Dim * m, 0.0);
+  const std::size_t rows_in_block = B.begin.size() - 1;
+  for (std::size_t r = 0; r < rows_in_block; r += run_vertices) {
+    const std::size_t re = std::min(rows_in_block, r + run_vertices);
+    const std::size_t s0 = B.begin[r];
+    const std::size_t count = B.begin[re] - s0;
     if (count == 0) continue;
     if (w.rows.size() < 2 * Dim * count) w.rows.resize(2 * Dim * count);
     double* rows[2 * Dim];
     for (int k = 0; k < 2 * Dim; ++k) rows[k] = w.rows.data() + static_cast<std::size_t>(k) * count;
-    stage_differences<Dim>(C.begin.data(), r, re, C.other.data(), s.p.data(), s.v.data(), rows);
-    double* f = force.data() + s0;
+    stage_differences<Dim>(B.begin.data(), base, r, re, B.other.data(), s.p.data(), s.v.data(), rows);
+    double* f = B.force.data() + s0;
     staged_forces<Dim, VarStart, VarEnd>(
         count, rows[0], Dim > 1 ? rows[1] : nullptr, Dim > 2 ? rows[2] : nullptr, rows[Dim],
         Dim > 1 ? rows[Dim + 1] : nullptr, Dim > 2 ? rows[Dim + 2] : nullptr,
-        VarStart ? C.start_of.data() + s0 : nullptr, VarEnd ? C.end_of.data() + s0 : nullptr, f,
+        VarStart ? B.start_of.data() + s0 : nullptr, VarEnd ? B.end_of.data() + s0 : nullptr, f,
         Dim > 1 ? f + m : nullptr, Dim > 2 ? f + 2 * m : nullptr, params.k, params.mu, C.start, C.end, frac);
-    for (std::size_t i = r; i < re; ++i)
+    for (std::size_t q = r; q < re; ++q)
       for (int c = 0; c < Dim; ++c) {
-        double sum = owned[c][i];
-        const double* fc = force.data() + static_cast<std::size_t>(c) * m;
-        for (auto sp = static_cast<std::size_t>(C.begin[i]); sp < static_cast<std::size_t>(C.begin[i + 1]);
-             ++sp)
-          sum += fc[sp];
-        owned[c][i] = sum;
+        double sum = owned[c][base + q];
+        const double* fc = B.force.data() + static_cast<std::size_t>(c) * m;
+        for (std::size_t sp = B.begin[q]; sp < B.begin[q + 1]; ++sp) sum += fc[sp];
+        owned[c][base + q] = sum;
       }
   }
+}
+
+/// The force rows of every block of a class, read by phase 2 without going through the blocks.
+struct ForceRows {
+  const double* rows;
+  std::size_t springs;
+};
+using ForceTable = std::array<std::vector<ForceRows>, 2>;
+
+ForceTable force_table(const SpringNetwork& net) {
+  ForceTable t;
+  for (std::size_t k = 0; k < 2; ++k)
+    for (const SpringNetwork::Block& B : net.classes[k].blocks) t[k].push_back({B.force.data(), B.springs()});
+  return t;
 }
 
 /// Phase 2: each vertex of [b, e) takes the sum of its owned springs and subtracts,
 /// class by class, the forces of the springs it is the other end of, by increasing
 /// owner; then the acceleration. The order does not depend on the cut into blocks.
 template <int Dim>
-std::int64_t vertex_sums(const SpringNetwork& net, const SpringModel& model, const StateRef& s,
-                         const MassRef& mass, double* const* owned, VectorRef out, std::size_t b,
-                         std::size_t e) {
+std::int64_t vertex_sums(const SpringNetwork& net, const ForceTable& forces, const SpringModel& model,
+                         const StateRef& s, const MassRef& mass, double* const* owned, VectorRef out,
+                         std::size_t b, std::size_t e) {
   std::int64_t bad = -1;
-  for (std::size_t i = b; i < e; ++i) {
-    double acc[Dim];
-    for (int c = 0; c < Dim; ++c) acc[c] = owned[c][i];
+  constexpr std::size_t bits = SpringNetwork::block_bits;
+  for (std::size_t x = b >> bits; x << bits < e; ++x) {
+    // The block's incoming lists, read through plain pointers in the loop below.
+    const std::uint32_t* in_begin[2];
+    const Index* in_owner[2];
+    const std::uint32_t* in_slot[2];
     for (std::size_t k = 0; k < 2; ++k) {
-      const SpringNetwork::Class& C = net.classes[k];
-      const double* F = net.force[k].data();
-      const auto m = static_cast<std::size_t>(C.springs);
-      for (auto q = static_cast<std::size_t>(C.in_begin[i]); q < static_cast<std::size_t>(C.in_begin[i + 1]);
-           ++q) {
-        const auto sp = static_cast<std::size_t>(C.incoming[q]);
-        for (int c = 0; c < Dim; ++c) acc[c] -= F[static_cast<std::size_t>(c) * m + sp];
-      }
+      const SpringNetwork::Block& B = net.classes[k].blocks[x];
+      in_begin[k] = B.in_begin.data();
+      in_owner[k] = B.in_owner.data();
+      in_slot[k] = B.in_slot.data();
     }
-    const double mi = mass.of(i);
-    for (int c = 0; c < Dim; ++c) {
-      const double a = (acc[c] - model.drag * s.v[static_cast<std::size_t>(c)][i]) / mi;
-      out.x[static_cast<std::size_t>(c)][i] = a;
-      if (!std::isfinite(a) && bad < 0) bad = static_cast<std::int64_t>(i);
+    const std::size_t base = x << bits, end = std::min(e, base + SpringNetwork::block_vertices);
+    for (std::size_t i = base; i < end; ++i) {
+      double acc[Dim];
+      for (int c = 0; c < Dim; ++c) acc[c] = owned[c][i];
+      const std::size_t r = i - base;
+      for (std::size_t k = 0; k < 2; ++k) {
+        const ForceRows* F = forces[k].data();
+        for (std::uint32_t q = in_begin[k][r]; q < in_begin[k][r + 1]; ++q) {
+          const ForceRows U = F[static_cast<std::size_t>(in_owner[k][q]) >> bits];
+          const std::size_t sp = in_slot[k][q];
+          for (int c = 0; c < Dim; ++c) acc[c] -= U.rows[static_cast<std::size_t>(c) * U.springs + sp];
+        }
+      }
+      const double mi = mass.of(i);
+      for (int c = 0; c < Dim; ++c) {
+        const double a = (acc[c] - model.drag * s.v[static_cast<std::size_t>(c)][i]) / mi;
+        out.x[static_cast<std::size_t>(c)][i] = a;
+        if (!std::isfinite(a) && bad < 0) bad = static_cast<std::int64_t>(i);
+      }
     }
   }
   return bad;
@@ -194,26 +222,29 @@ template <int Dim, bool VarStart0, bool VarEnd0, bool VarStart1, bool VarEnd1>
 std::int64_t accelerations_t(const SpringNetwork& net, const SpringModel& model, const StateRef& s, double t,
                              const MassRef& mass, VectorRef out, int threads) {
   const double frac = ramp_fraction(model, t);
-  for (std::size_t k = 0; k < 2; ++k)
-    if (net.force[k].size() != static_cast<std::size_t>(Dim * net.classes[k].springs))
-      net.force[k].assign(static_cast<std::size_t>(Dim * net.classes[k].springs), 0.0);
   // The owned sums go straight into the output rows; phase 2 completes them.
   double* owned[Dim];
   for (int c = 0; c < Dim; ++c) owned[c] = out.x[static_cast<std::size_t>(c)];
+  // The cut into parallel blocks falls on the network's blocks (4096 = 8 x 512).
+  static_assert(parallel_block % SpringNetwork::block_vertices == 0);
   parallel_blocks(s.n, threads, [&](std::size_t b, std::size_t e) {
     thread_local Staging<Dim> w;
     for (int c = 0; c < Dim; ++c) std::fill(owned[c] + b, owned[c] + e, 0.0);
-    spring_forces<Dim, VarStart0, VarEnd0>(net.classes[0], model.sides, frac, s, b, e, net.force[0], owned,
-                                           w);
-    spring_forces<Dim, VarStart1, VarEnd1>(net.classes[1], model.diagonals, frac, s, b, e, net.force[1],
-                                           owned, w);
+    for (std::size_t x = b >> SpringNetwork::block_bits; x << SpringNetwork::block_bits < e; ++x) {
+      const std::size_t base = x << SpringNetwork::block_bits;
+      block_forces<Dim, VarStart0, VarEnd0>(net.classes[0], net.classes[0].blocks[x], base, model.sides, frac,
+                                            s, owned, w);
+      block_forces<Dim, VarStart1, VarEnd1>(net.classes[1], net.classes[1].blocks[x], base, model.diagonals,
+                                            frac, s, owned, w);
+    }
   });
+  const ForceTable forces = force_table(net);  // after phase 1: the force rows are sized
   const std::size_t blocks = (s.n + parallel_block - 1) / parallel_block;
   std::vector<std::int64_t> first_bad(std::max<std::size_t>(blocks, 1), -1);
   parallel_blocks(s.n, threads, [&](std::size_t b, std::size_t e) {
     for (std::size_t x = b; x < e; x += parallel_block)
       first_bad[x / parallel_block] =
-          vertex_sums<Dim>(net, model, s, mass, owned, out, x, std::min(e, x + parallel_block));
+          vertex_sums<Dim>(net, forces, model, s, mass, owned, out, x, std::min(e, x + parallel_block));
   });
   for (std::int64_t x : first_bad)
     if (x >= 0) return x;
@@ -229,7 +260,7 @@ std::int64_t dispatch_rest(const SpringNetwork& net, const SpringModel& model, c
     return accelerations_t<Dim, Chosen...>(net, model, s, t, mass, out, threads);
   } else {
     const SpringNetwork::Class& C = net.classes[k / 2];
-    const bool per_incidence = (k % 2 == 0) ? !C.start_of.empty() : !C.end_of.empty();
+    const bool per_incidence = (k % 2 == 0) ? !C.uniform_start : !C.uniform_end;
     return per_incidence ? dispatch_rest<Dim, Chosen..., true>(net, model, s, t, mass, out, threads)
                          : dispatch_rest<Dim, Chosen..., false>(net, model, s, t, mass, out, threads);
   }
@@ -243,10 +274,9 @@ void for_each_incidence(const SpringNetwork& net, const SpringModel& model, cons
   for (int cls = 0; cls < 2; ++cls) {
     const SpringNetwork::Class& C = net.classes[static_cast<std::size_t>(cls)];
     const SpringClass& sc = cls == 0 ? model.sides : model.diagonals;
-    const bool vs = !C.start_of.empty(), ve = !C.end_of.empty();
-    auto one = [&](std::size_t i, std::size_t sp, std::size_t j) {
-      const double a0 = vs ? C.start_of[sp] : C.start;
-      const double a1 = ve ? C.end_of[sp] : C.end;
+    auto one = [&](std::size_t i, const SpringNetwork::Block& B, std::size_t sp, std::size_t j) {
+      const double a0 = C.uniform_start ? C.start : B.start_of[sp];
+      const double a1 = C.uniform_end ? C.end : B.end_of[sp];
       double d[Dim], dv[Dim];
       for (int c = 0; c < Dim; ++c) {
         d[c] = s.p[static_cast<std::size_t>(c)][j] - s.p[static_cast<std::size_t>(c)][i];
@@ -257,14 +287,15 @@ void for_each_incidence(const SpringNetwork& net, const SpringModel& model, cons
       visit(i, j, sc.k, sc.mu, a0 + frac * (a1 - a0), g);
     };
     for (std::size_t i = begin; i < end; ++i) {
-      for (auto q = static_cast<std::size_t>(C.in_begin[i]); q < static_cast<std::size_t>(C.in_begin[i + 1]);
-           ++q) {
-        const auto sp = static_cast<std::size_t>(C.incoming[q]);
-        one(i, sp, static_cast<std::size_t>(C.owner[sp]));
+      const SpringNetwork::Block& B = C.blocks[i >> SpringNetwork::block_bits];
+      const std::size_t r = i & (SpringNetwork::block_vertices - 1);
+      for (std::uint32_t q = B.in_begin[r]; q < B.in_begin[r + 1]; ++q) {
+        const Index u = B.in_owner[q];
+        const SpringNetwork::Block& U = C.block_of(u);
+        one(i, U, B.in_slot[q], static_cast<std::size_t>(u));
       }
-      for (auto sp = static_cast<std::size_t>(C.begin[i]); sp < static_cast<std::size_t>(C.begin[i + 1]);
-           ++sp)
-        one(i, sp, static_cast<std::size_t>(C.other[sp]));
+      for (std::size_t sp = B.begin[r]; sp < B.begin[r + 1]; ++sp)
+        one(i, B, sp, static_cast<std::size_t>(B.other[sp]));
     }
   }
 }

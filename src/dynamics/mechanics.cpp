@@ -50,6 +50,10 @@ const SpringNetwork& Mechanics::network() const {
   return work_->net;
 }
 
+const SpringUpdate& Mechanics::last_spring_update() const {
+  return work_->last_update;
+}
+
 double Mechanics::ramp(double t) const {
   return detail::ramp_fraction(options_.springs, t);
 }
@@ -57,20 +61,28 @@ double Mechanics::ramp(double t) const {
 void Mechanics::reload_rest_lengths() {
   TC_REQUIRE(options_.springs.varying_rest_lengths, ValueError,
              "Mechanics::reload_rest_lengths: set springs.varying_rest_lengths when the rest lengths change");
+  // The springs an update keeps would keep their old rest lengths: follow the
+  // topology first, then re-read them all.
+  follow_topology();
+  topocoll::reload_rest_lengths(complex_, options_.springs, work_->net);
+}
+
+void Mechanics::follow_topology() {
   detail::MechanicsWorkspace& w = *work_;
-  // A stale network is recompiled from the fields by the next step anyway.
-  if (w.compiled && w.net.topology_version == complex_.topology_version())
-    topocoll::reload_rest_lengths(complex_, options_.springs, w.net);
+  if (w.compiled && w.net.topology_version == complex_.topology_version()) return;
+  if (!w.compiled) {
+    w.net = compile_springs(complex_, options_.springs);
+    w.compiled = true;
+  } else {
+    w.last_update = update_springs(complex_, options_.springs, w.net);
+  }
+  w.verlet_primed = false;
+  w.fsal = false;
 }
 
 void Mechanics::refresh() {
   detail::MechanicsWorkspace& w = *work_;
-  if (!w.compiled || w.net.topology_version != complex_.topology_version()) {
-    w.net = compile_springs(complex_, options_.springs);
-    w.compiled = true;
-    w.verlet_primed = false;
-    w.fsal = false;
-  }
+  follow_topology();
   // Columns move to new storage when the topology changes: look them up each step.
   FieldTable& vertices = complex_.fields(0);
   w.n = vertices.rows();

@@ -64,24 +64,19 @@ SeamEnergy TubeScene::energy(const std::vector<Index>& seam) const {
   const double r = mechanics().ramp(mechanics().time());
   const SpringClass* params[2] = {&mechanics().options().springs.sides,
                                   &mechanics().options().springs.diagonals};
-  for (std::size_t k = 0; k < 2; ++k) {
-    const auto& cls = net.classes[k];
-    for (std::int64_t s = 0; s < cls.springs; ++s) {
-      const auto a = static_cast<std::size_t>(cls.owner[static_cast<std::size_t>(s)]);
-      const auto b = static_cast<std::size_t>(cls.other[static_cast<std::size_t>(s)]);
-      if (!on[a] || !on[b]) continue;
+  for (std::size_t k = 0; k < 2; ++k)
+    net.classes[k].for_each_spring([&](Index owner, Index other, double start, double end, Index) {
+      const auto a = static_cast<std::size_t>(owner), b = static_cast<std::size_t>(other);
+      if (!on[a] || !on[b]) return;
       double L2 = 0;
       for (int d = 0; d < E; ++d) {
         const double x = p[static_cast<std::size_t>(d)][b] - p[static_cast<std::size_t>(d)][a];
         L2 += x * x;
       }
-      const double start = cls.start_of.empty() ? cls.start : cls.start_of[static_cast<std::size_t>(s)];
-      const double end = cls.end_of.empty() ? cls.end : cls.end_of[static_cast<std::size_t>(s)];
       const double L0 = start + r * (end - start);
       const double stretch = std::sqrt(L2) - L0;
       e.seam_potential += 0.5 * params[k]->k * stretch * stretch;
-    }
-  }
+    });
   return e;
 }
 

@@ -1,8 +1,9 @@
 #pragma once
 // Mass-spring mechanics on a complex: the positions (px, py[, pz]) and velocities
 // (vx, vy[, vz]) are the vertex fields themselves, so numpy views and saved files see
-// the state as it runs. The springs are compiled into flat arrays (SpringNetwork)
-// once per topology version; a topology change recompiles them before the next step.
+// the state as it runs. The springs are compiled once (SpringNetwork); after a
+// topology change the next step rebuilds the springs of the changed cells only
+// (update_springs), with the same results as a fresh compile, bit for bit.
 //
 // Fields a run needs and the complex lacks are added: the velocities (zero), and
 // for paper_euler and verlet the accelerations ax, ay[, az] they carry between steps
@@ -80,15 +81,20 @@ class Mechanics {
 
   /// The scene changed the rest-length fields (growth): the springs take the new
   /// rest lengths before the next step. Needs options.springs.varying_rest_lengths.
-  /// Cost: O(springs); a topology change since the last step recompiles instead.
+  /// Cost: O(springs), after following a topology change since the last step.
   void reload_rest_lengths();
 
   const MechanicsOptions& options() const { return options_; }
   Complex& complex() { return complex_; }
   const SpringNetwork& network() const;
+  /// What the last topology change did to the springs (update_springs): the
+  /// vertices and blocks rebuilt, or a recompile.
+  const SpringUpdate& last_spring_update() const;
   int dimension() const { return dim_; }
 
  private:
+  /// Brings the springs to the complex's topology (compiled once, then updated).
+  void follow_topology();
   void refresh();
 
   Complex& complex_;

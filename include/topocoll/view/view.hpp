@@ -72,6 +72,20 @@ class View {
   /// The signs of top cell c's faces, entry k for faces_of(D, c)[k].
   std::span<const std::int8_t> orientation_of(std::size_t c) const { return sign_rows_.row(c); }
 
+  /// Calls visit(c, same) for every cell c whose faces(d) row (loop) this view does
+  /// not share with `older`, a view it was derived from: `same` tells whether the
+  /// row is in both with equal contents. A consumer that keeps what it built from
+  /// `older` revisits only these cells. Cost: O(cells / 512) plus the unshared blocks.
+  template <class Visit>
+  void for_each_unshared_face_row(int d, const View& older, Visit&& visit) const {
+    face_rows_[static_cast<std::size_t>(d)].for_each_unshared_row(
+        older.face_rows_[static_cast<std::size_t>(d)], visit);
+  }
+  template <class Visit>
+  void for_each_unshared_loop(const View& older, Visit&& visit) const {
+    loop_rows_.for_each_unshared_row(older.loop_rows_, visit);
+  }
+
   /// All `to`-cells incident to each `from`-cell (to < from: on its boundary;
   /// to > from: having it on theirs), distinct and sorted. Built on first use and
   /// cached: the first call composes the relations of the dimensions in between,

@@ -21,6 +21,7 @@ inline constexpr const char* acceleration_names[3] = {"ax", "ay", "az"};
 struct MechanicsWorkspace {
   SpringNetwork net;
   bool compiled = false;
+  SpringUpdate last_update;
   int threads = 1;
   std::size_t n = 0;
   std::array<double*, 3> p{}, v{}, a{};

@@ -100,7 +100,7 @@ TEST_CASE("rest lengths ramp in time and diagonals follow their faces") {
   const SpringNetwork net = compile_springs(s, model);
   REQUIRE(net.classes[0].start == 1.0);
   REQUIRE(net.classes[0].end == 2.0);  // uniform, stored once
-  REQUIRE(net.classes[0].end_of.empty());
+  REQUIRE(net.classes[0].uniform_end);
   REQUIRE(net.classes[1].start == Approx(std::sqrt(2.0)));  // the diagonal of a unit square
   REQUIRE(net.classes[1].end == Approx(2.0 * std::sqrt(2.0)));
   REQUIRE(detail::ramp_fraction(model, 5.0) == 0.5);
@@ -169,8 +169,12 @@ TEST_CASE("springs reload changed rest lengths as a fresh compile reads them") {
   reload_rest_lengths(c, model, net);
   const SpringNetwork fresh = compile_springs(c, model);
   for (std::size_t k = 0; k < 2; ++k) {
-    REQUIRE(net.classes[k].start_of == fresh.classes[k].start_of);
-    REQUIRE(net.classes[k].end_of == fresh.classes[k].end_of);
+    std::vector<std::array<double, 2>> reloaded, compiled;
+    net.classes[k].for_each_spring(
+        [&](Index, Index, double a, double b, Index) { reloaded.push_back({a, b}); });
+    fresh.classes[k].for_each_spring(
+        [&](Index, Index, double a, double b, Index) { compiled.push_back({a, b}); });
+    REQUIRE(reloaded == compiled);
   }
   c.edit([](Editor& e) { e.split_edge(e.cell(1, 0)); });
   REQUIRE_THROWS_AS(reload_rest_lengths(c, model, net), ValueError);

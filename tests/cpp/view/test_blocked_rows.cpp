@@ -1,6 +1,8 @@
 #include <catch2/catch.hpp>
 
 #include <numeric>
+#include <random>
+#include <set>
 #include <stdexcept>
 
 #include "topocoll/view/blocked_rows.hpp"
@@ -89,5 +91,52 @@ TEST_CASE("blocked rows: replacing rows leaves the rows before the change as the
   SECTION("a new row without its contents is a logic error") {
     std::vector<Rows::Replacement> none;
     REQUIRE_THROWS_AS(before.with(n + 1, none), std::logic_error);
+  }
+}
+
+TEST_CASE("blocked rows: random replacements over several spines, and the rows they no longer share") {
+  const std::size_t spine_rows = Rows::block_rows * Rows::spine_blocks;
+  std::mt19937 random(11);
+  auto expected = reference(2 * spine_rows + 300);
+  Rows rows = blocked(expected);
+  for (int round = 0; round < 12; ++round) {
+    INFO("round " << round);
+    // Grow or shrink across a spine boundary now and then, replace a few rows anywhere.
+    std::size_t n = expected.size();
+    if (round % 4 == 1) n += spine_rows / 2 + 17;
+    if (round % 4 == 3) n -= std::min(n - 1, spine_rows / 2 + 5);
+    std::set<std::size_t> picked;
+    for (int k = 0; k < 6; ++k) picked.insert(random() % n);
+    for (std::size_t i = expected.size(); i < n; ++i) picked.insert(i);
+    std::vector<Rows::Replacement> changes;
+    auto next = expected;
+    next.resize(n);
+    for (std::size_t i : picked) {
+      // Now and then the same contents: a row rebuilt but equal.
+      std::vector<int> values = i < expected.size() && random() % 3 == 0
+                                    ? expected[i]
+                                    : std::vector<int>{static_cast<int>(round), static_cast<int>(i)};
+      changes.push_back({i, values});
+      next[i] = values;
+    }
+    const Rows after = rows.with(n, changes);
+    require_rows(after, next);
+    require_rows(rows, expected);
+    // Every row that differs is visited, with `same` false; a visited row is in a changed block.
+    std::set<std::size_t> visited;
+    after.for_each_unshared_row(rows, [&](std::size_t i, bool same) {
+      visited.insert(i);
+      const bool equal = i < n && i < expected.size() && next[i] == expected[i];
+      REQUIRE(same == equal);
+    });
+    for (std::size_t i = 0; i < std::max(n, expected.size()); ++i) {
+      const bool differs = i >= n || i >= expected.size() || next[i] != expected[i];
+      if (differs) REQUIRE(visited.count(i) == 1);
+    }
+    REQUIRE(visited.size() <= (picked.size() + 2) * Rows::block_rows + std::max(n, expected.size()) -
+                                  std::min(n, expected.size()) + Rows::block_rows);
+    rows = std::move(rows).with(n, changes);
+    require_rows(rows, next);
+    expected = std::move(next);
   }
 }
