@@ -14,12 +14,14 @@
 //  5. one local edit (a death, a face split) on sheets from 20x2 to 1000x1000 beside
 //     Complex::copy, the rollback copy an edit used to make;
 //  6. the springs after one local edit: update_springs beside a full compile and a
-//     mechanics step, on the same sheets.
+//     mechanics step, on the same sheets;
+//  7. the surgery patch tried on a flat sheet right after a local edit, beside the
+//     same try with no edit in between.
 // The flagship scene end to end is bench_scene.cpp (the scene module's bench).
 //
 //   bench_patch [--repeats N] [--sizes 20x2,100x10,316x316,1000x100] [--generations 14]
 //               [--levels 8] [--threads 1,2] [--limit-seconds 120] [--limit-gb 12]
-//               [--only surgery,sierpinski,loop,phases,edit,springs]
+//               [--only surgery,sierpinski,loop,phases,edit,springs,match]
 #include <sys/resource.h>
 #include <sys/utsname.h>
 #include <sys/wait.h>
@@ -672,9 +674,9 @@ void edit_table(const std::vector<std::pair<CellId, CellId>>& sizes, int edits) 
       "pays once per\n"
       "   topology version); copy = Complex::copy, what an edit cost before (its rollback copy)\n",
       edits);
-  std::printf("%-10s | %10s | %9s | %9s | %12s | %12s | %9s | %9s | %10s | %s\n", "sheet", "cubes",
-              "death us", "split us", "death+view us", "split+view us", "flat ms", "copy ms", "copy/death",
-              "peak RSS / complex");
+  std::printf("%-10s | %10s | %9s | %9s | %12s | %12s | %10s | %9s | %9s | %10s | %s\n", "sheet", "cubes",
+              "death us", "split us", "death+view us", "split+view us", "held us", "flat ms", "copy ms",
+              "copy/death", "peak RSS / complex");
   double first = 0, last = 0, first_view = 0, last_view = 0;
   for (const auto& [nx, ny] : sizes) {
     Complex c = sheet(nx, ny);
@@ -803,6 +805,41 @@ void springs_table(const std::vector<std::pair<CellId, CellId>>& sizes, int edit
       last / first, last <= 2 * first ? "met" : "NOT met");
 }
 
+/// The surgery patch tried on a flat sheet (its end faces far apart: no pair in reach)
+/// right after a local edit elsewhere, beside the same try with no edit in between:
+/// a patch tried every step should cost what it inspects, edits or not.
+void match_after_edit_table(const std::vector<std::pair<CellId, CellId>>& sizes, int tries) {
+  std::printf(
+      "== 7. the surgery patch tried on a flat sheet of cubes (no pair in reach; it inspects every boundary "
+      "face)\n"
+      "   with no edit since the last try (steady) and right after a death elsewhere (after edit); "
+      "in-process\n"
+      "   medians of %d tries, 1 thread\n",
+      tries);
+  std::printf("%-10s | %14s | %12s | %15s | %s\n", "sheet", "boundary faces", "steady ms", "after edit ms",
+              "after / steady");
+  double worst = 0;
+  const Patch surgery = models::surgery(3, 0.05);
+  for (const auto& [nx, ny] : sizes) {
+    Complex c = sheet(nx, ny);
+    const CompiledPatch p(surgery, c);
+    p.match(c, {}, 1);  // warm-up (not timed)
+    std::vector<double> steady, after;
+    for (int k = 0; k < tries; ++k) {
+      steady.push_back(bench::seconds_of([&] { p.match(c, {}, 1); }));
+      remove_a_volume(c, k);
+      after.push_back(bench::seconds_of([&] { p.match(c, {}, 1); }));
+    }
+    const double s = bench::median(steady) * 1e3, a = bench::median(after) * 1e3;
+    worst = std::max(worst, a / s);
+    std::printf("%4lldx%-5lld | %14zu | %12.2f | %15.2f | %.2f\n", static_cast<long long>(nx),
+                static_cast<long long>(ny), c.boundary(2).size(), s, a, a / s);
+  }
+  std::printf(
+      "goal: a try right after an edit costs what a steady try costs (within 1.5x): worst %.2fx, %s\n\n",
+      worst, worst <= 1.5 ? "met" : "NOT met");
+}
+
 void phases_table(int sierpinski_level, int loop_level, int threads, int repeats, const ChildLimits& limits) {
   std::printf(
       "\n== 4. where one refine level goes, %d thread%s (ms; medians of %d runs, each in its own process):\n",
@@ -870,7 +907,7 @@ int main(int argc, char** argv) {
   int repeats = 5, generations = 14, levels = 8;
   std::vector<int> threads{1, 2};
   ChildLimits limits{120, 12e9};
-  std::string only = "surgery,sierpinski,loop,phases,edit,springs";
+  std::string only = "surgery,sierpinski,loop,phases,edit,springs,match";
   std::string edit_sizes = "20x2,316x316,1000x1000";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -901,7 +938,7 @@ int main(int argc, char** argv) {
                    "usage: bench_patch [--repeats N] [--sizes 20x2,...] [--generations N] [--levels N] "
                    "[--threads 1,2] [--edit-sizes 20x2,316x316,1000x1000]\n"
                    "                   [--limit-seconds S] [--limit-gb G] [--only "
-                   "surgery,sierpinski,loop,phases,edit,springs]\n");
+                   "surgery,sierpinski,loop,phases,edit,springs,match]\n");
       return 2;
     }
   }
@@ -919,6 +956,7 @@ int main(int argc, char** argv) {
     phases_table(std::max(sierpinski_ran, 1), std::min(levels, 7), 1, std::min(repeats, 3), limits);
   if (wanted("edit")) edit_table(bench::parse_sizes(edit_sizes), 51);
   if (wanted("springs")) springs_table(bench::parse_sizes(edit_sizes), 51);
+  if (wanted("match")) match_after_edit_table(bench::parse_sizes(edit_sizes), 7);
 
   return 0;
 }

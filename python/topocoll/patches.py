@@ -332,7 +332,7 @@ class Patch(Rewriting):
 
     def near(self, a: CellName, b: CellName, radius: float) -> None:
         """The centroids of clauses a and b (the means of their vertices' px, py[, pz])
-        are within ``radius``: the matcher finds such pairs from the cells sorted by x."""
+        are within ``radius``: the matcher finds such pairs through a grid of buckets."""
         where = f"patch '{self.name}', near"
         self._near.append((self._name_of(a, where), self._name_of(b, where), float(radius)))
 

@@ -6,6 +6,7 @@
 #include "core/check.hpp"
 #include "core/union_find.hpp"
 #include "topocoll/complex/complex.hpp"
+#include "view/incident_rows.hpp"
 
 namespace topocoll {
 
@@ -113,15 +114,20 @@ std::vector<CellId> betti_numbers(const View& view) {
 std::vector<CellId> boundary_cells(const View& view, int d) {
   const int D = view.dimension();
   TC_REQUIRE(d >= 0 && d <= D, IndexError, "boundary: dimension " << d << " is not in 0.." << D);
-  const Csr& sides = view.cofaces(D - 1);
+  if (D == 0) return {};  // points bound nothing
+  // Read row by row from the view's blocks: no relation is built for all cells, so
+  // the boundary right after an edit costs what the boundary test reads.
   std::vector<CellId> free_cells;
-  for (std::size_t f = 0; f < sides.rows(); ++f)
-    if (sides.row_size(f) == 1) free_cells.push_back(static_cast<CellId>(f));
+  const auto sides = static_cast<std::size_t>(view.count(D - 1));
+  for (std::size_t f = 0; f < sides; ++f)
+    if (view.cofaces_of(D - 1, f).size() == 1) free_cells.push_back(static_cast<CellId>(f));
   if (d == D - 1) return free_cells;
-  const Csr& reach = view.incident(D - 1, d);
   std::vector<std::uint8_t> hit(static_cast<std::size_t>(view.count(d)), 0);
-  for (CellId f : free_cells)
-    for (Index x : reach.row(static_cast<std::size_t>(f))) hit[static_cast<std::size_t>(x)] = 1;
+  std::vector<Index> row, scratch;
+  for (CellId f : free_cells) {
+    detail::incident_row(view, D - 1, d, static_cast<std::size_t>(f), row, scratch);
+    for (Index x : row) hit[static_cast<std::size_t>(x)] = 1;
+  }
   std::vector<CellId> out;
   for (std::size_t i = 0; i < hit.size(); ++i)
     if (hit[i]) out.push_back(static_cast<CellId>(i));

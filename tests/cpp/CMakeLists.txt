@@ -22,7 +22,8 @@ topocoll_test(test_view
   view/test_blocked_rows.cpp
   view/test_csr.cpp
   view/test_neighbors.cpp
-  view/test_identified.cpp)
+  view/test_identified.cpp
+  view/test_incident_rows.cpp)
 topocoll_test(test_complex
   complex/test_builders.cpp
   complex/test_queries.cpp

@@ -43,7 +43,7 @@ def test_surgery_closes_the_curled_sheet_into_a_tube():
     surgery = R.models.surgery(3, EPS, corners=4)
     compiled = surgery.compile(s)
     text = compiled.explain(s)
-    assert "near(f1, f2" in text and "cells sorted by x" in text and "merge(f1, f2)" in text
+    assert "near(f1, f2" in text and "a grid of buckets" in text and "merge(f1, f2)" in text
     m = compiled.matches(s)
     assert m.dtype == np.int64 and m.ndim == 2 and m.shape[1] == 10 and len(m) > 0
     assert compiled.clauses[:2] == ["f1", "f2"]

@@ -3,7 +3,7 @@
 // a backtracking search from each candidate of the anchor clause, binding the other
 // clauses through the incidence views (faces, cofaces, incident cells), the cyclic
 // lists of 2-cells and edges (every rotation and direction), and the pairs within reach
-// for `near` constraints (found once per match call from the cells sorted by x). Workers take contiguous
+// for `near` constraints (found once per match call through a grid of buckets). Workers take contiguous
 // ranges of anchor candidates and their matches are joined in order: the result does not depend on the thread
 // count.
 #include <algorithm>
@@ -23,12 +23,20 @@
 #include "core/parallel.hpp"
 #include "rewrite/compile/compiled_patch_data.hpp"
 #include "topocoll/complex/complex.hpp"
+#include "view/incident_rows.hpp"
 
 namespace topocoll::rewrite::detail {
 
 namespace {
 
 constexpr std::size_t batch_rows = 512;
+
+/// Whether a search reading `rows` rows of a relation over `cells` cells had better
+/// read the view's whole relation (composed once per view, then O(1) a row) than
+/// compose each row from the blocks: after an edit the view starts with none.
+bool reads_most(std::size_t rows, std::size_t cells) {
+  return 8 * rows >= cells;
+}
 
 /// Centroids of the cells of one dimension where `wanted` is set (the others stay
 /// zero: no step reads them), from the vertex positions.
@@ -37,6 +45,25 @@ std::vector<std::array<double, 3>> centroids(Complex& complex, int dim,
   const View& view = *complex.view();
   const auto n = static_cast<std::size_t>(view.count(dim));
   std::vector<std::array<double, 3>> out(n, {0, 0, 0});
+  // The vertices of an edge or a 2-cell are one row of the view's blocks (a loop);
+  // for a volume, the view's whole relation when most volumes are wanted, else the
+  // rows of those alone. Either way the vertices are distinct and sorted, summed in
+  // that order.
+  const std::size_t wanted_count = static_cast<std::size_t>(std::count(wanted.begin(), wanted.end(), 1));
+  const Csr* whole = dim > 2 && reads_most(wanted_count, n) ? &view.incident(dim, 0) : nullptr;
+  std::vector<Index> buffer, scratch;
+  auto vertices_of = [&](std::size_t c) -> std::span<const Index> {
+    if (whole) return whole->row(c);
+    if (dim <= 2) {
+      const auto row = dim == 1 ? view.faces_of(1, c) : view.loop_of(c);
+      buffer.assign(row.begin(), row.end());
+      std::sort(buffer.begin(), buffer.end());
+      buffer.erase(std::unique(buffer.begin(), buffer.end()), buffer.end());
+    } else {
+      topocoll::detail::incident_row(view, dim, 0, c, buffer, scratch);
+    }
+    return buffer;
+  };
   const char* names[3] = {"px", "py", "pz"};
   std::array<std::span<const double>, 3> p{};
   for (int a = 0; a < 3; ++a)
@@ -50,7 +77,7 @@ std::vector<std::array<double, 3>> centroids(Complex& complex, int dim,
           out[c][static_cast<std::size_t>(a)] = p[static_cast<std::size_t>(a)][c];
       continue;
     }
-    const auto row = view.incident(dim, 0).row(c);
+    const auto row = vertices_of(c);
     for (Index v : row)
       for (int a = 0; a < 3; ++a)
         if (!p[static_cast<std::size_t>(a)].empty())
@@ -66,23 +93,34 @@ class Grid {
  public:
   Grid(const std::vector<std::array<double, 3>>& points, const std::vector<std::uint8_t>& mask, double r)
       : inv_h_(0.5 / r) {
-    std::vector<std::pair<std::uint64_t, Index>> keyed;
-    for (std::size_t i = 0; i < points.size(); ++i)
-      if (mask[i]) keyed.emplace_back(key(cell_of(points[i])), static_cast<Index>(i));
-    std::sort(keyed.begin(), keyed.end());
+    std::size_t occupied = 0;
+    for (std::size_t i = 0; i < points.size(); ++i) occupied += mask[i] ? 1 : 0;
     std::size_t size = 16;
-    while (size < 2 * keyed.size()) size *= 2;
+    while (size < 2 * occupied) size *= 2;
     shift_ = 64 - static_cast<int>(std::countr_zero(size));
     slots_.assign(size, Slot{});
-    ids_.reserve(keyed.size());
-    for (std::size_t i = 0; i < keyed.size();) {
-      std::size_t j = i;
-      while (j < keyed.size() && keyed[j].first == keyed[i].first) ids_.push_back(keyed[j++].second);
-      std::size_t at = probe_start(keyed[i].first);
-      while (slots_[at].end != 0) at = (at + 1) & (size - 1);
-      slots_[at] = {keyed[i].first, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j)};
-      i = j;
+    // Count the points of each bucket, lay the buckets out in slot order, then fill
+    // them by increasing id: no sort.
+    std::vector<std::size_t> slot_of(points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      if (!mask[i]) continue;
+      const std::uint64_t k = key(cell_of(points[i]));
+      std::size_t at = probe_start(k);
+      while (slots_[at].end != 0 && slots_[at].key != k) at = (at + 1) & (size - 1);
+      slots_[at].key = k;
+      ++slots_[at].end;  // a count until the layout below
+      slot_of[i] = at;
     }
+    std::uint32_t next = 0;
+    for (Slot& s : slots_) {
+      if (s.end == 0) continue;
+      s.begin = next;
+      next += s.end;
+      s.end = s.begin;  // the fill cursor, the end once filled
+    }
+    ids_.resize(occupied);
+    for (std::size_t i = 0; i < points.size(); ++i)
+      if (mask[i]) ids_[slots_[slot_of[i]].end++] = static_cast<Index>(i);
   }
   /// Visits the candidates within r of p (a superset), in a fixed order: buckets
   /// are 2r wide, so [p - r, p + r] meets p's bucket and the one on the side of p
@@ -136,55 +174,29 @@ class Grid {
 
 /// For each `from` cell (where from_mask is set), the `to` cells (where to_mask is
 /// set, other than itself if exclude_self) whose centroids are within r, by increasing
-/// id. Points spread along a line (a sheet's boundary faces sorted by x, a few per
-/// column) are found by a sweep over the to-cells sorted by x; when the x-windows hold
-/// many points (a wide sheet: whole rows share an x), by the grid.
+/// id, found through a uniform grid of the to-cells: O(cells masked) for any layout
+/// (a sweep along x, tried first before, read whole columns of a wide sheet).
 Csr near_pairs(const std::vector<std::array<double, 3>>& from, const std::vector<std::uint8_t>& from_mask,
                const std::vector<std::array<double, 3>>& to, const std::vector<std::uint8_t>& to_mask,
                double r, bool exclude_self) {
-  std::vector<std::pair<double, Index>> by_x;
-  for (std::size_t i = 0; i < to.size(); ++i)
-    if (to_mask[i]) by_x.emplace_back(to[i][0], static_cast<Index>(i));
-  std::sort(by_x.begin(), by_x.end());
+  const Grid grid(to, to_mask, r);
   Csr out;
+  out.offsets.assign(from.size() + 1, 0);
   std::vector<Index> row;
-  auto fill = [&](auto&& candidates_of) {
-    out.offsets.assign(from.size() + 1, 0);
-    out.indices.clear();
-    for (std::size_t a = 0; a < from.size(); ++a) {
-      if (from_mask[a]) {
-        row.clear();
-        const auto& p = from[a];
-        auto take = [&](Index x) {
-          const auto& q = to[static_cast<std::size_t>(x)];
-          const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
-          if (dx * dx + dy * dy + dz * dz <= r * r && !(exclude_self && x == static_cast<Index>(a)))
-            row.push_back(x);
-        };
-        if (!candidates_of(p, take)) return false;
-        std::sort(row.begin(), row.end());
-        out.indices.insert(out.indices.end(), row.begin(), row.end());
-      }
-      out.offsets[a + 1] = static_cast<std::int64_t>(out.indices.size());
+  for (std::size_t a = 0; a < from.size(); ++a) {
+    if (from_mask[a]) {
+      row.clear();
+      const auto& p = from[a];
+      grid.around(p, [&](Index x) {
+        const auto& q = to[static_cast<std::size_t>(x)];
+        const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
+        if (dx * dx + dy * dy + dz * dz <= r * r && !(exclude_self && x == static_cast<Index>(a)))
+          row.push_back(x);
+      });
+      std::sort(row.begin(), row.end());
+      out.indices.insert(out.indices.end(), row.begin(), row.end());
     }
-    return true;
-  };
-  // The sweep gives up once its windows have held 16 points per cell on average.
-  std::size_t budget = 16 * (from.size() + 1);
-  const bool swept = fill([&](const std::array<double, 3>& p, auto& take) {
-    for (auto it = std::lower_bound(by_x.begin(), by_x.end(), std::pair<double, Index>{p[0] - r, -1});
-         it != by_x.end() && it->first <= p[0] + r; ++it) {
-      if (budget-- == 0) return false;
-      take(it->second);
-    }
-    return true;
-  });
-  if (!swept) {
-    const Grid grid(to, to_mask, r);
-    fill([&](const std::array<double, 3>& p, auto& take) {
-      grid.around(p, take);
-      return true;
-    });
+    out.offsets[a + 1] = static_cast<std::int64_t>(out.indices.size());
   }
   return out;
 }
@@ -240,14 +252,6 @@ class Search {
         centroid_[static_cast<std::size_t>(dim)] =
             centroids(complex, dim, wanted[static_cast<std::size_t>(dim)]);
     make_plan();
-    // The incidence relations the search reads, fetched once: View::incident takes
-    // the view's cache mutex, which the workers would otherwise contend for.
-    for (const auto& r : p.relations)
-      if (r.kind == PatchRelation::Kind::incident) {
-        const int lo = p.clauses[static_cast<std::size_t>(r.lower)].dim,
-                  up = p.clauses[static_cast<std::size_t>(r.upper)].dim;
-        relations_[static_cast<std::size_t>(up)][static_cast<std::size_t>(lo)] = &view_->incident(up, lo);
-      }
     for (const Step& s : plan_.steps)
       if (s.kind == Step::Kind::near) {
         const auto df = static_cast<std::size_t>(p.clauses[static_cast<std::size_t>(s.from)].dim);
@@ -260,11 +264,23 @@ class Search {
             near_pairs(centroid_[df], masks_[static_cast<std::size_t>(s.from)], centroid_[dt],
                        masks_[static_cast<std::size_t>(s.clause)], s.radius, distinct);
       }
+    // The incidence relations the search reads, fetched once (View::incident takes
+    // the view's cache mutex, which the workers would otherwise contend for), when
+    // the anchors left after the near step read many of their rows.
+    const std::size_t starts = anchors().size();
+    for (const auto& r : p.relations)
+      if (r.kind == PatchRelation::Kind::incident) {
+        const int lo = p.clauses[static_cast<std::size_t>(r.lower)].dim,
+                  up = p.clauses[static_cast<std::size_t>(r.upper)].dim;
+        relations_[static_cast<std::size_t>(up)][static_cast<std::size_t>(lo)] =
+            whole_relation(up, lo, starts);
+      }
     for (const Step& s : plan_.steps)
       if (s.kind == Step::Kind::incident) {
         const int from = p.clauses[static_cast<std::size_t>(s.from)].dim,
                   to = p.clauses[static_cast<std::size_t>(s.clause)].dim;
-        relations_[static_cast<std::size_t>(from)][static_cast<std::size_t>(to)] = &view_->incident(from, to);
+        relations_[static_cast<std::size_t>(from)][static_cast<std::size_t>(to)] =
+            whole_relation(from, to, starts);
       }
   }
 
@@ -376,16 +392,18 @@ class Search {
           "ends are bound, the predicate last");
   }
 
-  /// The anchor: fewest candidates; among equals, the one whose lists bind the most.
+  /// The anchor: fewest candidates per clause it binds (itself and the members of
+  /// its lists, bound together from each candidate); among equals, the first. A
+  /// plain count would let a few cells more or less (a volume removed: four more
+  /// boundary faces than vertices on a sheet) swap the anchor for a clause that
+  /// binds nothing else, and the search for a far slower one.
   int choose_anchor() const {
+    auto per_bound = [&](std::size_t k) {
+      return static_cast<double>(counts_[k]) / static_cast<double>(1 + p_.clauses[k].ordered.size());
+    };
     int anchor = 0;
-    for (std::size_t k = 1; k < p_.clauses.size(); ++k) {
-      const auto& a = p_.clauses[static_cast<std::size_t>(anchor)];
-      const auto& c = p_.clauses[k];
-      if (counts_[k] < counts_[static_cast<std::size_t>(anchor)] ||
-          (counts_[k] == counts_[static_cast<std::size_t>(anchor)] && c.ordered.size() > a.ordered.size()))
-        anchor = static_cast<int>(k);
-    }
+    for (std::size_t k = 1; k < p_.clauses.size(); ++k)
+      if (per_bound(k) < per_bound(static_cast<std::size_t>(anchor))) anchor = static_cast<int>(k);
     return anchor;
   }
 
@@ -416,11 +434,11 @@ class Search {
     switch (step.kind) {
       case Step::Kind::incident:
         l << c.name << ": the " << c.dim << "-cells incident to "
-          << p_.clauses[static_cast<std::size_t>(step.from)].name << " (view CSR)";
+          << p_.clauses[static_cast<std::size_t>(step.from)].name << " (the view's rows)";
         break;
       case Step::Kind::near:
         l << c.name << ": the " << c.dim << "-cells within " << step.radius << " of "
-          << p_.clauses[static_cast<std::size_t>(step.from)].name << " (cells sorted by x)";
+          << p_.clauses[static_cast<std::size_t>(step.from)].name << " (a grid of buckets)";
         break;
       default:
         l << c.name << ": every " << c.dim << "-cell passing its constraints ("
@@ -470,12 +488,26 @@ class Search {
     }
   }
 
-  const Csr& relation(int from, int to) const {
-    return *relations_[static_cast<std::size_t>(from)][static_cast<std::size_t>(to)];
+  /// The view's incident(from, to) when the search reads many of its rows (`starts`
+  /// anchors, each reading one row or more), else null: the rows are then read one by one.
+  const Csr* whole_relation(int from, int to, std::size_t starts) const {
+    return reads_most(starts, static_cast<std::size_t>(view_->count(from))) ? &view_->incident(from, to)
+                                                                            : nullptr;
+  }
+
+  /// Row `cell` of incident(from, to), sorted: from the whole relation, or read from
+  /// the view's blocks into `buffer`.
+  std::span<const Index> relation_row(int from, int to, Index cell, std::vector<Index>& buffer) const {
+    if (const Csr* whole = relations_[static_cast<std::size_t>(from)][static_cast<std::size_t>(to)])
+      return whole->row(static_cast<std::size_t>(cell));
+    thread_local std::vector<Index> scratch;
+    topocoll::detail::incident_row(*view_, from, to, static_cast<std::size_t>(cell), buffer, scratch);
+    return buffer;
   }
 
   bool incident(int lower_dim, Index lower, int upper_dim, Index upper) const {
-    const auto row = relation(upper_dim, lower_dim).row(static_cast<std::size_t>(upper));
+    thread_local std::vector<Index> buffer;
+    const auto row = relation_row(upper_dim, lower_dim, upper, buffer);
     return std::binary_search(row.begin(), row.end(), lower);
   }
 
@@ -548,9 +580,10 @@ class Search {
       }
       case Step::Kind::incident: {
         const auto& from = p_.clauses[static_cast<std::size_t>(step.from)];
-        // The relation is the view's, which outlives the search: its rows stay put.
-        for (Index x : relation(from.dim, c.dim)
-                           .row(static_cast<std::size_t>(bound[static_cast<std::size_t>(step.from)])))
+        // The row stays put while deeper steps bind: the whole relation is the view's,
+        // which outlives the search, and a row read from the blocks has this buffer.
+        std::vector<Index> buffer;
+        for (Index x : relation_row(from.dim, c.dim, bound[static_cast<std::size_t>(step.from)], buffer))
           each(x);
         return;
       }
@@ -575,11 +608,11 @@ class Search {
     const Index cell = bound[static_cast<std::size_t>(k)];
     std::vector<Index> vs, es;
     if (c.dim == 1) {
-      const auto row = view_->faces(1).row(static_cast<std::size_t>(cell));
+      const auto row = view_->faces_of(1, static_cast<std::size_t>(cell));
       vs.assign(row.begin(), row.end());
     } else {
-      const auto lv = view_->loops().row(static_cast<std::size_t>(cell));
-      const auto le = view_->faces(2).row(static_cast<std::size_t>(cell));
+      const auto lv = view_->loop_of(static_cast<std::size_t>(cell));
+      const auto le = view_->faces_of(2, static_cast<std::size_t>(cell));
       vs.assign(lv.begin(), lv.end());
       es.assign(le.begin(), le.end());
     }
@@ -626,11 +659,11 @@ class Search {
     const Index cell = bound[static_cast<std::size_t>(k)];
     std::vector<std::pair<int, std::vector<Index>>> slots;  // clause, candidates
     if (!c.faces_set.empty()) {
-      const auto row = view_->faces(c.dim).row(static_cast<std::size_t>(cell));
+      const auto row = view_->faces_of(c.dim, static_cast<std::size_t>(cell));
       for (int j : c.faces_set) slots.push_back({j, {row.begin(), row.end()}});
     }
     if (!c.cofaces_set.empty()) {
-      const auto row = view_->cofaces(c.dim).row(static_cast<std::size_t>(cell));
+      const auto row = view_->cofaces_of(c.dim, static_cast<std::size_t>(cell));
       for (int j : c.cofaces_set) slots.push_back({j, {row.begin(), row.end()}});
     }
     std::function<void(std::size_t)> go = [&](std::size_t i) {
@@ -659,7 +692,7 @@ class Search {
   bool describe_;  // the plan's lines for explain(); formatting them costs more than a small match
   std::shared_ptr<const View> view_;
   std::vector<std::vector<std::uint8_t>> masks_;
-  std::array<std::array<const Csr*, 4>, 4> relations_{};  // incident(from, to), fetched by the constructor
+  std::array<std::array<const Csr*, 4>, 4> relations_{};  // incident(from, to) read whole, else null
   std::vector<std::vector<int>> rivals_;        // per clause: the clauses it may not share a cell with
   std::vector<std::vector<int>> relations_of_;  // per clause: the relations it takes part in
   std::vector<std::size_t> counts_;
@@ -715,12 +748,12 @@ PatchMatches realizable_merges(const CompiledPatchData& p, Complex& complex, Pat
         const Index u = cells[static_cast<std::size_t>(clause.ordered[0])],
                     v = cells[static_cast<std::size_t>(clause.ordered[1])];
         if (D == 3) {
-          dir[side] = direction(view->loops().row(static_cast<std::size_t>(cell)), u, v);
+          dir[side] = direction(view->loop_of(static_cast<std::size_t>(cell)), u, v);
         } else {
           // An edge's direction in the loop of its one 2-cell.
-          const auto cof = view->cofaces(1).row(static_cast<std::size_t>(cell));
+          const auto cof = view->cofaces_of(1, static_cast<std::size_t>(cell));
           if (cof.size() != 1) continue;
-          dir[side] = direction(view->loops().row(static_cast<std::size_t>(cof[0])), u, v);
+          dir[side] = direction(view->loop_of(static_cast<std::size_t>(cof[0])), u, v);
           piece[side] = u;
         }
       }

@@ -191,6 +191,28 @@ TEST_CASE("surgery: a flat or half-open sheet does not merge") {
   require_valid(c, {126, 267, 182, 40});
 }
 
+TEST_CASE("surgery: tried after local edits, it matches as on a fresh copy and keeps its plan") {
+  Complex c = curled_sheet(20, 2);
+  const CompiledPatch s(models::surgery(3, 0.05), c);
+  c.view();
+  // Two volumes of the front row (j = 0) away from the ends: each takes its top,
+  // bottom and front faces and the two edges along x only those held.
+  c.edit([](Editor& ed) { ed.remove(ed.cell(3, 8 * 2)); });
+  require_valid(c, {126, 265, 179, 39});
+  c.edit([](Editor& ed) { ed.remove(ed.cell(3, 12 * 2)); });
+  require_valid(c, {126, 263, 176, 38});
+  // More boundary faces (128) than vertices (126) now: the anchor stays f1, whose
+  // candidates bind their corners too.
+  REQUIRE_THAT(s.explain(c), Catch::Matchers::Contains("anchor f1"));
+  Complex fresh = c.copy();  // its view is a snapshot
+  const PatchMatches derived = s.match(c, {}, 2), snapshot = s.match(fresh, {}, 2);
+  REQUIRE(derived.size() > 0);  // each pair in every rotation of its corners; the apply picks one
+  REQUIRE(derived.cells == snapshot.cells);
+  REQUIRE(run(c, s, 2).applied[0] == 2);
+  require_valid(c, {120, 256, 174, 38});
+  REQUIRE(c.betti() == std::vector<CellId>{1, 1, 0, 0});
+}
+
 TEST_CASE("surgery: the 2D row of squares becomes a ring") {
   Complex c = curled_row(12);
   require_valid(c, {26, 37, 12, 0});
