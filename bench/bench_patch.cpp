@@ -667,7 +667,7 @@ void edit_table(const std::vector<std::pair<CellId, CellId>>& sizes, int edits) 
       "   view built (+view: the edit derives the new view from it, taking its unchanged blocks of rows); "
       "held "
       "= death while a\n"
-      "   reader holds the old view (the new view shares the old one's blocks: their pointers are copied); "
+      "   reader holds the old view (the new view shares the old one's spines of blocks: their pointers are copied); "
       "flat "
       "= then assembling\n"
       "   every flat array of that view (faces, cofaces, loops, signs: what a kernel reading the whole view "
