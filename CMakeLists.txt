@@ -122,6 +122,7 @@ set(topocoll_sources
   src/io/time_series.cpp
   src/dynamics/integrators.cpp
   src/dynamics/springs.cpp
+  src/dynamics/spring_update.cpp
   src/dynamics/forces.cpp
   src/dynamics/integrators/step.cpp
   src/dynamics/integrators/paper_euler.cpp
