@@ -33,9 +33,11 @@ std::vector<std::size_t> rebuild_owned(Block& B, std::size_t count, const std::v
   Block out;
   out.begin.reserve(count + 1);
   out.begin.push_back(0);
-  std::size_t next = 0;
+  out.other.reserve(B.other.size() + 16);
+  out.source.reserve(B.source.size() + 16);
   const std::size_t old_rows = B.begin.empty() ? 0 : B.begin.size() - 1;
-  for (std::size_t r = 0; r < count; ++r) {
+  std::size_t next = 0, r = 0;
+  while (r < count) {
     if (next < rows.size() && rows[next] == r) {
       for (const Spring& sp : contents[next]) {
         out.other.push_back(sp.b);
@@ -43,17 +45,29 @@ std::vector<std::size_t> rebuild_owned(Block& B, std::size_t count, const std::v
         if (per_start) out.start_of.push_back(sp.start);
         if (per_end) out.end_of.push_back(sp.end);
       }
-      ++next;
-    } else if (r < old_rows) {
-      const std::uint32_t s0 = B.begin[r], s1 = B.begin[r + 1];
-      if (s0 != out.other.size() && s1 > s0) shifted.push_back(r);
-      out.other.insert(out.other.end(), B.other.begin() + s0, B.other.begin() + s1);
-      out.source.insert(out.source.end(), B.source.begin() + s0, B.source.begin() + s1);
-      if (per_start)
-        out.start_of.insert(out.start_of.end(), B.start_of.begin() + s0, B.start_of.begin() + s1);
-      if (per_end) out.end_of.insert(out.end_of.end(), B.end_of.begin() + s0, B.end_of.begin() + s1);
+      out.begin.push_back(static_cast<std::uint32_t>(out.other.size()));
+      ++next, ++r;
+      continue;
     }
-    out.begin.push_back(static_cast<std::uint32_t>(out.other.size()));
+    if (r >= old_rows) {  // a new row with no springs given: empty
+      out.begin.push_back(static_cast<std::uint32_t>(out.other.size()));
+      ++r;
+      continue;
+    }
+    // A run of kept rows up to the next replaced one: one copy per array, the
+    // row starts shifted.
+    const std::size_t stop = std::min({count, old_rows, next < rows.size() ? rows[next] : count});
+    const std::uint32_t s0 = B.begin[r], s1 = B.begin[stop];
+    const auto shift = static_cast<std::int64_t>(out.other.size()) - s0;
+    for (std::size_t q = r; q < stop; ++q) {
+      if (shift != 0 && B.begin[q + 1] > B.begin[q]) shifted.push_back(q);
+      out.begin.push_back(static_cast<std::uint32_t>(B.begin[q + 1] + shift));
+    }
+    out.other.insert(out.other.end(), B.other.begin() + s0, B.other.begin() + s1);
+    out.source.insert(out.source.end(), B.source.begin() + s0, B.source.begin() + s1);
+    if (per_start) out.start_of.insert(out.start_of.end(), B.start_of.begin() + s0, B.start_of.begin() + s1);
+    if (per_end) out.end_of.insert(out.end_of.end(), B.end_of.begin() + s0, B.end_of.begin() + s1);
+    r = stop;
   }
   B.begin = std::move(out.begin);
   B.other = std::move(out.other);
@@ -71,21 +85,33 @@ void rebuild_incoming(Block& B, std::size_t count, const std::vector<std::size_t
   std::vector<Index> owner;
   std::vector<std::uint32_t> slot;
   in_begin.reserve(count + 1);
-  std::size_t next = 0;
+  owner.reserve(B.in_owner.size() + 16);
+  slot.reserve(B.in_slot.size() + 16);
   const std::size_t old_rows = B.in_begin.empty() ? 0 : B.in_begin.size() - 1;
-  for (std::size_t r = 0; r < count; ++r) {
+  std::size_t next = 0, r = 0;
+  while (r < count) {
     if (next < rows.size() && rows[next] == r) {
       for (auto [u, k] : contents[next]) {
         owner.push_back(u);
         slot.push_back(k);
       }
-      ++next;
-    } else if (r < old_rows) {
-      const std::uint32_t q0 = B.in_begin[r], q1 = B.in_begin[r + 1];
-      owner.insert(owner.end(), B.in_owner.begin() + q0, B.in_owner.begin() + q1);
-      slot.insert(slot.end(), B.in_slot.begin() + q0, B.in_slot.begin() + q1);
+      in_begin.push_back(static_cast<std::uint32_t>(owner.size()));
+      ++next, ++r;
+      continue;
     }
-    in_begin.push_back(static_cast<std::uint32_t>(owner.size()));
+    if (r >= old_rows) {
+      in_begin.push_back(static_cast<std::uint32_t>(owner.size()));
+      ++r;
+      continue;
+    }
+    const std::size_t stop = std::min({count, old_rows, next < rows.size() ? rows[next] : count});
+    const std::uint32_t q0 = B.in_begin[r], q1 = B.in_begin[stop];
+    const auto shift = static_cast<std::int64_t>(owner.size()) - q0;
+    for (std::size_t q = r; q < stop; ++q)
+      in_begin.push_back(static_cast<std::uint32_t>(B.in_begin[q + 1] + shift));
+    owner.insert(owner.end(), B.in_owner.begin() + q0, B.in_owner.begin() + q1);
+    slot.insert(slot.end(), B.in_slot.begin() + q0, B.in_slot.begin() + q1);
+    r = stop;
   }
   B.in_begin = std::move(in_begin);
   B.in_owner = std::move(owner);
