@@ -54,6 +54,16 @@ std::size_t SpringNetwork::bytes() const {
 
 namespace {
 
+/// Where each vertex's row starts when the springs are grouped by `end` (a: the
+/// rows they own, b: the rows they are the higher end of): counts, prefix-summed.
+std::vector<std::size_t> row_starts(const std::vector<Spring>& list, std::size_t vertices,
+                                    Index Spring::* end) {
+  std::vector<std::size_t> start(vertices + 1, 0);
+  for (const Spring& sp : list) ++start[static_cast<std::size_t>(sp.*end) + 1];
+  for (std::size_t v = 0; v < vertices; ++v) start[v + 1] += start[v];
+  return start;
+}
+
 /// A class of springs, sorted by (owner, other, source), laid out in blocks.
 SpringNetwork::Class compile_class(std::vector<Spring>& list, std::size_t vertices) {
   std::stable_sort(list.begin(), list.end(), in_row_order);
@@ -70,9 +80,7 @@ SpringNetwork::Class compile_class(std::vector<Spring>& list, std::size_t vertic
   const std::size_t blocks = (vertices + block_vertices - 1) / block_vertices;
   cls.blocks.resize(blocks);
   // Owned rows: contiguous runs of the sorted list.
-  std::vector<std::size_t> row_start(vertices + 1, 0);
-  for (const Spring& sp : list) ++row_start[static_cast<std::size_t>(sp.a) + 1];
-  for (std::size_t v = 0; v < vertices; ++v) row_start[v + 1] += row_start[v];
+  const std::vector<std::size_t> row_start = row_starts(list, vertices, &Spring::a);
   for (std::size_t b = 0; b < blocks; ++b) {
     Block& B = cls.blocks[b];
     const std::size_t first = b * block_vertices, rows = rows_in_block(b, vertices);
@@ -87,9 +95,7 @@ SpringNetwork::Class compile_class(std::vector<Spring>& list, std::size_t vertic
     }
   }
   // Incoming rows: the springs in sorted order come by increasing owner for each higher end.
-  std::vector<std::size_t> in_start(vertices + 1, 0);
-  for (const Spring& sp : list) ++in_start[static_cast<std::size_t>(sp.b) + 1];
-  for (std::size_t v = 0; v < vertices; ++v) in_start[v + 1] += in_start[v];
+  const std::vector<std::size_t> in_start = row_starts(list, vertices, &Spring::b);
   for (std::size_t b = 0; b < blocks; ++b) {
     Block& B = cls.blocks[b];
     const std::size_t first = b * block_vertices, rows = rows_in_block(b, vertices);
