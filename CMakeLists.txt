@@ -110,6 +110,7 @@ set(topocoll_sources
   src/view/view.cpp
   src/view/identified.cpp
   src/complex/backend.cpp
+  src/complex/cell_handles.cpp
   src/complex/complex.cpp
   src/complex/dart_plan.cpp
   src/complex/graph_backend.cpp

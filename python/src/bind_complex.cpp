@@ -244,6 +244,21 @@ void bind_edits(py::class_<Complex>& c) {
       .def("sync_map_points", &Complex::sync_map_points);
 }
 
+void bind_handles(py::module_& m, py::class_<Complex>& c) {
+  py::class_<CellHandle>(m, "CellHandle", "A cell named across topology changes (Complex.handle).")
+      .def_readonly("dim", &CellHandle::dim)
+      .def_readonly("key", &CellHandle::key)
+      .def_readonly("taken_as", &CellHandle::taken_as)
+      .def("__eq__",
+           [](const CellHandle& a, py::handle b) {
+             return py::isinstance<CellHandle>(b) && a == b.cast<const CellHandle&>();
+           })
+      .def("__hash__", [](const CellHandle& h) { return py::hash(py::make_tuple(h.dim, h.key)); });
+  c.def("handle", &Complex::handle, py::arg("dim"), py::arg("cell"))
+      .def("id_of", &Complex::id_of, py::arg("handle"))
+      .def("alive", &Complex::alive, py::arg("handle"));
+}
+
 void bind_builders(py::module_& m) {
   m.def("sheet", &sheet, py::arg("nx"), py::arg("ny"), py::arg("a") = 1.0,
         py::call_guard<py::gil_scoped_release>());
@@ -302,6 +317,7 @@ void bind_complex(py::module_& m) {
   bind_records(c);
   bind_symbols(c);
   bind_edits(c);
+  bind_handles(m, c);
   bind_builders(m);
 }
 

@@ -30,12 +30,13 @@ from .builders import (
     sheet,
     triangle,
 )
-from .complex import Complex
+from .complex import Cell, Complex
 from .dynamics import INTEGRATORS, Mechanics
 from .io import TimeSeriesWriter, from_meshio, load, read_mesh, save
 from .scene import FoldScene, GrowthScene, TubeScene
 
 __all__ = [
+    "Cell",
     "CellRef",
     "Complex",
     "FoldScene",

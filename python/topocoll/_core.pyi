@@ -10,6 +10,7 @@ import typing
 
 __all__: list[str] = [
     "AdaptiveOptions",
+    "CellHandle",
     "CellRef",
     "Clause",
     "CompiledPatch",
@@ -149,6 +150,7 @@ class Complex:
     def add_field(
         self, dim: typing.SupportsInt | typing.SupportsIndex, name: str, type: str, present: bool = True
     ) -> numpy.ndarray[typing.Any, numpy.dtype[typing.Any]]: ...
+    def alive(self, handle: CellHandle) -> bool: ...
     def betti(self) -> list[int]: ...
     def boundary(
         self, dim: typing.SupportsInt | typing.SupportsIndex
@@ -186,6 +188,10 @@ class Complex:
     def get_value(
         self, dim: typing.SupportsInt | typing.SupportsIndex, cell: typing.SupportsInt | typing.SupportsIndex, name: str
     ) -> typing.Any: ...
+    def handle(
+        self, dim: typing.SupportsInt | typing.SupportsIndex, cell: typing.SupportsInt | typing.SupportsIndex
+    ) -> CellHandle: ...
+    def id_of(self, handle: CellHandle) -> int: ...
     def incident(
         self,
         dim: typing.SupportsInt | typing.SupportsIndex,
@@ -245,6 +251,19 @@ class Complex:
     def embedding_dimension(self) -> int: ...
     @property
     def topology_version(self) -> int: ...
+
+class CellHandle:
+    """
+    A cell named across topology changes (Complex.handle).
+    """
+    def __eq__(self, arg0: typing.Any) -> bool: ...
+    def __hash__(self) -> int: ...
+    @property
+    def dim(self) -> int: ...
+    @property
+    def key(self) -> int: ...
+    @property
+    def taken_as(self) -> int: ...
 
 class TimeSeriesWriter:
     def __init__(

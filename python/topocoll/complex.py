@@ -40,7 +40,9 @@ class Complex:
     patch) gives new cells the next ids and moves the cells with the highest ids
     into the ids of the cells that went; every other cell keeps its id. ``sew`` and
     ``ApplyResult.renamed`` return the :data:`Renumbering`, so that a cell can be
-    followed across it.
+    followed across it. To keep naming a cell across changes, take a
+    :class:`Cell` with :meth:`cell`: it follows its cell to its new id and raises
+    ``IndexError`` once the cell is gone.
 
     Build one with the builders (:func:`topocoll.sheet`, :func:`topocoll.grid`,
     :func:`topocoll.from_arrays`, ...) or :func:`topocoll.load`.
@@ -81,6 +83,13 @@ class Complex:
     def topology_version(self) -> int:
         """Incremented by every topology change (ids may move then)."""
         return self._c.topology_version
+
+    def cell(self, dim: int, cell: int) -> Cell:
+        """A :class:`Cell` naming the cell ``(dim, cell)`` across topology changes.
+
+        Raises ``IndexError`` when the id is out of range.
+        """
+        return Cell(self, self._c.handle(dim, cell))
 
     # -- Incidence ----------------------------------------------------------------
     def faces(self, dim: int, cell: int) -> np.ndarray:
@@ -298,3 +307,71 @@ class Complex:
     def __repr__(self) -> str:
         fields = {d: list(self.fields(d)) for d in range(self.dimension + 1) if self.fields(d)}
         return f"Complex(dimension={self.dimension}, counts={self.counts}, fields={fields})"
+
+
+class Cell:
+    """A cell of a :class:`Complex`, named so that the name outlives topology changes.
+
+    Ids are positions: an edit that removes cells moves others into their ids. A
+    ``Cell`` (from :meth:`Complex.cell`) follows its cell instead: :attr:`id` is
+    its id now. Once an edit removed the cell, or merged it into another (a sew:
+    the edit's renumbering says which), every use raises ``IndexError``; it never
+    names the cell that took its id. Cells are equal when they name the same cell
+    of the same complex. Saved files do not keep them.
+    """
+
+    __slots__ = ("_complex", "_handle")
+
+    def __init__(self, complex: Complex, handle: _core.CellHandle):
+        self._complex = complex
+        self._handle = handle
+
+    @property
+    def complex(self) -> Complex:
+        """The complex the cell was taken from."""
+        return self._complex
+
+    @property
+    def dim(self) -> int:
+        """The cell's dimension."""
+        return self._handle.dim
+
+    @property
+    def id(self) -> int:
+        """The cell's id now (``IndexError`` once the cell is gone)."""
+        return self._complex._c.id_of(self._handle)
+
+    @property
+    def alive(self) -> bool:
+        """False once an edit removed the cell or merged it into another."""
+        return self._complex._c.alive(self._handle)
+
+    def record(self) -> dict[str, Any]:
+        """The cell's value (see :meth:`Complex.record`)."""
+        return self._complex.record(self.dim, self.id)
+
+    def __getitem__(self, name: str) -> Any:
+        """One field of the cell (``KeyError`` if absent on it)."""
+        return self._complex.get_value(self.dim, self.id, name)
+
+    def __setitem__(self, name: str, value: Any) -> None:
+        self._complex.set_value(self.dim, self.id, name, value)
+
+    def faces(self) -> np.ndarray:
+        """The ids of the (dim-1)-cells on its boundary, int64 of shape (k,)."""
+        return self._complex.faces(self.dim, self.id)
+
+    def cofaces(self) -> np.ndarray:
+        """The ids of the (dim+1)-cells it bounds, int64 of shape (k,)."""
+        return self._complex.cofaces(self.dim, self.id)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Cell) and self._complex is other._complex and self._handle == other._handle
+
+    def __hash__(self) -> int:
+        return hash(self._handle)
+
+    def __repr__(self) -> str:
+        if self.alive:
+            return f"Cell(dim={self.dim}, id={self.id})"
+        return f"Cell(dim={self.dim}, gone; taken as id {self._handle.taken_as})"

@@ -6,6 +6,7 @@
 #include <unordered_set>
 
 #include "complex/backend.hpp"
+#include "complex/cell_handles.hpp"
 #include "core/check.hpp"
 #include "topocoll/complex/topology.hpp"
 #include "values/values_edit.hpp"
@@ -70,7 +71,8 @@ Complex::Complex(Complex&& other) noexcept
       values_(std::move(other.values_)),
       embedding_dim_(other.embedding_dim_),
       topology_version_(other.topology_version_),
-      view_(std::move(other.view_)) {}
+      view_(std::move(other.view_)),
+      handles_(std::move(other.handles_)) {}
 
 Complex& Complex::operator=(Complex&& other) noexcept {
   backend_ = std::move(other.backend_);
@@ -78,6 +80,7 @@ Complex& Complex::operator=(Complex&& other) noexcept {
   embedding_dim_ = other.embedding_dim_;
   topology_version_ = other.topology_version_;
   view_ = std::move(other.view_);
+  handles_ = std::move(other.handles_);
   return *this;
 }
 
@@ -137,6 +140,7 @@ Complex Complex::from_incidence(const IncidenceData& incidence, std::span<const 
 Complex Complex::copy() const {
   Complex out(backend_->clone(), values_.clone(), embedding_dim_);
   out.topology_version_ = topology_version_;
+  if (handles_) out.handles_ = handles_->clone();
   return out;
 }
 
@@ -158,6 +162,37 @@ std::shared_ptr<const View> Complex::view() const {
   std::lock_guard lock(view_mutex_);
   if (!view_) view_ = backend_->snapshot(topology_version_);
   return view_;
+}
+
+detail::CellHandles& Complex::handles() const {
+  const std::lock_guard lock(handles_mutex_);
+  if (!handles_) handles_ = std::make_unique<detail::CellHandles>();
+  return *handles_;
+}
+
+CellHandle Complex::handle(int d, CellId c) const {
+  check_cell(d, c, "Complex::handle");
+  return {d, handles().key(d, static_cast<Index>(c)), c};
+}
+
+std::optional<Index> Complex::find(const CellHandle& h) const {
+  if (h.dim < 0 || h.dim > dimension()) return std::nullopt;
+  return handles().find(h.dim, h.key);
+}
+
+bool Complex::alive(const CellHandle& h) const {
+  return find(h).has_value();
+}
+
+CellId Complex::id_of(const CellHandle& h) const {
+  const std::optional<Index> id = find(h);
+  TC_REQUIRE(id, IndexError,
+             "Complex::id_of: the handle on "
+                 << h.dim << "-cell " << h.taken_as
+                 << " names no cell of this complex: an edit removed the cell or "
+                    "merged it into another (that edit's Renaming says which), "
+                    "or the handle is another complex's");
+  return *id;
 }
 
 void Complex::check_cell(int d, CellId c, const char* where) const {
@@ -335,6 +370,7 @@ Renaming Complex::finish_edit(const detail::EditTracker& tracker,
       return m == moved_to.end() ? x : m->second;
     };
     for (Index x : dead) changes[k].push_back({x, final_id(x)});
+    if (handles_) handles_->follow(d, dead, moves[k]);
     for (const auto& [from, to] : moves[k]) changes[k].push_back({from, to});
     std::sort(changes[k].begin(), changes[k].end(),
               [](const Renaming::Change& a, const Renaming::Change& b) { return a.from < b.from; });

@@ -30,6 +30,7 @@ topocoll_test(test_complex
   complex/test_topology.cpp
   complex/test_sew.cpp
   complex/test_from_arrays.cpp
+  complex/test_cell_handles.cpp
   complex/test_edit.cpp
   complex/test_undo.cpp)
 topocoll_test(test_io

@@ -233,6 +233,32 @@ def test_cell_death_removes_a_volume_and_what_only_it_needs():
     assert e.counts == (12, 20, 11, 2) and e.betti() == (1, 0, 0, 0)
 
 
+def test_cells_follow_their_cell_through_a_death_and_raise_once_it_is_gone():
+    s = tc.sheet(3, 1)
+    s.add_field(3, "dead", "bool")[1] = True
+    s.add_field(3, "tag", "int64")[:] = [10, 11, 12]
+    middle, last = s.cell(3, 1), s.cell(3, 2)
+    assert last == s.cell(3, 2) and last != middle and len({last, s.cell(3, 2)}) == 1
+    r = death_patch().apply(s)
+    assert r.applied == [1] and s.counts == (16, 24, 12, 2) and s.is_valid()
+    # The last cube moved into the freed id; its Cell follows it, the dead one's raises.
+    assert r.renamed[3].tolist() == [0, -1, 1]
+    assert last.id == 1 and last["tag"] == 12 and last.record()["tag"] == 12 and last.alive
+    assert repr(last) == "Cell(dim=3, id=1)"
+    assert not middle.alive and "gone" in repr(middle)
+    with pytest.raises(IndexError, match="3-cell 1 names no cell"):
+        _ = middle.id
+    with pytest.raises(IndexError):
+        _ = middle["tag"]
+    last["tag"] = 7
+    assert s.field(3, "tag").tolist() == [10, 7]
+    copy = s.copy()
+    assert copy.cell(3, 1) != last  # the same cell, but in another complex
+    assert len(last.faces()) == 6
+    with pytest.raises(IndexError):
+        s.cell(3, 2)
+
+
 def test_a_predicate_function_sees_the_complex_and_the_cells():
     s = tc.sheet(3, 1)
     seen = []

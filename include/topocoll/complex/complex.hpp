@@ -18,6 +18,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -34,6 +35,7 @@ namespace topocoll {
 
 namespace detail {
 class Backend;
+class CellHandles;
 class EditTracker;
 struct ComplexAccess;
 }  // namespace detail
@@ -41,6 +43,20 @@ struct ComplexAccess;
 /// Two boundary (D-1)-cells to identify, vertex_a of a with vertex_b of b.
 struct SewPair {
   CellId a = 0, b = 0, vertex_a = 0, vertex_b = 0;
+};
+
+/// A name for a cell that outlives topology changes (Complex::handle): it follows
+/// its cell when an edit moves it to another id, and stops naming anything once the
+/// cell is gone (Complex::id_of then raises IndexError). Handles of one complex are
+/// valid in its copies too.
+struct CellHandle {
+  int dim = 0;
+  std::uint64_t key = 0;
+  /// The cell's id when the handle was taken, for messages.
+  CellId taken_as = -1;
+  friend bool operator==(const CellHandle& a, const CellHandle& b) {
+    return a.dim == b.dim && a.key == b.key;
+  }
 };
 
 /// A cell during an edit (see Complex::edit), valid until the edit ends.
@@ -125,6 +141,18 @@ class Complex {
   int embedding_dimension() const { return embedding_dim_; }
   CellId count(int d) const;
   Counts counts() const;
+
+  // -- Cells named across edits -------------------------------------------------
+  /// A handle on cell (d, c) (IndexError when out of range). Ids are positions,
+  /// renamed by edits; a handle is the name to keep. Cost: O(1) expected; the
+  /// complex then lists the cell, and every edit that changes its id updates it.
+  CellHandle handle(int d, CellId c) const;
+  /// The id of the handle's cell now. IndexError, naming the handle, once an edit
+  /// removed the cell or merged it into another (the Renaming of that edit says
+  /// which), or for a handle of another complex. Cost: O(1) expected.
+  CellId id_of(const CellHandle& h) const;
+  /// False where id_of would raise.
+  bool alive(const CellHandle& h) const;
 
   // -- Incidence queries (ids are checked; IndexError when out of range) --------
   // Each reads the current View: O(1) per call once it exists, but the first query
@@ -229,6 +257,8 @@ class Complex {
   /// the backend's touched ids are the only ones checked.
   Renaming finish_edit(const detail::EditTracker& tracker, const std::array<std::vector<Index>, 4>& touched);
   void sync_points_of(std::span<const Index> vertices);
+  detail::CellHandles& handles() const;
+  std::optional<Index> find(const CellHandle& h) const;
 
   std::unique_ptr<detail::Backend> backend_;
   Values values_;
@@ -236,6 +266,9 @@ class Complex {
   std::uint64_t topology_version_ = 0;
   mutable std::shared_ptr<const View> view_;
   mutable std::mutex view_mutex_;
+  // Made on the first handle(): most complexes never name a cell this way.
+  mutable std::unique_ptr<detail::CellHandles> handles_;
+  mutable std::mutex handles_mutex_;
 };
 
 }  // namespace topocoll
