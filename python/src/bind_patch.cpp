@@ -186,7 +186,14 @@ void bind_patch_models(py::module_& m) {
         return out;
       });
 
-  m.def("model_surgery", &models::surgery, py::arg("dimension"), py::arg("epsilon"), py::arg("corners"));
+  m.def(
+      "model_surgery",
+      [](int dimension, double epsilon, int corners, const std::string& field, const std::string& first,
+         const std::string& second) {
+        return models::surgery(dimension, epsilon, corners, {field, first, second});
+      },
+      py::arg("dimension"), py::arg("epsilon"), py::arg("corners"), py::arg("field") = "",
+      py::arg("first") = "", py::arg("second") = "");
   m.def("model_division", &models::division, py::arg("flag"));
   m.def("model_quad_division", &models::quad_division, py::arg("min_area"), py::arg("axis"),
         py::arg("rest_length"), py::arg("vertex_means"));

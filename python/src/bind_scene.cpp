@@ -5,20 +5,6 @@ namespace topocoll::python {
 
 namespace {
 
-const char* phase_name(TubeScene::Phase p) {
-  switch (p) {
-    case TubeScene::Phase::folding:
-      return "folding";
-    case TubeScene::Phase::closed:
-      return "closed";
-    case TubeScene::Phase::settling:
-      return "settling";
-    case TubeScene::Phase::token:
-      return "token";
-  }
-  return "?";
-}
-
 Dict energy_dict(const SeamEnergy& e) {
   py::dict out;
   out["energy"] = e.total.energy();
@@ -63,6 +49,8 @@ Dict summary_dict(const TubeSummary& s, int D) {
   out["betti_before"] = as_tuple(s.betti_before);
   out["betti_after"] = as_tuple(s.betti_after);
   out["valid_after"] = s.valid_after;
+  out["tube"] = s.tube;
+  out["problem"] = s.problem;
   out["max_energy_rise_after"] = s.max_energy_rise_after;
   out["energy_settled"] = s.energy_settled;
   out["token_start"] = s.token_start;
@@ -71,6 +59,7 @@ Dict summary_dict(const TubeSummary& s, int D) {
   out["seam_crossings"] = s.seam_crossings;
   out["token_turns"] = s.token_turns;
   out["surgery_checks"] = s.surgery_checks;
+  out["reach_checks"] = s.reach_checks;
   out["seconds"] = py::make_tuple(s.seconds_fold, s.seconds_after);
   return out;
 }
@@ -159,6 +148,7 @@ void bind_scene(py::module_& m) {
                              py::return_value_policy::reference_internal)
       .def_property_readonly("mechanics", py::overload_cast<>(&TubeScene::mechanics),
                              py::return_value_policy::reference_internal)
+      .def_property_readonly("gap", &TubeScene::gap)
       .def(
           "run",
           [](TubeScene& scene, py::object frame, std::int64_t every) {
@@ -166,7 +156,7 @@ void bind_scene(py::module_& m) {
             // Frames are where Ctrl-C is noticed; without a callback, a check alone.
             f = [frame](const TubeScene& s, TubeScene::Phase p) {
               py::gil_scoped_acquire gil;
-              if (!frame.is_none()) frame(phase_name(p), s.mechanics().steps(), s.mechanics().time());
+              if (!frame.is_none()) frame(std::string(name(p)), s.mechanics().steps(), s.mechanics().time());
               if (PyErr_CheckSignals() != 0) throw py::error_already_set();
             };
             TubeSummary s;

@@ -1077,6 +1077,8 @@ class TubeScene:
     @property
     def complex(self) -> Complex: ...
     @property
+    def gap(self) -> float: ...
+    @property
     def mechanics(self) -> Mechanics: ...
 
 def apply(
@@ -1193,6 +1195,9 @@ def model_surgery(
     dimension: typing.SupportsInt | typing.SupportsIndex,
     epsilon: typing.SupportsFloat | typing.SupportsIndex,
     corners: typing.SupportsInt | typing.SupportsIndex,
+    field: str = "",
+    first: str = "",
+    second: str = "",
 ) -> Patch: ...
 def model_token(
     n: typing.SupportsInt | typing.SupportsIndex, p: typing.SupportsInt | typing.SupportsIndex

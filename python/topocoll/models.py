@@ -59,16 +59,23 @@ class models:
     # -- Patches ----------------------------------------------------------------------
 
     @staticmethod
-    def surgery(dimension: int = 3, epsilon: float = 1e-3, corners: int = 0) -> Patch:
+    def surgery(
+        dimension: int = 3, epsilon: float = 1e-3, corners: int = 0, ends: tuple[str, str, str] | None = None
+    ) -> Patch:
         """The paper's surgery: two boundary (D-1)-cells whose vertices pair up closer
         than ``epsilon`` are merged (sewn), their values averaged by policy.
 
         ``f1:[dim=D-1, on the boundary, vertices (~a1..~ak)], f2:[... (~b1..~bk)],
         near(f1, f2, epsilon), |a_i - b_i| < epsilon => merge(f1, f2)``. ``corners``
         (k): 4 for the quads of a sheet of cubes, 2 for the edges of a 2D ring; 0:
-        4 in 3D, 2 in 2D.
+        4 in 3D, 2 in 2D. ``ends=(field, first, second)`` keeps it to the boundaries
+        meant to meet: f1 must carry the symbol ``first`` in the symbol field
+        ``field``, f2 ``second`` (cells without the field are not candidates).
         """
-        return _BuiltPatch(_core.model_surgery(int(dimension), float(epsilon), int(corners)))
+        field, first, second = ends if ends is not None else ("", "", "")
+        return _BuiltPatch(
+            _core.model_surgery(int(dimension), float(epsilon), int(corners), str(field), str(first), str(second))
+        )
 
     @staticmethod
     def division(flag: str = "divide") -> Patch:

@@ -5,6 +5,9 @@ fold, surgery, mechanics on the tube, a token round it; and a growing tissue
 from __future__ import annotations
 
 import os
+import sys
+import time
+import warnings
 from typing import Any, Callable
 
 from . import _core
@@ -12,6 +15,39 @@ from .complex import Complex
 from .dynamics import Mechanics, _fold_options, _integrator_options
 
 __all__ = ["FoldScene", "GrowthScene", "TubeScene"]
+
+
+class _StepBar:
+    """The progress of a long run: its phase, the gap still to close and the steps per
+    second, on a tqdm bar when tqdm is installed, else on one line of stderr."""
+
+    def __init__(self) -> None:
+        self._steps = 0
+        self._start = time.monotonic()
+        try:
+            from tqdm.auto import tqdm  # type: ignore[import-untyped]
+        except ImportError:
+            self._bar: Any = None
+        else:
+            self._bar = tqdm(unit="step", dynamic_ncols=True)
+
+    def show(self, phase: str, steps: int, gap: float) -> None:
+        what = f"gap {gap:.3g} a" if phase == "folding" else ""
+        if self._bar is not None:
+            self._bar.set_description(phase, refresh=False)
+            self._bar.set_postfix_str(what, refresh=False)
+            self._bar.update(steps - self._steps)
+        else:
+            rate = steps / max(time.monotonic() - self._start, 1e-9)
+            sys.stderr.write(f"\r{phase}: {what + ', ' if what else ''}step {steps}, {rate:.0f} steps/s   ")
+            sys.stderr.flush()
+        self._steps = steps
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+        else:
+            sys.stderr.write("\n")
 
 
 class FoldScene:
@@ -92,9 +128,17 @@ class TubeScene:
     ``seam_kinetic`` — and ``elsewhere``), ``counts_before``/``counts_after``
     (tuples), ``betti_before``/``betti_after``, ``valid_after``,
     ``max_energy_rise_after``, ``energy_settled``, ``token_start``, ``token_steps``,
-    ``token_laps``, ``seam_crossings``, ``token_turns``, ``surgery_checks``,
-    ``seconds`` (fold with the surgery, after) and ``text`` (the summary as the CLI
-    prints it).
+    ``token_laps``, ``seam_crossings``, ``token_turns``, ``tube`` (the result is
+    the closed tube: every pair of end cells merged, valid, the tube's Betti numbers
+    and cell counts) and ``problem`` (why not, else ``""``), ``surgery_checks``
+    (tries of the surgery) and ``reach_checks`` (steps checked for an end vertex
+    within epsilon of its partner: the surgery is tried only after those where one
+    is), ``seconds`` (fold with the surgery, after) and ``text`` (the summary as the
+    CLI prints it).
+
+    Only the two end boundaries may merge: their (D-1)-cells carry the symbol field
+    ``end`` (``'start`` at x = 0, ``'finish`` at x = nx a), and the surgery is
+    :meth:`topocoll.rules.models.surgery` with ``ends=("end", "start", "finish")``.
     """
 
     def __init__(
@@ -140,13 +184,45 @@ class TubeScene:
     def mechanics(self) -> Mechanics:
         return self._mechanics
 
-    def run(self, frame: Callable[[str, int, float], Any] | None = None, every: int = 100) -> dict[str, Any]:
+    @property
+    def gap(self) -> float:
+        """The gap still to close, in units of ``a``: the largest distance between an end
+        vertex not merged yet and its partner at the other end (0 once closed)."""
+        return float(self._s.gap)
+
+    def run(
+        self,
+        frame: Callable[[str, int, float], Any] | None = None,
+        every: int = 100,
+        *,
+        progress: bool = False,
+    ) -> dict[str, Any]:
         """Runs the scene once. ``frame(phase, step, time)`` is called every ``every``
         mechanics steps while folding and settling, right after each firing of the
         surgery (phase ``"closed"``), after every move of the token, and at the end;
         phases are ``"folding"``, ``"closed"``, ``"settling"``, ``"token"``. Ctrl-C
-        stops the run at the next frame (KeyboardInterrupt)."""
-        return dict(self._s.run(frame, int(every)))
+        stops the run at the next frame (KeyboardInterrupt).
+
+        ``progress=True`` shows the phase, the gap still to close and the steps per
+        second (a tqdm bar when tqdm is installed, else a line on stderr), updated at
+        the frames. A run whose result is not the closed tube (``summary["tube"]``
+        false; ``summary["problem"]`` says why) warns with a ``RuntimeWarning``."""
+        bar = _StepBar() if progress else None
+
+        def on_frame(phase: str, step: int, t: float) -> None:
+            if bar is not None:
+                bar.show(phase, step, self.gap)
+            if frame is not None:
+                frame(phase, step, t)
+
+        try:
+            summary = dict(self._s.run(on_frame if frame is not None or bar is not None else None, int(every)))
+        finally:
+            if bar is not None:
+                bar.close()
+        if not summary["tube"]:
+            warnings.warn(f"TubeScene: not a tube: {summary['problem']}", RuntimeWarning, stacklevel=2)
+        return summary
 
 
 class GrowthScene:

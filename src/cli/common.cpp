@@ -1,6 +1,9 @@
 #include "cli/common.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <ostream>
 
 namespace topocoll::cli {
@@ -60,6 +63,20 @@ void describe(const Complex& c, std::ostream& out) {
     for (const auto& col : c.fields(d).columns()) out << " " << col->name() << ":" << col->type().name();
     out << "\n";
   }
+}
+
+ProgressLine::ProgressLine() : on_(isatty(STDERR_FILENO) != 0) {}
+
+void ProgressLine::show(const std::string& what, std::int64_t steps) {
+  if (!on_) return;
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  const double rate = seconds > 0 ? static_cast<double>(steps) / seconds : 0.0;
+  std::fprintf(stderr, "\r%s, step %lld, %.0f steps/s   ", what.c_str(), static_cast<long long>(steps), rate);
+  std::fflush(stderr);
+}
+
+ProgressLine::~ProgressLine() {
+  if (on_) std::fputc('\n', stderr);
 }
 
 }  // namespace topocoll::cli

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <iosfwd>
@@ -20,6 +21,22 @@ enum ExitStatus : int {
   failure = 1,
   /// No subcommand, or an unknown one.
   no_command = 2,
+};
+
+/// A line on stderr rewritten in place, with the steps per second, when stderr is a
+/// terminal (nothing otherwise, so that logs stay clean).
+class ProgressLine {
+ public:
+  ProgressLine();
+  ProgressLine(const ProgressLine&) = delete;
+  ProgressLine& operator=(const ProgressLine&) = delete;
+  ~ProgressLine();
+  /// `what`, then the step and the steps per second since the line was made.
+  void show(const std::string& what, std::int64_t steps);
+
+ private:
+  bool on_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
 /// The run a parsed command line selected; main() calls it once the whole line has

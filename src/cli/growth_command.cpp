@@ -1,8 +1,6 @@
 // `topocoll grow`: the growing tissue, a row of Odell cells that grow and divide.
-#include <unistd.h>
 
 #include <chrono>
-#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -34,27 +32,6 @@ struct GrowArgs {
 
 /// A one-line bar on a terminal's stderr, rewritten in place; nothing when stderr
 /// is a file or a pipe (logs keep the summary only).
-class ProgressLine {
- public:
-  explicit ProgressLine(CellId target) : target_(target), on_(isatty(STDERR_FILENO) != 0) {}
-  void show(const GrowthScene& s) {
-    if (!on_) return;
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    const double rate = seconds > 0 ? static_cast<double>(s.mechanics().steps()) / seconds : 0.0;
-    std::fprintf(stderr, "\rgrowing: %lld / %lld cells, step %lld, %.0f steps/s   ",
-                 static_cast<long long>(s.cells()), static_cast<long long>(target_),
-                 static_cast<long long>(s.mechanics().steps()), rate);
-    std::fflush(stderr);
-  }
-  ~ProgressLine() {
-    if (on_) std::fputc('\n', stderr);
-  }
-
- private:
-  CellId target_;
-  bool on_;
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-};
 
 int grow(const GrowArgs& a) {
   GrowthScene scene(a.options());
@@ -66,8 +43,11 @@ int grow(const GrowArgs& a) {
   run.every = 200;
   const auto t0 = std::chrono::steady_clock::now();
   {
-    ProgressLine bar(a.cells);
-    run.progress = [&bar](const GrowthScene& s) { bar.show(s); };
+    ProgressLine bar;
+    run.progress = [&](const GrowthScene& s) {
+      bar.show("growing: " + std::to_string(s.cells()) + " / " + std::to_string(a.cells) + " cells",
+               s.mechanics().steps());
+    };
     scene.run(run);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -170,10 +171,18 @@ struct TubeArgs {
 /// change (the frames after the surgery have the new topology) to `out` if given.
 TubeSummary run_tube(TubeScene& scene, const fs::path& out, std::int64_t every, std::size_t* frames) {
   std::unique_ptr<TimeSeriesWriter> series = open_trajectory(out, scene.complex());
-  TubeScene::Frame frame;
-  if (series)
-    frame = [&](const TubeScene& s, TubeScene::Phase) { series->write(s.complex(), s.mechanics().time()); };
-  const TubeSummary summary = scene.run(frame, every);
+  TubeSummary summary;
+  {
+    ProgressLine bar;
+    const TubeScene::Frame frame = [&](const TubeScene& s, TubeScene::Phase phase) {
+      if (series) series->write(s.complex(), s.mechanics().time());
+      std::ostringstream what;
+      what << std::setprecision(3) << name(phase);
+      if (phase == TubeScene::Phase::folding) what << ": gap " << s.gap() << " a";
+      bar.show(what.str(), s.mechanics().steps());
+    };
+    summary = scene.run(frame, every);
+  }
   if (series) {
     if (frames) *frames = series->frames();
     series->close();
@@ -189,7 +198,8 @@ int tube(const TubeArgs& a) {
   const TubeSummary s = run_tube(scene, out, a.trajectory.every, &frames);
   std::cout << "tube " << sheet_title(o.fold) << "\n" << topocoll::describe(s, o);
   print_trajectory(out, frames);
-  return s.closure_step >= 0 && s.token_laps >= o.laps ? success : failure;
+  if (!s.tube) std::cerr << "topocoll tube: error: not a tube: " << s.problem << "\n";
+  return s.tube && s.token_laps >= o.laps ? success : failure;
 }
 
 /// One scene of the demo, written to `out`/NAME.h5, NAME.xdmf and NAME_final.h5;
@@ -214,7 +224,7 @@ bool demo_scene(const fs::path& out, int dim) {
             << "  " << fs::absolute(out / (name_of + ".h5")).string() << "\n"
             << "  " << fs::absolute(out / (name_of + "_final.h5")).string() << "  (the closed " << name_of
             << ")\n";
-  return s.closure_step >= 0 && s.token_laps >= o.laps && s.valid_after;
+  return s.tube && s.token_laps >= o.laps;
 }
 
 int demo(const fs::path& out) {

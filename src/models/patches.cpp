@@ -9,7 +9,7 @@ namespace topocoll::models {
 using namespace rewrite;
 using namespace detail;
 
-Patch surgery(int dimension, double epsilon, int corners) {
+Patch surgery(int dimension, double epsilon, int corners, const SurgeryEnds& ends) {
   TC_REQUIRE(dimension == 2 || dimension == 3, ValueError,
              "surgery: dimension = " << dimension << " (2 or 3)");
   TC_REQUIRE(std::isfinite(epsilon) && epsilon > 0, ValueError,
@@ -34,6 +34,13 @@ Patch surgery(int dimension, double epsilon, int corners) {
     (dimension == 3 ? f2.vertices : f2.faces).push_back(b.name);
     p.clauses.push_back(a);
     p.clauses.push_back(b);
+  }
+  if (!ends.field.empty()) {
+    TC_REQUIRE(!ends.first.empty() && !ends.second.empty(), ValueError,
+               "surgery: ends on field '" << ends.field << "' need both symbols (first, second)");
+    // Clause tests read their own cells: f1 is element 0, f2 element 1.
+    f1.test = eq(field(0, ends.field), symbol(ends.first));
+    f2.test = eq(field(1, ends.field), symbol(ends.second));
   }
   p.clauses.insert(p.clauses.begin(), {f1, f2});
   // Element indices: f1 = 0, f2 = 1, then a1, b1, a2, b2, ...

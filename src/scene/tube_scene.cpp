@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -30,6 +31,102 @@ void TubeOptions::validate() const {
 TubeScene::TubeScene(const TubeOptions& options) : options_(options) {
   options_.validate();
   fold_ = std::make_unique<FoldScene>(options_.fold);
+  open_pairs_ = fold_->end_pairs();
+  tag_end_cells();
+}
+
+void TubeScene::tag_end_cells() {
+  Complex& c = complex();
+  const int d = options_.fold.dimension - 1;
+  const auto n0 = static_cast<std::size_t>(c.count(0));
+  // 1: at x = 0, 2: at x = nx a.
+  std::vector<std::uint8_t> end_of(n0, 0);
+  for (const auto& [u, v] : fold_->end_pairs()) {
+    end_of[static_cast<std::size_t>(u)] = 1;
+    end_of[static_cast<std::size_t>(v)] = 2;
+  }
+  SymbolTable& symbols = c.values().symbols();
+  const Symbol start = symbols.intern("start"), finish = symbols.intern("finish");
+  Column& end = c.fields(d).add("end", FieldType::symbol(), false);
+  for (CellId x = 0; x < c.count(d); ++x) {
+    const auto vertices = c.incident(d, x, 0);
+    const std::uint8_t first = end_of[static_cast<std::size_t>(vertices[0])];
+    const bool all_same = std::all_of(vertices.begin(), vertices.end(),
+                                      [&](Index v) { return end_of[static_cast<std::size_t>(v)] == first; });
+    if (first == 0 || !all_same) continue;
+    end.write_symbol(static_cast<std::size_t>(x), first == 1 ? start.id : finish.id);
+  }
+}
+
+std::pair<double, double> TubeScene::open_pair_distances() const {
+  const Complex& c = complex();
+  static const char* names[3] = {"px", "py", "pz"};
+  const int E = c.embedding_dimension();
+  std::array<std::span<const double>, 3> p{};
+  for (int a = 0; a < E; ++a) p[static_cast<std::size_t>(a)] = c.field(0, names[a]).values<const double>();
+  double nearest2 = std::numeric_limits<double>::infinity(), farthest2 = 0;
+  for (const auto& [u, v] : open_pairs_) {
+    double d2 = 0;
+    for (int a = 0; a < E; ++a) {
+      const double d = p[static_cast<std::size_t>(a)][static_cast<std::size_t>(u)] -
+                       p[static_cast<std::size_t>(a)][static_cast<std::size_t>(v)];
+      d2 += d * d;
+    }
+    nearest2 = std::min(nearest2, d2);
+    farthest2 = std::max(farthest2, d2);
+  }
+  return {std::sqrt(nearest2), std::sqrt(farthest2)};
+}
+
+double TubeScene::gap() const {
+  return open_pairs_.empty() ? 0.0 : open_pair_distances().second / options_.fold.a;
+}
+
+std::string_view name(TubeScene::Phase phase) {
+  switch (phase) {
+    case TubeScene::Phase::folding:
+      return "folding";
+    case TubeScene::Phase::closed:
+      return "closed";
+    case TubeScene::Phase::settling:
+      return "settling";
+    case TubeScene::Phase::token:
+      return "token";
+  }
+  return "?";
+}
+
+namespace {
+
+/// The cells of the sheet's tube: closed_ring_of_cubes(nx, ny) in 3D, ring(nx) in 2D.
+Counts tube_counts(const FoldOptions& o) {
+  const CellId n = o.nx, m = o.ny;
+  if (o.dimension == 2) return {2 * n, 3 * n, n, 0};
+  return {2 * n * (m + 1), 2 * n * (m + 1) + 2 * n * m + n * (m + 1), 2 * n * m + n * (m + 1) + n * m, n * m};
+}
+
+}  // namespace
+
+void TubeScene::check_tube(TubeSummary& s, const TubeOptions& o) {
+  const std::int64_t expected = o.fold.dimension == 3 ? o.fold.ny : 1;
+  const std::vector<CellId> tube_betti =
+      o.fold.dimension == 3 ? std::vector<CellId>{1, 1, 0, 0} : std::vector<CellId>{1, 1, 0};
+  std::ostringstream why;
+  if (s.merged_pairs < expected)
+    why << "the sheet did not close within " << o.max_fold_steps << " steps (" << s.merged_pairs << " of "
+        << expected << " pairs of end cells merged)";
+  else if (s.merged_pairs > expected)
+    why << "the surgery merged " << s.merged_pairs << " pairs where the ends have " << expected;
+  else if (!s.valid_after)
+    why << "the map is invalid after the surgery";
+  else if (s.betti_after != tube_betti)
+    why << "the surgery did not make a tube: its Betti numbers are not (1,1,0"
+        << (o.fold.dimension == 3 ? ",0" : "") << ")";
+  else if (s.after != tube_counts(o.fold))
+    // A sheet glued onto itself elsewhere has a tube's Betti numbers too.
+    why << "the surgery did not make a tube: its cell counts are not those of the closed ring of cells";
+  s.problem = why.str();
+  s.tube = s.problem.empty();
 }
 
 TubeScene::~TubeScene() = default;
@@ -127,7 +224,10 @@ TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
   TubeSummary s;
   Complex& c = complex();
   const FoldOptions& o = options_.fold;
-  const rewrite::CompiledPatch surgery(models::surgery(o.dimension, o.epsilon * o.a), c);
+  // Only the two end boundaries may meet: any other boundary faces the fold brings
+  // together (a wide sheet's ends pass inside each other, docs/scene.md) stay apart.
+  const rewrite::CompiledPatch surgery(
+      models::surgery(o.dimension, o.epsilon * o.a, 0, {"end", "start", "finish"}), c);
   const std::int64_t expected = o.dimension == 3 ? o.ny : 1;
   s.before = c.counts();
   s.betti_before = c.betti();
@@ -138,7 +238,8 @@ TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
   s.betti_after = c.betti();
   s.valid_after = c.is_valid();
   s.seconds_fold = detail::seconds_since(t0);
-  if (s.merged_pairs < expected) return s;  // did not close within max_fold_steps
+  check_tube(s, options_);
+  if (!s.tube) return s;
   s.closure_step = s.merges.back().step;
   s.closure_time = s.merges.back().time;
 
@@ -174,6 +275,9 @@ rewrite::PatchMatches TubeScene::fold_until_match(const rewrite::CompiledPatch& 
   run.max_steps = options_.max_fold_steps - mechanics().steps();
   run.stop = [&](const Mechanics& m) {
     if (m.steps() % options_.check_every != 0) return false;
+    ++s.reach_checks;
+    // Every corner pair of a face pair is within epsilon before the surgery can match.
+    if (open_pair_distances().first >= options_.fold.epsilon * options_.fold.a) return false;
     ++s.surgery_checks;
     found = surgery.match(c, {}, options_.fold.threads);
     return found.size() > 0;
@@ -196,6 +300,15 @@ MergeEvent TubeScene::merge(const rewrite::CompiledPatch& surgery, const rewrite
   patch_options.threads = options_.fold.threads;
   const ApplyResult r = apply(c, surgery, patch_options);
   ev.pairs = r.applied[0];
+  if (r.renamed) {
+    std::vector<std::pair<Index, Index>> still_open;
+    for (auto [u, v] : open_pairs_) {
+      u = (*r.renamed)(0, u);
+      v = (*r.renamed)(0, v);
+      if (u != v) still_open.emplace_back(u, v);
+    }
+    open_pairs_ = std::move(still_open);
+  }
   std::vector<Index> merged;
   for (Index v : seam) merged.push_back(r.renamed ? (*r.renamed)(0, v) : v);
   sort_unique(merged);
@@ -295,10 +408,11 @@ std::string describe(const TubeSummary& s, const TubeOptions& o) {
         << ", its kinetic energy " << e.before.seam_kinetic << " -> " << e.after.seam_kinetic
         << ", elsewhere " << e.elsewhere << "\n";
   }
-  if (s.closure_step < 0) {
-    out << "the sheet did not close within " << o.max_fold_steps << " steps (" << s.merged_pairs << " of "
-        << (D == 3 ? o.fold.ny : 1) << " pairs merged, " << s.surgery_checks << " surgery checks)\n";
-    out << "now:    " << counts(s.after, D) << ", Betti " << betti(s.betti_after) << "\n";
+  if (!s.tube) {
+    out << "NOT A TUBE: " << s.problem << "; " << s.surgery_checks << " surgery tries\n";
+    out << "before: " << counts(s.before, D) << ", Betti " << betti(s.betti_before) << "\n";
+    out << "now:    " << counts(s.after, D) << ", Betti " << betti(s.betti_after) << ", "
+        << (s.valid_after ? "valid" : "INVALID") << "\n";
     return out.str();
   }
   out << "closure: the tube closed after step " << s.closure_step << " (t = " << s.closure_time << ")\n";
@@ -311,8 +425,8 @@ std::string describe(const TubeSummary& s, const TubeOptions& o) {
       << " crossing" << (s.seam_crossings == 1 ? "" : "s") << " of the former seam, " << s.token_laps
       << " lap" << (s.token_laps == 1 ? "" : "s") << " back to its start, " << s.token_turns << " turn"
       << (s.token_turns == 1 ? "" : "s") << "\n";
-  out << "time: fold and surgery " << s.seconds_fold << " s (" << s.surgery_checks
-      << " surgery checks), after " << s.seconds_after << " s\n";
+  out << "time: fold and surgery " << s.seconds_fold << " s (" << s.surgery_checks << " surgery tries, in "
+      << s.reach_checks << " steps checked for an end vertex in reach), after " << s.seconds_after << " s\n";
   return out.str();
 }
 

@@ -61,6 +61,20 @@ def test_surgery_closes_the_curled_sheet_into_a_tube():
     assert np.allclose(sorted_points(s), sorted_points(tube), atol=1e-9)
 
 
+def test_surgery_kept_to_the_tagged_ends():
+    s = curled_sheet(20, 2)
+    surgery = R.models.surgery(3, 0.05, ends=("end", "start", "finish"))
+    s.add_field(2, "end", "symbol", present=False)
+    assert surgery.apply(s).applied == [0]  # no face is tagged: none is a candidate
+    for f in s.boundary(2):
+        vs = s.vertices_of(2, f)
+        column = set((vs // 6).tolist())  # vertex (i, j, k) is (i (ny + 1) + j) 2 + k
+        if column in ({0}, {20}):
+            s.set_value(2, f, "end", tc.Symbol("start" if column == {0} else "finish"))
+    assert surgery.apply(s).applied == [2]
+    assert s.counts == (120, 260, 180, 40) and s.betti() == (1, 1, 0, 0) and s.is_valid()
+
+
 def test_surgery_leaves_a_flat_sheet_alone():
     s = tc.sheet(20, 2)
     r = R.models.surgery(3, EPS).apply(s)

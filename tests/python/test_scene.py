@@ -22,6 +22,25 @@ def test_the_sheet_closes_into_a_tube_and_the_token_goes_round():
     assert s["max_energy_rise_after"] <= 1e-12 * s["merges"][0]["before"]["energy"]
     assert "closed" in phases and phases[0] == "folding" and phases[-1] == "token"
     assert "Betti (1,1,0,0)" in s["text"]
+    assert s["tube"] and s["problem"] == "" and scene.gap == 0.0
+    assert 1 <= s["surgery_checks"] < s["reach_checks"] // 100
+
+
+def test_the_tube_scene_shows_its_phase_gap_and_speed(capsys):
+    pytest.importorskip("tqdm")
+    s = tc.TubeScene(20, 2, settle_steps=10).run(every=2000, progress=True)
+    err = capsys.readouterr().err
+    assert s["tube"]
+    assert "folding" in err and "gap" in err and "step/s" in err and "token" in err
+
+
+def test_a_run_that_is_not_a_tube_says_so():
+    scene = tc.TubeScene(20, 2, max_fold_steps=500)
+    with pytest.warns(RuntimeWarning, match="not a tube: the sheet did not close within 500 steps"):
+        s = scene.run()
+    assert not s["tube"] and "did not close" in s["problem"] and s["token_steps"] == 0
+    assert "NOT A TUBE" in s["text"]
+    assert scene.gap > 1.0
 
 
 def test_the_2d_ring():

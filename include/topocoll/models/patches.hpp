@@ -16,7 +16,13 @@ using rewrite::Patch;
 ///   f1:[dim=D-1, on the boundary, vertices (~a1..~ak)], f2:[... (~b1..~bk)],
 ///   near(f1, f2, epsilon), P: |a_i - b_i| < epsilon for all i  =>  merge(f1, f2)
 /// `corners`: 4 for the quads of a sheet of cubes, 2 for the edges of a 2D ring.
-Patch surgery(int dimension, double epsilon, int corners = 0);
+/// `ends`, when its field is named, keeps the surgery to the boundaries that are meant
+/// to meet (see SurgeryEnds).
+struct SurgeryEnds {
+  std::string field;          ///< a symbol field of the (D-1)-cells ("": any boundary cells)
+  std::string first, second;  ///< f1 carries `first` there, f2 `second` (absent: neither)
+};
+Patch surgery(int dimension, double epsilon, int corners = 0, const SurgeryEnds& ends = {});
 
 /// Cell division of hexahedral 3-cells whose bool field `flag` is true: the cell is
 /// cut in two by a new 2-cell through the midpoints of four parallel edges.

@@ -69,6 +69,11 @@ struct TubeSummary {
   Counts before{}, after{};        ///< before the first merge, after the last
   std::vector<CellId> betti_before, betti_after;
   bool valid_after = false;
+  /// The result is the closed tube: every pair of end cells merged, a valid map with
+  /// Betti numbers (1,1,0,0) ((1,1,0) in 2D). When not, `problem` says why and the
+  /// scene stops there (no settling, no token).
+  bool tube = false;
+  std::string problem;
   /// After the closure: the largest rise of the total energy from one step to the
   /// next (the damped springs at constant rest lengths only lose energy), and the
   /// energy at the end of the settling.
@@ -81,6 +86,9 @@ struct TubeSummary {
   std::int64_t token_turns = 0;     ///< times the token turned back (an open end): 0 on a closed tube
   double seconds_fold = 0, seconds_after = 0;  ///< folding with the surgery; after the closure
   std::int64_t surgery_checks = 0;             ///< times the surgery was tried
+  /// Steps checked for an end vertex within epsilon of its partner (the surgery is
+  /// tried only after those where one is).
+  std::int64_t reach_checks = 0;
 };
 
 class TubeScene {
@@ -104,6 +112,10 @@ class TubeScene {
   /// the end; it may throw to stop the run (the exception propagates).
   using Frame = std::function<void(const TubeScene&, Phase)>;
 
+  /// The largest distance, in units of a, between an end vertex not merged yet and
+  /// its partner at the other end (0 once the tube is closed): the gap still to close.
+  double gap() const;
+
   /// Runs the whole scene; a second call throws.
   TubeSummary run(const Frame& frame = {}, std::int64_t every = 100);
 
@@ -116,11 +128,22 @@ class TubeScene {
   MergeEvent merge(const rewrite::CompiledPatch& surgery, const rewrite::PatchMatches& found);
   void settle(TubeSummary& s, const Frame& frame, std::int64_t every);
   void token_lap_run(TubeSummary& s, const Frame& frame);
+  /// The symbol field `end` of the (D-1)-cells: 'start on those of the end x = 0,
+  /// 'finish on those of x = nx a, absent elsewhere.
+  void tag_end_cells();
+  /// The smallest and the largest distance of the end vertex pairs not merged yet. O(ny).
+  std::pair<double, double> open_pair_distances() const;
+  static void check_tube(TubeSummary& s, const TubeOptions& o);
 
   TubeOptions options_;
   std::unique_ptr<FoldScene> fold_;
+  /// The end vertex pairs (x = 0, x = nx a) not merged yet, followed through merges.
+  std::vector<std::pair<Index, Index>> open_pairs_;
   bool ran_ = false;
 };
+
+/// "folding", "closed", "settling", "token".
+std::string_view name(TubeScene::Phase phase);
 
 /// The summary as the CLI prints it (several lines).
 std::string describe(const TubeSummary& summary, const TubeOptions& options);

@@ -213,6 +213,65 @@ TEST_CASE("surgery: tried after local edits, it matches as on a fresh copy and k
   REQUIRE(c.betti() == std::vector<CellId>{1, 1, 0, 0});
 }
 
+namespace {
+/// The symbol field `end` of the 2-cells of a sheet: 'start on the faces of x = 0,
+/// 'finish on those of x = nx (from the flat sheet's vertex ids), absent elsewhere.
+void tag_end_faces(Complex& c, CellId nx, CellId ny) {
+  Column& end = c.fields(2).add("end", FieldType::symbol(), false);
+  const Symbol start = c.values().symbols().intern("start"), finish = c.values().symbols().intern("finish");
+  for (CellId f = 0; f < c.count(2); ++f) {
+    std::set<CellId> column;
+    for (Index v : c.incident(2, f, 0)) column.insert(v / (2 * (ny + 1)));
+    if (column.size() != 1 || (*column.begin() != 0 && *column.begin() != nx)) continue;
+    end.write_symbol(static_cast<std::size_t>(f), *column.begin() == 0 ? start.id : finish.id);
+  }
+}
+}  // namespace
+
+TEST_CASE("surgery kept to the ends: boundary faces that meet elsewhere stay apart") {
+  const models::SurgeryEnds ends{"end", "start", "finish"};
+  SECTION("the curled sheet: the tagged end faces merge, both pairs") {
+    Complex c = curled_sheet(20, 2);
+    tag_end_faces(c, 20, 2);
+    const CompiledPatch s(models::surgery(3, 0.05, 0, ends), c);
+    REQUIRE(run(c, s, 2).applied[0] == 2);
+    require_valid(c, {120, 260, 180, 40});
+    REQUIRE(c.betti() == std::vector<CellId>{1, 1, 0, 0});
+  }
+  SECTION("a sheet rolled past a full turn: its windings touch, its ends do not meet") {
+    // Wound as a spiral on the ring of 18 cubes, one cell thickness inwards per turn:
+    // the 20x2 sheet's cubes 18 and 19 lie inside cubes 0 and 1, their outer walls on
+    // the inner walls there (boundary faces all, in orientations a merge accepts).
+    Complex c = sheet(20, 2);
+    for (CellId v = 0; v < c.count(0); ++v) {
+      const P3 p = position(c, v);
+      const CellId i = std::lround(p[0]);
+      const int k = static_cast<int>(std::lround(p[2])) + (i >= 18 ? 1 : 0);
+      set_position(c, v, wedge_position(i, std::lround(p[1]), k, 18, 1.0));
+    }
+    tag_end_faces(c, 20, 2);
+    const CompiledPatch any(models::surgery(3, 0.05), c);
+    // The unrestricted surgery glues the windings together: a loop with the Betti
+    // numbers of a tube (a strip glued onto itself), but not the tube's cells.
+    Complex glued = c.copy();
+    REQUIRE(run(glued, any, 1).applied[0] == 4);
+    REQUIRE(glued.is_valid());
+    REQUIRE(glued.betti() == std::vector<CellId>{1, 1, 0, 0});
+    REQUIRE(glued.counts()[2] == 182 - 4);
+    const CompiledPatch kept(models::surgery(3, 0.05, 0, ends), c);
+    REQUIRE(kept.match(c, {}, 1).size() == 0);
+    REQUIRE(run(c, kept, 1).applied[0] == 0);
+    require_valid(c, {126, 267, 182, 40});
+  }
+  SECTION("only tagged faces are candidates, and each side keeps its symbol") {
+    Complex c = curled_sheet(20, 2);
+    c.fields(2).add("end", FieldType::symbol(), false);
+    const CompiledPatch s(models::surgery(3, 0.05, 0, ends), c);
+    REQUIRE(s.match(c, {}, 1).size() == 0);
+  }
+  REQUIRE_THROWS_AS(models::surgery(3, 0.05, 0, {"end", "start", ""}), ValueError);
+}
+
 TEST_CASE("surgery: the 2D row of squares becomes a ring") {
   Complex c = curled_row(12);
   require_valid(c, {26, 37, 12, 0});

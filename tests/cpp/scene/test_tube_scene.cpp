@@ -56,6 +56,13 @@ TEST_CASE("tube scene: the 20x2 sheet closes into a tube and the token goes roun
   REQUIRE(s.betti_before == std::vector<CellId>{1, 0, 0, 0});
   REQUIRE(s.betti_after == std::vector<CellId>{1, 1, 0, 0});
   REQUIRE(s.valid_after);
+  REQUIRE(s.tube);
+  REQUIRE(s.problem.empty());
+  // The surgery is tried only in the steps that bring an end vertex within epsilon of
+  // its partner, the last ones before the closure.
+  REQUIRE(s.reach_checks == s.closure_step);
+  REQUIRE(s.surgery_checks >= 1);
+  REQUIRE(s.surgery_checks < s.closure_step / 100);
   require_valid(scene.complex(), {120, 260, 180, 40});
   REQUIRE(closed_frames == 1);
   REQUIRE(frames > 2);
@@ -119,8 +126,38 @@ TEST_CASE("tube scene: a sheet that has not closed is left open") {
   const TubeSummary s = scene.run();
   REQUIRE(s.closure_step == -1);
   REQUIRE(s.merged_pairs == 0);
+  REQUIRE_FALSE(s.tube);
+  REQUIRE(s.problem.find("did not close within 500 steps (0 of 2 pairs") != std::string::npos);
   require_valid(scene.complex(), {126, 267, 182, 40});
-  REQUIRE(describe(s, o).find("did not close") != std::string::npos);
+  REQUIRE(describe(s, o).find("NOT A TUBE: the sheet did not close") != std::string::npos);
+  REQUIRE(s.token_steps == 0);
+}
+
+TEST_CASE("tube scene: only the end cells are tagged to meet") {
+  for (int dim : {3, 2}) {
+    TubeOptions o;
+    o.fold.dimension = dim;
+    o.fold.nx = 7;
+    o.fold.ny = 3;
+    TubeScene scene(o);
+    const Complex& c = scene.complex();
+    const Column& end = c.field(dim - 1, "end");
+    const auto& symbols = c.values().symbols();
+    const auto px = c.field(0, "px").values<const double>();
+    int starts = 0, finishes = 0;
+    for (CellId x = 0; x < c.count(dim - 1); ++x) {
+      if (!end.present(static_cast<std::size_t>(x))) continue;
+      const std::string name =
+          symbols.name(Symbol{end.values<const std::int32_t>()[static_cast<std::size_t>(x)]});
+      // Every vertex of a tagged cell is on its end of the flat sheet.
+      for (Index v : c.incident(dim - 1, x, 0))
+        REQUIRE(px[static_cast<std::size_t>(v)] == (name == "start" ? 0.0 : 7.0));
+      (name == "start" ? starts : finishes) += 1;
+    }
+    const int rows = dim == 3 ? 3 : 1;
+    REQUIRE(starts == rows);
+    REQUIRE(finishes == rows);
+  }
 }
 
 TEST_CASE("tube scene: bad options and a second run") {
