@@ -5,21 +5,71 @@
 // the token add. Goal: the 20x2 scene in under 0.2 s.
 //
 //   bench_scene [--sizes 20x2] [--repeats 5] [--check-every 1,10] [--threads 1]
+//               [--scale-sizes 20x2,100x10,316x316,1000x1000] [--scale-steps 20]
 // (larger sheets close much later: 40x4 at step 185455, some 3 s of mechanics.)
+//
+// Second table, at scale: for each sheet, in a child process of its own, the scene's
+// per-step costs without running it to the closure (which takes 10^5 steps and more on
+// wide sheets, docs/scene.md): a fold step, the reach test the scene makes every step
+// (TubeScene::gap, the same O(ny) loop over the end vertex pairs), one try of the
+// surgery kept to the ends (what a step costs once an end vertex is in reach), and the
+// peak memory beside the complex and the springs.
 #include <cstdio>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "measure.hpp"
+#include "topocoll/dynamics/springs.hpp"
+#include "topocoll/models/models.hpp"
+#include "topocoll/rewrite/compiled_patch.hpp"
 #include "topocoll/scene/fold_scene.hpp"
 #include "topocoll/scene/tube_scene.hpp"
 
 using namespace topocoll;
 
+namespace {
+
+/// One row of the at-scale table, printed by the child that measured it.
+void scale_row(std::int64_t nx, std::int64_t ny, int threads, int steps) {
+  TubeOptions o;
+  o.fold.nx = nx;
+  o.fold.ny = ny;
+  o.fold.threads = threads;
+  TubeScene scene(o);
+  Mechanics& m = scene.mechanics();
+  Mechanics::Run one;
+  one.max_steps = 1;
+  m.run(one);  // warm: the springs compiled, pages touched
+  m.run(one);
+  std::vector<double> step, reach, tries;
+  for (int k = 0; k < steps; ++k) step.push_back(bench::seconds_of([&] { m.run(one); }));
+  volatile double sink = 0;
+  for (int k = 0; k < 201; ++k) reach.push_back(bench::seconds_of([&] { sink = sink + scene.gap(); }));
+  const rewrite::CompiledPatch surgery(
+      models::surgery(3, o.fold.epsilon * o.fold.a, 0, {"end", "start", "finish"}), scene.complex());
+  std::size_t found = 0;
+  for (int k = 0; k < 5; ++k)
+    tries.push_back(bench::seconds_of([&] { found = surgery.match(scene.complex(), {}, threads).size(); }));
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  const double peak = static_cast<double>(u.ru_maxrss) * 1024.0;
+  const double complex_bytes = static_cast<double>(scene.complex().memory_bytes());
+  const double spring_bytes = static_cast<double>(m.network().bytes());
+  const double t_step = bench::median(step), t_reach = bench::median(reach), t_try = bench::median(tries);
+  std::printf("%-10s %9lld %11.3f %11.2f %8.5f %11.2f %8.3f %6zu %9.0f %9.0f %9.0f %7.2f %7.2f\n",
+              (std::to_string(nx) + "x" + std::to_string(ny)).c_str(), static_cast<long long>(nx * ny),
+              1e3 * t_step, 1e6 * t_reach, t_reach / t_step, 1e3 * t_try, t_try / t_step, found,
+              complex_bytes / 1e6, spring_bytes / 1e6, peak / 1e6, peak / complex_bytes,
+              peak / (complex_bytes + spring_bytes));
+  std::fflush(stdout);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  std::string sizes = "20x2", checks = "1,10";
-  int repeats = 5, threads = 1;
+  std::string sizes = "20x2", checks = "1,10", scale_sizes = "20x2,100x10,316x316,1000x1000";
+  int repeats = 5, threads = 1, scale_steps = 20;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--sizes")
@@ -30,6 +80,10 @@ int main(int argc, char** argv) {
       checks = v;
     else if (k == "--threads")
       threads = std::stoi(v);
+    else if (k == "--scale-sizes")
+      scale_sizes = v;
+    else if (k == "--scale-steps")
+      scale_steps = std::stoi(v);
     else {
       std::fprintf(stderr, "unknown option %s\n", k.c_str());
       return 2;
@@ -85,5 +139,26 @@ int main(int argc, char** argv) {
     std::printf("  (the fold alone closes at step %lld by its gap test)\n",
                 static_cast<long long>(fold_closure));
   }
+  if (scale_sizes.empty()) return 0;
+  std::printf(
+      "\nat scale: per-step costs of the scene (defaults, %d thread(s)); medians of %d fold steps, 201 reach "
+      "tests, 5 "
+      "tries;\n  reach = the O(ny) test of the end vertex pairs made every step; try = one match of the "
+      "surgery kept "
+      "to\n  the ends (made only in steps where an end vertex is in reach); peak = the child's VmHWM\n",
+      threads, scale_steps);
+  std::printf("%-10s %9s %11s %11s %8s %11s %8s %6s %9s %9s %9s %7s %7s\n", "sheet", "cubes", "step ms",
+              "reach us", "r/step", "try ms", "t/step", "found", "cx MB", "springs", "peak MB", "p/cx",
+              "p/(c+s)");
+  for (auto [nx, ny] : bench::parse_sizes(scale_sizes)) {
+    std::fflush(stdout);  // the child must not print the parent's buffer again
+    bench::in_child([&, nx = nx, ny = ny] {
+      scale_row(nx, ny, threads, scale_steps);
+      return 0.0;
+    });
+  }
+  std::printf(
+      "goal: the check tried every step <= 10%% of a mechanics step at every size (r/step); peak <= 1.3x "
+      "the sheet\n");
   return 0;
 }
