@@ -34,6 +34,7 @@ from .complex import Cell, Complex
 from .dynamics import INTEGRATORS, Mechanics
 from .io import TimeSeriesWriter, from_meshio, load, read_mesh, save
 from .scene import FoldScene, GrowthScene, TubeScene
+from .sweeps import sweep
 
 __all__ = [
     "Cell",
@@ -64,5 +65,6 @@ __all__ = [
     "ring",
     "save",
     "sheet",
+    "sweep",
     "triangle",
 ]

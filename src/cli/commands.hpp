@@ -15,6 +15,9 @@ void add_fold(CLI::App& app, Action& action);
 // growth_command.cpp: the growing tissue.
 void add_grow(CLI::App& app, Action& action);
 
+// sweep_command.cpp: parameter sweeps on Dask (the Python package's).
+void add_sweep(CLI::App& app, Action& action);
+
 // collection_commands.cpp: saved topological collections.
 void add_info(CLI::App& app, Action& action);
 void add_build(CLI::App& app, Action& action);

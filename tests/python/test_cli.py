@@ -23,6 +23,7 @@ SUBCOMMANDS = {
     "tube": ["--nx", "--check-every", "--settle", "--laps", "--max-steps", "--every"],
     "fold": ["--nx", "--ny", "--dim", "--dt", "--integrator", "--steps", "--max-steps"],
     "grow": ["--cells", "--rate", "--division-area", "--divide-every", "--out", "--every"],
+    "sweep": ["FILE", "--scheduler", "--workers", "--out"],
     "info": ["FILE"],
     "build": ["sheet", "ring", "tube", "grid"],
     "build sheet": ["NX", "NY", "--a", "--out"],
