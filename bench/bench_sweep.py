@@ -5,8 +5,10 @@ Both tables are checked to agree run by run (closure step, final energy) first.
 
     .venv/bin/python bench/bench_sweep.py [--runs 64] [--workers 2] [--repeats 3]
 
-Goal: the cluster >= 1.8x the serial runs (2 workers on the 2-core machine). The
-cluster's start (about 2 s) is counted on its side.
+Goal: the cluster >= 1.8x the serial runs (2 workers on the 2-core machine). Two
+cluster figures: the embedded one (`client=None`: the cluster's start and the workers'
+first import of topocoll counted), and a cluster already running (`client=` a Client of
+a LocalCluster that ran one sweep before).
 """
 
 from __future__ import annotations
@@ -34,22 +36,36 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     a = ap.parse_args()
     runs = parameter_grid(a.runs)
-    serial, cluster = [], []
-    for _ in range(a.repeats):
-        t0 = time.perf_counter()
-        rows = [sweeps.run_one("tube", i, p) for i, p in enumerate(runs)]
-        serial.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        table = tc.sweep("tube", runs, workers=a.workers)
-        cluster.append(time.perf_counter() - t0)
-        for row, (_, got) in zip(rows, table.iterrows()):
+    from distributed import Client, LocalCluster
+
+    def check(rows: list[dict[str, object]], table: object) -> None:
+        for row, (_, got) in zip(rows, table.iterrows()):  # type: ignore[attr-defined]
             assert row["error"] == "" and got["error"] == "", (row["error"], got["error"])
             assert row["closure_step"] == got["closure_step"] and row["final_energy"] == got["final_energy"]
-    s, c = statistics.median(serial), statistics.median(cluster)
-    print(f"sweep of {len(runs)} runs of the 20x2 tube scene, medians of {a.repeats}")
-    print(f"{'serial s':>10} {'cluster s':>10} {'workers':>8} {'speed-up':>9} {'per run ms':>11}")
-    print(f"{s:10.2f} {c:10.2f} {a.workers:8d} {s / c:8.2f}x {1e3 * s / len(runs):11.1f}")
-    print(f"goal: the cluster >= 1.8x the serial runs: {s / c:.2f}x, {'met' if s / c >= 1.8 else 'NOT met'}")
+
+    serial, embedded, running = [], [], []
+    with (
+        LocalCluster(n_workers=a.workers, threads_per_worker=1, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
+        tc.sweep("tube", runs[: 2 * a.workers], client=client)  # the workers import topocoll
+        for _ in range(a.repeats):
+            t0 = time.perf_counter()
+            rows = [sweeps.run_one("tube", i, p) for i, p in enumerate(runs)]
+            serial.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            check(rows, tc.sweep("tube", runs, client=client))
+            running.append(time.perf_counter() - t0)
+    for _ in range(a.repeats):
+        t0 = time.perf_counter()
+        check(rows, tc.sweep("tube", runs, workers=a.workers))
+        embedded.append(time.perf_counter() - t0)
+    s, r, e = statistics.median(serial), statistics.median(running), statistics.median(embedded)
+    print(f"sweep of {len(runs)} runs of the 20x2 tube scene, {a.workers} workers, medians of {a.repeats}")
+    print(f"{'serial s':>10} {'running s':>10} {'speed-up':>9} {'embedded s':>11} {'speed-up':>9} {'per run ms':>11}")
+    print(f"{s:10.2f} {r:10.2f} {s / r:8.2f}x {e:11.2f} {s / e:8.2f}x {1e3 * s / len(runs):11.1f}")
+    for what, t in (("a running cluster", r), ("the embedded cluster, its start counted", e)):
+        print(f"goal: >= 1.8x the serial runs, on {what}: {s / t:.2f}x, {'met' if s / t >= 1.8 else 'NOT met'}")
 
 
 if __name__ == "__main__":

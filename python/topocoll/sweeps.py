@@ -20,13 +20,18 @@ import time
 from collections.abc import Mapping, Sequence
 from typing import Any, Callable
 
-__all__ = ["SCENES", "grid", "run_one", "sweep", "main"]
+__all__ = ["SCENES", "grid", "run_batch", "run_one", "sweep", "main"]
+
+
+_QUIET = 1 << 40  # steps between progress calls in a task: none but the phases'
 
 
 def _tube(params: dict[str, Any], threads: int) -> dict[str, Any]:
     from .scene import TubeScene
 
-    s = TubeScene(**params, threads=threads).run()
+    # Frames take the GIL; in a worker's thread, beside the worker's event loop, each
+    # waits for the interpreter's switch interval (5 ms): only the phases' frames then.
+    s = TubeScene(**params, threads=threads).run(every=_QUIET)
     return {
         "tube": bool(s["tube"]),
         "problem": str(s["problem"]),
@@ -45,7 +50,7 @@ def _growth(params: dict[str, Any], threads: int) -> dict[str, Any]:
     cells = int(params.pop("cells", 100))
     max_steps = params.pop("max_steps", None)
     g = GrowthScene(**params, threads=threads)
-    steps = g.run(cells, max_steps=max_steps)
+    steps = g.run(cells, max_steps=max_steps, every=_QUIET)
     return {
         "steps": int(steps),
         "cells": int(g.cells),
@@ -89,6 +94,11 @@ def run_one(scene: str, index: int, parameters: dict[str, Any], threads: int = 1
     return row
 
 
+def run_batch(scene: str, batch: Sequence[tuple[int, dict[str, Any]]], threads: int = 1) -> list[dict[str, Any]]:
+    """Runs several parameter sets, ``(index, parameters)``, as one task: the rows."""
+    return [run_one(scene, i, p, threads) for i, p in batch]
+
+
 def _connect(client: Any, workers: int | None) -> tuple[Any, Callable[[], None]]:
     """The client to use and how to release what this sweep made."""
     from distributed import Client, LocalCluster
@@ -119,6 +129,7 @@ def sweep(
     client: Any = None,
     workers: int | None = None,
     threads_per_task: int = 1,
+    runs_per_task: int | None = None,
     progress: bool = False,
     out: str | os.PathLike[str] | None = None,
 ) -> Any:
@@ -133,7 +144,10 @@ def sweep(
     ``client``: None for an embedded ``LocalCluster`` of ``workers`` processes (all
     cores by default), a scheduler address (``"tcp://host:8786"``), or a
     ``distributed.Client`` (any cluster: dask-jobqueue's ``SLURMCluster``, ...).
-    Each task runs with ``threads_per_task`` engine threads (1 by default).
+    Each task runs with ``threads_per_task`` engine threads (1 by default), and
+    ``runs_per_task`` runs one after the other (default: the runs over four tasks per
+    worker thread, so that short runs do not pay Dask's cost per task, about 10% of a
+    0.3 s run here, while the tasks still balance the workers).
 
     Columns: ``run``, the parameters, the scene's results (tube: ``tube``, ``problem``,
     ``closure_step``, ``closure_time``, ``final_energy``, ``betti``, ``token_laps``;
@@ -150,6 +164,8 @@ def sweep(
         raise ValueError(f"sweep: unknown scene '{scene}' (one of {', '.join(SCENES)})")
     if threads_per_task < 1:
         raise ValueError(f"sweep: threads_per_task = {threads_per_task} must be >= 1")
+    if runs_per_task is not None and runs_per_task < 1:
+        raise ValueError(f"sweep: runs_per_task = {runs_per_task} must be >= 1")
     if isinstance(parameters, Mapping):
         runs = grid(parameters, fixed)
     else:
@@ -164,17 +180,21 @@ def sweep(
 
         bar = tqdm(total=len(runs), unit="run")
     try:
-        futures = [dask_client.submit(run_one, scene, i, p, threads_per_task, pure=False) for i, p in enumerate(runs)]
-        index_of = {f.key: i for i, f in enumerate(futures)}
+        per_task = runs_per_task or max(1, -(-len(runs) // (4 * max(1, sum(dask_client.nthreads().values())))))
+        batches = [list(enumerate(runs))[k : k + per_task] for k in range(0, len(runs), per_task)]
+        futures = [dask_client.submit(run_batch, scene, b, threads_per_task, pure=False) for b in batches]
+        batch_of = {f.key: b for f, b in zip(futures, batches)}
         try:
             for future in as_completed(futures):
-                i = index_of[future.key]
+                batch = batch_of[future.key]
                 try:
-                    rows[i] = future.result()
+                    for row in future.result():
+                        rows[row["run"]] = row
                 except Exception as e:  # noqa: BLE001 - a worker lost with its task
-                    rows[i] = {"run": i, **runs[i], "error": f"{type(e).__name__}: {e}", "seconds": float("nan")}
+                    for i, p in batch:
+                        rows[i] = {"run": i, **p, "error": f"{type(e).__name__}: {e}", "seconds": float("nan")}
                 if bar is not None:
-                    bar.update(1)
+                    bar.update(len(batch))
         except KeyboardInterrupt:
             dask_client.cancel(futures)
             raise

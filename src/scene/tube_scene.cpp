@@ -276,7 +276,8 @@ rewrite::PatchMatches TubeScene::fold_until_match(const rewrite::CompiledPatch& 
   run.stop = [&](const Mechanics& m) {
     if (m.steps() % options_.check_every != 0) return false;
     ++s.reach_checks;
-    // Every corner pair of a face pair is within epsilon before the surgery can match.
+    // The faces that close the tube pair each end vertex with its partner (the same j
+    // and k at the other end): none matches before one such pair is within epsilon.
     if (open_pair_distances().first >= options_.fold.epsilon * options_.fold.a) return false;
     ++s.surgery_checks;
     found = surgery.match(c, {}, options_.fold.threads);

@@ -46,6 +46,11 @@ def test_a_grid_on_two_workers_equals_the_runs_made_here_and_keeps_the_failed_on
         assert np.array_equal(f["k"][()], table["k"].to_numpy())
         assert [e.decode() for e in f["error"][()]] == list(table["error"])
     assert not list(tmp_path.glob("*.tmp*"))
+    # Several runs per task (the failing one among them): the same table.
+    batched = tc.sweep(
+        "tube", {"k": [10.0, 5.0], "dt": [0.01, -1.0]}, fixed=FIXED, client=cluster.scheduler_address, runs_per_task=3
+    )
+    assert batched.drop(columns="seconds").equals(table.drop(columns="seconds"))
 
 
 def test_a_list_of_runs_through_the_scheduler_address(cluster, tmp_path):
@@ -69,6 +74,8 @@ def test_bad_sweeps_are_refused_before_anything_runs(cluster):
         tc.sweep("tube", {"k": 1.0}, client=cluster.scheduler_address)
     with pytest.raises(ValueError, match="threads_per_task"):
         tc.sweep("tube", {"k": [1.0]}, threads_per_task=0, client=cluster.scheduler_address)
+    with pytest.raises(ValueError, match="runs_per_task"):
+        tc.sweep("tube", {"k": [1.0]}, runs_per_task=0, client=cluster.scheduler_address)
     with pytest.raises(ValueError, match="cannot write"):
         sw._write(pd.DataFrame({"a": [1]}), "table.xls")
 
