@@ -12,23 +12,48 @@
 // per-step costs without running it to the closure (which takes 10^5 steps and more on
 // wide sheets, docs/scene.md): a fold step, the reach test the scene makes every step
 // (TubeScene::gap, the same O(ny) loop over the end vertex pairs), one try of the
-// surgery kept to the ends (what a step costs once an end vertex is in reach), and the
-// peak memory beside the complex and the springs.
+// surgery kept to the ends (what a step costs once an end vertex is in reach), the
+// peak memory beside the complex and the springs; and one move of the token on the
+// closed ring of the same cells (closed_ring_of_cubes: the tube the scene ends with).
 #include <cstdio>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "measure.hpp"
+#include "topocoll/complex/builders.hpp"
 #include "topocoll/dynamics/springs.hpp"
 #include "topocoll/models/models.hpp"
+#include "topocoll/rewrite/apply.hpp"
 #include "topocoll/rewrite/compiled_patch.hpp"
+#include "topocoll/rewrite/compiled_transformation.hpp"
 #include "topocoll/scene/fold_scene.hpp"
 #include "topocoll/scene/tube_scene.hpp"
 
 using namespace topocoll;
 
 namespace {
+
+/// Median seconds of one move of the paper's token round row j = 0 of the closed ring
+/// of nx x ny cubes (as the scene sets it up: 'cell on the row, 'wall elsewhere).
+double token_move_seconds(std::int64_t nx, std::int64_t ny, int threads) {
+  Complex ring = closed_ring_of_cubes(nx, ny);
+  SymbolTable& symbols = ring.values().symbols();
+  const Symbol cell = symbols.intern("cell"), wall = symbols.intern("wall"), back = symbols.intern("back"),
+               token = symbols.intern("token");
+  Column& value = ring.fields(3).add("value", FieldType::symbol());
+  for (CellId x = 0; x < ring.count(3); ++x)
+    value.write_symbol(static_cast<std::size_t>(x), x % ny ? wall.id : cell.id);
+  value.write_symbol(0, back.id);
+  value.write_symbol(static_cast<std::size_t>(ny), token.id);
+  const rewrite::CompiledTransformation move(models::token(3, 2), ring);
+  ApplyOptions once;
+  once.threads = threads;
+  apply(ring, move, once);
+  std::vector<double> moves;
+  for (int k = 0; k < 21; ++k) moves.push_back(bench::seconds_of([&] { apply(ring, move, once); }));
+  return bench::median(moves);
+}
 
 /// One row of the at-scale table, printed by the child that measured it.
 void scale_row(std::int64_t nx, std::int64_t ny, int threads, int steps) {
@@ -57,11 +82,12 @@ void scale_row(std::int64_t nx, std::int64_t ny, int threads, int steps) {
   const double complex_bytes = static_cast<double>(scene.complex().memory_bytes());
   const double spring_bytes = static_cast<double>(m.network().bytes());
   const double t_step = bench::median(step), t_reach = bench::median(reach), t_try = bench::median(tries);
-  std::printf("%-10s %9lld %11.3f %11.2f %8.5f %11.2f %8.3f %6zu %9.0f %9.0f %9.0f %7.2f %7.2f\n",
+  const double t_token = token_move_seconds(nx, ny, threads);
+  std::printf("%-10s %9lld %11.3f %11.2f %8.5f %11.2f %8.3f %6zu %9.0f %9.0f %9.0f %7.2f %7.2f %9.1f\n",
               (std::to_string(nx) + "x" + std::to_string(ny)).c_str(), static_cast<long long>(nx * ny),
               1e3 * t_step, 1e6 * t_reach, t_reach / t_step, 1e3 * t_try, t_try / t_step, found,
               complex_bytes / 1e6, spring_bytes / 1e6, peak / 1e6, peak / complex_bytes,
-              peak / (complex_bytes + spring_bytes));
+              peak / (complex_bytes + spring_bytes), 1e6 * t_token);
   std::fflush(stdout);
 }
 
