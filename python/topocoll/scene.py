@@ -29,7 +29,9 @@ class _StepBar:
         except ImportError:
             self._bar: Any = None
         else:
-            self._bar = tqdm(unit="step", dynamic_ncols=True, bar_format="{desc}step {n_fmt} [{elapsed}, {rate_fmt}{postfix}]")
+            self._bar = tqdm(
+                unit="step", dynamic_ncols=True, bar_format="{desc}step {n_fmt} [{elapsed}, {rate_fmt}{postfix}]"
+            )
 
     def show(self, phase: str, steps: int, gap: float) -> None:
         what = f"gap {gap:.3g} a" if phase == "folding" else ""
