@@ -181,7 +181,8 @@ def sweep(
         bar = tqdm(total=len(runs), unit="run")
     try:
         per_task = runs_per_task or max(1, -(-len(runs) // (4 * max(1, sum(dask_client.nthreads().values())))))
-        batches = [list(enumerate(runs))[k : k + per_task] for k in range(0, len(runs), per_task)]
+        items = list(enumerate(runs))
+        batches = [items[k : k + per_task] for k in range(0, len(runs), per_task)]
         futures = [dask_client.submit(run_batch, scene, b, threads_per_task, pure=False) for b in batches]
         batch_of = {f.key: b for f, b in zip(futures, batches)}
         try:

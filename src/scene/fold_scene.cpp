@@ -74,21 +74,7 @@ FoldScene::FoldScene(const FoldOptions& options) : options_(options) {
 FoldScene::~FoldScene() = default;
 
 double FoldScene::gap() const {
-  static const char* names[3] = {"px", "py", "pz"};
-  const int E = complex_->embedding_dimension();
-  double worst = 0;
-  std::array<std::span<const double>, 3> p;
-  for (int c = 0; c < E; ++c) p[static_cast<std::size_t>(c)] = complex_->field(0, names[c]).values<double>();
-  for (auto [u, v] : end_pairs_) {
-    double d2 = 0;
-    for (int c = 0; c < E; ++c) {
-      const double d = p[static_cast<std::size_t>(c)][static_cast<std::size_t>(v)] -
-                       p[static_cast<std::size_t>(c)][static_cast<std::size_t>(u)];
-      d2 += d * d;
-    }
-    worst = std::max(worst, std::sqrt(d2));
-  }
-  return worst;
+  return detail::pair_distance_range(*complex_, end_pairs_).second;
 }
 
 std::int64_t FoldScene::run_until_closed(std::int64_t max_steps,

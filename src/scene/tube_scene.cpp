@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <set>
 #include <sstream>
 
@@ -59,23 +58,7 @@ void TubeScene::tag_end_cells() {
 }
 
 std::pair<double, double> TubeScene::open_pair_distances() const {
-  const Complex& c = complex();
-  static const char* names[3] = {"px", "py", "pz"};
-  const int E = c.embedding_dimension();
-  std::array<std::span<const double>, 3> p{};
-  for (int a = 0; a < E; ++a) p[static_cast<std::size_t>(a)] = c.field(0, names[a]).values<const double>();
-  double nearest2 = std::numeric_limits<double>::infinity(), farthest2 = 0;
-  for (const auto& [u, v] : open_pairs_) {
-    double d2 = 0;
-    for (int a = 0; a < E; ++a) {
-      const double d = p[static_cast<std::size_t>(a)][static_cast<std::size_t>(u)] -
-                       p[static_cast<std::size_t>(a)][static_cast<std::size_t>(v)];
-      d2 += d * d;
-    }
-    nearest2 = std::min(nearest2, d2);
-    farthest2 = std::max(farthest2, d2);
-  }
-  return {std::sqrt(nearest2), std::sqrt(farthest2)};
+  return detail::pair_distance_range(complex(), open_pairs_);
 }
 
 double TubeScene::gap() const {
@@ -98,6 +81,11 @@ std::string_view name(TubeScene::Phase phase) {
 
 namespace {
 
+/// The pairs of end cells the surgery merges to close the sheet: ny faces in 3D, one edge in 2D.
+std::int64_t end_cell_pairs(const FoldOptions& o) {
+  return o.dimension == 3 ? o.ny : 1;
+}
+
 /// The cells of the sheet's tube: closed_ring_of_cubes(nx, ny) in 3D, ring(nx) in 2D.
 Counts tube_counts(const FoldOptions& o) {
   const CellId n = o.nx, m = o.ny;
@@ -108,7 +96,7 @@ Counts tube_counts(const FoldOptions& o) {
 }  // namespace
 
 void TubeScene::check_tube(TubeSummary& s, const TubeOptions& o) {
-  const std::int64_t expected = o.fold.dimension == 3 ? o.fold.ny : 1;
+  const std::int64_t expected = end_cell_pairs(o.fold);
   const std::vector<CellId> tube_betti =
       o.fold.dimension == 3 ? std::vector<CellId>{1, 1, 0, 0} : std::vector<CellId>{1, 1, 0};
   std::ostringstream why;
@@ -228,7 +216,7 @@ TubeSummary TubeScene::run(const Frame& frame, std::int64_t every) {
   // together (a wide sheet's ends pass inside each other, docs/scene.md) stay apart.
   const rewrite::CompiledPatch surgery(
       models::surgery(o.dimension, o.epsilon * o.a, 0, {"end", "start", "finish"}), c);
-  const std::int64_t expected = o.dimension == 3 ? o.ny : 1;
+  const std::int64_t expected = end_cell_pairs(o);
   s.before = c.counts();
   s.betti_before = c.betti();
 
