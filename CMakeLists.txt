@@ -62,7 +62,7 @@ endif()
 find_package(CGAL 5.5 REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
-find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Threads REQUIRED)
 
 # -fno-math-errno and -fno-trapping-math let g++ vectorise loops that call sqrt and
 # select between values (nothing here traps on floating-point exceptions; results stay
@@ -98,6 +98,7 @@ endif()
 set(topocoll_sources
   src/core/error.cpp
   src/core/renaming.cpp
+  src/core/thread_pool.cpp
   src/values/field_type.cpp
   src/values/column.cpp
   src/values/field_table.cpp
@@ -157,7 +158,7 @@ target_include_directories(topocoll_objects
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(topocoll_objects PRIVATE ${topocoll_cxx_flags})
-target_link_libraries(topocoll_objects PUBLIC Eigen3::Eigen PRIVATE hdf5::hdf5 OpenMP::OpenMP_CXX)
+target_link_libraries(topocoll_objects PUBLIC Eigen3::Eigen PRIVATE hdf5::hdf5 Threads::Threads)
 target_compile_definitions(topocoll_objects PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
 
 # The two translation units that instantiate the CGAL map. CGAL's compile flags
@@ -178,7 +179,7 @@ add_library(topocoll::topocoll ALIAS topocoll)
 target_include_directories(topocoll PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(topocoll PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5 OpenMP::OpenMP_CXX)
+target_link_libraries(topocoll PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5 Threads::Threads)
 target_compile_definitions(topocoll PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
 set_target_properties(topocoll PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
@@ -186,7 +187,7 @@ set_target_properties(topocoll PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION $
 # (which must not depend on a shared library at run time).
 add_library(topocoll_static STATIC $<TARGET_OBJECTS:topocoll_objects> $<TARGET_OBJECTS:topocoll_cgal>)
 target_include_directories(topocoll_static PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(topocoll_static PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5 OpenMP::OpenMP_CXX)
+target_link_libraries(topocoll_static PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5 Threads::Threads)
 target_compile_definitions(topocoll_static PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
 
 if(NOT SKBUILD)

@@ -2,23 +2,29 @@
 // Deterministic data parallelism. Work is cut into fixed-size blocks whose layout
 // does not depend on the thread count, and every output element is written by one
 // block; reductions combine per-block partials in block order. Results are
-// therefore bit-identical for any number of threads.
-#include <omp.h>
-
+// therefore bit-identical for any number of threads. The blocks are taken
+// dynamically by the threads of core/thread_pool.hpp, so a thread whose core is busy
+// with another program delays nobody but itself.
 #include <algorithm>
 #include <cstddef>
-#include <exception>
 #include <vector>
+
+#include "core/thread_pool.hpp"
 
 namespace topocoll::detail {
 
 /// Items per block: small enough to balance two cores, large enough that the
 /// scheduling cost (~1 us) disappears behind the work.
-inline constexpr std::size_t parallel_block = 4096;
+inline constexpr std::size_t parallel_block = 1024;
 
-/// Threads to use: `requested` > 0, or every core for 0.
-inline int thread_count(int requested) {
-  return requested > 0 ? requested : omp_get_num_procs();
+/// Threads to use: `requested` > 0, or every core this process may run on for 0.
+inline int thread_count(int requested) { return requested > 0 ? requested : available_cores(); }
+
+/// Calls body(i) for every i of [0, n) on up to `threads` threads.
+template <class Body>
+void for_each_task(std::size_t n, int threads, Body& body) {
+  run_tasks(
+      n, threads, [](void* context, std::size_t i) { (*static_cast<Body*>(context))(i); }, &body);
 }
 
 /// Calls body(begin, end) on blocks of [0, n); serial below one block or with 1 thread.
@@ -29,31 +35,16 @@ void parallel_blocks(std::size_t n, int threads, Body&& body) {
     if (n > 0) body(std::size_t{0}, n);
     return;
   }
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::size_t b = 0; b < blocks; ++b) body(b * parallel_block, std::min(n, (b + 1) * parallel_block));
+  auto block = [&](std::size_t b) { body(b * parallel_block, std::min(n, (b + 1) * parallel_block)); };
+  for_each_task(blocks, threads, block);
 }
 
-/// Calls body(i) for every i of [0, n), each a sizeable piece of work, statically
-/// spread over the threads (the output of each i must not depend on the others).
-/// An exception in a worker is rethrown on the calling thread (an exception
-/// escaping an OpenMP region would terminate the process).
+/// Calls body(i) for every i of [0, n), each a sizeable piece of work (the output of
+/// each i must not depend on the others). An exception is rethrown on the calling
+/// thread (the one of lowest i when several threw).
 template <class Body>
 void parallel_items(std::size_t n, int threads, Body&& body) {
-  if (threads <= 1 || n <= 1) {
-    for (std::size_t i = 0; i < n; ++i) body(i);
-    return;
-  }
-  std::vector<std::exception_ptr> failed(n);
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::size_t i = 0; i < n; ++i) {
-    try {
-      body(i);
-    } catch (...) {
-      failed[i] = std::current_exception();
-    }
-  }
-  for (auto& e : failed)
-    if (e) std::rethrow_exception(e);
+  for_each_task(n, threads, body);
 }
 
 /// Calls body(chunk, begin, end) for `chunks(n, threads)` contiguous pieces of

@@ -13,7 +13,8 @@ endfunction()
 
 topocoll_test(test_core
   core/test_errors.cpp
-  core/test_renaming.cpp)
+  core/test_renaming.cpp
+  core/test_thread_pool.cpp)
 topocoll_test(test_values
   values/test_field_table.cpp
   values/test_record.cpp
