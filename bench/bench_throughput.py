@@ -13,6 +13,10 @@ or written once; gathers of neighbour positions are assumed to hit cache):
   euler and symplectic_euler 120 B, verlet 240 B (two passes), rk4 1152 B (four
   stages of stage state, accumulators and forces).
 implicit_euler's matrix-free solve has no such simple count and no NumPy twin here.
+float32 rows (precision="float32", explicit schemes): the state, forces and sums are
+4-byte values: 92 B per vertex (offsets 32, p and v 24, sums 36) + 40 B per spring
+(other end 4, rest length 8 (stored in double), force 12 + 12, incoming id 4), and
+half the update bytes.
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ import time
 import numpy as np
 import topocoll as tc
 
-FORCE_VERTEX_BYTES, FORCE_SPRING_BYTES = 152, 64
+FORCE_BYTES = {"float64": (152, 64), "float32": (92, 40)}  # per vertex, per spring
 UPDATE_BYTES = {"paper_euler": 168, "euler": 120, "symplectic_euler": 120, "verlet": 240, "rk4": 1152}
 FORCES_PER_STEP = {"paper_euler": 1, "euler": 1, "symplectic_euler": 1, "verlet": 1, "rk4": 4}
 
@@ -101,16 +105,18 @@ def main() -> None:
     parser.add_argument("--sizes", default="20,100,316,1000")
     parser.add_argument("--triad", default="build/cpp/bench/bench_triad", help="the bench_triad program (make bench)")
     parser.add_argument("--schemes", default="paper_euler,euler,symplectic_euler,verlet,rk4,implicit_euler")
+    parser.add_argument("--precisions", default="float64,float32", help="float32 runs the explicit schemes only")
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
     schemes = args.schemes.split(",")
+    precisions = args.precisions.split(",")
     bandwidth = {t: triad_bandwidth(args.triad, t) for t in (1, 2)}
     print(
         f"STREAM-like triad in this run: {bandwidth[1] / 1e9:.1f} GB/s on 1 thread, {bandwidth[2] / 1e9:.1f} GB/s on 2"
     )
     print("Step times are medians; the fold scene at t = 10 (inside the ramp).\n")
     header = (
-        f"{'sheet':>9} {'scheme':>17} {'thr':>3} {'us/step':>11} {'Mspring/s':>10} {'roofline':>8}"
+        f"{'sheet':>9} {'scheme':>17} {'prec':>7} {'thr':>3} {'us/step':>11} {'Mspring/s':>10} {'roofline':>8}"
         f" {'NumPy us':>11} {'x NumPy':>8} {'2t/1t':>6}"
     )
     print(header)
@@ -121,7 +127,9 @@ def main() -> None:
         scene.run(1000 if n <= 100 else 3)  # leave the flat start
         c = scene.complex
         vertices, repeats = c.count(0), (200 if n == 20 else 30 if n <= 100 else 5 if n <= 316 else 3)
-        for scheme in schemes:
+        for scheme, precision in [(s, p) for s in schemes for p in precisions]:
+            if precision == "float32" and scheme not in UPDATE_BYTES:
+                continue
             per_thread = {}
             numpy_us = None
             for threads in (1, 2):
@@ -135,6 +143,7 @@ def main() -> None:
                     rest_end="L0_target",
                     ramp_time=50.0,
                     threads=threads,
+                    precision=precision,
                     cg_max_iterations=1000,
                 )
                 springs = m.springs
@@ -144,7 +153,7 @@ def main() -> None:
                     m.step()
                     seconds = median_step_seconds(m.step, repeats)
                 per_thread[threads] = seconds
-                if threads == 1 and scheme in UPDATE_BYTES:
+                if threads == 1 and scheme in UPDATE_BYTES and precision == "float64":
                     ns = NumpyStep(c, m.spring_arrays(), scheme, 0.01, 10.0 / 50.0)
                     ns.step()
                     numpy_us = 1e6 * median_step_seconds(ns.step, max(1, min(repeats, 5)))
@@ -153,9 +162,10 @@ def main() -> None:
             for threads in (1, 2):
                 seconds = per_thread[threads]
                 if scheme in UPDATE_BYTES:
+                    per_vertex, per_spring = FORCE_BYTES[precision]
+                    update = UPDATE_BYTES[scheme] // (2 if precision == "float32" else 1)
                     step_bytes = (
-                        FORCES_PER_STEP[scheme] * (FORCE_VERTEX_BYTES * vertices + FORCE_SPRING_BYTES * springs)
-                        + UPDATE_BYTES[scheme] * vertices
+                        FORCES_PER_STEP[scheme] * (per_vertex * vertices + per_spring * springs) + update * vertices
                     )
                     roofline = f"{step_bytes / bandwidth[threads] / seconds:7.0%}"
                 else:
@@ -164,15 +174,24 @@ def main() -> None:
                 speedup = f"{per_thread[1] / per_thread[2]:6.2f}" if threads == 2 else ""
                 nump = f"{numpy_us:11.0f}" if numpy_us and threads == 1 else ""
                 print(
-                    f"{f'{n}x{ny}':>9} {scheme:>17} {threads:>3} {1e6 * seconds:11.1f}"
+                    f"{f'{n}x{ny}':>9} {scheme:>17} {precision:>7} {threads:>3} {1e6 * seconds:11.1f}"
                     f" {springs / seconds / 1e6:10.1f} {roofline:>8} {nump:>11} {versus:>8} {speedup:>6}"
                 )
-                summary[(n, scheme, threads)] = (seconds, roofline)
+                summary[(n, scheme, precision, threads)] = (seconds, roofline)
         del scene, c
         gc.collect()
     if 1000 in sizes:
         print("\nGoals on the 1000x1000 sheet (explicit step, symplectic_euler): >= 50% of the roofline, >= 30x NumPy,")
         print(">= 1.7x from 1 to 2 threads. See the rows above.")
+    for n in sizes:
+        for threads in (1, 2):
+            double, single = (summary.get((n, "symplectic_euler", p, threads)) for p in ("float64", "float32"))
+            if double and single:
+                ratio = double[0] / single[0]
+                print(
+                    f"{n}x{2 if n == 20 else n} symplectic_euler on {threads} thread(s): float32 {ratio:.2f}x float64"
+                    + (f" (goal >= 1.8x at 1000x1000: {'met' if ratio >= 1.8 else 'MISSED'})" if n == 1000 else "")
+                )
 
 
 if __name__ == "__main__":

@@ -33,7 +33,8 @@ struct Result {
   std::int64_t steps = 0;
 };
 
-Result run(Integrator integrator, double dt, double rtol, int repeats) {
+Result run(Integrator integrator, double dt, double rtol, int repeats,
+           Precision precision = Precision::float64) {
   Result r;
   std::vector<double> times;
   for (int rep = 0; rep < repeats; ++rep) {
@@ -43,6 +44,7 @@ Result run(Integrator integrator, double dt, double rtol, int repeats) {
     o.integrator.adaptive.rtol = rtol;
     o.integrator.adaptive.atol = rtol * 1e-3;
     o.threads = 1;
+    o.precision = precision;
     FoldScene scene(o);
     Mechanics::Run plan;
     if (integrator == Integrator::dopri5) {
@@ -112,26 +114,34 @@ int main(int argc, char** argv) {
   std::printf("energy error: |E - E_ref| / E_ref. Times are medians of %d runs.\n\n", repeats);
   const Result reference = run(Integrator::rk4, 1e-4, 0, 1);
   std::ofstream out(csv);
-  out << "integrator,dt,rtol,steps,seconds,seconds_per_time_unit,error,energy_error\n";
-  std::printf("%-17s %10s %9s %9s %12s %11s %11s\n", "integrator", "dt|rtol", "steps", "time s",
+  out << "integrator,precision,dt,rtol,steps,seconds,seconds_per_time_unit,error,energy_error\n";
+  std::printf("%-25s %10s %9s %9s %12s %11s %11s\n", "integrator", "dt|rtol", "steps", "time s",
               "s/time unit", "error", "energy err");
   std::vector<std::pair<std::string, std::vector<std::pair<double, double>>>> curves;
   // dt values divide both the end of the ramp (50) and the horizon (60) exactly.
   const double largest[] = {0.4, 0.2, 0.1, 0.05, 0.025, 0.0125, 0.00625, 0.003125};
-  for (Integrator integrator : all_integrators()) {
+  std::vector<std::pair<Integrator, Precision>> lines;
+  for (Integrator integrator : all_integrators()) lines.emplace_back(integrator, Precision::float64);
+  // float32 serves the explicit schemes only.
+  for (Integrator integrator : all_integrators())
+    if (integrator != Integrator::implicit_euler && integrator != Integrator::dopri5)
+      lines.emplace_back(integrator, Precision::float32);
+  for (const auto& [integrator, precision] : lines) {
     std::vector<std::pair<double, double>> curve;
     const bool adaptive = integrator == Integrator::dopri5;
+    const std::string label =
+        std::string(name(integrator)) + (precision == Precision::float32 ? " float32" : "");
     double dt0 = 0;
     if (!adaptive) {
       for (double dt : largest) {
-        const Result r = run(integrator, dt, 0, 1);
+        const Result r = run(integrator, dt, 0, 1, precision);
         if (r.stable && max_distance(r.positions, reference.positions) < 1.0) {
           dt0 = dt;
           break;
         }
       }
       if (dt0 == 0) {
-        std::printf("%-17s no stable dt >= %g\n", std::string(name(integrator)).c_str(), largest[7]);
+        std::printf("%-25s no stable dt >= %g\n", label.c_str(), largest[7]);
         continue;
       }
     }
@@ -140,19 +150,19 @@ int main(int argc, char** argv) {
       const double dt = adaptive ? 0.01 : dt0 / std::pow(2.0, level);
       const double rtol = adaptive ? std::pow(10.0, -3 - level) : 0;
       // Fewer repeats for the long runs: their own length averages the noise.
-      const Result r = run(integrator, dt, rtol, horizon / dt > 1e5 ? 1 : repeats);
+      const Result r = run(integrator, dt, rtol, horizon / dt > 1e5 ? 1 : repeats, precision);
       if (!r.stable) continue;
       const double error = max_distance(r.positions, reference.positions);
       const double energy_error = std::abs(r.energy - reference.energy) / std::abs(reference.energy);
-      std::printf("%-17s %10.3g %9lld %9.4f %12.3e %11.3e %11.3e\n", std::string(name(integrator)).c_str(),
-                  adaptive ? rtol : dt, static_cast<long long>(r.steps), r.seconds, r.seconds / horizon,
-                  error, energy_error);
-      out << name(integrator) << "," << (adaptive ? 0.0 : dt) << "," << rtol << "," << r.steps << ","
-          << r.seconds << "," << r.seconds / horizon << "," << error << "," << energy_error << "\n";
+      std::printf("%-25s %10.3g %9lld %9.4f %12.3e %11.3e %11.3e\n", label.c_str(), adaptive ? rtol : dt,
+                  static_cast<long long>(r.steps), r.seconds, r.seconds / horizon, error, energy_error);
+      out << name(integrator) << "," << name(precision) << "," << (adaptive ? 0.0 : dt) << "," << rtol << ","
+          << r.steps << "," << r.seconds << "," << r.seconds / horizon << "," << error << "," << energy_error
+          << "\n";
       curve.emplace_back(error, r.seconds / horizon);
       last_error = error;
     }
-    curves.emplace_back(std::string(name(integrator)), curve);
+    curves.emplace_back(label, curve);
   }
   std::printf(
       "\nAt equal error 1e-4, wall time per simulated time unit (log-log interpolation; a curve\n"
@@ -163,7 +173,7 @@ int main(int argc, char** argv) {
     double t = time_at(c, 1e-4);
     const bool bound = std::isnan(t) && !c.empty() && c.front().first < 1e-4;
     if (bound) t = c.front().second;
-    std::printf("  %-17s %s\n", n.c_str(),
+    std::printf("  %-25s %s\n", n.c_str(),
                 std::isnan(t) ? "(does not reach 1e-4 in the sweep)"
                               : ((bound ? "<= " : "   ") + std::to_string(t) + " s").c_str());
     if (n == "paper_euler") paper = t;

@@ -153,7 +153,10 @@ void bind_integrator_options(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("springs", &MechanicsOptions::springs)
       .def_readwrite("integrator", &MechanicsOptions::integrator)
-      .def_readwrite("threads", &MechanicsOptions::threads);
+      .def_readwrite("threads", &MechanicsOptions::threads)
+      .def_property(
+          "precision", [](const MechanicsOptions& o) { return std::string(name(o.precision)); },
+          [](MechanicsOptions& o, const std::string& p) { o.precision = parse_precision(p); });
 }
 
 void bind_mechanics(py::module_& m) {
@@ -188,7 +191,10 @@ void bind_fold_scene(py::module_& m) {
       .def_readwrite("epsilon", &FoldOptions::epsilon)
       .def_readwrite("drag", &FoldOptions::drag)
       .def_readwrite("integrator", &FoldOptions::integrator)
-      .def_readwrite("threads", &FoldOptions::threads);
+      .def_readwrite("threads", &FoldOptions::threads)
+      .def_property(
+          "precision", [](const FoldOptions& o) { return std::string(name(o.precision)); },
+          [](FoldOptions& o, const std::string& p) { o.precision = parse_precision(p); });
   py::class_<FoldScene>(m, "FoldScene")
       .def(py::init<const FoldOptions&>(), py::arg("options"), py::call_guard<py::gil_scoped_release>())
       .def_property_readonly("complex", &FoldScene::complex, py::return_value_policy::reference_internal)

@@ -431,6 +431,7 @@ class IntegratorOptions:
 
 class MechanicsOptions:
     integrator: IntegratorOptions
+    precision: str
     springs: SpringModel
     def __init__(self) -> None: ...
     @property
@@ -467,6 +468,7 @@ class Mechanics:
 
 class FoldOptions:
     integrator: IntegratorOptions
+    precision: str
     def __init__(self) -> None: ...
     @property
     def a(self) -> float: ...

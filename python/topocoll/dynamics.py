@@ -95,6 +95,11 @@ class Mechanics:
         Global viscous drag gamma (force ``-gamma v``), 0 by default.
     threads : int
         0 for every core. Results are bit-identical for any number.
+    precision : str
+        "float64" (default) or "float32": the precision of the state the explicit
+        integrators advance (positions, velocities, accelerations, spring forces). A
+        float32 state is kept by the Mechanics; the vertex fields stay float64 and
+        receive it when ``step``/``run`` return and before each callback.
     cg_tolerance, cg_max_iterations : implicit_euler's solve.
     rtol, atol, dt_min, dt_max, fixed_step : dopri5's step control.
     """
@@ -116,6 +121,7 @@ class Mechanics:
         mass: float | str = 1.0,
         drag: float = 0.0,
         threads: int = 0,
+        precision: str = "float64",
         **integrator_options: Any,
     ):
         springs = _core.SpringModel()
@@ -144,6 +150,7 @@ class Mechanics:
         options.springs = springs
         options.integrator = _integrator_options(integrator, dt, **integrator_options)
         options.threads = int(threads)
+        options.precision = str(precision)
         self._complex = complex
         self._m = _core.Mechanics(complex._c, options)
 

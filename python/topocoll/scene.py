@@ -58,7 +58,8 @@ class FoldScene:
 
     The target geometry closes the sheet exactly into a ring; rest lengths ramp from
     the flat ones to the target ones over ``ramp_time``. ``epsilon`` (in units of
-    ``a``) is the closure threshold on :attr:`gap`.
+    ``a``) is the closure threshold on :attr:`gap`. ``precision="float32"`` runs the
+    mechanics in single precision (explicit integrators; see :class:`Mechanics`).
     """
 
     def __init__(
@@ -77,11 +78,13 @@ class FoldScene:
         integrator: str = "paper_euler",
         dt: float = 0.01,
         threads: int = 0,
+        precision: str = "float64",
         **integrator_options: Any,
     ):
         o = _fold_options(
             nx, ny, dimension, a, k, mu, m, ramp_time, epsilon, drag, integrator, dt, threads, integrator_options
         )
+        o.precision = str(precision)
         self._f = _core.FoldScene(o)
         self._complex = Complex(self._f.complex)
         self._mechanics = Mechanics._wrap(self._f.mechanics, self._complex)
@@ -141,6 +144,8 @@ class TubeScene:
     Only the two end boundaries may merge: their (D-1)-cells carry the symbol field
     ``end`` (``'start`` at x = 0, ``'finish`` at x = nx a), and the surgery is
     :meth:`topocoll.rules.models.surgery` with ``ends=("end", "start", "finish")``.
+    ``precision="float32"`` runs the mechanics in single precision (explicit
+    integrators; see :class:`Mechanics`).
     """
 
     def __init__(
@@ -159,6 +164,7 @@ class TubeScene:
         integrator: str = "paper_euler",
         dt: float = 0.01,
         threads: int = 0,
+        precision: str = "float64",
         max_fold_steps: int = 1_000_000,
         check_every: int = 1,
         settle_steps: int = 1000,
@@ -170,6 +176,7 @@ class TubeScene:
         o.fold = _fold_options(
             nx, ny, dimension, a, k, mu, m, ramp_time, epsilon, drag, integrator, dt, threads, integrator_options
         )
+        o.fold.precision = str(precision)
         o.max_fold_steps, o.check_every = int(max_fold_steps), int(check_every)
         o.settle_steps, o.laps = int(settle_steps), int(laps)
         o.mechanics_per_token_step = int(mechanics_per_token_step)

@@ -18,13 +18,14 @@ namespace topocoll::detail {
 inline constexpr std::size_t parallel_block = 1024;
 
 /// Threads to use: `requested` > 0, or every core this process may run on for 0.
-inline int thread_count(int requested) { return requested > 0 ? requested : available_cores(); }
+inline int thread_count(int requested) {
+  return requested > 0 ? requested : available_cores();
+}
 
 /// Calls body(i) for every i of [0, n) on up to `threads` threads.
 template <class Body>
 void for_each_task(std::size_t n, int threads, Body& body) {
-  run_tasks(
-      n, threads, [](void* context, std::size_t i) { (*static_cast<Body*>(context))(i); }, &body);
+  run_tasks(n, threads, [](void* context, std::size_t i) { (*static_cast<Body*>(context))(i); }, &body);
 }
 
 /// Calls body(begin, end) on blocks of [0, n); serial below one block or with 1 thread.

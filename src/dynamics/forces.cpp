@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 #include "core/parallel.hpp"
@@ -18,31 +19,32 @@ namespace {
 //// The spring seen from vertex i towards j: its direction e (unit), length L and the
 /// rate dL/dt. A zero length takes e along the relative velocity, or along +-x
 /// (`sign`: +1 when i < j).
-template <int Dim>
+template <int Dim, class T = double>
 struct SpringGeometry {
-  double e[Dim];
-  double L, dL;
+  T e[Dim];
+  T L, dL;
 };
 
-template <int Dim>
-inline void geometry(const double (&d)[Dim], const double (&dv)[Dim], double sign, SpringGeometry<Dim>& g) {
-  double L2 = 0, dv2 = 0;
+template <int Dim, class T>
+inline void geometry(const T (&d)[Dim], const T (&dv)[Dim], std::type_identity_t<T> sign,
+                     SpringGeometry<Dim, T>& g) {
+  T L2 = 0, dv2 = 0;
   for (int c = 0; c < Dim; ++c) {
     L2 += d[c] * d[c];
     dv2 += dv[c] * dv[c];
   }
   const bool stretched = L2 > 0, moving = dv2 > 0;
-  double w2 = stretched ? L2 : (moving ? dv2 : 1.0);
-  const double norm = std::sqrt(w2);
-  const double inv = 1.0 / norm;
-  double dL = 0;
+  const T w2 = stretched ? L2 : (moving ? dv2 : T(1));
+  const T norm = std::sqrt(w2);
+  const T inv = T(1) / norm;
+  T dL = 0;
   for (int c = 0; c < Dim; ++c) {
-    const double fallback = c == 0 ? sign : 0.0;
-    const double w = stretched ? d[c] : (moving ? dv[c] : fallback);
+    const T fallback = c == 0 ? sign : T(0);
+    const T w = stretched ? d[c] : (moving ? dv[c] : fallback);
     g.e[c] = w * inv;
     dL += dv[c] * g.e[c];
   }
-  g.L = stretched ? norm : 0.0;
+  g.L = stretched ? norm : T(0);
   g.dL = dL;
 }
 
@@ -50,19 +52,20 @@ inline void geometry(const double (&d)[Dim], const double (&dv)[Dim], double sig
 /// whose every array is a separate restrict parameter, so that g++ vectorises it
 /// without runtime alias checks (sqrt and divide four at a time). Row t holds the
 /// differences other - owner of spring t; the result is the force on the owner.
-template <int Dim, bool VarStart, bool VarEnd>
-__attribute__((noinline)) void staged_forces(std::size_t count, const double* __restrict dx,
-                                             const double* __restrict dy, const double* __restrict dz,
-                                             const double* __restrict wx, const double* __restrict wy,
-                                             const double* __restrict wz, const double* __restrict start_of,
-                                             const double* __restrict end_of, double* __restrict fx,
-                                             double* __restrict fy, double* __restrict fz, double k,
-                                             double mu, double r0, double r1, double frac) {
+/// T is the precision of the state (the rest lengths are stored in double).
+template <class T, int Dim, bool VarStart, bool VarEnd>
+__attribute__((noinline)) void staged_forces(std::size_t count, const T* __restrict dx,
+                                             const T* __restrict dy, const T* __restrict dz,
+                                             const T* __restrict wx, const T* __restrict wy,
+                                             const T* __restrict wz, const double* __restrict start_of,
+                                             const double* __restrict end_of, T* __restrict fx,
+                                             T* __restrict fy, T* __restrict fz, T k, T mu, T r0, T r1,
+                                             T frac) {
   for (std::size_t t = 0; t < count; ++t) {
-    const double a0 = VarStart ? start_of[t] : r0;
-    const double a1 = VarEnd ? end_of[t] : r1;
-    const double L0 = a0 + frac * (a1 - a0);
-    double d[Dim], dv[Dim];
+    const T a0 = VarStart ? static_cast<T>(start_of[t]) : r0;
+    const T a1 = VarEnd ? static_cast<T>(end_of[t]) : r1;
+    const T L0 = a0 + frac * (a1 - a0);
+    T d[Dim], dv[Dim];
     d[0] = dx[t];
     dv[0] = wx[t];
     if constexpr (Dim > 1) {
@@ -73,9 +76,9 @@ __attribute__((noinline)) void staged_forces(std::size_t count, const double* __
       d[2] = dz[t];
       dv[2] = wz[t];
     }
-    SpringGeometry<Dim> g;
-    geometry<Dim>(d, dv, 1.0, g);  // the owner has the smaller id
-    const double f = k * (L0 - g.L) - mu * g.dL;
+    SpringGeometry<Dim, T> g;
+    geometry<Dim, T>(d, dv, 1, g);  // the owner has the smaller id
+    const T f = k * (L0 - g.L) - mu * g.dL;
     fx[t] = -f * g.e[0];
     if constexpr (Dim > 1) fy[t] = -f * g.e[1];
     if constexpr (Dim > 2) fz[t] = -f * g.e[2];
@@ -86,13 +89,13 @@ __attribute__((noinline)) void staged_forces(std::size_t count, const double* __
 /// vertices [b, e) of a block whose first vertex is `base`; row Dim + c the same for
 /// the velocities. Scalar loads, the owner's once per vertex: on this hardware a
 /// gather instruction per operand costs more.
-template <int Dim>
+template <class T, int Dim>
 __attribute__((noinline, optimize("no-tree-vectorize"))) void stage_differences(
     const std::uint32_t* __restrict begin, std::size_t base, std::size_t b, std::size_t e,
-    const Index* __restrict other, const double* const* p, const double* const* v, double* const* rows) {
-  const double* __restrict P[Dim];
-  const double* __restrict V[Dim];
-  double* __restrict D[2 * Dim];
+    const Index* __restrict other, const T* const* p, const T* const* v, T* const* rows) {
+  const T* __restrict P[Dim];
+  const T* __restrict V[Dim];
+  T* __restrict D[2 * Dim];
   for (int c = 0; c < Dim; ++c) {
     P[c] = p[c];
     V[c] = v[c];
@@ -102,7 +105,7 @@ __attribute__((noinline, optimize("no-tree-vectorize"))) void stage_differences(
   const std::size_t s0 = begin[b];
   for (std::size_t r = b; r < e; ++r) {
     const std::size_t i = base + r;
-    double pi[Dim], vi[Dim];
+    T pi[Dim], vi[Dim];
     for (int c = 0; c < Dim; ++c) {
       pi[c] = P[c][i];
       vi[c] = V[c][i];
@@ -123,17 +126,27 @@ __attribute__((noinline, optimize("no-tree-vectorize"))) void stage_differences(
 /// enough that the staged rows stay in cache.
 constexpr std::size_t run_vertices = 256;
 
-template <int Dim>
+template <class T, int Dim>
 struct Staging {
-  std::vector<double> rows;  // the staged differences
+  std::vector<T> rows;  // the staged differences
 };
 
-template <int Dim, bool VarStart, bool VarEnd>
+/// The block's force rows in precision T (the kernel's scratch).
+template <class T>
+std::vector<T>& force_rows(const SpringNetwork::Block& B) {
+  if constexpr (std::is_same_v<T, float>)
+    return B.force32;
+  else
+    return B.force;
+}
+
+template <class T, int Dim, bool VarStart, bool VarEnd>
 void block_forces(const SpringNetwork::Class& C, const SpringNetwork::Block& B, std::size_t base,
-                  const SpringClass& params, double frac, const StateRef& s, double* const* owned,
-                  Staging<Dim>& w) {
+                  const SpringClass& params, T frac, const StateRefT<T>& s, T* const* owned,
+                  Staging<T, Dim>& w) {
   const std::size_t m = B.springs();
-  if (B.force.size() != Dim * m) B.force.assign(Dim * m, 0.0);
+  std::vector<T>& force = force_rows<T>(B);
+  if (force.size() != Dim * m) force.assign(Dim * m, T(0));
   const std::size_t rows_in_block = B.begin.size() - 1;
   for (std::size_t r = 0; r < rows_in_block; r += run_vertices) {
     const std::size_t re = std::min(rows_in_block, r + run_vertices);
@@ -141,19 +154,20 @@ void block_forces(const SpringNetwork::Class& C, const SpringNetwork::Block& B, 
     const std::size_t count = B.begin[re] - s0;
     if (count == 0) continue;
     if (w.rows.size() < 2 * Dim * count) w.rows.resize(2 * Dim * count);
-    double* rows[2 * Dim];
+    T* rows[2 * Dim];
     for (int k = 0; k < 2 * Dim; ++k) rows[k] = w.rows.data() + static_cast<std::size_t>(k) * count;
-    stage_differences<Dim>(B.begin.data(), base, r, re, B.other.data(), s.p.data(), s.v.data(), rows);
-    double* f = B.force.data() + s0;
-    staged_forces<Dim, VarStart, VarEnd>(
+    stage_differences<T, Dim>(B.begin.data(), base, r, re, B.other.data(), s.p.data(), s.v.data(), rows);
+    T* f = force.data() + s0;
+    staged_forces<T, Dim, VarStart, VarEnd>(
         count, rows[0], Dim > 1 ? rows[1] : nullptr, Dim > 2 ? rows[2] : nullptr, rows[Dim],
         Dim > 1 ? rows[Dim + 1] : nullptr, Dim > 2 ? rows[Dim + 2] : nullptr,
         VarStart ? B.start_of.data() + s0 : nullptr, VarEnd ? B.end_of.data() + s0 : nullptr, f,
-        Dim > 1 ? f + m : nullptr, Dim > 2 ? f + 2 * m : nullptr, params.k, params.mu, C.start, C.end, frac);
+        Dim > 1 ? f + m : nullptr, Dim > 2 ? f + 2 * m : nullptr, static_cast<T>(params.k),
+        static_cast<T>(params.mu), static_cast<T>(C.start), static_cast<T>(C.end), frac);
     for (std::size_t q = r; q < re; ++q)
       for (int c = 0; c < Dim; ++c) {
-        double sum = owned[c][base + q];
-        const double* fc = B.force.data() + static_cast<std::size_t>(c) * m;
+        T sum = owned[c][base + q];
+        const T* fc = force.data() + static_cast<std::size_t>(c) * m;
         for (std::size_t sp = B.begin[q]; sp < B.begin[q + 1]; ++sp) sum += fc[sp];
         owned[c][base + q] = sum;
       }
@@ -161,25 +175,29 @@ void block_forces(const SpringNetwork::Class& C, const SpringNetwork::Block& B, 
 }
 
 /// The force rows of every block of a class, read by phase 2 without going through the blocks.
+template <class T>
 struct ForceRows {
-  const double* rows;
+  const T* rows;
   std::size_t springs;
 };
-using ForceTable = std::array<std::vector<ForceRows>, 2>;
+template <class T>
+using ForceTable = std::array<std::vector<ForceRows<T>>, 2>;
 
-ForceTable force_table(const SpringNetwork& net) {
-  ForceTable t;
+template <class T>
+ForceTable<T> force_table(const SpringNetwork& net) {
+  ForceTable<T> t;
   for (std::size_t k = 0; k < 2; ++k)
-    for (const SpringNetwork::Block& B : net.classes[k].blocks) t[k].push_back({B.force.data(), B.springs()});
+    for (const SpringNetwork::Block& B : net.classes[k].blocks)
+      t[k].push_back({force_rows<T>(B).data(), B.springs()});
   return t;
 }
 
 /// Phase 2: each vertex of [b, e) takes the sum of its owned springs and subtracts,
 /// class by class, the forces of the springs it is the other end of, by increasing
 /// owner; then the acceleration. The order does not depend on the cut into blocks.
-template <int Dim>
-std::int64_t vertex_sums(const SpringNetwork& net, const ForceTable& forces, const SpringModel& model,
-                         const StateRef& s, const MassRef& mass, double* const* owned, VectorRef out,
+template <class T, int Dim>
+std::int64_t vertex_sums(const SpringNetwork& net, const ForceTable<T>& forces, const SpringModel& model,
+                         const StateRefT<T>& s, const MassRef& mass, T* const* owned, VectorRefT<T> out,
                          std::size_t b, std::size_t e) {
   std::int64_t bad = -1;
   constexpr std::size_t bits = SpringNetwork::block_bits;
@@ -196,20 +214,20 @@ std::int64_t vertex_sums(const SpringNetwork& net, const ForceTable& forces, con
     }
     const std::size_t base = x << bits, end = std::min(e, base + SpringNetwork::block_vertices);
     for (std::size_t i = base; i < end; ++i) {
-      double acc[Dim];
+      T acc[Dim];
       for (int c = 0; c < Dim; ++c) acc[c] = owned[c][i];
       const std::size_t r = i - base;
       for (std::size_t k = 0; k < 2; ++k) {
-        const ForceRows* F = forces[k].data();
+        const ForceRows<T>* F = forces[k].data();
         for (std::uint32_t q = in_begin[k][r]; q < in_begin[k][r + 1]; ++q) {
-          const ForceRows U = F[static_cast<std::size_t>(in_owner[k][q]) >> bits];
+          const ForceRows<T> U = F[static_cast<std::size_t>(in_owner[k][q]) >> bits];
           const std::size_t sp = in_slot[k][q];
           for (int c = 0; c < Dim; ++c) acc[c] -= U.rows[static_cast<std::size_t>(c) * U.springs + sp];
         }
       }
-      const double mi = mass.of(i);
+      const T mi = static_cast<T>(mass.of(i)), drag = static_cast<T>(model.drag);
       for (int c = 0; c < Dim; ++c) {
-        const double a = (acc[c] - model.drag * s.v[static_cast<std::size_t>(c)][i]) / mi;
+        const T a = (acc[c] - drag * s.v[static_cast<std::size_t>(c)][i]) / mi;
         out.x[static_cast<std::size_t>(c)][i] = a;
         if (!std::isfinite(a) && bad < 0) bad = static_cast<std::int64_t>(i);
       }
@@ -218,33 +236,33 @@ std::int64_t vertex_sums(const SpringNetwork& net, const ForceTable& forces, con
   return bad;
 }
 
-template <int Dim, bool VarStart0, bool VarEnd0, bool VarStart1, bool VarEnd1>
-std::int64_t accelerations_t(const SpringNetwork& net, const SpringModel& model, const StateRef& s, double t,
-                             const MassRef& mass, VectorRef out, int threads) {
-  const double frac = ramp_fraction(model, t);
+template <class T, int Dim, bool VarStart0, bool VarEnd0, bool VarStart1, bool VarEnd1>
+std::int64_t accelerations_t(const SpringNetwork& net, const SpringModel& model, const StateRefT<T>& s,
+                             double t, const MassRef& mass, VectorRefT<T> out, int threads) {
+  const T frac = static_cast<T>(ramp_fraction(model, t));
   // The owned sums go straight into the output rows; phase 2 completes them.
-  double* owned[Dim];
+  T* owned[Dim];
   for (int c = 0; c < Dim; ++c) owned[c] = out.x[static_cast<std::size_t>(c)];
   // The cut into parallel blocks falls on the network's blocks (4096 = 8 x 512).
   static_assert(parallel_block % SpringNetwork::block_vertices == 0);
   parallel_blocks(s.n, threads, [&](std::size_t b, std::size_t e) {
-    thread_local Staging<Dim> w;
-    for (int c = 0; c < Dim; ++c) std::fill(owned[c] + b, owned[c] + e, 0.0);
+    thread_local Staging<T, Dim> w;
+    for (int c = 0; c < Dim; ++c) std::fill(owned[c] + b, owned[c] + e, T(0));
     for (std::size_t x = b >> SpringNetwork::block_bits; x << SpringNetwork::block_bits < e; ++x) {
       const std::size_t base = x << SpringNetwork::block_bits;
-      block_forces<Dim, VarStart0, VarEnd0>(net.classes[0], net.classes[0].blocks[x], base, model.sides, frac,
-                                            s, owned, w);
-      block_forces<Dim, VarStart1, VarEnd1>(net.classes[1], net.classes[1].blocks[x], base, model.diagonals,
-                                            frac, s, owned, w);
+      block_forces<T, Dim, VarStart0, VarEnd0>(net.classes[0], net.classes[0].blocks[x], base, model.sides,
+                                               frac, s, owned, w);
+      block_forces<T, Dim, VarStart1, VarEnd1>(net.classes[1], net.classes[1].blocks[x], base,
+                                               model.diagonals, frac, s, owned, w);
     }
   });
-  const ForceTable forces = force_table(net);  // after phase 1: the force rows are sized
+  const ForceTable<T> forces = force_table<T>(net);  // after phase 1: the force rows are sized
   const std::size_t blocks = (s.n + parallel_block - 1) / parallel_block;
   std::vector<std::int64_t> first_bad(std::max<std::size_t>(blocks, 1), -1);
   parallel_blocks(s.n, threads, [&](std::size_t b, std::size_t e) {
     for (std::size_t x = b; x < e; x += parallel_block)
       first_bad[x / parallel_block] =
-          vertex_sums<Dim>(net, forces, model, s, mass, owned, out, x, std::min(e, x + parallel_block));
+          vertex_sums<T, Dim>(net, forces, model, s, mass, owned, out, x, std::min(e, x + parallel_block));
   });
   for (std::int64_t x : first_bad)
     if (x >= 0) return x;
@@ -252,17 +270,17 @@ std::int64_t accelerations_t(const SpringNetwork& net, const SpringModel& model,
 }
 
 /// Picks the kernel for the storage of the rest lengths (uniform or per incidence).
-template <int Dim, bool... Chosen>
-std::int64_t dispatch_rest(const SpringNetwork& net, const SpringModel& model, const StateRef& s, double t,
-                           const MassRef& mass, VectorRef out, int threads) {
+template <class T, int Dim, bool... Chosen>
+std::int64_t dispatch_rest(const SpringNetwork& net, const SpringModel& model, const StateRefT<T>& s,
+                           double t, const MassRef& mass, VectorRefT<T> out, int threads) {
   constexpr std::size_t k = sizeof...(Chosen);
   if constexpr (k == 4) {
-    return accelerations_t<Dim, Chosen...>(net, model, s, t, mass, out, threads);
+    return accelerations_t<T, Dim, Chosen...>(net, model, s, t, mass, out, threads);
   } else {
     const SpringNetwork::Class& C = net.classes[k / 2];
     const bool per_incidence = (k % 2 == 0) ? !C.uniform_start : !C.uniform_end;
-    return per_incidence ? dispatch_rest<Dim, Chosen..., true>(net, model, s, t, mass, out, threads)
-                         : dispatch_rest<Dim, Chosen..., false>(net, model, s, t, mass, out, threads);
+    return per_incidence ? dispatch_rest<T, Dim, Chosen..., true>(net, model, s, t, mass, out, threads)
+                         : dispatch_rest<T, Dim, Chosen..., false>(net, model, s, t, mass, out, threads);
   }
 }
 
@@ -380,16 +398,29 @@ void implicit_diagonal(const ImplicitOperator& op, double* out) {
 
 }  // namespace
 
-std::int64_t accelerations(const SpringNetwork& net, const SpringModel& model, const StateRef& state,
-                           double t, const MassRef& mass, VectorRef out, int threads) {
+namespace {
+template <class T>
+std::int64_t accelerations_of(const SpringNetwork& net, const SpringModel& model, const StateRefT<T>& state,
+                              double t, const MassRef& mass, VectorRefT<T> out, int threads) {
   switch (state.dim) {
     case 1:
-      return dispatch_rest<1>(net, model, state, t, mass, out, threads);
+      return dispatch_rest<T, 1>(net, model, state, t, mass, out, threads);
     case 2:
-      return dispatch_rest<2>(net, model, state, t, mass, out, threads);
+      return dispatch_rest<T, 2>(net, model, state, t, mass, out, threads);
     default:
-      return dispatch_rest<3>(net, model, state, t, mass, out, threads);
+      return dispatch_rest<T, 3>(net, model, state, t, mass, out, threads);
   }
+}
+}  // namespace
+
+std::int64_t accelerations(const SpringNetwork& net, const SpringModel& model, const StateRef& state,
+                           double t, const MassRef& mass, VectorRef out, int threads) {
+  return accelerations_of<double>(net, model, state, t, mass, out, threads);
+}
+
+std::int64_t accelerations(const SpringNetwork& net, const SpringModel& model, const StateRefT<float>& state,
+                           double t, const MassRef& mass, VectorRefT<float> out, int threads) {
+  return accelerations_of<float>(net, model, state, t, mass, out, threads);
 }
 
 double potential_energy(const SpringNetwork& net, const SpringModel& model, const StateRef& state, double t,

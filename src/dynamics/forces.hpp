@@ -9,12 +9,15 @@
 
 namespace topocoll::detail {
 
-/// Structure-of-arrays state: `dim` components of positions and velocities.
-struct StateRef {
+/// Structure-of-arrays state: `dim` components of positions and velocities, in
+/// precision T (the mechanics' float64 or float32).
+template <class T>
+struct StateRefT {
   int dim = 3;
   std::size_t n = 0;
-  std::array<const double*, 3> p{}, v{};
+  std::array<const T*, 3> p{}, v{};
 };
+using StateRef = StateRefT<double>;
 
 struct MassRef {
   double uniform = 1.0;
@@ -23,9 +26,11 @@ struct MassRef {
 };
 
 /// Where a kernel writes: `dim` components.
-struct VectorRef {
-  std::array<double*, 3> x{};
+template <class T>
+struct VectorRefT {
+  std::array<T*, 3> x{};
 };
+using VectorRef = VectorRefT<double>;
 
 /// The ramp of the rest lengths at time t: min(1, t / ramp_time) (0 without a ramp).
 double ramp_fraction(const SpringModel& model, double t);
@@ -34,6 +39,9 @@ double ramp_fraction(const SpringModel& model, double t);
 /// vertex whose acceleration is not finite, or -1.
 std::int64_t accelerations(const SpringNetwork& net, const SpringModel& model, const StateRef& state,
                            double t, const MassRef& mass, VectorRef out, int threads);
+/// The same in single precision: float arithmetic and sums, in the same order.
+std::int64_t accelerations(const SpringNetwork& net, const SpringModel& model, const StateRefT<float>& state,
+                           double t, const MassRef& mass, VectorRefT<float> out, int threads);
 
 /// Sum over springs of k (L - L0(t))^2 / 2.
 double potential_energy(const SpringNetwork& net, const SpringModel& model, const StateRef& state, double t,

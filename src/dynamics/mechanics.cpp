@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "core/check.hpp"
 #include "core/parallel.hpp"
@@ -17,13 +18,36 @@ namespace {
 bool carries_acceleration(Integrator i) {
   return i == Integrator::paper_euler || i == Integrator::verlet;
 }
+bool explicit_scheme(Integrator i) {
+  return i != Integrator::implicit_euler && i != Integrator::dopri5;
+}
+
+/// Stores a float32 state back into the fields when a call ends, also by an exception.
+struct StoreOnExit {
+  std::function<void()> store;
+  ~StoreOnExit() { store(); }
+};
 }  // namespace
+
+std::string_view name(Precision precision) {
+  return precision == Precision::float32 ? "float32" : "float64";
+}
+
+Precision parse_precision(std::string_view name) {
+  if (name == "float64") return Precision::float64;
+  if (name == "float32") return Precision::float32;
+  TC_FAIL(ValueError, "unknown precision '" << name << "' (float64 or float32)");
+}
 
 void MechanicsOptions::validate() const {
   springs.validate();
   integrator.validate();
   TC_REQUIRE(threads >= 0, ValueError,
              "mechanics options: threads = " << threads << " must be >= 0 (0: every core)");
+  TC_REQUIRE(precision == Precision::float64 || explicit_scheme(integrator.integrator), ValueError,
+             "mechanics options: precision float32 is for the explicit integrators (paper_euler, euler, "
+             "symplectic_euler, verlet, rk4), not "
+                 << name(integrator.integrator));
 }
 
 Mechanics::Mechanics(Complex& complex, MechanicsOptions options)
@@ -112,8 +136,66 @@ void Mechanics::refresh() {
   }
 }
 
+void Mechanics::load_single() {
+  detail::MechanicsWorkspace& w = *work_;
+  detail::SingleState& s = w.single;
+  const std::size_t n = w.n, dims = static_cast<std::size_t>(dim_);
+  const bool with_a = carries_acceleration(options_.integrator.integrator);
+  s.n = n;
+  s.storage.resize((with_a ? 3 : 2) * dims * n);
+  s.acc.resize(dims * n);
+  for (std::size_t c = 0; c < dims; ++c) {
+    s.p[c] = s.storage.data() + c * n;
+    s.v[c] = s.storage.data() + (dims + c) * n;
+    s.a[c] = with_a ? s.storage.data() + (2 * dims + c) * n : nullptr;
+  }
+  detail::parallel_blocks(n, w.threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t c = 0; c < dims; ++c)
+      for (std::size_t i = b; i < e; ++i) {
+        s.p[c][i] = static_cast<float>(w.p[c][i]);
+        s.v[c][i] = static_cast<float>(w.v[c][i]);
+        if (with_a) s.a[c][i] = static_cast<float>(w.a[c][i]);
+      }
+  });
+  s.loaded = true;
+  s.dirty = false;
+  s.topology_version = complex_.topology_version();
+}
+
+void Mechanics::store_single() {
+  detail::MechanicsWorkspace& w = *work_;
+  detail::SingleState& s = w.single;
+  // Only a step since the last copy makes it newer than the fields (and a step
+  // follows any topology change first, so the columns are the current ones).
+  if (!s.dirty) return;
+  s.dirty = false;
+  const std::size_t dims = static_cast<std::size_t>(dim_);
+  const bool with_a = carries_acceleration(options_.integrator.integrator);
+  detail::parallel_blocks(w.n, w.threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t c = 0; c < dims; ++c)
+      for (std::size_t i = b; i < e; ++i) {
+        w.p[c][i] = s.p[c][i];
+        w.v[c][i] = s.v[c][i];
+        if (with_a) w.a[c][i] = s.a[c][i];
+      }
+  });
+}
+
 void Mechanics::step() {
+  // The fields are the state between calls: a float32 state is taken from them afresh.
+  work_->single.loaded = false;
+  const StoreOnExit store{[this] { store_single(); }};
+  advance();
+}
+
+void Mechanics::advance() {
   refresh();
+  detail::MechanicsWorkspace& w = *work_;
+  const bool single = options_.precision == Precision::float32;
+  // A callback that changed the topology has stored the state first: take it again.
+  if (single && (!w.single.loaded || w.single.topology_version != complex_.topology_version())) load_single();
+  // From here a failed step leaves a partly updated state, stored as in float64 runs.
+  if (single) w.single.dirty = true;
   detail::StepContext step{.w = *work_,
                            .model = options_.springs,
                            .options = options_.integrator,
@@ -124,21 +206,27 @@ void Mechanics::step() {
                            .rejected = rejected_,
                            .solver_iterations = solver_iterations_,
                            .horizon = horizon_};
+  const auto explicit_step = [&](auto integrate) {
+    if (single)
+      integrate(step, static_cast<detail::StateColumns<float>&>(w.single));
+    else
+      integrate(step, static_cast<detail::StateColumns<double>&>(w));
+  };
   switch (options_.integrator.integrator) {
     case Integrator::paper_euler:
-      detail::paper_euler_step(step);
+      explicit_step([](auto& s, auto& state) { detail::paper_euler_step(s, state); });
       break;
     case Integrator::euler:
-      detail::euler_step(step);
+      explicit_step([](auto& s, auto& state) { detail::euler_step(s, state); });
       break;
     case Integrator::symplectic_euler:
-      detail::symplectic_euler_step(step);
+      explicit_step([](auto& s, auto& state) { detail::symplectic_euler_step(s, state); });
       break;
     case Integrator::verlet:
-      detail::verlet_step(step);
+      explicit_step([](auto& s, auto& state) { detail::verlet_step(s, state); });
       break;
     case Integrator::rk4:
-      detail::rk4_step(step);
+      explicit_step([](auto& s, auto& state) { detail::rk4_step(s, state); });
       break;
     case Integrator::implicit_euler:
       detail::implicit_euler_step(step);
@@ -159,15 +247,24 @@ std::int64_t Mechanics::run(const Run& r) {
     double& horizon;
     ~ResetHorizon() { horizon = std::numeric_limits<double>::infinity(); }
   } reset{horizon_};
+  work_->single.loaded = false;
+  const bool single = options_.precision == Precision::float32;
+  const StoreOnExit store{[this] { store_single(); }};
   std::int64_t taken = 0;
   while (taken < r.max_steps && time_ < r.until_time) {
-    step();
+    advance();
     ++taken;
+    // Callbacks read the fields: a float32 state is copied there first.
+    const bool report = r.progress && taken % r.every == 0;
+    if (single && (r.stop || report)) store_single();
     const bool stop = r.stop && r.stop(*this);
-    if (r.progress && (taken % r.every == 0 || stop)) r.progress(*this);
+    if (r.progress && (report || stop)) r.progress(*this);
     if (stop) break;
   }
-  if (r.progress && taken % r.every != 0) r.progress(*this);
+  if (r.progress && taken % r.every != 0) {
+    store_single();
+    r.progress(*this);
+  }
   return taken;
 }
 

@@ -75,6 +75,7 @@ std::vector<std::size_t> rebuild_owned(Block& B, std::size_t count, const std::v
   B.start_of = std::move(out.start_of);
   B.end_of = std::move(out.end_of);
   B.force.clear();
+  B.force32.clear();
   return shifted;
 }
 

@@ -48,7 +48,8 @@ std::size_t SpringNetwork::bytes() const {
     for (const Block& b : c.blocks)
       total += (b.begin.capacity() + b.in_begin.capacity() + b.in_slot.capacity()) * 4 +
                (b.other.capacity() + b.source.capacity() + b.in_owner.capacity()) * sizeof(Index) +
-               (b.start_of.capacity() + b.end_of.capacity() + b.force.capacity()) * 8;
+               (b.start_of.capacity() + b.end_of.capacity() + b.force.capacity()) * 8 +
+               b.force32.capacity() * 4;
   return total;
 }
 

@@ -68,6 +68,7 @@ FoldScene::FoldScene(const FoldOptions& options) : options_(options) {
   }
   mo.integrator = options_.integrator;
   mo.threads = options_.threads;
+  mo.precision = options_.precision;
   mechanics_ = std::make_unique<Mechanics>(*complex_, mo);
 }
 

@@ -47,6 +47,7 @@ add_test(NAME "install: find_package(topocoll) from examples/consumer"
 topocoll_test(test_dynamics
   dynamics/test_forces.cpp
   dynamics/test_integrators.cpp
+  dynamics/test_precision.cpp
   dynamics/test_spring_updates.cpp)
 # The I/O tests break files on purpose with the raw HDF5 API.
 target_link_libraries(test_io PRIVATE hdf5::hdf5)

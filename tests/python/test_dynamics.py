@@ -122,6 +122,24 @@ def test_threads_do_not_change_results():
     assert np.array_equal(out[0], out[1])
 
 
+def test_float32_precision_per_scene():
+    out = {}
+    for precision in ("float64", "float32"):
+        for threads in (1, 2):
+            f = tc.FoldScene(nx=30, ny=4, integrator="rk4", precision=precision, threads=threads)
+            f.run(200)
+            out[precision, threads] = f.complex.field(0, "pz").copy()
+    assert f.complex.field(0, "pz").dtype == np.float64  # the fields stay float64
+    assert np.array_equal(out["float32", 1], out["float32", 2])
+    single = out["float32", 1]
+    assert np.array_equal(single.astype(np.float32).astype(np.float64), single)
+    assert 0 < np.abs(single - out["float64", 1]).max() < 1e-4
+    with pytest.raises(ValueError, match="float32 is for the explicit integrators"):
+        tc.Mechanics(tc.sheet(2, 2), "implicit_euler", precision="float32")
+    with pytest.raises(ValueError, match="unknown precision 'half'"):
+        tc.Mechanics(tc.sheet(2, 2), "rk4", precision="half")
+
+
 def test_a_trajectory_with_the_time_series_writer(tmp_path):
     f = tc.FoldScene(nx=6, ny=1)
     with tc.TimeSeriesWriter(tmp_path / "run.h5") as series:

@@ -13,6 +13,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <string_view>
 
 #include "topocoll/complex/complex.hpp"
 #include "topocoll/dynamics/integrators.hpp"
@@ -24,10 +25,21 @@ namespace detail {
 struct MechanicsWorkspace;
 }
 
+/// The precision of the mechanics state (positions, velocities, accelerations, the
+/// spring forces). float32 halves the state's memory traffic; it is for the explicit
+/// integrators (paper_euler, euler, symplectic_euler, verlet, rk4). Its state lives
+/// in columns of the Mechanics: the vertex fields stay float64, copied from when a
+/// call of step() or run() starts and back before each callback and when it returns.
+enum class Precision { float64, float32 };
+std::string_view name(Precision precision);
+/// "float64" or "float32"; ValueError otherwise.
+Precision parse_precision(std::string_view name);
+
 struct MechanicsOptions {
   SpringModel springs;
   IntegratorOptions integrator;
   int threads = 0;  ///< 0: every core; results do not depend on it
+  Precision precision = Precision::float64;
   void validate() const;
 };
 
@@ -96,6 +108,11 @@ class Mechanics {
   /// Brings the springs to the complex's topology (compiled once, then updated).
   void follow_topology();
   void refresh();
+  /// One step, without copying a float32 state back to the fields.
+  void advance();
+  /// float32 runs: the state from the fields, and back (when a step changed it).
+  void load_single();
+  void store_single();
 
   Complex& complex_;
   MechanicsOptions options_;

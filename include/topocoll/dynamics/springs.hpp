@@ -89,8 +89,10 @@ struct SpringNetwork {
     std::vector<std::uint32_t> in_begin;  ///< springs local vertex r is the higher end of: [in_begin[r], ...)
     std::vector<Index> in_owner;          ///< ... their owners, increasing
     std::vector<std::uint32_t> in_slot;   ///< ... and their slots in the owners' blocks
-    /// Kernel scratch: the force of each owned spring on its owner (Dim rows).
+    /// Kernel scratch: the force of each owned spring on its owner (Dim rows), in
+    /// the precision of the mechanics that runs (force32: float32 runs only).
     mutable std::vector<double> force;
+    mutable std::vector<float> force32;
 
     std::size_t springs() const { return other.size(); }
   };

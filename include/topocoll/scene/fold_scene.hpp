@@ -32,6 +32,7 @@ struct FoldOptions {
   double drag = 0.0;             ///< global viscous drag (off)
   IntegratorOptions integrator;  ///< default paper_euler with dt = 0.01
   int threads = 0;
+  Precision precision = Precision::float64;  ///< of the mechanics state (float32: explicit integrators)
   void validate() const;
 };
 

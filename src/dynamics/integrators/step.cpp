@@ -7,7 +7,10 @@
 
 namespace topocoll::detail {
 
-void non_finite(std::int64_t step, double time, std::int64_t vertex, const StateRef& s, const char* what) {
+namespace {
+template <class T>
+[[noreturn]] void report_non_finite(std::int64_t step, double time, std::int64_t vertex,
+                                    const StateRefT<T>& s, const char* what) {
   const auto i = static_cast<std::size_t>(vertex);
   const char* name = nullptr;
   for (int c = 0; c < s.dim && !name; ++c) {
@@ -21,15 +24,15 @@ void non_finite(std::int64_t step, double time, std::int64_t vertex, const State
                                                       : std::string(what) + " is not finite")
                                              << "; the run stops (a smaller dt or implicit_euler may help)");
 }
+}  // namespace
 
-void StepContext::forces(const StateRef& s, double t, VectorRef out) const {
-  const std::int64_t bad = accelerations(w.net, model, s, t, w.mass, out, w.threads);
-  if (bad >= 0) non_finite(steps, time, bad, s, "the spring force");
+void non_finite(std::int64_t step, double time, std::int64_t vertex, const StateRef& s, const char* what) {
+  report_non_finite(step, time, vertex, s, what);
 }
 
-void StepContext::finish(std::int64_t bad) const {
-  // last_dt is still the previous step's: for fixed steps, time + last_dt is where this one ends.
-  if (bad >= 0) non_finite(steps + 1, time + last_dt, bad, w.current(dim), "the state");
+void non_finite(std::int64_t step, double time, std::int64_t vertex, const StateRefT<float>& s,
+                const char* what) {
+  report_non_finite(step, time, vertex, s, what);
 }
 
 }  // namespace topocoll::detail

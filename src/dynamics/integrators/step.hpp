@@ -18,23 +18,17 @@ inline constexpr const char* position_names[3] = {"px", "py", "pz"};
 inline constexpr const char* velocity_names[3] = {"vx", "vy", "vz"};
 inline constexpr const char* acceleration_names[3] = {"ax", "ay", "az"};
 
-struct MechanicsWorkspace {
-  SpringNetwork net;
-  bool compiled = false;
-  SpringUpdate last_update;
-  int threads = 1;
+/// The state an explicit integrator advances (`dim` columns of positions,
+/// velocities and, for paper_euler and verlet, accelerations) and its scratch, SoA
+/// (component c of vertex i at c n + i), in precision T.
+template <class T>
+struct StateColumns {
   std::size_t n = 0;
-  std::array<double*, 3> p{}, v{}, a{};
-  MassRef mass;
-  // Scratch, SoA (component c of vertex i at c n + i).
-  std::vector<double> acc, tmp_p, tmp_v, sum_p, sum_v, dv;
-  std::array<std::vector<double>, 7> kp, kv;  // dopri5 stages
-  bool verlet_primed = false;
-  bool fsal = false;
-  double next_dt = 0;
+  std::array<T*, 3> p{}, v{}, a{};
+  std::vector<T> acc, tmp_p, tmp_v, sum_p, sum_v;
 
-  StateRef state(const double* const* pp, const double* const* vv, int dim) const {
-    StateRef s;
+  StateRefT<T> state(const T* const* pp, const T* const* vv, int dim) const {
+    StateRefT<T> s;
     s.dim = dim;
     s.n = n;
     for (int c = 0; c < dim; ++c) {
@@ -43,24 +37,55 @@ struct MechanicsWorkspace {
     }
     return s;
   }
-  StateRef current(int dim) const {
-    const double* pp[3] = {p[0], p[1], p[2]};
-    const double* vv[3] = {v[0], v[1], v[2]};
+  StateRefT<T> current(int dim) const {
+    const T* pp[3] = {p[0], p[1], p[2]};
+    const T* vv[3] = {v[0], v[1], v[2]};
     return state(pp, vv, dim);
   }
   /// The stage state held in tmp_p, tmp_v.
-  StateRef scratch_state(int dim) const {
-    const double* tp[3] = {tmp_p.data(), tmp_p.data() + n, tmp_p.data() + 2 * n};
-    const double* tv[3] = {tmp_v.data(), tmp_v.data() + n, tmp_v.data() + 2 * n};
+  StateRefT<T> scratch_state(int dim) const {
+    const T* tp[3] = {tmp_p.data(), tmp_p.data() + n, tmp_p.data() + 2 * n};
+    const T* tv[3] = {tmp_v.data(), tmp_v.data() + n, tmp_v.data() + 2 * n};
     return state(tp, tv, dim);
   }
-  static VectorRef soa(std::vector<double>& buffer, std::size_t n, int dim) {
-    VectorRef r;
+  static VectorRefT<T> soa(std::vector<T>& buffer, std::size_t n, int dim) {
+    VectorRefT<T> r;
     for (int c = 0; c < dim; ++c)
       r.x[static_cast<std::size_t>(c)] = buffer.data() + static_cast<std::size_t>(c) * n;
     return r;
   }
 };
+
+/// A float32 run's state: columns of its own. The vertex fields stay float64, the
+/// collection's values; Mechanics copies the state from them when a call starts and
+/// back before a callback and when it returns.
+struct SingleState : StateColumns<float> {
+  std::vector<float> storage;  // p, v, a: 3 columns each
+  bool loaded = false;
+  bool dirty = false;  // a step changed it since it was copied to the fields
+  std::uint64_t topology_version = 0;
+};
+
+/// The float64 columns are the vertex fields themselves (p, v, a point into them).
+struct MechanicsWorkspace : StateColumns<double> {
+  SpringNetwork net;
+  bool compiled = false;
+  SpringUpdate last_update;
+  int threads = 1;
+  MassRef mass;
+  std::vector<double> dv;
+  std::array<std::vector<double>, 7> kp, kv;  // dopri5 stages
+  bool verlet_primed = false;
+  bool fsal = false;
+  double next_dt = 0;
+  SingleState single;
+};
+
+/// The NumericalError of a non-finite value at `vertex`, naming its field.
+[[noreturn]] void non_finite(std::int64_t step, double time, std::int64_t vertex, const StateRef& s,
+                             const char* what);
+[[noreturn]] void non_finite(std::int64_t step, double time, std::int64_t vertex, const StateRefT<float>& s,
+                             const char* what);
 
 /// One step of the Mechanics as an integrator sees it: the workspace, the options,
 /// and the Mechanics' clock and counters, which the step advances (all but `steps`,
@@ -78,16 +103,25 @@ struct StepContext {
   double horizon;  ///< dopri5 does not step past it
 
   /// out = a(s, t); a non-finite acceleration stops the run (NumericalError).
-  void forces(const StateRef& s, double t, VectorRef out) const;
-  /// Reports the first vertex a pass left non-finite (if bad >= 0) as a NumericalError.
-  void finish(std::int64_t bad) const;
-  /// The acceleration scratch w.acc.
-  VectorRef acc() const { return MechanicsWorkspace::soa(w.acc, w.n, dim); }
+  template <class T>
+  void forces(const StateRefT<T>& s, double t, VectorRefT<T> out) const {
+    const std::int64_t bad = accelerations(w.net, model, s, t, w.mass, out, w.threads);
+    if (bad >= 0) non_finite(steps, time, bad, s, "the spring force");
+  }
+  /// Reports the first vertex a pass over `state` left non-finite (if bad >= 0) as a NumericalError.
+  template <class T>
+  void finish(std::int64_t bad, const StateColumns<T>& state) const {
+    // last_dt is still the previous step's: for fixed steps, time + last_dt is where this one ends.
+    if (bad >= 0) non_finite(steps + 1, time + last_dt, bad, state.current(dim), "the state");
+  }
+  void finish(std::int64_t bad) const { finish(bad, static_cast<const StateColumns<double>&>(w)); }
+  /// The acceleration scratch of `state`.
+  template <class T>
+  VectorRefT<T> acc(StateColumns<T>& state) const {
+    return StateColumns<T>::soa(state.acc, state.n, dim);
+  }
+  VectorRef acc() const { return acc<double>(w); }
 };
-
-/// The NumericalError of a non-finite value at `vertex`, naming its field.
-[[noreturn]] void non_finite(std::int64_t step, double time, std::int64_t vertex, const StateRef& s,
-                             const char* what);
 
 /// A pass over the vertices that writes new values and reports the first vertex
 /// whose values are not finite (-1 if none).
@@ -109,11 +143,17 @@ std::int64_t vertex_pass(std::size_t n, int threads, Body&& body) {
   return -1;
 }
 
-void paper_euler_step(StepContext& step);
-void euler_step(StepContext& step);
-void symplectic_euler_step(StepContext& step);
-void verlet_step(StepContext& step);
-void rk4_step(StepContext& step);
+// The explicit schemes, in either precision (instantiated for double and float).
+template <class T>
+void paper_euler_step(StepContext& step, StateColumns<T>& state);
+template <class T>
+void euler_step(StepContext& step, StateColumns<T>& state);
+template <class T>
+void symplectic_euler_step(StepContext& step, StateColumns<T>& state);
+template <class T>
+void verlet_step(StepContext& step, StateColumns<T>& state);
+template <class T>
+void rk4_step(StepContext& step, StateColumns<T>& state);
 void implicit_euler_step(StepContext& step);
 void dopri5_step(StepContext& step);
 

@@ -5,24 +5,29 @@
 namespace topocoll::detail {
 
 // Semi-implicit Euler: v += dt a(p, v), then p += dt v with the new velocity.
-void symplectic_euler_step(StepContext& step) {
-  MechanicsWorkspace& w = step.w;
+template <class T>
+void symplectic_euler_step(StepContext& step, StateColumns<T>& w) {
   const std::size_t n = w.n;
   const auto dims = static_cast<std::size_t>(step.dim);
   const double dt = step.options.explicit_options.dt;
-  const double t = static_cast<double>(step.steps) * dt;
-  step.forces(w.current(step.dim), t, step.acc());
-  step.finish(vertex_pass(n, w.threads, [&](std::size_t i) {
-    bool ok = true;
-    for (std::size_t c = 0; c < dims; ++c) {
-      w.v[c][i] = w.v[c][i] + dt * w.acc[c * n + i];
-      w.p[c][i] += dt * w.v[c][i];
-      ok = ok && std::isfinite(w.p[c][i]) && std::isfinite(w.v[c][i]);
-    }
-    return ok;
-  }));
+  const T h = static_cast<T>(dt);
+  step.forces(w.current(step.dim), static_cast<double>(step.steps) * dt, step.acc(w));
+  step.finish(vertex_pass(n, step.w.threads,
+                          [&](std::size_t i) {
+                            bool ok = true;
+                            for (std::size_t c = 0; c < dims; ++c) {
+                              w.v[c][i] = w.v[c][i] + h * w.acc[c * n + i];
+                              w.p[c][i] += h * w.v[c][i];
+                              ok = ok && std::isfinite(w.p[c][i]) && std::isfinite(w.v[c][i]);
+                            }
+                            return ok;
+                          }),
+              w);
   step.last_dt = dt;
   step.time = static_cast<double>(step.steps + 1) * dt;
 }
+
+template void symplectic_euler_step<double>(StepContext&, StateColumns<double>&);
+template void symplectic_euler_step<float>(StepContext&, StateColumns<float>&);
 
 }  // namespace topocoll::detail
