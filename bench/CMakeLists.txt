@@ -18,3 +18,5 @@ target_link_libraries(bench_patch PRIVATE CGAL::CGAL)  # the raw CGAL sewing bas
 topocoll_bench(bench_scene bench_scene.cpp)
 topocoll_bench(bench_triad bench_triad.cpp)
 topocoll_bench(bench_growth bench_growth.cpp)
+topocoll_bench(bench_stencil bench_stencil.cpp)
+topocoll_bench(bench_implicit bench_implicit.cpp)

@@ -159,7 +159,11 @@ int main(int argc, char** argv) {
       out << name(integrator) << "," << name(precision) << "," << (adaptive ? 0.0 : dt) << "," << rtol << ","
           << r.steps << "," << r.seconds << "," << r.seconds / horizon << "," << error << "," << energy_error
           << "\n";
+      std::fflush(stdout);
       curve.emplace_back(error, r.seconds / horizon);
+      // float32 reaches a floor where rounding outweighs the truncation error: smaller
+      // steps only add rounding, so the curve ends there.
+      if (precision == Precision::float32 && error > 0.8 * last_error) break;
       last_error = error;
     }
     curves.emplace_back(label, curve);

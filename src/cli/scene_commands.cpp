@@ -22,11 +22,13 @@ struct SheetArgs {
   FoldOptions fold;
   double dt = FoldOptions{}.integrator.dt();
   std::string integrator{name(FoldOptions{}.integrator.integrator)};
+  std::string precision{name(FoldOptions{}.precision)};
 
   FoldOptions options() const {
     FoldOptions o = fold;
     o.integrator.integrator = parse_integrator(integrator);
     o.integrator.set_dt(dt);
+    o.precision = parse_precision(precision);
     return o;
   }
 };
@@ -68,6 +70,9 @@ void add_sheet_options(CLI::App& command, SheetArgs& a) {
   add_checked(command, "--integrator", a.integrator, "time integrator", one_of(integrator_names()))
       ->type_name("NAME");
   add_checked(command, "--threads", o.threads, "threads of the mechanics (0: every core)", at_least(0));
+  add_checked(command, "--precision", a.precision, "of the mechanics state (float32: explicit integrators)",
+              one_of({"float64", "float32"}))
+      ->type_name("NAME");
 }
 
 void add_trajectory_options(CLI::App& command, TrajectoryArgs& a) {

@@ -375,6 +375,74 @@ void implicit_apply(const ImplicitOperator& op, const double* x, double* y, cons
   });
 }
 
+/// The incidences of every vertex, counted from the network's rows (the order of
+/// for_each_incidence: per class, incoming then owned).
+std::vector<std::size_t> incidence_offsets(const SpringNetwork& net, std::size_t n) {
+  std::vector<std::size_t> begin(n + 1, 0);
+  for (const SpringNetwork::Class& C : net.classes)
+    for (std::size_t i = 0; i < n; ++i) {
+      const SpringNetwork::Block& B = C.blocks[i >> SpringNetwork::block_bits];
+      const std::size_t r = i & (SpringNetwork::block_vertices - 1);
+      begin[i + 1] += (B.in_begin[r + 1] - B.in_begin[r]) + (B.begin[r + 1] - B.begin[r]);
+    }
+  for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
+  return begin;
+}
+
+template <int Dim>
+void implicit_prepare(const ImplicitOperator& op, ImplicitGeometry& g) {
+  const std::size_t n = op.state.n;
+  const double frac = ramp_fraction(*op.model, op.t);
+  const Scales sc{1.0, op.dt, op.dt * op.dt};
+  g.begin = incidence_offsets(*op.net, n);
+  const std::size_t total = g.begin[n];
+  g.other.resize(total);
+  g.alpha.resize(total);
+  g.beta.resize(total);
+  g.e.resize(Dim * total);
+  parallel_blocks(n, op.threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      std::size_t q = g.begin[i];
+      for_each_incidence<Dim>(
+          *op.net, *op.model, op.state, frac, i, i + 1,
+          [&](std::size_t, std::size_t j, double k, double mu, double L0, const SpringGeometry<Dim>& sg) {
+            block<Dim>(k, mu, L0, sg, sc, op.clamp, g.alpha[q], g.beta[q]);
+            g.other[q] = static_cast<Index>(j);
+            for (int c = 0; c < Dim; ++c) g.e[Dim * q + static_cast<std::size_t>(c)] = sg.e[c];
+            ++q;
+          });
+    }
+  });
+}
+
+/// y = A x from the prepared blocks: the arithmetic of implicit_apply, in its order.
+template <int Dim>
+void implicit_apply_prepared(const ImplicitOperator& op, const double* x, double* y) {
+  const std::size_t n = op.state.n;
+  const ImplicitGeometry& g = *op.geometry;
+  parallel_blocks(n, op.threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      double acc[Dim], xi[Dim];
+      const double m = op.mass.of(i) + op.dt * op.model->drag;
+      for (int c = 0; c < Dim; ++c) {
+        xi[c] = x[static_cast<std::size_t>(c) * n + i];
+        acc[c] = m * xi[c];
+      }
+      for (std::size_t q = g.begin[i]; q < g.begin[i + 1]; ++q) {
+        const auto j = static_cast<std::size_t>(g.other[q]);
+        const double* eq = g.e.data() + Dim * q;
+        double dx[Dim], along = 0;
+        for (int c = 0; c < Dim; ++c) {
+          dx[c] = xi[c] - x[static_cast<std::size_t>(c) * n + j];
+          along += dx[c] * eq[c];
+        }
+        for (int c = 0; c < Dim; ++c) acc[c] += g.alpha[q] * along * eq[c] + g.beta[q] * dx[c];
+      }
+      for (int c = 0; c < Dim; ++c) y[static_cast<std::size_t>(c) * n + i] = acc[c];
+    }
+  });
+}
+
 template <int Dim>
 void implicit_diagonal(const ImplicitOperator& op, double* out) {
   const std::size_t n = op.state.n;
@@ -435,7 +503,32 @@ double potential_energy(const SpringNetwork& net, const SpringModel& model, cons
   }
 }
 
+void ImplicitOperator::prepare() {
+  if (!geometry) return;
+  prepared = true;
+  switch (state.dim) {
+    case 1:
+      implicit_prepare<1>(*this, *geometry);
+      break;
+    case 2:
+      implicit_prepare<2>(*this, *geometry);
+      break;
+    default:
+      implicit_prepare<3>(*this, *geometry);
+  }
+}
+
 void ImplicitOperator::apply(const double* x, double* y) const {
+  if (prepared) {
+    switch (state.dim) {
+      case 1:
+        return implicit_apply_prepared<1>(*this, x, y);
+      case 2:
+        return implicit_apply_prepared<2>(*this, x, y);
+      default:
+        return implicit_apply_prepared<3>(*this, x, y);
+    }
+  }
   const Scales sc{1.0, dt, dt * dt};
   switch (state.dim) {
     case 1:

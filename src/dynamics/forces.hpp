@@ -4,6 +4,7 @@
 // the same for any number of threads, bit for bit.
 #include <array>
 #include <cstddef>
+#include <vector>
 
 #include "topocoll/dynamics/springs.hpp"
 
@@ -47,6 +48,17 @@ std::int64_t accelerations(const SpringNetwork& net, const SpringModel& model, c
 double potential_energy(const SpringNetwork& net, const SpringModel& model, const StateRef& state, double t,
                         int threads);
 
+/// The spring blocks of the implicit operator at one state, computed once per step
+/// and read by every conjugate-gradient iteration: per vertex, its incidences in the
+/// operator's order (each spring seen from both ends), each as the other end j, the
+/// coefficients alpha, beta of its block alpha e e^T + beta I, and e.
+struct ImplicitGeometry {
+  std::vector<std::size_t> begin;  ///< vertex i: incidences [begin[i], begin[i + 1])
+  std::vector<Index> other;
+  std::vector<double> alpha, beta;
+  std::vector<double> e;  ///< dim per incidence
+};
+
 /// The matrix-free operator of the backward-Euler system (Baraff & Witkin):
 /// y = M x + dt sum mu e e^T (x_i - x_j) + dt^2 sum H (x_i - x_j), with the spring
 /// stiffness H = k (e e^T + c (I - e e^T)), c = 1 - L0/L (clamped at 0 if asked).
@@ -59,6 +71,11 @@ struct ImplicitOperator {
   double dt = 0, t = 0;
   bool clamp = true;
   int threads = 1;
+  /// Where prepare() keeps the blocks (reused across steps); null: computed per apply.
+  ImplicitGeometry* geometry = nullptr;
+  bool prepared = false;
+  /// Computes the blocks of apply() once, for the state as it is, into `geometry`.
+  void prepare();
   void apply(const double* x, double* y) const;
   void diagonal(double* d) const;
   /// y = K x: the elastic stiffness (the Jacobian of the spring forces in the positions).

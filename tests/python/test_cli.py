@@ -90,6 +90,15 @@ def test_fold_a_fixed_number_of_steps():
     assert "not closed" in r.stdout
 
 
+def test_tube_in_single_precision_closes():
+    r = topocoll("tube", "--nx", "8", "--ny", "1", "--integrator", "symplectic_euler", "--precision", "float32")
+    assert r.returncode == 0, r.stderr
+    assert "the tube closed" in r.stdout
+    r = topocoll("fold", "--nx", "4", "--steps", "3", "--integrator", "implicit_euler", "--precision", "float32")
+    assert r.returncode == 1
+    assert "float32 is for the explicit integrators" in r.stderr
+
+
 def test_tube_on_a_small_sheet_closes(tmp_path):
     r = topocoll("tube", "--nx", "8", "--ny", "1", "--out", "run.h5", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
@@ -164,6 +173,7 @@ def test_unknown_options_and_extra_arguments_are_refused(args, named, tmp_path):
         (["fold", "--steps", "-2"], "--steps"),
         (["tube", "--every", "0"], "--every"),
         (["tube", "--check-every", "0"], "--check-every"),
+        (["tube", "--precision", "half"], "--precision"),
         (["build", "ring", "2", "--out", "x.h5"], "N"),
         (["build", "sheet", "3", "2", "--a", "0", "--out", "x.h5"], "--a"),
         (["build", "sheet", "3", "2"], "--out"),

@@ -39,16 +39,22 @@ class ImplicitMatrix : public Eigen::EigenBase<ImplicitMatrix> {
     return Eigen::Product<ImplicitMatrix, Rhs, Eigen::AliasFreeProduct>(*this, x.derived());
   }
 
-  /// y = A x on contiguous vectors.
-  void apply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
-    y.resize(size_);
-    op_.apply(x.data(), y.data());
+  /// dst += alpha A x. The contiguous copy of x and the product live in scratch
+  /// kept across the CG iterations (two vectors of the system's size each).
+  template <class Rhs, class Dest>
+  void scale_and_add(const Rhs& x, Dest& dst, double alpha) const {
+    x_.resize(size_);
+    y_.resize(size_);
+    x_ = x;
+    op_.apply(x_.data(), y_.data());
+    dst.noalias() += alpha * y_;
   }
   const ImplicitOperator& op() const { return op_; }
 
  private:
   const ImplicitOperator& op_;
   Eigen::Index size_;
+  mutable Eigen::VectorXd x_, y_;
 };
 
 /// Jacobi preconditioning with the operator's exact diagonal.
@@ -95,10 +101,7 @@ struct generic_product_impl<topocoll::detail::ImplicitMatrix, Rhs, SparseShape, 
   template <class Dest>
   static void scaleAndAddTo(Dest& dst, const topocoll::detail::ImplicitMatrix& lhs, const Rhs& rhs,
                             const Scalar& alpha) {
-    const Eigen::VectorXd x = rhs;
-    Eigen::VectorXd y;
-    lhs.apply(x, y);
-    dst.noalias() += alpha * y;
+    lhs.scale_and_add(rhs, dst, alpha);
   }
 };
 }  // namespace Eigen::internal
@@ -107,7 +110,7 @@ namespace topocoll::detail {
 
 ImplicitSolve implicit_euler_solve(const SpringNetwork& net, const SpringModel& model, const StateRef& state,
                                    const MassRef& mass, double t1, const ImplicitEulerOptions& options,
-                                   int threads, std::vector<double>& dv) {
+                                   int threads, std::vector<double>& dv, ImplicitGeometry& geometry) {
   const std::size_t n = state.n;
   const auto size = static_cast<std::size_t>(state.dim) * n;
   ImplicitSolve result;
@@ -127,6 +130,7 @@ ImplicitSolve implicit_euler_solve(const SpringNetwork& net, const SpringModel& 
   op.t = t1;
   op.clamp = options.clamp_compression;
   op.threads = threads;
+  op.geometry = &geometry;
   // rhs = dt F0 + dt^2 K v0
   Eigen::VectorXd v0(static_cast<Eigen::Index>(size)), Kv(static_cast<Eigen::Index>(size)),
       rhs(static_cast<Eigen::Index>(size));
@@ -141,6 +145,7 @@ ImplicitSolve implicit_euler_solve(const SpringNetwork& net, const SpringModel& 
       const std::size_t k = static_cast<std::size_t>(c) * n + i;
       rhs[static_cast<Eigen::Index>(k)] = dt * mass.of(i) * f[k] + dt * dt * Kv[static_cast<Eigen::Index>(k)];
     }
+  op.prepare();  // the spring blocks every CG iteration reads
   ImplicitMatrix A(op);
   Eigen::ConjugateGradient<ImplicitMatrix, Eigen::Lower | Eigen::Upper, JacobiPreconditioner> cg;
   cg.setTolerance(options.cg_tolerance);
@@ -161,8 +166,8 @@ void implicit_euler_step(StepContext& step) {
   const ImplicitEulerOptions& options = step.options.implicit_euler;
   const double dt = options.dt;
   const double t1 = static_cast<double>(step.steps + 1) * dt;
-  const ImplicitSolve solve =
-      implicit_euler_solve(w.net, step.model, w.current(step.dim), w.mass, t1, options, w.threads, w.dv);
+  const ImplicitSolve solve = implicit_euler_solve(w.net, step.model, w.current(step.dim), w.mass, t1,
+                                                   options, w.threads, w.dv, w.implicit_geometry);
   if (solve.bad_vertex >= 0)
     non_finite(step.steps, step.time, solve.bad_vertex, w.current(step.dim), "the spring force");
   TC_REQUIRE(std::isfinite(solve.residual) && solve.residual <= options.cg_tolerance * 10, NumericalError,

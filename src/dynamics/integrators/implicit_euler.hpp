@@ -18,9 +18,10 @@ struct ImplicitSolve {
 };
 
 /// Fills `dv` (SoA, dim x n) with the velocity change of one step. `dv` comes in
-/// with the previous step's change, the initial guess (a warm start).
+/// with the previous step's change, the initial guess (a warm start). `geometry`
+/// holds the operator's spring blocks, computed once and read by every iteration.
 ImplicitSolve implicit_euler_solve(const SpringNetwork& net, const SpringModel& model, const StateRef& state,
                                    const MassRef& mass, double t1, const ImplicitEulerOptions& options,
-                                   int threads, std::vector<double>& dv);
+                                   int threads, std::vector<double>& dv, ImplicitGeometry& geometry);
 
 }  // namespace topocoll::detail

@@ -74,6 +74,7 @@ struct MechanicsWorkspace : StateColumns<double> {
   int threads = 1;
   MassRef mass;
   std::vector<double> dv;
+  ImplicitGeometry implicit_geometry;         // implicit_euler's spring blocks, reused across steps
   std::array<std::vector<double>, 7> kp, kv;  // dopri5 stages
   bool verlet_primed = false;
   bool fsal = false;

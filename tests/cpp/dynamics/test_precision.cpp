@@ -25,7 +25,8 @@ Complex wavy_sheet() {
   return s;
 }
 
-std::vector<double> state_after(Complex& s, Integrator integrator, Precision precision, int threads, int steps) {
+std::vector<double> state_after(Complex& s, Integrator integrator, Precision precision, int threads,
+                                int steps) {
   MechanicsOptions o = resting_springs(integrator, 0.01, 10.0, 2.0);
   o.threads = threads;
   o.precision = precision;

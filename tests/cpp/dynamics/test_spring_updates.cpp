@@ -97,6 +97,17 @@ void require_same_kernels(Complex& c, const SpringNetwork& updated, const Spring
   op.threads = 2;
   op.apply(x.data(), y2.data());
   REQUIRE(same_bits(y1, y2));
+  // The blocks prepared once per step give the same products as recomputing them.
+  detail::ImplicitGeometry geometry;
+  op.geometry = &geometry;
+  op.prepare();
+  std::vector<double> y3(x.size());
+  op.apply(x.data(), y3.data());
+  REQUIRE(same_bits(y1, y3));
+  op.threads = 1;
+  op.prepare();
+  op.apply(x.data(), y3.data());
+  REQUIRE(same_bits(y1, y3));
 }
 
 /// Rest lengths for the edges that have none (new ones), from their ids: moved edges keep theirs.
