@@ -126,7 +126,7 @@ def main() -> None:
         scene = tc.FoldScene(nx=n, ny=ny)
         scene.run(1000 if n <= 100 else 3)  # leave the flat start
         c = scene.complex
-        vertices, repeats = c.count(0), (200 if n == 20 else 30 if n <= 100 else 5 if n <= 316 else 3)
+        vertices, repeats = c.count(0), (5 if n == 20 else 7 if n <= 100 else 5 if n <= 316 else 3)
         for scheme, precision in [(s, p) for s in schemes for p in precisions]:
             if precision == "float32" and scheme not in UPDATE_BYTES:
                 continue
@@ -147,11 +147,11 @@ def main() -> None:
                     cg_max_iterations=1000,
                 )
                 springs = m.springs
-                if n == 20:  # the call from Python costs about a microsecond: time many steps at once
-                    seconds = median_step_seconds(lambda m=m: m.run(100), 5) / 100
-                else:
-                    m.step()
-                    seconds = median_step_seconds(m.step, repeats)
+                # Steps are timed in runs: a call costs about a microsecond from Python, and a
+                # float32 state is copied from and back to the fields once per call.
+                batch = 100 if n == 20 else 5 if n <= 316 else 3
+                m.run(1)
+                seconds = median_step_seconds(lambda m=m, batch=batch: m.run(batch), repeats) / batch
                 per_thread[threads] = seconds
                 if threads == 1 and scheme in UPDATE_BYTES and precision == "float64":
                     ns = NumpyStep(c, m.spring_arrays(), scheme, 0.01, 10.0 / 50.0)

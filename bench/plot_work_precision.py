@@ -23,7 +23,7 @@ def main(src: str, dst: str) -> None:
             curves[label].append((float(row["error"]), float(row["seconds_per_time_unit"])))
     fig, ax = plt.subplots(figsize=(7, 5), dpi=120)
     for name, points in curves.items():
-        points.sort()
+        points.sort(key=lambda point: point[1])  # by cost: a float32 floor folds back
         style = "x--" if name.endswith("float32") else "o-"
         ax.loglog([e for e, _ in points], [t for _, t in points], style, label=name, markersize=4)
     ax.axvline(1e-4, color="grey", linestyle=":", linewidth=1)
