@@ -21,15 +21,18 @@ int main(int argc, char** argv) {
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--sizes")) {
       sizes.clear();
-      for (char* t = std::strtok(argv[++i], ","); t; t = std::strtok(nullptr, ",")) sizes.push_back(std::atoi(t));
+      for (char* t = std::strtok(argv[++i], ","); t; t = std::strtok(nullptr, ","))
+        sizes.push_back(std::atoi(t));
     } else if (!std::strcmp(argv[i], "--threads")) {
       threads = std::atoi(argv[++i]);
     } else if (!std::strcmp(argv[i], "--repeats")) {
       repeats = std::atoi(argv[++i]);
     }
   }
-  std::printf("implicit_euler operator on the n x n fold sheet at t = 10 (dt = 0.01), %d thread(s); medians of %d\n\n",
-              threads, repeats);
+  std::printf(
+      "implicit_euler operator on the n x n fold sheet at t = 10 (dt = 0.01), %d thread(s); medians of "
+      "%d\n\n",
+      threads, repeats);
   std::printf("%9s %10s %14s %14s %12s %9s %12s %6s\n", "sheet", "springs", "apply (geom)", "apply (cache)",
               "prepare", "speed-up", "break-even", "same");
   for (int n : sizes) {
@@ -53,8 +56,8 @@ int main(int argc, char** argv) {
       s.p[k] = c.field(0, pn[k]).values<const double>().data();
       s.v[k] = c.field(0, vn[k]).values<const double>().data();
     }
-    detail::ImplicitOperator recompute{&net, &scene.mechanics().options().springs, s, detail::MassRef{}, 0.01,
-                                       10.0, true, threads};
+    detail::ImplicitOperator recompute{
+        &net, &scene.mechanics().options().springs, s, detail::MassRef{}, 0.01, 10.0, true, threads};
     detail::ImplicitGeometry geometry;
     detail::ImplicitOperator cached = recompute;
     cached.geometry = &geometry;
@@ -71,6 +74,7 @@ int main(int argc, char** argv) {
                 (std::to_string(n) + "x" + std::to_string(n)).c_str(), static_cast<long long>(net.springs()),
                 g * 1e3, ca * 1e3, p * 1e3, g / ca, p / (g - ca), y0 == y1 ? "yes" : "NO");
   }
-  std::printf("\nbreak-even: the CG iterations per step from which preparing pays (prepare / saving per apply).\n");
+  std::printf(
+      "\nbreak-even: the CG iterations per step from which preparing pays (prepare / saving per apply).\n");
   return 0;
 }

@@ -156,7 +156,8 @@ Complex generic_grid(std::size_t n, std::vector<std::size_t>& lattice_of) {
   auto px = c.field(0, "px").values<double>(), py = c.field(0, "py").values<double>();
   lattice_of.resize(px.size());
   for (std::size_t v = 0; v < px.size(); ++v) {
-    const auto i = static_cast<std::size_t>(std::lround(px[v])), j = static_cast<std::size_t>(std::lround(py[v]));
+    const auto i = static_cast<std::size_t>(std::lround(px[v])),
+               j = static_cast<std::size_t>(std::lround(py[v]));
     lattice_of[v] = i + (n + 1) * j;
     px[v] += ripple_x(i, j);
     py[v] += ripple_y(i, j);
@@ -211,11 +212,12 @@ int main(int argc, char** argv) {
       threads = std::atoi(argv[++i]);
     }
   }
-  std::printf("symplectic Euler step on n x n grids of squares, sides and diagonals as springs; ns per spring,\n");
-  std::printf("medians of %d repeats; topocoll on %d thread(s), the stencil and Eigen versions on one.\n\n", repeats,
-              threads);
-  std::printf("%9s %9s %11s %11s %11s %11s %9s %9s %11s\n", "grid", "springs", "topo f64", "topo f32", "stencil",
-              "Eigen", "f64/sten", "f32/sten", "|dp| f64");
+  std::printf(
+      "symplectic Euler step on n x n grids of squares, sides and diagonals as springs; ns per spring,\n");
+  std::printf("medians of %d repeats; topocoll on %d thread(s), the stencil and Eigen versions on one.\n\n",
+              repeats, threads);
+  std::printf("%9s %9s %11s %11s %11s %11s %9s %9s %11s\n", "grid", "springs", "topo f64", "topo f32",
+              "stencil", "Eigen", "f64/sten", "f32/sten", "|dp| f64");
   double worst = 0;
   for (std::size_t n : sizes) {
     const int steps = std::max(1, static_cast<int>(2000000 / (n * n)));
@@ -244,8 +246,10 @@ int main(int argc, char** argv) {
                 (std::to_string(n) + "x" + std::to_string(n)).c_str(), springs, t64 * ns, t32 * ns, ts * ns,
                 te * ns, t64 / ts, t32 / ts, largest_difference(c64, lattice_of, stencil));
   }
-  std::printf("\n|dp| f64: the largest distance between topocoll's float64 positions and the stencil's after the\n");
-  std::printf("same steps (the sums run in another order). Goal: topocoll within 1.5x of the stencil per spring;\n");
+  std::printf(
+      "\n|dp| f64: the largest distance between topocoll's float64 positions and the stencil's after the\n");
+  std::printf(
+      "same steps (the sums run in another order). Goal: topocoll within 1.5x of the stencil per spring;\n");
   std::printf("worst float64 ratio here %.2fx: %s\n", worst, worst <= 1.5 ? "met" : "MISSED");
   return 0;
 }
