@@ -151,6 +151,14 @@ set(topocoll_sources
   src/rewrite/apply/apply_patch.cpp
   src/scene/tube_scene.cpp
   src/scene/growth_scene.cpp
+  src/lang/source.cpp
+  src/lang/lexer.cpp
+  src/lang/parser.cpp
+  src/lang/lower_expr.cpp
+  src/lang/lower_trans.cpp
+  src/lang/lower_patch.cpp
+  src/lang/program.cpp
+  src/lang/run.cpp
 )
 
 add_library(topocoll_objects OBJECT ${topocoll_sources})
@@ -213,7 +221,8 @@ if(TOPOCOLL_BUILD_CLI)
   # Static: the command runs wherever it is installed (a wheel's scripts, a prefix).
   find_package(CLI11 CONFIG REQUIRED)
   add_executable(topocoll_cli src/cli/main.cpp src/cli/common.cpp src/cli/scene_commands.cpp
-    src/cli/growth_command.cpp src/cli/sweep_command.cpp src/cli/collection_commands.cpp)
+    src/cli/growth_command.cpp src/cli/sweep_command.cpp src/cli/collection_commands.cpp
+    src/cli/mgs_commands.cpp)
   set_target_properties(topocoll_cli PROPERTIES OUTPUT_NAME topocoll)
   target_include_directories(topocoll_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(topocoll_cli PRIVATE topocoll_static CLI11::CLI11)

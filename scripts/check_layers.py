@@ -27,6 +27,7 @@ LAYERS: dict[str, list[str]] = {
     "dynamics": ["complex"],
     "io": ["complex"],
     "scene": ["models", "dynamics", "io"],
+    "lang": ["scene"],
 }
 # Applications above every layer: they may include anything.
 APPLICATIONS = {"cli"}

@@ -32,6 +32,7 @@ void bind_patch(py::module_& m);
 /// After bind_rewrite and bind_patch: the loop takes compiled transformations and patches.
 void bind_loop(py::module_& m);
 void bind_scene(py::module_& m);
+void bind_lang(py::module_& m);
 
 // Shared by bind_rewrite.cpp and bind_patch.cpp (defined in bind_rewrite.cpp).
 

@@ -16,7 +16,7 @@ Transformations (rewriting values on paths of cells) and patches (rewriting the
 topology: surgery, subdivision, cell death) are in :mod:`topocoll.rules`.
 """
 
-from . import patches, rules
+from . import mgs, patches, rules
 from ._core import CellRef, FieldTypeError, Symbol, TopologyError, __version__
 from .builders import (
     closed_ring_of_cubes,
@@ -59,6 +59,7 @@ __all__ = [
     "icosahedron",
     "line",
     "load",
+    "mgs",
     "patches",
     "read_mesh",
     "rules",

@@ -30,8 +30,11 @@ __all__: list[str] = [
     "Integrator",
     "IntegratorOptions",
     "Loop",
+    "MGSSyntaxError",
     "Mechanics",
     "MechanicsOptions",
+    "MgsProgram",
+    "MgsRunner",
     "Near",
     "Op",
     "Patch",
@@ -75,6 +78,8 @@ __all__: list[str] = [
     "integrators",
     "line",
     "load",
+    "mgs_compile",
+    "mgs_load",
     "model_catmull_clark",
     "model_collapse",
     "model_death",
@@ -1083,6 +1088,41 @@ class TubeScene:
     @property
     def mechanics(self) -> Mechanics: ...
 
+class MGSSyntaxError(ValueError):
+    """
+    An error in an MGS program: its file, line and column, the line and a caret (a ValueError).
+    """
+
+class MgsProgram:
+    """
+    An MGS program compiled to the rule and patch IR.
+    """
+    def describe(self) -> str: ...
+    def globals(self) -> dict[str, typing.Any]: ...
+    def patches(self) -> list[Patch]: ...
+    def phrases(self) -> int: ...
+    def record_types(self) -> list[tuple[str, list[tuple[str, str]]]]: ...
+    def transformations(self) -> list[Transformation]: ...
+    @property
+    def name(self) -> str: ...
+
+class MgsRunner:
+    """
+    Runs an MGS program's phrases (lang::Runner).
+    """
+    def __init__(
+        self,
+        program: MgsProgram,
+        threads: typing.SupportsInt | typing.SupportsIndex = 0,
+        seed: typing.SupportsInt | typing.SupportsIndex = 0,
+        print: typing.Any = None,
+        progress: typing.Any = None,
+    ) -> None: ...
+    def collection(self, name: str) -> Complex: ...
+    def collections(self) -> list[str]: ...
+    def run(self) -> None: ...
+    def show(self, name: str) -> str: ...
+
 def apply(
     complex: Complex,
     transformation: CompiledTransformation,
@@ -1168,6 +1208,8 @@ def line(
     n: typing.SupportsInt | typing.SupportsIndex, a: typing.SupportsFloat | typing.SupportsIndex = 1.0
 ) -> Complex: ...
 def load(path: str) -> Complex: ...
+def mgs_compile(text: str, name: str = "<string>") -> MgsProgram: ...
+def mgs_load(path: str) -> MgsProgram: ...
 def model_catmull_clark() -> Subdivision: ...
 def model_collapse(flag: str) -> Patch: ...
 def model_death(dimension: typing.SupportsInt | typing.SupportsIndex, flag: str) -> Patch: ...

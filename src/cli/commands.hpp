@@ -22,4 +22,7 @@ void add_sweep(CLI::App& app, Action& action);
 void add_info(CLI::App& app, Action& action);
 void add_build(CLI::App& app, Action& action);
 
+// mgs_commands.cpp: MGS programs (check, run, repl).
+void add_mgs(CLI::App& app, Action& action);
+
 }  // namespace topocoll::cli

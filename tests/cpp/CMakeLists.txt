@@ -65,3 +65,5 @@ topocoll_test(test_scene
   scene/test_fold_scene.cpp
   scene/test_tube_scene.cpp
   scene/test_growth_scene.cpp)
+topocoll_test(test_lang
+  lang/test_lang.cpp)

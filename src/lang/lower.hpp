@@ -1,0 +1,105 @@
+#pragma once
+// Lowering MGS expressions to the rule IR. Expressions are evaluated at compile
+// time over *abstract values* (Val): an IR expression, a pattern element, a cell
+// reference, the visited cell of a fold, a record of values, a function. A `let`
+// binds a Val, a call to a user function or a lambda binds its parameters and lowers
+// its body (inlining), so the IR holds only arithmetic, field reads and folds.
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "lang/ast.hpp"
+#include "topocoll/lang/program.hpp"
+#include "topocoll/rewrite/expr.hpp"
+
+namespace topocoll::lang::detail {
+
+struct Val;
+struct Closure;
+using Env = std::map<std::string, Val, std::less<>>;
+
+struct Val {
+  enum class Kind : std::uint8_t {
+    scalar,   ///< e: a number, bool, symbol or cell-typed IR expression
+    element,  ///< a pattern element (element): its cell and its value
+    cell,     ///< e: a cell reference (self.(e.vi)); its fields are cell_field(e, ...)
+    item,     ///< the cell a fold visits
+    record,   ///< fields
+    fusion,   ///< element + {fields}: the element's value with these fields set
+    closure,  ///< closure
+    self,     ///< self: the collection
+  };
+  Kind kind = Kind::scalar;
+  rewrite::Expr e;
+  int element = -1;
+  std::vector<std::pair<std::string, Val>> fields;
+  std::shared_ptr<const Closure> closure;
+};
+
+struct Closure {
+  std::string name;  ///< for messages ("" for a lambda)
+  std::vector<std::string> params;
+  ast::ExprPtr body;
+  std::shared_ptr<const Env> env;
+  std::vector<Val> bound;  ///< arguments already applied (currying)
+};
+
+/// The names a rule's expressions see besides its local bindings.
+struct RuleScope {
+  std::vector<std::string> element_names;  ///< pattern elements or patch clauses, by index
+  std::vector<std::string> element_types;  ///< their record types ("" untyped)
+  std::set<std::string, std::less<>> parameters;
+  std::string value_field = "value";
+  std::string where;  ///< "transformation 'T', rule 2"
+};
+
+/// What lowering knows about the whole program.
+struct ProgramScope {
+  const Source* source = nullptr;
+  std::map<std::string, const ast::Decl*, std::less<>> functions;
+  std::map<std::string, Value, std::less<>> constants;
+  std::map<std::string, const RecordType*, std::less<>> records;
+  std::set<std::string, std::less<>> cell_fields;    ///< fields declared of type cell in some record
+  std::set<std::string, std::less<>> runtime_names;  ///< transformations, patches, run-time globals
+};
+
+class ExprLowering {
+ public:
+  ExprLowering(const ProgramScope& program, const RuleScope& rule) : program_(program), rule_(rule) {}
+
+  Val lower(const ast::ExprPtr& e, const Env& env);
+  /// A Val used as a number, bool or symbol: an element or cell stands for its value field.
+  rewrite::Expr scalar(const Val& v, const ast::ExprPtr& at);
+  [[noreturn]] void fail(Span span, const std::string& message) const;
+
+ private:
+  Val name(const ast::Expr& e, const Env& env);
+  Val field(const Val& v, const ast::Expr& e);
+  Val binary(const ast::Expr& e, const Env& env);
+  Val compare(const ast::Expr& e, const Val& a, const Val& b);
+  Val call(const ast::Expr& e, const Env& env);
+  Val apply(const Val& f, std::vector<Val> args, const ast::Expr& at);
+  Val builtin(const std::string& name, const std::vector<Val>& args, const ast::Expr& at);
+  Val fold(rewrite::FoldOver over, const std::vector<Val>& args, const ast::Expr& at);
+  Val choose(const rewrite::Expr& condition, const Val& yes, const Val& no, const ast::Expr& at);
+  rewrite::Expr cell_of(const Val& v) const;  ///< null when v is not a cell
+  bool is_cell(const Val& v) const;
+  std::vector<std::string> visible_names(const Env& env) const;
+
+  const ProgramScope& program_;
+  const RuleScope& rule_;
+  int inline_depth_ = 0;
+};
+
+/// A constant expression (numbers, bools, symbols, constants, arithmetic, sqrt...)
+/// evaluated at compile time; SyntaxError on anything else or a division by zero.
+Value constant_value(const ast::ExprPtr& e, const ProgramScope& program);
+/// Whether e is a constant expression (no error thrown).
+bool is_constant(const ast::ExprPtr& e, const ProgramScope& program);
+
+rewrite::Transformation lower_transformation(const ast::Decl& d, const ProgramScope& program);
+rewrite::Patch lower_patch(const ast::Decl& d, const ProgramScope& program);
+
+}  // namespace topocoll::lang::detail

@@ -1,0 +1,261 @@
+// `patch name [options] = { clauses => new cells }` lowered to a rewrite::Patch.
+//
+// The left-hand side maps directly onto the IR's clauses and incidences. The
+// right-hand side lists the cells that replace the matched ones; the IR lists map
+// operations instead, so the lowering recognises what the new cells do:
+//   * an identification: a new cell whose cofaces are cofaces(a, b) merges the
+//     boundary cells a and b (the seed's surgery); the other new cells name the pairs
+//     of their faces merged with them (unmatched_cofaces(x, y)) and give their values;
+//   * nothing on the right: the matched cells that are not kept (~) are removed;
+//   * a matched cell with a value (c:[{...}]): its fields are set.
+// Any other right-hand side is refused with a message saying so.
+#include <algorithm>
+
+#include "lang/lower.hpp"
+
+namespace topocoll::lang::detail {
+
+namespace ir = topocoll::rewrite;
+using K = ast::Expr::Kind;
+
+namespace {
+
+class PatchLowering {
+ public:
+  PatchLowering(const ast::Decl& d, const ProgramScope& program) : d_(d), program_(program) {}
+
+  ir::Patch run() {
+    if (d_.patch_rules.size() != 1)
+      fail(d_.name_span, "patch '" + d_.name + "' has " + std::to_string(d_.patch_rules.size()) +
+                             " rules; topocoll's patches have one rule each (declare one patch per rule)");
+    const ast::PatchRule& r = d_.patch_rules.front();
+    ir::Patch p;
+    p.name = d_.name;
+    for (const auto& o : d_.options)
+      p.parameters[o.name] = o.value ? constant_value(o.value, program_) : Value{0.0};
+    scope_.where = "patch '" + d_.name + "'";
+    for (const auto& [n, _] : p.parameters) scope_.parameters.insert(n);
+    clauses(r, p);
+    ExprLowering lowering(program_, scope_);
+    for (const auto& g : r.guards) {
+      const ir::Expr e = lowering.scalar(lowering.lower(g, env_), g);
+      p.predicate = p.predicate ? ir::all_of(p.predicate, e) : e;
+    }
+    right_hand_side(r, p, lowering);
+    return p;
+  }
+
+ private:
+  [[noreturn]] void fail(Span span, const std::string& message) const {
+    throw SyntaxError(*program_.source, span, message);
+  }
+
+  int index_of(const std::string& name) const {
+    const auto it = std::find(scope_.element_names.begin(), scope_.element_names.end(), name);
+    return it == scope_.element_names.end() ? -1 : static_cast<int>(it - scope_.element_names.begin());
+  }
+
+  void clauses(const ast::PatchRule& r, ir::Patch& p) {
+    std::vector<const ast::PatchClause*> order;
+    for (const auto& c : r.clauses) {
+      const int k = index_of(c.name);
+      if (k < 0) {
+        scope_.element_names.push_back(c.name);
+        scope_.element_types.emplace_back();
+        ir::Clause ic;
+        ic.name = c.name;
+        ic.dim = -1;
+        p.clauses.push_back(ic);
+        Val v;
+        v.kind = Val::Kind::element;
+        v.element = static_cast<int>(p.clauses.size() - 1);
+        env_.emplace(c.name, v);
+      }
+      order.push_back(&c);
+    }
+    ExprLowering lowering(program_, scope_);
+    for (const ast::PatchClause* c : order) {
+      const int k = index_of(c->name);
+      ir::Clause& ic = p.clauses[static_cast<std::size_t>(k)];
+      ic.keep = ic.keep || c->keep;
+      for (const auto& a : c->attrs) attribute(a, k, ic, lowering);
+    }
+    // Dimensions implied through chains of incidences: repeat until none is learnt.
+    for (bool learnt = true; learnt;) {
+      learnt = false;
+      for (ir::Clause& ic : p.clauses)
+        if (ic.dim < 0 && (ic.dim = implied_dimension(ic, r, p)) >= 0) learnt = true;
+    }
+    for (std::size_t k = 0; k < p.clauses.size(); ++k) {
+      ir::Clause& ic = p.clauses[k];
+      if (ic.dim < 0)
+        fail(r.span, scope_.where + ": the dimension of clause '" + ic.name + "' is not given (write " +
+                         ic.name + ":[dim=...]) and its incidences do not imply it");
+    }
+    for (const auto& inc : r.incidences) {
+      const ir::Clause& lo = p.clauses[static_cast<std::size_t>(index_of(inc.lower))];
+      const ir::Clause& up = p.clauses[static_cast<std::size_t>(index_of(inc.upper))];
+      if (lo.dim >= up.dim)
+        fail(inc.span, scope_.where + ": '" + inc.lower + " < " + inc.upper + "' says a " +
+                           std::to_string(lo.dim) + "-cell is a face of a " + std::to_string(up.dim) +
+                           "-cell");
+      p.incidences.push_back({inc.lower, inc.upper});
+    }
+  }
+
+  /// A clause without dim=: one below a clause it is a face of, or one above a face.
+  int implied_dimension(const ir::Clause& c, const ast::PatchRule& r, const ir::Patch& p) const {
+    for (const auto& other : p.clauses) {
+      if (other.dim < 0) continue;
+      const auto& list = other.faces;
+      if (std::find(list.begin(), list.end(), c.name) != list.end()) return other.dim - 1;
+    }
+    for (const auto& inc : r.incidences) {
+      if (inc.upper == c.name) {
+        const auto& lo = p.clauses[static_cast<std::size_t>(index_of(inc.lower))];
+        if (lo.dim >= 0) return lo.dim + 1;
+      }
+      if (inc.lower == c.name) {
+        const auto& up = p.clauses[static_cast<std::size_t>(index_of(inc.upper))];
+        if (up.dim >= 0) return up.dim - 1;
+      }
+    }
+    return -1;
+  }
+
+  void attribute(const ast::ClauseAttr& a, int k, ir::Clause& ic, ExprLowering& lowering) {
+    switch (a.kind) {
+      case ast::ClauseAttr::Kind::dim:
+        if (a.dim < 0 || a.dim > 3)
+          fail(a.span, scope_.where + ": dim = " + std::to_string(a.dim) + " (0 to 3)");
+        if (ic.dim >= 0 && ic.dim != a.dim)
+          fail(a.span, scope_.where + ": clause '" + ic.name + "' is given two dimensions");
+        ic.dim = a.dim;
+        return;
+      case ast::ClauseAttr::Kind::faces:
+      case ast::ClauseAttr::Kind::cofaces: {
+        for (std::size_t i = 0; i < a.names.size(); ++i)
+          if (index_of(a.names[i]) < 0)
+            fail(a.name_spans[i], scope_.where + ": '" + a.names[i] + "' is not a clause of this patch" +
+                                      did_you_mean(a.names[i], scope_.element_names));
+        auto& list = a.kind == ast::ClauseAttr::Kind::faces ? ic.faces : ic.cofaces;
+        list = a.names;
+        return;
+      }
+      case ast::ClauseAttr::Kind::type:
+        if (!program_.records.contains(a.type)) {
+          std::vector<std::string> names;
+          for (const auto& [n, _] : program_.records) names.push_back(n);
+          fail(a.span, scope_.where + ": unknown record type '" + a.type + "'" + did_you_mean(a.type, names));
+        }
+        ic.record_type = a.type;
+        scope_.element_types[static_cast<std::size_t>(k)] = a.type;
+        return;
+      case ast::ClauseAttr::Kind::test: {
+        // The IR's boundary test, spelt as a predicate on the clause.
+        if (a.test->kind == K::call && a.test->args.size() == 2 && a.test->args[0]->kind == K::name &&
+            a.test->args[0]->text == "on_boundary") {
+          ic.on_boundary = true;
+          return;
+        }
+        const ir::Expr e = lowering.scalar(lowering.lower(a.test, env_), a.test);
+        ic.test = ic.test ? ir::all_of(ic.test, e) : e;
+        return;
+      }
+    }
+  }
+
+  /// The two cells an argument list names (cofaces(a, b), unmatched_cofaces(a, b)).
+  std::pair<std::string, std::string> pair_named(const ast::ExprPtr& call, const char* function) const {
+    if (call->kind != K::call || call->args[0]->kind != K::name || call->args[0]->text != function ||
+        call->args.size() != 3 || call->args[1]->kind != K::name || call->args[2]->kind != K::name)
+      fail(call->span, scope_.where + ": expected " + function + "(a, b) with two matched cells");
+    const std::string a = call->args[1]->text, b = call->args[2]->text;
+    for (const auto* x : {&a, &b})
+      if (index_of(*x) < 0)
+        fail(call->span, scope_.where + ": '" + *x + "' is not a clause of this patch" +
+                             did_you_mean(*x, scope_.element_names));
+    return {a, b};
+  }
+
+  void right_hand_side(const ast::PatchRule& r, ir::Patch& p, ExprLowering& lowering) {
+    const ast::FreshCell* top = nullptr;
+    for (const auto& c : r.rhs)
+      if (c.fresh && c.cofaces && c.cofaces->whole) top = &c;
+    if (top) return identification(r, *top, p, lowering);
+    for (const auto& c : r.rhs) {
+      if (c.fresh)
+        fail(c.span, scope_.where +
+                         ": topocoll lowers patches that identify two cells (a new cell with "
+                         "cofaces = cofaces(a, b)), remove the matched cells (nothing after '=>') or "
+                         "give matched cells new values (c:[{...}]); making this new cell `" +
+                         c.name + " otherwise is not supported");
+      const int k = index_of(c.name);
+      if (k < 0)
+        fail(c.span, scope_.where + ": '" + c.name + "' is not a clause of this patch" +
+                         did_you_mean(c.name, scope_.element_names));
+      if (c.faces || c.cofaces || c.dim)
+        fail(c.span, scope_.where + ": a matched cell keeps its incidences; give it only a value");
+      p.rhs.push_back(ir::set_values(c.name, values(c, lowering)));
+      p.clauses[static_cast<std::size_t>(k)].keep = true;
+    }
+    if (r.rhs.empty()) {
+      std::vector<const ir::Clause*> removed;
+      for (const auto& c : p.clauses)
+        if (!c.keep) removed.push_back(&c);
+      std::stable_sort(removed.begin(), removed.end(), [](auto* a, auto* b) { return a->dim > b->dim; });
+      for (const auto* c : removed) p.rhs.push_back(ir::remove_cell(c->name));
+      if (removed.empty())
+        fail(r.span, scope_.where + ": nothing after '=>' removes the matched cells, but all are kept (~)");
+    }
+  }
+
+  std::vector<std::pair<std::string, ir::Expr>> values(const ast::FreshCell& c, ExprLowering& lowering) {
+    std::vector<std::pair<std::string, ir::Expr>> out;
+    if (!c.value) return out;
+    const Val v = lowering.lower(c.value, env_);
+    if (v.kind != Val::Kind::record && v.kind != Val::Kind::fusion)
+      fail(c.value->span, scope_.where + ": the value of cell " + c.name + " is a record {field = ...}");
+    for (const auto& [n, x] : v.fields)
+      out.emplace_back(n, x.kind == Val::Kind::cell ? x.e : lowering.scalar(x, c.value));
+    return out;
+  }
+
+  void identification(const ast::PatchRule& r, const ast::FreshCell& top, ir::Patch& p,
+                      ExprLowering& lowering) {
+    const auto [a, b] = pair_named(top.cofaces->whole, "cofaces");
+    for (const std::string& x : {a, b}) {
+      ir::Clause& c = p.clauses[static_cast<std::size_t>(index_of(x))];
+      if (c.keep) fail(top.span, scope_.where + ": '" + x + "' is merged, so it cannot be kept (~)");
+      c.on_boundary = true;  // only boundary cells can be sewn together
+    }
+    ir::PatchOp op = ir::merge(a, b);
+    std::set<std::string> paired{a, b};
+    if (auto v = values(top, lowering); !v.empty()) op.values.emplace_back(a, std::move(v));
+    for (const auto& c : r.rhs) {
+      if (&c == &top) continue;
+      if (!c.fresh || !c.cofaces || c.cofaces->appended.empty())
+        fail(c.span, scope_.where +
+                         ": in an identification every other new cell names the pair it merges: "
+                         "cofaces = (...) @ unmatched_cofaces(x, y)");
+      const auto [x, y] = pair_named(c.cofaces->appended.back(), "unmatched_cofaces");
+      for (const std::string& z : {x, y})
+        if (!paired.insert(z).second) fail(c.span, scope_.where + ": '" + z + "' is merged twice");
+      if (auto v = values(c, lowering); !v.empty()) op.values.emplace_back(x, std::move(v));
+    }
+    p.rhs.push_back(std::move(op));
+  }
+
+  const ast::Decl& d_;
+  const ProgramScope& program_;
+  RuleScope scope_;
+  Env env_;
+};
+
+}  // namespace
+
+rewrite::Patch lower_patch(const ast::Decl& d, const ProgramScope& program) {
+  return PatchLowering(d, program).run();
+}
+
+}  // namespace topocoll::lang::detail

@@ -1,0 +1,622 @@
+#include "topocoll/lang/run.hpp"
+
+#include <cmath>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <variant>
+
+#include "lang/ast.hpp"
+#include "lang/stack_guard.hpp"
+#include "topocoll/complex/builders.hpp"
+#include "topocoll/complex/complex.hpp"
+#include "topocoll/io/state.hpp"
+#include "topocoll/rewrite/apply.hpp"
+
+namespace topocoll::lang {
+
+namespace {
+
+using ast::Expr;
+using ast::ExprPtr;
+using K = ast::Expr::Kind;
+
+struct SymbolName {
+  std::string name;
+};
+struct Closure;
+struct Applicable;
+using RValue =
+    std::variant<std::monostate, double, std::int64_t, bool, std::string, SymbolName,
+                 std::shared_ptr<Complex>, std::shared_ptr<const Closure>, std::shared_ptr<const Applicable>>;
+using Env = std::map<std::string, RValue, std::less<>>;
+
+struct Closure {
+  std::string name;
+  std::vector<std::string> params;
+  ExprPtr body;
+  std::shared_ptr<const Env> env;  ///< null: the globals (a top-level fun)
+  std::vector<RValue> bound;
+};
+
+/// A transformation, patch or builtin with the options a call site gave it.
+struct Applicable {
+  enum class Kind : std::uint8_t { transformation, patch, builtin } kind = Kind::builtin;
+  std::string name;
+  std::map<std::string, RValue, std::less<>> options;
+  bool fixpoint = false;  ///< [*]
+};
+
+const std::vector<std::string> builtin_names{"sheet", "grid", "ring", "line",  "icosahedron", "cube_surface",
+                                             "tube",  "load", "save", "print", "size",        "set_value",
+                                             "sqrt",  "abs",  "exp",  "log",   "cos",         "sin",
+                                             "float", "int",  "min",  "max"};
+
+constexpr int max_call_depth = 10000;
+constexpr std::int64_t fixpoint_cap = 1'000'000;
+
+}  // namespace
+
+struct Runner::State {
+  const Program* program_;
+  RunOptions options;
+  Env globals;
+  std::vector<std::string> collection_order;
+  // Plans compiled per (name, complex): a collection keeps its fields, so a plan
+  // made on its first application serves every later one.
+  std::map<std::pair<std::string, const Complex*>, std::unique_ptr<rewrite::CompiledTransformation>>
+      transformations;
+  std::map<std::pair<std::string, const Complex*>, std::unique_ptr<rewrite::CompiledPatch>> patches;
+  int depth = 0;
+  std::unique_ptr<detail::StackGuard> stack;  ///< made where a run starts
+
+  const Program& program() const { return *program_; }
+
+  State(const Program& p, RunOptions o) : program_(&p), options(std::move(o)) {
+    if (!options.print) options.print = [](std::string_view s) { std::cout << s << std::flush; };
+  }
+
+  [[noreturn]] void fail(Span span, const std::string& message) const {
+    throw SyntaxError(program().source(), span, message);
+  }
+
+  // -- Values ---------------------------------------------------------------------
+  static std::string type_name(const RValue& v) {
+    switch (v.index()) {
+      case 0:
+        return "nothing";
+      case 1:
+        return "a float";
+      case 2:
+        return "an int";
+      case 3:
+        return "a bool";
+      case 4:
+        return "a string";
+      case 5:
+        return "a symbol";
+      case 6:
+        return "a collection";
+      case 7:
+        return "a function";
+      default:
+        return "a transformation";
+    }
+  }
+
+  std::string show(const RValue& v) const {
+    std::ostringstream out;
+    out.precision(17);
+    if (const auto* d = std::get_if<double>(&v)) {
+      out << *d;
+    } else if (const auto* i = std::get_if<std::int64_t>(&v)) {
+      out << *i;
+    } else if (const auto* b = std::get_if<bool>(&v)) {
+      out << (*b ? "true" : "false");
+    } else if (const auto* s = std::get_if<std::string>(&v)) {
+      out << *s;
+    } else if (const auto* y = std::get_if<SymbolName>(&v)) {
+      out << '`' << y->name;
+    } else if (const auto* c = std::get_if<std::shared_ptr<Complex>>(&v)) {
+      const Complex& x = **c;
+      out << "<collection: " << x.dimension() << "-complex, cells";
+      for (int d = 0; d <= x.dimension(); ++d) out << ' ' << x.count(d);
+      out << ">";
+    } else if (std::holds_alternative<std::shared_ptr<const Closure>>(v)) {
+      out << "<fun>";
+    } else if (const auto* a = std::get_if<std::shared_ptr<const Applicable>>(&v)) {
+      out << "<"
+          << ((*a)->kind == Applicable::Kind::patch     ? "patch "
+              : (*a)->kind == Applicable::Kind::builtin ? "builtin "
+                                                        : "trans ")
+          << (*a)->name << ">";
+    } else {
+      out << "()";
+    }
+    return out.str();
+  }
+
+  double number(const RValue& v, const Expr& at) const {
+    if (const auto* d = std::get_if<double>(&v)) return *d;
+    if (const auto* i = std::get_if<std::int64_t>(&v)) return static_cast<double>(*i);
+    fail(at.span, "expected a number, found " + type_name(v));
+  }
+  std::int64_t integer(const RValue& v, const Expr& at) const {
+    if (const auto* i = std::get_if<std::int64_t>(&v)) return *i;
+    if (const auto* d = std::get_if<double>(&v); d && std::floor(*d) == *d && std::abs(*d) < 9e15)
+      return static_cast<std::int64_t>(*d);
+    fail(at.span, "expected an integer, found " + type_name(v));
+  }
+  bool boolean(const RValue& v, const Expr& at) const {
+    if (const auto* b = std::get_if<bool>(&v)) return *b;
+    fail(at.span, "expected a bool, found " + type_name(v));
+  }
+  std::shared_ptr<Complex> collection(const RValue& v, const Expr& at) const {
+    if (const auto* c = std::get_if<std::shared_ptr<Complex>>(&v)) return *c;
+    fail(at.span, "expected a collection, found " + type_name(v));
+  }
+
+  // -- Phrases --------------------------------------------------------------------
+  void run() {
+    for (const ast::Decl& d : program().syntax().decls) phrase(d);
+  }
+
+  void phrase(const ast::Decl& d) {
+    switch (d.kind) {
+      case ast::Decl::Kind::global: {
+        RValue v = eval(d.body, globals);
+        if (std::holds_alternative<std::shared_ptr<Complex>>(v)) collection_order.push_back(d.name);
+        globals.insert_or_assign(d.name, std::move(v));
+        return;
+      }
+      case ast::Decl::Kind::fun: {
+        auto c = std::make_shared<Closure>();
+        c->name = d.name;
+        c->params = d.params;
+        c->body = d.body;
+        globals.insert_or_assign(d.name, std::shared_ptr<const Closure>(c));
+        return;
+      }
+      case ast::Decl::Kind::trans:
+      case ast::Decl::Kind::patch: {
+        auto a = std::make_shared<Applicable>();
+        a->kind =
+            d.kind == ast::Decl::Kind::trans ? Applicable::Kind::transformation : Applicable::Kind::patch;
+        a->name = d.name;
+        globals.insert_or_assign(d.name, std::shared_ptr<const Applicable>(a));
+        return;
+      }
+      case ast::Decl::Kind::expr: {
+        const RValue v = eval(d.body, globals);
+        if (options.echo_results) options.print(show(v) + "\n");
+        return;
+      }
+      case ast::Decl::Kind::gbf:
+        fail(d.span, "gbf collections are parsed but cannot be built yet");
+      case ast::Decl::Kind::record:
+      case ast::Decl::Kind::state:
+        return;
+    }
+  }
+
+  // -- Expressions ----------------------------------------------------------------
+  RValue lookup(const Expr& e, const Env& env) const {
+    if (auto it = env.find(e.text); it != env.end()) return it->second;
+    if (auto it = globals.find(e.text); it != globals.end()) return it->second;
+    for (const auto& b : builtin_names)
+      if (b == e.text) {
+        auto a = std::make_shared<Applicable>();
+        a->name = b;
+        return std::shared_ptr<const Applicable>(a);
+      }
+    std::vector<std::string> names = builtin_names;
+    for (const auto& [n, _] : env) names.push_back(n);
+    for (const auto& [n, _] : globals) names.push_back(n);
+    fail(e.span, "unknown name '" + e.text + "'" + did_you_mean(e.text, names));
+  }
+
+  /// Evaluates e; calls in tail position loop here instead of recursing, so that
+  /// drivers such as run(step(c), n - 1) run in constant stack.
+  RValue eval(const ExprPtr& start, const Env& start_env) {
+    if (++depth > max_call_depth || (stack && stack->exhausted())) {
+      --depth;
+      fail(start->span, "the program recurses too deeply outside tail position (" + std::to_string(depth) +
+                            " calls; a call in tail position, as in run(step(c), n - 1), takes no stack)");
+    }
+    struct Leave {
+      int& d;
+      ~Leave() { --d; }
+    } leave{depth};
+    ExprPtr e = start;
+    std::shared_ptr<Env> owned;  // the environment of a tail call
+    const Env* env = &start_env;
+    for (;;) {
+      switch (e->kind) {
+        case K::if_:
+          e = boolean(eval(e->args[0], *env), *e->args[0]) ? e->args[1] : e->args[2];
+          continue;
+        case K::let: {
+          auto inner = std::make_shared<Env>(*env);
+          for (const auto& b : e->bindings) inner->insert_or_assign(b.name, eval(b.value, *env));
+          owned = inner;
+          env = owned.get();
+          e = e->args[0];
+          continue;
+        }
+        case K::call: {
+          const RValue f = eval(e->args[0], *env);
+          std::vector<RValue> args;
+          for (std::size_t i = 1; i < e->args.size(); ++i) args.push_back(eval(e->args[i], *env));
+          const auto* closure = std::get_if<std::shared_ptr<const Closure>>(&f);
+          if (closure && (*closure)->bound.size() + args.size() == (*closure)->params.size()) {
+            const Closure& c = **closure;
+            auto inner = std::make_shared<Env>(c.env ? *c.env : Env{});
+            std::vector<RValue> all = c.bound;
+            all.insert(all.end(), args.begin(), args.end());
+            for (std::size_t i = 0; i < c.params.size(); ++i) inner->insert_or_assign(c.params[i], all[i]);
+            owned = inner;
+            env = owned.get();
+            e = c.body;
+            continue;
+          }
+          return apply(f, std::move(args), *e);
+        }
+        default:
+          return eval_simple(*e, *env);
+      }
+    }
+  }
+
+  RValue eval_simple(const Expr& e, const Env& env) {
+    switch (e.kind) {
+      case K::integer:
+        try {
+          return std::int64_t{std::stoll(e.text)};
+        } catch (const std::exception&) {
+          fail(e.span, "the integer " + e.text + " does not fit in 64 bits");
+        }
+      case K::real:
+        return std::stod(e.text);
+      case K::boolean:
+        return e.text == "true";
+      case K::string:
+        return e.text;
+      case K::symbol:
+        return SymbolName{e.text};
+      case K::name:
+        return lookup(e, env);
+      case K::unary: {
+        const RValue a = eval(e.args[0], env);
+        if (e.text == "!") return !boolean(a, *e.args[0]);
+        if (const auto* i = std::get_if<std::int64_t>(&a)) return -*i;
+        return -number(a, *e.args[0]);
+      }
+      case K::binary:
+        return binary(e, env);
+      case K::options:
+        return with_options(e, env);
+      case K::lambda: {
+        auto c = std::make_shared<Closure>();
+        c->params = e.params;
+        c->body = e.args[0];
+        c->env = std::make_shared<const Env>(env);
+        return std::shared_ptr<const Closure>(c);
+      }
+      case K::tuple:
+      case K::record:
+      case K::field:
+      case K::at:
+      case K::self:
+      case K::undef:
+        fail(e.span,
+             "this expression belongs in a rule; at the toplevel a program builds collections and "
+             "applies transformations to them");
+      default:
+        fail(e.span, "unsupported expression");
+    }
+  }
+
+  RValue binary(const Expr& e, const Env& env) {
+    const std::string& op = e.text;
+    if (op == "&&")
+      return boolean(eval(e.args[0], env), *e.args[0]) && boolean(eval(e.args[1], env), *e.args[1]);
+    if (op == "||")
+      return boolean(eval(e.args[0], env), *e.args[0]) || boolean(eval(e.args[1], env), *e.args[1]);
+    const RValue a = eval(e.args[0], env), b = eval(e.args[1], env);
+    if (const auto* sa = std::get_if<std::string>(&a); sa && op == "+")
+      if (const auto* sb = std::get_if<std::string>(&b)) return *sa + *sb;
+    if (op == "==" || op == "!=") {
+      bool same;
+      if (std::holds_alternative<SymbolName>(a) && std::holds_alternative<SymbolName>(b))
+        same = std::get<SymbolName>(a).name == std::get<SymbolName>(b).name;
+      else if (std::holds_alternative<bool>(a) && std::holds_alternative<bool>(b))
+        same = std::get<bool>(a) == std::get<bool>(b);
+      else
+        same = number(a, *e.args[0]) == number(b, *e.args[1]);
+      return op == "==" ? same : !same;
+    }
+    const auto* ia = std::get_if<std::int64_t>(&a);
+    const auto* ib = std::get_if<std::int64_t>(&b);
+    if ((op == "/" || op == "mod") && ((ib && *ib == 0) || (!ib && number(b, *e.args[1]) == 0.0)))
+      fail(e.args[1]->span, "division by zero");
+    if (ia && ib) {
+      if (op == "+") return *ia + *ib;
+      if (op == "-") return *ia - *ib;
+      if (op == "*") return *ia * *ib;
+      if (op == "/") return *ia / *ib;
+      if (op == "mod") return *ia % *ib;
+    }
+    const double x = number(a, *e.args[0]), y = number(b, *e.args[1]);
+    if (op == "+") return x + y;
+    if (op == "-") return x - y;
+    if (op == "*") return x * y;
+    if (op == "/") return x / y;
+    if (op == "mod") return std::fmod(x, y);
+    if (op == "<") return x < y;
+    if (op == "<=") return x <= y;
+    if (op == ">") return x > y;
+    if (op == ">=") return x >= y;
+    fail(e.span, "'" + op + "' does not apply to " + type_name(a) + " and " + type_name(b));
+  }
+
+  RValue with_options(const Expr& e, const Env& env) {
+    const RValue target = eval(e.args[0], env);
+    const auto* a = std::get_if<std::shared_ptr<const Applicable>>(&target);
+    if (!a || (*a)->kind == Applicable::Kind::builtin)
+      fail(e.args[0]->span,
+           "options [...] apply to a transformation or a patch, not to " + type_name(target));
+    auto copy = std::make_shared<Applicable>(**a);
+    if (e.star) copy->fixpoint = true;
+    for (const auto& f : e.fields) {
+      if (!f.value) {
+        if (f.name == "fixpoint") {
+          copy->fixpoint = true;
+          continue;
+        }
+        fail(f.span, "option '" + f.name + "' needs a value (" + f.name + " = ...)");
+      }
+      RValue v = eval(f.value, env);
+      if (f.name == "iter" && std::holds_alternative<std::string>(v))
+        fail(f.value->span, "iter = N takes a number");
+      if (f.name == "iter" && std::holds_alternative<std::monostate>(v)) copy->fixpoint = true;
+      copy->options.insert_or_assign(f.name, std::move(v));
+    }
+    return std::shared_ptr<const Applicable>(copy);
+  }
+
+  RValue apply(const RValue& f, std::vector<RValue> args, const Expr& at) {
+    if (const auto* c = std::get_if<std::shared_ptr<const Closure>>(&f)) {
+      auto partial = std::make_shared<Closure>(**c);
+      partial->bound.insert(partial->bound.end(), args.begin(), args.end());
+      if (partial->bound.size() < partial->params.size()) return std::shared_ptr<const Closure>(partial);
+      // More arguments than parameters: apply the result to the rest (currying).
+      std::vector<RValue> rest(partial->bound.begin() + static_cast<std::ptrdiff_t>(partial->params.size()),
+                               partial->bound.end());
+      partial->bound.resize(partial->params.size());
+      Env inner = partial->env ? *partial->env : Env{};
+      for (std::size_t i = 0; i < partial->params.size(); ++i)
+        inner.insert_or_assign(partial->params[i], partial->bound[i]);
+      return apply(eval(partial->body, inner), std::move(rest), at);
+    }
+    const auto* a = std::get_if<std::shared_ptr<const Applicable>>(&f);
+    if (!a) fail(at.args[0]->span, "this is " + type_name(f) + ", not a function: it cannot be called");
+    if ((*a)->kind == Applicable::Kind::builtin) return builtin(**a, args, at);
+    if (args.size() != 1) fail(at.span, "a transformation applies to one collection: " + (*a)->name + "(c)");
+    return apply_rewriting(**a, collection(args[0], *at.args[1]), at);
+  }
+
+  ApplyOptions apply_options(const Applicable& a, const Expr& at) {
+    ApplyOptions o;
+    o.threads = options.threads;
+    o.seed = options.seed;
+    o.until_fixpoint = a.fixpoint;
+    o.iterations = a.fixpoint ? fixpoint_cap : 1;
+    for (const auto& [name, v] : a.options) {
+      if (name == "iter") {
+        if (std::holds_alternative<std::monostate>(v)) continue;
+        o.iterations = integer(v, at);
+        if (o.iterations < 0) fail(at.span, "iter = " + std::to_string(o.iterations) + " must be >= 0");
+      } else if (name == "strategy") {
+        const auto* s = std::get_if<SymbolName>(&v);
+        const auto* t = std::get_if<std::string>(&v);
+        if (!s && !t) fail(at.span, "strategy = `maximal_parallel, `sequential or `gillespie");
+        try {
+          o.strategy = parse_strategy(s ? s->name : *t);
+        } catch (const ValueError& e) {
+          fail(at.span, e.what());
+        }
+      } else if (name == "seed") {
+        o.seed = static_cast<std::uint64_t>(integer(v, at));
+      } else if (const auto* d = std::get_if<double>(&v)) {
+        o.parameters[name] = *d;
+      } else if (const auto* i = std::get_if<std::int64_t>(&v)) {
+        o.parameters[name] = *i;
+      } else if (const auto* b = std::get_if<bool>(&v)) {
+        o.parameters[name] = *b;
+      } else {
+        fail(at.span, "option '" + name + "' takes a number or a bool, given " + type_name(v));
+      }
+    }
+    if (options.progress) {
+      const std::string what = a.name;
+      const std::int64_t total = a.fixpoint ? -1 : o.iterations;
+      auto report = options.progress;
+      o.progress = [what, total, report](std::int64_t done) { report(what, done, total); };
+      o.every = 100;
+    }
+    return o;
+  }
+
+  RValue apply_rewriting(const Applicable& a, const std::shared_ptr<Complex>& c, const Expr& at) {
+    const ApplyOptions o = apply_options(a, at);
+    const std::pair<std::string, const Complex*> key{a.name, c.get()};
+    declare_records(*c);
+    if (a.kind == Applicable::Kind::transformation) {
+      auto& compiled = transformations[key];
+      if (!compiled)
+        compiled = std::make_unique<rewrite::CompiledTransformation>(*program().transformation(a.name), *c);
+      topocoll::apply(*c, *compiled, o);
+    } else {
+      auto& compiled = patches[key];
+      if (!compiled) compiled = std::make_unique<rewrite::CompiledPatch>(*program().patch(a.name), *c);
+      topocoll::apply(*c, *compiled, o);
+    }
+    return c;
+  }
+
+  void declare_records(Complex& c) {
+    for (const RecordType& t : program().record_types())
+      if (!c.values().record_types().find(t.name)) c.values().record_types().declare(t);
+  }
+
+  RValue builtin(const Applicable& b, const std::vector<RValue>& args, const Expr& at) {
+    const std::string& n = b.name;
+    auto arity = [&](std::size_t lo, std::size_t hi) {
+      if (args.size() < lo || args.size() > hi)
+        fail(at.span, "'" + n + "' takes " +
+                          (lo == hi ? std::to_string(lo) : std::to_string(lo) + " to " + std::to_string(hi)) +
+                          " arguments, given " + std::to_string(args.size()));
+    };
+    auto arg = [&](std::size_t i) -> const Expr& { return *at.args[i + 1]; };
+    auto count = [&](std::size_t i) {
+      const std::int64_t v = integer(args[i], arg(i));
+      if (v < 1 || v > 100'000'000)
+        fail(arg(i).span, "'" + n + "' needs a count from 1 to 10^8, given " + std::to_string(v));
+      return static_cast<CellId>(v);
+    };
+    auto size_a = [&](std::size_t i) { return args.size() > i ? number(args[i], arg(i)) : 1.0; };
+    auto made = [](Complex c) { return RValue(std::make_shared<Complex>(std::move(c))); };
+    try {
+      if (n == "sheet") return arity(2, 3), made(sheet(count(0), count(1), size_a(2)));
+      if (n == "grid") return arity(2, 3), made(grid(count(0), count(1), size_a(2)));
+      if (n == "tube") return arity(2, 3), made(closed_ring_of_cubes(count(0), count(1), size_a(2)));
+      if (n == "ring") return arity(1, 2), made(ring(count(0), size_a(1)));
+      if (n == "line") return arity(1, 2), made(line(count(0), size_a(1)));
+      if (n == "icosahedron") return arity(0, 0), made(icosahedron());
+      if (n == "cube_surface") return arity(0, 1), made(cube_surface(size_a(0)));
+    } catch (const ValueError& e) {
+      fail(at.span, e.what());
+    }
+    if (n == "load") {
+      arity(1, 1);
+      const auto* path = std::get_if<std::string>(&args[0]);
+      if (!path) fail(arg(0).span, "load takes a file name");
+      return made(topocoll::load(*path));
+    }
+    if (n == "save") {
+      arity(2, 2);
+      const auto c = collection(args[0], arg(0));
+      const auto* path = std::get_if<std::string>(&args[1]);
+      if (!path) fail(arg(1).span, "save(c, \"file.h5\") takes a file name");
+      topocoll::save(*c, *path);
+      return c;
+    }
+    if (n == "print") {
+      std::string line;
+      for (const auto& a : args) line += (line.empty() ? "" : " ") + show(a);
+      options.print(line + "\n");
+      return std::monostate{};
+    }
+    if (n == "size") {
+      arity(2, 2);
+      const auto c = collection(args[0], arg(0));
+      const std::int64_t d = integer(args[1], arg(1));
+      if (d < 0 || d > c->dimension())
+        fail(arg(1).span, "size(c, d): d from 0 to " + std::to_string(c->dimension()));
+      return static_cast<std::int64_t>(c->count(static_cast<int>(d)));
+    }
+    if (n == "set_value") return set_value(args, at);
+    // Numeric builtins at the toplevel.
+    if (n == "min" || n == "max") {
+      arity(2, 2);
+      const double x = number(args[0], arg(0)), y = number(args[1], arg(1));
+      return n == "min" ? std::min(x, y) : std::max(x, y);
+    }
+    arity(1, 1);
+    const double x = number(args[0], arg(0));
+    if (n == "sqrt") return std::sqrt(x);
+    if (n == "abs") return std::abs(x);
+    if (n == "exp") return std::exp(x);
+    if (n == "log") return std::log(x);
+    if (n == "cos") return std::cos(x);
+    if (n == "sin") return std::sin(x);
+    if (n == "float") return x;
+    if (n == "int") return static_cast<std::int64_t>(x);
+    fail(at.span, "unknown builtin '" + n + "'");
+  }
+
+  /// set_value(c, dim, id, "field", value): a topocoll extension to place initial
+  /// values on given cells (the token's start), where MGS would load a file.
+  RValue set_value(const std::vector<RValue>& args, const Expr& at) {
+    if (args.size() != 5) fail(at.span, "set_value(c, dim, id, \"field\", value) takes 5 arguments");
+    const auto c = collection(args[0], *at.args[1]);
+    const std::int64_t d = integer(args[1], *at.args[2]);
+    const std::int64_t id = integer(args[2], *at.args[3]);
+    const auto* field = std::get_if<std::string>(&args[3]);
+    if (!field) fail(at.args[4]->span, "the field is named by a string");
+    if (d < 0 || d > c->dimension()) fail(at.args[2]->span, "no cells of dimension " + std::to_string(d));
+    if (id < 0 || id >= static_cast<std::int64_t>(c->count(static_cast<int>(d))))
+      fail(at.args[3]->span, "no " + std::to_string(d) + "-cell " + std::to_string(id));
+    Value v;
+    FieldType type = FieldType::float64();
+    if (const auto* s = std::get_if<SymbolName>(&args[4])) {
+      v = c->values().symbols().intern(s->name);
+      type = FieldType::symbol();
+    } else if (const auto* x = std::get_if<double>(&args[4])) {
+      v = *x;
+    } else if (const auto* i = std::get_if<std::int64_t>(&args[4])) {
+      v = *i;
+      type = FieldType::int64();
+    } else if (const auto* b = std::get_if<bool>(&args[4])) {
+      v = *b;
+      type = FieldType::boolean();
+    } else {
+      fail(at.args[5]->span, "a value is a number, a bool or a symbol");
+    }
+    const int dim = static_cast<int>(d);
+    if (!c->fields(dim).find(*field)) c->fields(dim).add(*field, type);
+    c->values().set(dim, static_cast<CellId>(id), *field, v);
+    return c;
+  }
+};
+
+Runner::Runner(const Program& program, RunOptions options)
+    : state_(std::make_unique<State>(program, std::move(options))) {}
+Runner::~Runner() = default;
+Runner::Runner(Runner&&) noexcept = default;
+Runner& Runner::operator=(Runner&&) noexcept = default;
+
+void Runner::run() {
+  state_->stack = std::make_unique<detail::StackGuard>();
+  state_->run();
+}
+
+void Runner::run_from(const Program& program, std::size_t first) {
+  state_->program_ = &program;
+  state_->stack = std::make_unique<detail::StackGuard>();
+  const auto& decls = program.syntax().decls;
+  for (std::size_t i = first; i < decls.size(); ++i) state_->phrase(decls[i]);
+}
+
+std::vector<std::string> Runner::collections() const {
+  std::vector<std::string> out;
+  for (const auto& n : state_->collection_order)
+    if (const auto it = state_->globals.find(n);
+        it != state_->globals.end() && std::holds_alternative<std::shared_ptr<Complex>>(it->second))
+      out.push_back(n);
+  return out;
+}
+
+Complex& Runner::collection(std::string_view name) {
+  const auto it = state_->globals.find(name);
+  if (it == state_->globals.end() || !std::holds_alternative<std::shared_ptr<Complex>>(it->second))
+    throw KeyError("the program has no collection named '" + std::string(name) + "'");
+  return *std::get<std::shared_ptr<Complex>>(it->second);
+}
+
+std::string Runner::show(std::string_view name) const {
+  const auto it = state_->globals.find(name);
+  return it == state_->globals.end() ? std::string() : state_->show(it->second);
+}
+
+}  // namespace topocoll::lang

@@ -1,0 +1,161 @@
+"""MGS programs as text: tc.mgs.compile/load, Program.run, and topocoll check/run."""
+
+import os
+import pathlib
+import subprocess
+
+import numpy as np
+import pytest
+import topocoll as tc
+from topocoll import rules as R
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples" / "mgs"
+CLI = os.environ.get("TOPOCOLL_CLI", "topocoll")
+
+TOKEN_TEXT = """
+trans <3,2> token = {
+  forward = 'back, 'token, 'cell => 'cell, 'back, 'token ;
+  turn = 'back, 'token => 'token, 'back
+};;
+"""
+
+TOKEN_PY = R.Transformation(
+    "token",
+    n=3,
+    p=2,
+    rules=[
+        R.rule(["'back", "'token", "'cell"], ["'cell", "'back", "'token"], name="forward"),
+        R.rule(["'back", "'token"], ["'token", "'back"], name="turn"),
+    ],
+)
+
+
+def ring_with_token(n):
+    s = tc.closed_ring_of_cubes(n, 1)
+    value = s.add_field(3, "value", "symbol")
+    value[:] = s.symbol("cell")
+    value[0] = s.symbol("back")
+    value[1] = s.symbol("token")
+    return s
+
+
+def token_at(s):
+    return int(np.flatnonzero(s.field(3, "value") == s.symbol("token"))[0])
+
+
+def test_text_and_python_rules_make_the_same_plan_and_the_same_steps():
+    program = tc.mgs.compile(TOKEN_TEXT)
+    text = program.transformations["token"]
+    a, b = ring_with_token(12), ring_with_token(12)
+    assert text.explain(a) == TOKEN_PY.explain(b)
+    for _ in range(30):
+        text.apply(a)
+        TOKEN_PY.apply(b)
+        assert token_at(a) == token_at(b)
+    assert token_at(a) == (1 + 30) % 12
+    assert a.is_valid() and a.counts == b.counts
+
+
+def test_text_rules_mix_with_python_ones_in_one_loop():
+    program = tc.mgs.compile(TOKEN_TEXT)
+    s = ring_with_token(10)
+    seen = []
+    loop = R.Loop(s)
+    loop.add(program.transformations["token"].compile(s))
+    loop.add(lambda c, step: seen.append(token_at(c)))
+    loop.run(5)
+    assert seen == [2, 3, 4, 5, 6]
+
+
+def test_the_token_example_runs_and_laps():
+    out = []
+    run = tc.mgs.load(EXAMPLES / "token.mgs").run(print=out.append)
+    ring = run.collections["ring"]
+    assert ring.is_valid() and ring.counts == (80, 160, 100, 20) and ring.betti() == (1, 1, 0, 0)
+    assert token_at(ring) == (1 + 25) % 20
+    assert out == ["after 25 steps: <collection: 3-complex, cells 80 160 100 20>\n"]
+
+
+def test_errors_name_the_place_and_are_value_errors():
+    with pytest.raises(tc.mgs.MGSSyntaxError) as info:
+        tc.mgs.compile("record Edge = { k:float };;\ntrans <1> t = { e:Edge => e + { k = e.kk } };;", "spring.mgs")
+    e = info.value
+    assert isinstance(e, ValueError)
+    assert (e.file, e.line, e.column) == ("spring.mgs", 2, 37)
+    assert "unknown field 'kk' of Edge (did you mean 'k'?)" in e.message
+    assert str(e).splitlines()[1] == " 2 | trans <1> t = { e:Edge => e + { k = e.kk } };;"
+    assert str(e).splitlines()[2].endswith("^~~~")
+
+
+def test_a_driver_in_tail_position_runs_in_constant_stack_and_deep_recursion_is_an_error():
+    run = tc.mgs.compile(
+        "fun count(n, acc) = if n == 0 then acc else count(n - 1, acc + 1) fi;;\nx := count(300000, 0);;"
+    ).run()
+    assert run.show("x") == "300000"
+    with pytest.raises(tc.mgs.MGSSyntaxError, match="recurses too deeply outside tail position"):
+        tc.mgs.compile("fun f(n) = if n == 0 then 0 else 1 + f(n - 1) fi;;\nx := f(10000000);;").run()
+
+
+def test_options_parameters_and_a_fixpoint():
+    program = tc.mgs.compile(
+        """
+        trans <2,1> diffusion [rate = 0.1] = {
+          x => x + { u = x.u + rate * neighborsfold(fun y s -> s + (y.u - x.u), 0.0, x) }
+        };;
+        trans <0,1> sort = { x, y / x.px < y.px && x.u > y.u => x + { u = y.u }, y + { u = x.u } };;
+        """
+    )
+    r = tc.ring(16)
+    u = r.add_field(2, "u", "float64")
+    u[:] = 0.0
+    u[3] = 16.0
+    program.transformations["diffusion"].apply(r, 400, parameters={"rate": 0.25})
+    assert np.allclose(r.field(2, "u"), 1.0, atol=1e-3) and abs(r.field(2, "u").sum() - 16.0) < 1e-9
+    line = tc.line(12)
+    values = line.add_field(0, "u", "float64")
+    values[:] = np.random.default_rng(3).permutation(12)
+    result = program.transformations["sort"].apply(line, 1000, until_fixpoint=True)
+    assert result.fixpoint and result.steps < 20
+    order = np.argsort(line.field(0, "px"))
+    assert list(line.field(0, "u")[order]) == list(range(12))
+
+
+def test_progress_reaches_python_and_ctrl_c_stops_a_run():
+    program = tc.mgs.compile(
+        TOKEN_TEXT
+        + """trans <3,2> fill = { x => `cell };;
+        c := fill(tube(12, 1));;
+        c := set_value(set_value(c, 3, 0, "value", `back), 3, 1, "value", `token);;
+        c := token[iter = 1000](c);;"""
+    )
+    calls = []
+    program.run(progress=lambda what, done, total: calls.append((what, done, total)))
+    assert calls[0] == ("fill", 1, 1) and calls[1] == ("token", 100, 1000) and calls[-1] == ("token", 1000, 1000)
+
+    def interrupt(what, done, total):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        program.run(progress=interrupt)
+
+
+def test_the_cli_checks_runs_and_reports_errors(tmp_path):
+    ok = subprocess.run([CLI, "check", str(EXAMPLES / "token.mgs")], capture_output=True, text=True)
+    assert ok.returncode == 0 and "trans <3,2> token: 2 rules" in ok.stdout
+    out = tmp_path / "ring.h5"
+    ran = subprocess.run([CLI, "run", str(EXAMPLES / "token.mgs"), "--out", str(out)], capture_output=True, text=True)
+    assert ran.returncode == 0, ran.stderr
+    assert tc.load(out).counts == (80, 160, 100, 20)
+    bad = tmp_path / "bad.mgs"
+    bad.write_text("trans <0> t = {\n  x => x + { u = y }\n};;\n")
+    failed = subprocess.run([CLI, "check", str(bad)], capture_output=True, text=True)
+    assert failed.returncode == 1
+    assert f"{bad}:2:18: error:" in failed.stderr and "unknown name 'y'" in failed.stderr
+
+
+def test_the_toplevel_runs_phrases_as_they_come():
+    session = "x := 2;;\nprint(x * 21);;\ny := z;;\nprint(x + 1);;\n"
+    r = subprocess.run([CLI, "repl"], input=session, capture_output=True, text=True)
+    assert r.returncode == 0
+    assert "42" in r.stdout and "unknown name 'z'" in r.stdout and "3" in r.stdout
