@@ -20,7 +20,8 @@ const std::map<std::string, ir::Op, std::less<>> binary_builtins{{"min", ir::Op:
 const std::map<std::string, ir::FoldOver, std::less<>> fold_builtins{
     {"neighborsfold", ir::FoldOver::neighbors},
     {"facesfold", ir::FoldOver::faces},
-    {"cofacesfold", ir::FoldOver::cofaces}};
+    {"cofacesfold", ir::FoldOver::cofaces},
+    {"verticesfold", ir::FoldOver::incident}};  // topocoll extension: the vertices of a cell
 
 Val scalar_val(ir::Expr e) {
   Val v;
@@ -447,7 +448,9 @@ Val ExprLowering::fold(rewrite::FoldOver over, const std::vector<Val>& args, con
   } else {
     step.push_back(scalar(next, at.args[1]));
   }
-  const ir::Expr folded = ir::fold(over, of.element, names, start, step);
+  const ir::Expr folded = over == ir::FoldOver::incident
+                              ? ir::incident_fold(of.element, 0, names, start, step)
+                              : ir::fold(over, of.element, names, start, step);
   if (!record) return scalar_val(ir::fold_result(folded, names.front()));
   Val out;
   out.kind = Val::Kind::record;

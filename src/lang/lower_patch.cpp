@@ -92,7 +92,9 @@ class PatchLowering {
         fail(r.span, scope_.where + ": the dimension of clause '" + ic.name + "' is not given (write " +
                          ic.name + ":[dim=...]) and its incidences do not imply it");
     }
+    derive_vertices(r, p);
     for (const auto& inc : r.incidences) {
+      if (implied_.contains({inc.lower, inc.upper})) continue;
       const ir::Clause& lo = p.clauses[static_cast<std::size_t>(index_of(inc.lower))];
       const ir::Clause& up = p.clauses[static_cast<std::size_t>(index_of(inc.upper))];
       if (lo.dim >= up.dim)
@@ -100,6 +102,35 @@ class PatchLowering {
                            std::to_string(lo.dim) + "-cell is a face of a " + std::to_string(up.dim) +
                            "-cell");
       p.incidences.push_back({inc.lower, inc.upper});
+    }
+  }
+
+  /// A 2-cell's vertices in the order of its edges, from the chains that give each
+  /// edge's ends (v11 < e11 > v12 < e12 > ...): vertex k is where edge k starts, the
+  /// end it shares with edge k - 1. The IR then matches the polygon at once, and the
+  /// incidences this implies are not checked again.
+  void derive_vertices(const ast::PatchRule& r, ir::Patch& p) {
+    for (ir::Clause& c : p.clauses) {
+      if (c.dim != 2 || c.faces.size() < 3 || !c.vertices.empty()) continue;
+      std::vector<std::vector<std::string>> ends(c.faces.size());
+      for (std::size_t k = 0; k < c.faces.size(); ++k)
+        for (const auto& inc : r.incidences)
+          if (inc.upper == c.faces[k] && p.clauses[static_cast<std::size_t>(index_of(inc.lower))].dim == 0)
+            ends[k].push_back(inc.lower);
+      std::vector<std::string> vertices;
+      for (std::size_t k = 0; k < c.faces.size(); ++k) {
+        const auto& here = ends[k];
+        const auto& before = ends[(k + c.faces.size() - 1) % c.faces.size()];
+        for (const auto& v : here)
+          if (here.size() == 2 && std::find(before.begin(), before.end(), v) != before.end()) {
+            vertices.push_back(v);
+            break;
+          }
+      }
+      if (vertices.size() != c.faces.size()) continue;  // the chains do not close the polygon
+      c.vertices = vertices;
+      for (std::size_t k = 0; k < c.faces.size(); ++k)
+        for (const auto& v : ends[k]) implied_.insert({v, c.faces[k]});
     }
   }
 
@@ -250,6 +281,7 @@ class PatchLowering {
   const ProgramScope& program_;
   RuleScope scope_;
   Env env_;
+  std::set<std::pair<std::string, std::string>> implied_;  ///< (vertex, edge) incidences a polygon implies
 };
 
 }  // namespace

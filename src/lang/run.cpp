@@ -10,6 +10,8 @@
 #include "lang/stack_guard.hpp"
 #include "topocoll/complex/builders.hpp"
 #include "topocoll/complex/complex.hpp"
+#include "topocoll/complex/topology.hpp"
+#include "topocoll/dynamics/mechanics.hpp"
 #include "topocoll/io/state.hpp"
 #include "topocoll/rewrite/apply.hpp"
 
@@ -47,10 +49,10 @@ struct Applicable {
   bool fixpoint = false;  ///< [*]
 };
 
-const std::vector<std::string> builtin_names{"sheet", "grid", "ring", "line",  "icosahedron", "cube_surface",
-                                             "tube",  "load", "save", "print", "size",        "set_value",
-                                             "sqrt",  "abs",  "exp",  "log",   "cos",         "sin",
-                                             "float", "int",  "min",  "max"};
+const std::vector<std::string> builtin_names{"mechanics",   "betti",        "sheet", "grid", "ring", "line",
+                                             "icosahedron", "cube_surface", "tube",  "load", "save", "print",
+                                             "size",        "set_value",    "sqrt",  "abs",  "exp",  "log",
+                                             "cos",         "sin",          "float", "int",  "min",  "max"};
 
 constexpr int max_call_depth = 10000;
 constexpr std::int64_t fixpoint_cap = 1'000'000;
@@ -67,6 +69,13 @@ struct Runner::State {
   std::map<std::pair<std::string, const Complex*>, std::unique_ptr<rewrite::CompiledTransformation>>
       transformations;
   std::map<std::pair<std::string, const Complex*>, std::unique_ptr<rewrite::CompiledPatch>> patches;
+  // The mechanics of a collection lives across calls (its velocities, its clock, the
+  // ramp), with the options it was made with.
+  struct MechanicsState {
+    std::unique_ptr<Mechanics> mechanics;
+    std::string made_with;
+  };
+  std::map<const Complex*, MechanicsState> mechanics;
   int depth = 0;
   std::unique_ptr<detail::StackGuard> stack;  ///< made where a run starts
 
@@ -99,8 +108,12 @@ struct Runner::State {
         return "a collection";
       case 7:
         return "a function";
-      default:
-        return "a transformation";
+      default: {
+        const auto& a = *std::get<std::shared_ptr<const Applicable>>(v);
+        return a.kind == Applicable::Kind::builtin ? "the builtin " + a.name
+               : a.kind == Applicable::Kind::patch ? "the patch " + a.name
+                                                   : "the transformation " + a.name;
+      }
     }
   }
 
@@ -362,9 +375,9 @@ struct Runner::State {
   RValue with_options(const Expr& e, const Env& env) {
     const RValue target = eval(e.args[0], env);
     const auto* a = std::get_if<std::shared_ptr<const Applicable>>(&target);
-    if (!a || (*a)->kind == Applicable::Kind::builtin)
+    if (!a || ((*a)->kind == Applicable::Kind::builtin && (*a)->name != "mechanics"))
       fail(e.args[0]->span,
-           "options [...] apply to a transformation or a patch, not to " + type_name(target));
+           "options [...] apply to a transformation, a patch or mechanics, not to " + type_name(target));
     auto copy = std::make_shared<Applicable>(**a);
     if (e.star) copy->fixpoint = true;
     for (const auto& f : e.fields) {
@@ -400,6 +413,10 @@ struct Runner::State {
     }
     const auto* a = std::get_if<std::shared_ptr<const Applicable>>(&f);
     if (!a) fail(at.args[0]->span, "this is " + type_name(f) + ", not a function: it cannot be called");
+    if ((*a)->kind == Applicable::Kind::builtin && (*a)->name == "mechanics") {
+      if (args.size() != 1) fail(at.span, "mechanics applies to one collection: mechanics[...](c)");
+      return run_mechanics(**a, collection(args[0], *at.args[1]), at);
+    }
     if ((*a)->kind == Applicable::Kind::builtin) return builtin(**a, args, at);
     if (args.size() != 1) fail(at.span, "a transformation applies to one collection: " + (*a)->name + "(c)");
     return apply_rewriting(**a, collection(args[0], *at.args[1]), at);
@@ -461,6 +478,89 @@ struct Runner::State {
       if (!compiled) compiled = std::make_unique<rewrite::CompiledPatch>(*program().patch(a.name), *c);
       topocoll::apply(*c, *compiled, o);
     }
+    return c;
+  }
+
+  /// mechanics[integrator = `paper_euler, dt = 0.01, k = 10.0, mu = 2.0, m = 1.0,
+  /// rest = 1.0 or "field", rest_end = ... , ramp = 0.0, drag = 0.0, diagonals = true,
+  /// iter = 1](c): the built-in mass-spring mechanics (dynamics::Mechanics), made at
+  /// the first call on a collection and stepped `iter` times by each call.
+  RValue run_mechanics(const Applicable& a, const std::shared_ptr<Complex>& c, const Expr& at) {
+    MechanicsOptions mo;
+    mo.threads = options.threads;
+    std::int64_t iterations = 1;
+    std::ostringstream made_with;
+    auto rest = [&](const RValue& v, double& value, std::string& field, const std::string& name) {
+      if (const auto* f = std::get_if<std::string>(&v))
+        field = *f;
+      else
+        value = number(v, at);
+      made_with << name << "=" << show(v) << ";";
+    };
+    for (const auto& [name, v] : a.options) {
+      if (name == "iter") {
+        iterations = integer(v, at);
+        if (iterations < 0) fail(at.span, "iter = " + std::to_string(iterations) + " must be >= 0");
+        continue;
+      }
+      if (name == "integrator") {
+        const auto* s = std::get_if<SymbolName>(&v);
+        if (!s) fail(at.span, "integrator = `paper_euler (a symbol: one of the integrators)");
+        try {
+          mo.integrator.integrator = parse_integrator(s->name);
+        } catch (const ValueError& e) {
+          fail(at.span, e.what());
+        }
+        made_with << "integrator=" << s->name << ";";
+      } else if (name == "rest") {
+        rest(v, mo.springs.rest_start, mo.springs.rest_start_field, name);
+      } else if (name == "rest_end") {
+        rest(v, mo.springs.rest_end, mo.springs.rest_end_field, name);
+      } else if (name == "diagonals") {
+        mo.springs.with_diagonals = boolean(v, at);
+        made_with << name << "=" << show(v) << ";";
+      } else {
+        const double x = number(v, at);
+        made_with << name << "=" << show(v) << ";";
+        if (name == "dt")
+          mo.integrator.set_dt(x);
+        else if (name == "k")
+          mo.springs.sides.k = mo.springs.diagonals.k = x;
+        else if (name == "mu")
+          mo.springs.sides.mu = mo.springs.diagonals.mu = x;
+        else if (name == "m")
+          mo.springs.mass = x;
+        else if (name == "ramp")
+          mo.springs.ramp_time = x;
+        else if (name == "drag")
+          mo.springs.drag = x;
+        else
+          fail(at.span, "mechanics has no option '" + name + "'" +
+                            did_you_mean(name, {"integrator", "dt", "k", "mu", "m", "rest", "rest_end",
+                                                "ramp", "drag", "diagonals", "iter"}));
+      }
+    }
+    if (mo.springs.rest_end_field.empty() && !a.options.contains("rest_end"))
+      mo.springs.rest_end = mo.springs.rest_start;
+    MechanicsState& state = mechanics[c.get()];
+    if (!state.mechanics) {
+      try {
+        state.mechanics = std::make_unique<Mechanics>(*c, mo);
+      } catch (const ValueError& e) {
+        fail(at.span, e.what());
+      }
+      state.made_with = made_with.str();
+    } else if (state.made_with != made_with.str()) {
+      fail(at.span, "this collection's mechanics was made with other options (" + state.made_with +
+                        "); a collection keeps the mechanics of its first call");
+    }
+    Mechanics::Run run;
+    run.max_steps = iterations;
+    if (options.progress && iterations >= 100) {
+      auto report = options.progress;
+      run.progress = [report, iterations](const Mechanics& m) { report("mechanics", m.steps(), iterations); };
+    }
+    state.mechanics->run(run);
     return c;
   }
 
@@ -526,6 +626,15 @@ struct Runner::State {
       return static_cast<std::int64_t>(c->count(static_cast<int>(d)));
     }
     if (n == "set_value") return set_value(args, at);
+    if (n == "betti") {
+      arity(2, 2);
+      const auto c = collection(args[0], arg(0));
+      const std::int64_t k = integer(args[1], arg(1));
+      const auto b = c->betti();
+      if (k < 0 || k >= static_cast<std::int64_t>(b.size()))
+        fail(arg(1).span, "betti(c, k): k from 0 to " + std::to_string(b.size() - 1));
+      return static_cast<std::int64_t>(b[static_cast<std::size_t>(k)]);
+    }
     // Numeric builtins at the toplevel.
     if (n == "min" || n == "max") {
       arity(2, 2);

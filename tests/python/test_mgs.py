@@ -159,3 +159,17 @@ def test_the_toplevel_runs_phrases_as_they_come():
     r = subprocess.run([CLI, "repl"], input=session, capture_output=True, text=True)
     assert r.returncode == 0
     assert "42" in r.stdout and "unknown name 'z'" in r.stdout and "3" in r.stdout
+
+
+def test_the_seed_model_as_text_closes_the_sheet_like_the_built_in_scene():
+    out = []
+    run = tc.mgs.load(EXAMPLES / "neurulation.mgs").run(print=out.append)
+    assert out[0] == "the tube closed after step 7961 betti 1 1 0 0\n"
+    tube = run.collections["tissue"]
+    assert tube.is_valid() and tube.counts == (120, 260, 180, 40) and tube.betti() == (1, 1, 0, 0)
+    # One lap of the track: the token is back at its start, the second cell of row 0.
+    value = tube.field(3, "value")
+    assert list(np.flatnonzero(value == tube.symbol("token"))) == [2]
+    assert list(np.flatnonzero(value == tube.symbol("back"))) == [0]
+    built = tc.TubeScene(20, 2).run()
+    assert built["closure_step"] == 7961

@@ -226,7 +226,9 @@ TEST_CASE("the seed's surgery lowers to a merge of two boundary faces, with the 
   )");
   const rewrite::Patch& p = *program.patch("surgery");
   REQUIRE(p.clauses.size() == 18);
-  REQUIRE(p.incidences.size() == 16);
+  // The chains give each polygon's vertices, in the order of its edges.
+  REQUIRE(p.incidences.empty());
+  REQUIRE(p.clauses[0].vertices == std::vector<std::string>{"v11", "v12", "v13", "v14"});
   REQUIRE(p.clauses[0].name == "f1");
   REQUIRE(p.clauses[0].on_boundary);
   REQUIRE(p.clauses[0].faces == std::vector<std::string>{"e11", "e12", "e13", "e14"});
