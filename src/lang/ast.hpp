@@ -57,6 +57,7 @@ struct Expr {
   std::vector<Binding> bindings;
   std::vector<std::string> params;
   bool star = false;  ///< options: [*]
+  int depth = 1;      ///< of the tree below this node (the parser caps it)
 };
 
 /// One element of a path pattern: `x`, `x:Type`, `'sym`, `x / guard`, `x+ as X`.

@@ -6,8 +6,10 @@
 // its body (inlining), so the IR holds only arithmetic, field reads and folds.
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "lang/ast.hpp"
@@ -98,6 +100,13 @@ class ExprLowering {
 Value constant_value(const ast::ExprPtr& e, const ProgramScope& program);
 /// Whether e is a constant expression (no error thrown).
 bool is_constant(const ast::ExprPtr& e, const ProgramScope& program);
+
+/// An integer or real literal's value; SyntaxError when it does not fit (an int64,
+/// a finite double).
+Value literal_number(const ast::Expr& e, const Source& source);
+/// a op b on int64 for + - * / mod; nullopt on overflow, division by zero and
+/// other operators.
+std::optional<std::int64_t> integer_arithmetic(std::string_view op, std::int64_t a, std::int64_t b);
 
 rewrite::Transformation lower_transformation(const ast::Decl& d, const ProgramScope& program);
 rewrite::Patch lower_patch(const ast::Decl& d, const ProgramScope& program);

@@ -1,4 +1,5 @@
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "lang/lower.hpp"
@@ -114,9 +115,8 @@ Val ExprLowering::lower(const ast::ExprPtr& ep, const Env& env) {
   const Expr& e = *ep;
   switch (e.kind) {
     case K::integer:
-      return scalar_val(ir::constant(std::int64_t{std::stoll(e.text)}));
     case K::real:
-      return scalar_val(ir::constant(std::stod(e.text)));
+      return scalar_val(ir::constant(literal_number(e, *program_.source)));
     case K::boolean:
       return scalar_val(ir::constant(e.text == "true"));
     case K::symbol:
@@ -290,9 +290,11 @@ Val ExprLowering::binary(const ast::Expr& e, const Env& env) {
       {"/", ir::Op::div}, {"&&", ir::Op::logical_and}, {"||", ir::Op::logical_or}};
   const auto it = arithmetic.find(op);
   if (it == arithmetic.end())
-    fail(e.span,
-         "'" + op +
-             "' works on sequences and collections; a rule's values are numbers, bools, symbols and cells");
+    fail(e.span, op == "mod"
+                     ? std::string("'mod' has no IR operation: use it in constants and at the toplevel")
+                     : "'" + op +
+                           "' works on sequences and collections; a rule's values are numbers, bools, "
+                           "symbols and cells");
   return scalar_val(ir::binary(it->second, scalar(a, e.args[0]), scalar(b, e.args[1])));
 }
 
@@ -476,13 +478,8 @@ class ConstantEvaluator {
     const Expr& e = *ep;
     switch (e.kind) {
       case K::integer:
-        try {
-          return std::int64_t{std::stoll(e.text)};
-        } catch (const std::exception&) {
-          fail(e.span, "the integer " + e.text + " does not fit in 64 bits");
-        }
       case K::real:
-        return std::stod(e.text);
+        return literal_number(e, *program_.source);
       case K::boolean:
         return e.text == "true";
       case K::name: {
@@ -533,11 +530,9 @@ class ConstantEvaluator {
         fail(e.args[1]->span, "division by zero in a constant expression");
     }
     if (ia && ib) {
-      if (op == "+") return *ia + *ib;
-      if (op == "-") return *ia - *ib;
-      if (op == "*") return *ia * *ib;
-      if (op == "/") return *ia / *ib;
-      if (op == "mod") return *ia % *ib;
+      if (const auto v = integer_arithmetic(op, *ia, *ib)) return *v;
+      if (op == "+" || op == "-" || op == "*" || op == "/" || op == "mod")
+        fail(e.span, "integer overflow in a constant expression");
     }
     const double x = number(a, *e.args[0]), y = number(b, *e.args[1]);
     if (op == "+") return x + y;
@@ -602,6 +597,39 @@ bool is_constant(const ast::ExprPtr& e, const ProgramScope& program) {
     default:
       return false;
   }
+}
+
+}  // namespace topocoll::lang::detail
+
+namespace topocoll::lang::detail {
+
+Value literal_number(const ast::Expr& e, const Source& source) {
+  if (e.kind == K::integer) {
+    try {
+      return std::int64_t{std::stoll(e.text)};
+    } catch (const std::exception&) {
+      throw SyntaxError(source, e.span, "the integer " + e.text + " does not fit in 64 bits");
+    }
+  }
+  try {
+    const double x = std::stod(e.text);
+    if (std::isfinite(x)) return x;
+  } catch (const std::exception&) {
+  }
+  throw SyntaxError(source, e.span, "the number " + e.text + " is out of the range of a float (64 bits)");
+}
+
+std::optional<std::int64_t> integer_arithmetic(std::string_view op, std::int64_t a, std::int64_t b) {
+  std::int64_t r = 0;
+  if (op == "+") return __builtin_add_overflow(a, b, &r) ? std::nullopt : std::optional(r);
+  if (op == "-") return __builtin_sub_overflow(a, b, &r) ? std::nullopt : std::optional(r);
+  if (op == "*") return __builtin_mul_overflow(a, b, &r) ? std::nullopt : std::optional(r);
+  if (op == "/" || op == "mod") {
+    // The one quotient that does not fit: INT64_MIN / -1 (a trap, not a wrap, on x86).
+    if (b == 0 || (a == std::numeric_limits<std::int64_t>::min() && b == -1)) return std::nullopt;
+    return op == "/" ? a / b : a % b;
+  }
+  return std::nullopt;
 }
 
 }  // namespace topocoll::lang::detail

@@ -10,6 +10,10 @@
 //   * a matched cell with a value (c:[{...}]): its fields are set.
 // Any other right-hand side is refused with a message saying so.
 #include <algorithm>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <set>
 
 #include "lang/lower.hpp"
 
@@ -42,6 +46,7 @@ class PatchLowering {
       p.predicate = p.predicate ? ir::all_of(p.predicate, e) : e;
     }
     right_hand_side(r, p, lowering);
+    derive_near(p);
     return p;
   }
 
@@ -103,6 +108,114 @@ class PatchLowering {
                            "-cell");
       p.incidences.push_back({inc.lower, inc.upper});
     }
+  }
+
+  /// Planner hints read off the guard: each conjunct dist(a, b) < r (after
+  /// inlining: the square root of the squared differences of px, py and pz, or the
+  /// squares alone against r^2) says that a and b are within r, which the matcher
+  /// finds from a grid of buckets instead of trying every pair; two polygons whose
+  /// vertices pair up within r have their centroids within r too (the centroid is
+  /// the mean of the vertices). The guard still decides every match exactly.
+  void derive_near(ir::Patch& p) const {
+    std::vector<ir::Expr> conjuncts;
+    collect_conjuncts(p.predicate, conjuncts);
+    std::map<std::pair<std::string, std::string>, double> within;
+    for (const ir::Expr& c : conjuncts) {
+      if (c->kind != ir::ExprNode::Kind::binary || (c->op != ir::Op::lt && c->op != ir::Op::le)) continue;
+      const std::optional<double> bound = constant_of(c->args[1]);
+      if (!bound || !(*bound > 0) || !std::isfinite(*bound)) continue;
+      bool squared = true;
+      ir::Expr sum = c->args[0];
+      if (sum->kind == ir::ExprNode::Kind::unary && sum->op == ir::Op::sqrt)
+        sum = sum->args[0], squared = false;
+      const auto pair = distance_between(sum);
+      if (!pair) continue;
+      const std::string& a = p.clauses[static_cast<std::size_t>(pair->first)].name;
+      const std::string& b = p.clauses[static_cast<std::size_t>(pair->second)].name;
+      const double radius = squared ? std::sqrt(*bound) : *bound;
+      p.near.push_back({a, b, radius});
+      within[{a, b}] = radius;
+      within[{b, a}] = radius;
+    }
+    for (const ir::Clause& x : p.clauses)
+      for (const ir::Clause& y : p.clauses) {
+        if (&x >= &y || x.vertices.empty() || x.vertices.size() != y.vertices.size()) continue;
+        double radius = 0;
+        for (std::size_t k = 0; k < x.vertices.size() && radius >= 0; ++k) {
+          const auto it = within.find({x.vertices[k], y.vertices[k]});
+          radius = it == within.end() ? -1 : std::max(radius, it->second);
+        }
+        if (radius > 0) p.near.insert(p.near.begin(), {x.name, y.name, radius});
+      }
+  }
+
+  static void collect_conjuncts(const ir::Expr& e, std::vector<ir::Expr>& out) {
+    if (!e) return;
+    if (e->kind == ir::ExprNode::Kind::binary && e->op == ir::Op::logical_and) {
+      collect_conjuncts(e->args[0], out);
+      collect_conjuncts(e->args[1], out);
+    } else {
+      out.push_back(e);
+    }
+  }
+
+  static std::optional<double> constant_of(const ir::Expr& e) {
+    using NK = ir::ExprNode::Kind;
+    if (e->kind == NK::constant) {
+      if (const auto* d = std::get_if<double>(&e->value)) return *d;
+      if (const auto* i = std::get_if<std::int64_t>(&e->value)) return static_cast<double>(*i);
+      return std::nullopt;
+    }
+    if (e->kind != NK::binary) return std::nullopt;
+    const auto a = constant_of(e->args[0]), b = constant_of(e->args[1]);
+    if (!a || !b) return std::nullopt;
+    switch (e->op) {
+      case ir::Op::add:
+        return *a + *b;
+      case ir::Op::sub:
+        return *a - *b;
+      case ir::Op::mul:
+        return *a * *b;
+      case ir::Op::div:
+        return *b == 0 ? std::nullopt : std::optional<double>(*a / *b);
+      default:
+        return std::nullopt;
+    }
+  }
+
+  /// (a, b) when e is (a.px - b.px)^2 + (a.py - b.py)^2 + (a.pz - b.pz)^2, in any
+  /// order of terms and of each difference.
+  static std::optional<std::pair<int, int>> distance_between(const ir::Expr& e) {
+    using NK = ir::ExprNode::Kind;
+    std::vector<ir::Expr> terms;
+    std::vector<ir::Expr> stack{e};
+    while (!stack.empty()) {
+      const ir::Expr t = stack.back();
+      stack.pop_back();
+      if (t->kind == NK::binary && t->op == ir::Op::add) {
+        stack.push_back(t->args[0]);
+        stack.push_back(t->args[1]);
+      } else {
+        terms.push_back(t);
+      }
+    }
+    std::set<std::string> axes;
+    std::optional<std::pair<int, int>> pair;
+    for (const ir::Expr& t : terms) {
+      if (t->kind != NK::binary || t->op != ir::Op::mul) return std::nullopt;
+      const ir::Expr& d = t->args[0];
+      if (ir::to_string(d) != ir::to_string(t->args[1])) return std::nullopt;
+      if (d->kind != NK::binary || d->op != ir::Op::sub) return std::nullopt;
+      const ir::Expr &u = d->args[0], &v = d->args[1];
+      if (u->kind != NK::field || v->kind != NK::field || u->name != v->name || u->element == v->element)
+        return std::nullopt;
+      const std::pair<int, int> here{std::min(u->element, v->element), std::max(u->element, v->element)};
+      if (pair && *pair != here) return std::nullopt;
+      pair = here;
+      if (!axes.insert(u->name).second) return std::nullopt;
+    }
+    if (axes != std::set<std::string>{"px", "py", "pz"}) return std::nullopt;
+    return pair;
   }
 
   /// A 2-cell's vertices in the order of its edges, from the chains that give each

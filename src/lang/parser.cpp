@@ -107,6 +107,9 @@ class Parser {
       take(), take();
       return;
     }
+    if (peek().kind == Tok::end)
+      fail({last_span().end, last_span().end + 1},
+           "expected ';;' to end the phrase, found the end of the text");
     expected("';;' to end the phrase");
   }
 
@@ -167,6 +170,8 @@ class Parser {
           part.fixed.push_back({name, span, expression()});
           continue;
         }
+        for (const auto& f : part.fields)
+          if (f.first == name) fail(span, "field '" + name + "' is listed twice");
         std::string type;
         if (accept(":")) type = identifier("a field type (float, int, bool, symbol, cell)");
         part.fields.emplace_back(std::move(name), std::move(type));
@@ -185,8 +190,13 @@ class Parser {
     d.name = identifier("a function's name");
     const Span open = expect("(").span;
     if (!peek().is(")")) {
-      do d.params.push_back(identifier("a parameter name"));
-      while (accept(","));
+      do {
+        const Span span = peek().span;
+        std::string name = identifier("a parameter name");
+        for (const auto& q : d.params)
+          if (q == name) fail(span, "the parameter '" + name + "' is named twice");
+        d.params.push_back(std::move(name));
+      } while (accept(","));
     }
     close(")", open);
     expect("=", "'=' before the function's body");
@@ -201,6 +211,8 @@ class Parser {
     do {
       const Span span = peek().span;
       std::string name = identifier("an option name");
+      for (const auto& o : options)
+        if (o.name == name) fail(span, "option '" + name + "' is declared twice");
       ExprPtr value = accept("=") ? expression() : nullptr;
       options.push_back({std::move(name), span, std::move(value)});
     } while (accept(","));
@@ -214,8 +226,16 @@ class Parser {
     take();
     if (peek().is("<")) {
       const Span open = take().span;
+      const Span n_span = peek().span;
       d.n = integer("the dimension n of <n, p>");
-      if (accept(",")) d.p = integer("the neighbourhood p of <n, p>");
+      if (d.n < 0 || d.n > 3)
+        fail(n_span, "n = " + std::to_string(d.n) + ": the dimension of the matched cells is 0 to 3");
+      if (accept(",")) {
+        const Span p_span = peek().span;
+        d.p = integer("the neighbourhood p of <n, p>");
+        if (d.p < 0 || d.p > 3)
+          fail(p_span, "p = " + std::to_string(d.p) + ": the neighbourhood is a dimension, 0 to 3");
+      }
       close(">", open);
     }
     d.name_span = peek().span;
@@ -243,7 +263,7 @@ class Parser {
   ast::PathRule path_rule() {
     ast::PathRule r;
     r.span.begin = peek().span.begin;
-    if (peek().kind == Tok::ident && peek(1).is("=") && !keywords.contains(peek().text)) {
+    if (peek().kind == Tok::ident && peek(1).is("=") && !peek(2).is("{") && !keywords.contains(peek().text)) {
       r.name = take().text;
       take();
     }
@@ -563,6 +583,22 @@ class Parser {
     e->span = span;
     e->text = std::move(text);
     e->args = std::move(args);
+    return measured(std::move(e));
+  }
+
+  /// Sets the node's depth; a tree deeper than max_tree_depth (a chain of 10 000
+  /// additions is as deep as 10 000 parentheses) is an error, so that no later
+  /// stage recurses out of stack.
+  ExprPtr measured(std::shared_ptr<Expr> e) {
+    int below = 0;
+    for (const auto& a : e->args) below = std::max(below, a->depth);
+    for (const auto& b : e->bindings) below = std::max(below, b.value->depth);
+    for (const auto& f : e->fields)
+      if (f.value) below = std::max(below, f.value->depth);
+    e->depth = below + 1;
+    if (e->depth > max_tree_depth)
+      fail(e->span, "the expression is too deep (over " + std::to_string(max_tree_depth) +
+                        " levels of operators and brackets): split it with let");
     return e;
   }
 
@@ -597,13 +633,15 @@ class Parser {
     do {
       const Span span = peek().span;
       std::string name = identifier("a name to bind");
+      for (const auto& b : e->bindings)
+        if (b.name == name) fail(span, "'" + name + "' is bound twice in this 'let'");
       expect("=", "'=' after the name in 'let'");
       e->bindings.push_back({std::move(name), span, expression()});
     } while (accept_word("and"));
     expect_word("in", " after the bindings of 'let'");
     e->args.push_back(expression());
     e->span = {begin.begin, last_span().end};
-    return e;
+    return measured(std::move(e));
   }
 
   ExprPtr if_expression() {
@@ -636,7 +674,7 @@ class Parser {
            backslash ? "'.' after the parameters of '\\'" : "'->' after the parameters of 'fun'");
     e->args.push_back(expression());
     e->span = {start.span.begin, last_span().end};
-    return e;
+    return measured(std::move(e));
   }
 
   ExprPtr logical_or() {
@@ -761,7 +799,7 @@ class Parser {
     }
     close("]", open);
     e->span = {target->span.begin, last_span().end};
-    return e;
+    return measured(std::move(e));
   }
 
   ExprPtr atom() {
@@ -821,10 +859,11 @@ class Parser {
     }
     close("}", open);
     e->span = {open.begin, last_span().end};
-    return e;
+    return measured(std::move(e));
   }
 
   static constexpr int max_depth = 200;
+  static constexpr int max_tree_depth = 400;
   std::shared_ptr<const Source> source_;
   std::vector<Token> tokens_;
   std::size_t at_ = 0;

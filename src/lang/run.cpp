@@ -7,6 +7,7 @@
 #include <variant>
 
 #include "lang/ast.hpp"
+#include "lang/lower.hpp"
 #include "lang/stack_guard.hpp"
 #include "topocoll/complex/builders.hpp"
 #include "topocoll/complex/complex.hpp"
@@ -283,13 +284,11 @@ struct Runner::State {
   RValue eval_simple(const Expr& e, const Env& env) {
     switch (e.kind) {
       case K::integer:
-        try {
-          return std::int64_t{std::stoll(e.text)};
-        } catch (const std::exception&) {
-          fail(e.span, "the integer " + e.text + " does not fit in 64 bits");
-        }
-      case K::real:
-        return std::stod(e.text);
+      case K::real: {
+        const Value v = detail::literal_number(e, program().source());
+        if (const auto* i = std::get_if<std::int64_t>(&v)) return *i;
+        return std::get<double>(v);
+      }
       case K::boolean:
         return e.text == "true";
       case K::string:
@@ -353,11 +352,8 @@ struct Runner::State {
     if ((op == "/" || op == "mod") && ((ib && *ib == 0) || (!ib && number(b, *e.args[1]) == 0.0)))
       fail(e.args[1]->span, "division by zero");
     if (ia && ib) {
-      if (op == "+") return *ia + *ib;
-      if (op == "-") return *ia - *ib;
-      if (op == "*") return *ia * *ib;
-      if (op == "/") return *ia / *ib;
-      if (op == "mod") return *ia % *ib;
+      if (const auto v = detail::integer_arithmetic(op, *ia, *ib)) return *v;
+      if (op == "+" || op == "-" || op == "*" || op == "/" || op == "mod") fail(e.span, "integer overflow");
     }
     const double x = number(a, *e.args[0]), y = number(b, *e.args[1]);
     if (op == "+") return x + y;
@@ -422,6 +418,11 @@ struct Runner::State {
     return apply_rewriting(**a, collection(args[0], *at.args[1]), at);
   }
 
+  const std::map<std::string, Value>& declared_parameters(const Applicable& a) const {
+    if (a.kind == Applicable::Kind::patch) return program().patch(a.name)->parameters;
+    return program().transformation(a.name)->parameters;
+  }
+
   ApplyOptions apply_options(const Applicable& a, const Expr& at) {
     ApplyOptions o;
     o.threads = options.threads;
@@ -439,11 +440,16 @@ struct Runner::State {
         if (!s && !t) fail(at.span, "strategy = `maximal_parallel, `sequential or `gillespie");
         try {
           o.strategy = parse_strategy(s ? s->name : *t);
-        } catch (const ValueError& e) {
-          fail(at.span, e.what());
+        } catch (const ValueError&) {
+          fail(at.span,
+               "unknown strategy '" + (s ? s->name : *t) + "' (maximal_parallel, sequential, gillespie)");
         }
       } else if (name == "seed") {
         o.seed = static_cast<std::uint64_t>(integer(v, at));
+      } else if (!declared_parameters(a).contains(name)) {
+        std::vector<std::string> names{"iter", "strategy", "seed", "fixpoint"};
+        for (const auto& [p, _] : declared_parameters(a)) names.push_back(p);
+        fail(at.span, a.name + " has no option '" + name + "'" + did_you_mean(name, names));
       } else if (const auto* d = std::get_if<double>(&v)) {
         o.parameters[name] = *d;
       } else if (const auto* i = std::get_if<std::int64_t>(&v)) {
@@ -464,7 +470,33 @@ struct Runner::State {
     return o;
   }
 
+  /// An engine error's text without the source location some carry ("[file:line] ").
+  static std::string engine_message(const std::exception& e) {
+    std::string m = e.what();
+    if (!m.empty() && m[0] == '[')
+      if (const auto close = m.find("] "); close != std::string::npos) m = m.substr(close + 2);
+    if (const auto open = m.rfind(" [src/"); open != std::string::npos && m.back() == ']') m.erase(open);
+    return m;
+  }
+
+  /// Applies a transformation or patch; the engine's errors (a field the complex
+  /// lacks, a dimension it does not have, an edit the map refuses) are reported at
+  /// the application, since the program's text is what the user can change.
   RValue apply_rewriting(const Applicable& a, const std::shared_ptr<Complex>& c, const Expr& at) {
+    try {
+      return apply_rewriting_unchecked(a, c, at);
+    } catch (const SyntaxError&) {
+      throw;
+    } catch (const ValueError& e) {
+      fail(at.span, "applying " + a.name + ": " + engine_message(e));
+    } catch (const KeyError& e) {
+      fail(at.span, "applying " + a.name + ": " + engine_message(e));
+    } catch (const IndexError& e) {
+      fail(at.span, "applying " + a.name + ": " + engine_message(e));
+    }
+  }
+
+  RValue apply_rewriting_unchecked(const Applicable& a, const std::shared_ptr<Complex>& c, const Expr& at) {
     const ApplyOptions o = apply_options(a, at);
     const std::pair<std::string, const Complex*> key{a.name, c.get()};
     declare_records(*c);
@@ -575,7 +607,8 @@ struct Runner::State {
       if (args.size() < lo || args.size() > hi)
         fail(at.span, "'" + n + "' takes " +
                           (lo == hi ? std::to_string(lo) : std::to_string(lo) + " to " + std::to_string(hi)) +
-                          " arguments, given " + std::to_string(args.size()));
+                          (lo == hi && lo == 1 ? " argument" : " arguments") + ", given " +
+                          std::to_string(args.size()));
     };
     auto arg = [&](std::size_t i) -> const Expr& { return *at.args[i + 1]; };
     auto count = [&](std::size_t i) {
@@ -594,14 +627,20 @@ struct Runner::State {
       if (n == "line") return arity(1, 2), made(line(count(0), size_a(1)));
       if (n == "icosahedron") return arity(0, 0), made(icosahedron());
       if (n == "cube_surface") return arity(0, 1), made(cube_surface(size_a(0)));
+    } catch (const SyntaxError&) {
+      throw;
     } catch (const ValueError& e) {
-      fail(at.span, e.what());
+      fail(at.span, engine_message(e));
     }
     if (n == "load") {
       arity(1, 1);
       const auto* path = std::get_if<std::string>(&args[0]);
       if (!path) fail(arg(0).span, "load takes a file name");
-      return made(topocoll::load(*path));
+      try {
+        return made(topocoll::load(*path));
+      } catch (const IoError& e) {
+        throw IoError(program().source().render(at.span, engine_message(e)));
+      }
     }
     if (n == "save") {
       arity(2, 2);

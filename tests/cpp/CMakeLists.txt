@@ -66,4 +66,6 @@ topocoll_test(test_scene
   scene/test_tube_scene.cpp
   scene/test_growth_scene.cpp)
 topocoll_test(test_lang
-  lang/test_lang.cpp)
+  lang/test_lang.cpp
+  lang/test_error_corpus.cpp)
+target_compile_definitions(test_lang PRIVATE TOPOCOLL_ERROR_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/lang/errors")

@@ -246,3 +246,12 @@ TEST_CASE("a deeply nested expression is an error, not a stack overflow") {
   const std::string deep = "x := " + std::string(5000, '(') + "1" + std::string(5000, ')') + ";;";
   REQUIRE(error_of(deep).message().find("nests too deeply") != std::string::npos);
 }
+
+TEST_CASE("a rule's rate, also on a one-variable pattern (x ={ rate = r }=> ...)") {
+  const Program p = compile("trans <0> t = { x ={ rate = 2.5 }=> x ; y, z ={ rate = 4 }=> z, y };;");
+  const rewrite::Transformation& t = *p.transformation("t");
+  REQUIRE(t.rules.size() == 2);
+  REQUIRE(t.rules[0].rate == 2.5);
+  REQUIRE(t.rules[0].name.empty());
+  REQUIRE(t.rules[1].rate == 4.0);
+}
