@@ -173,3 +173,35 @@ def test_the_seed_model_as_text_closes_the_sheet_like_the_built_in_scene():
     assert list(np.flatnonzero(value == tube.symbol("back"))) == [0]
     built = tc.TubeScene(20, 2).run()
     assert built["closure_step"] == 7961
+
+
+def run_example(name, tmp_path):
+    cwd = os.getcwd()
+    os.chdir(tmp_path)  # the examples save into the current folder
+    try:
+        return tc.mgs.load(EXAMPLES / name).run(print=lambda s: None).collections
+    finally:
+        os.chdir(cwd)
+
+
+def test_life_example_moves_the_glider_one_cell_diagonally_every_four_steps(tmp_path):
+    board = run_example("life.mgs", tmp_path)["board"]
+    alive = {(int(f) // 16, int(f) % 16) for f in np.flatnonzero(board.field(2, "alive"))}
+    assert alive == {(i + 8, j + 8) for i, j in [(1, 0), (2, 1), (0, 2), (1, 2), (2, 2)]}
+
+
+def test_diffusion_example_spreads_the_pulse_and_keeps_the_total(tmp_path):
+    u = run_example("diffusion.mgs", tmp_path)["r"].field(2, "u")
+    assert abs(u.sum() - 24.0) < 1e-12 and np.ptp(u) < 1e-3
+    assert tc.load(tmp_path / "diffusion.h5").counts == (48, 72, 24)
+
+
+def test_bubble_sort_example_sorts_to_a_fixpoint(tmp_path):
+    s = run_example("bubble_sort.mgs", tmp_path)["s"]
+    order = np.argsort(s.field(0, "px"))
+    assert list(s.field(0, "u")[order]) == [float(k) for k in range(1, 11)]
+
+
+def test_death_example_removes_the_middle_cube(tmp_path):
+    s = run_example("death.mgs", tmp_path)["s"]
+    assert s.is_valid() and s.counts == (16, 24, 12, 2) and s.betti() == (2, 0, 0, 0)

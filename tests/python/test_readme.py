@@ -34,3 +34,7 @@ def test_python_sample_runs(tmp_path, capsys):
     assert "7965" in out
     assert "9750 102 (206, 307, 102) (1, 0, 0)" in out
     assert (tmp_path / "tube.h5").exists()
+
+
+def test_mgs_sample_is_the_token_example():
+    assert block("mgs") == (ROOT / "examples" / "mgs" / "token.mgs").read_text()
