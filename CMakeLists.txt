@@ -159,6 +159,7 @@ set(topocoll_sources
   src/lang/lower_patch.cpp
   src/lang/program.cpp
   src/lang/run.cpp
+  src/lang/gbf.cpp
 )
 
 add_library(topocoll_objects OBJECT ${topocoll_sources})

@@ -65,6 +65,7 @@ struct ProgramScope {
   std::map<std::string, const RecordType*, std::less<>> records;
   std::set<std::string, std::less<>> cell_fields;    ///< fields declared of type cell in some record
   std::set<std::string, std::less<>> runtime_names;  ///< transformations, patches, run-time globals
+  std::vector<GbfType> gbfs;                         ///< declared so far
 };
 
 class ExprLowering {

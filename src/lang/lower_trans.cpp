@@ -2,6 +2,7 @@
 #include <cmath>
 #include <functional>
 
+#include "lang/gbf.hpp"
 #include "lang/lower.hpp"
 
 namespace topocoll::lang::detail {
@@ -20,8 +21,10 @@ void elements_read(const ir::Expr& e, std::set<int>& out) {
 }
 
 /// <n> alone: p = n - 1 (cells sharing a face) for n > 0, p = 1 (vertices joined by an
-/// edge) for n = 0; no <n,p> at all: <0,1>.
-std::pair<int, int> neighbourhood(const ast::Decl& d) {
+/// edge) for n = 0; no <n,p> at all: <0,1>, or <2,1> in a program with a GBF (its
+/// positions are 2-cells, neighbours along a generator share an edge).
+std::pair<int, int> neighbourhood(const ast::Decl& d, const ProgramScope& program) {
+  if (d.n < 0 && !program.gbfs.empty()) return {2, 1};
   const int n = d.n < 0 ? 0 : d.n;
   const int p = d.p >= 0 ? d.p : (n > 0 ? n - 1 : 1);
   return {n, p};
@@ -34,7 +37,7 @@ class TransformationLowering {
   ir::Transformation run() {
     ir::Transformation t;
     t.name = d_.name;
-    std::tie(t.n, t.p) = neighbourhood(d_);
+    std::tie(t.n, t.p) = neighbourhood(d_, program_);
     if (t.n > 3 || t.p > 3 || t.n == t.p)
       fail(d_.span, "<" + std::to_string(t.n) + "," + std::to_string(t.p) +
                         ">: n and p are dimensions from 0 to 3, and p differs from n");
@@ -63,9 +66,11 @@ class TransformationLowering {
     Env env;
     for (std::size_t k = 0; k < pr.pattern.size(); ++k) {
       const ast::PatternElement& pe = pr.pattern[k];
-      if (!pe.direction.empty())
+      if (!pe.direction.empty() && !direction_of(pe.direction))
         fail(pe.span, scope.where + ": the directional neighbour |" + pe.direction +
-                          "> needs a GBF collection; <n,p> transformations use ','");
+                          (program_.gbfs.empty()
+                               ? std::string("> needs a GBF (gbf G = <...>;;); <n,p> transformations use ','")
+                               : "> names no generator of a GBF of this program"));
       if (!pe.alias.empty())
         fail(pe.span, scope.where + ": 'as' names a repeated sub-path, which rules on complexes do not bind");
       if (!pe.type.empty() && !program_.records.contains(pe.type)) {
@@ -110,6 +115,7 @@ class TransformationLowering {
         else
           rule_guards.push_back(test);
       }
+      if (!pe.direction.empty()) rule_guards.push_back(direction_guard(pe.direction, static_cast<int>(k)));
       for (const auto& test : tests) el.test = el.test ? ir::all_of(el.test, test) : test;
       if (pe.repeat) el = ir::repeated(el, pe.repeat == '+' ? 1 : 0);
       r.pattern.push_back(std::move(el));
@@ -125,6 +131,32 @@ class TransformationLowering {
     for (std::size_t k = 0; k < pr.replacement.size(); ++k)
       r.replacement.push_back(replacement(lowering, pr.replacement[k], static_cast<int>(k), env, scope));
     return r;
+  }
+
+  /// The GBF and displacement a direction names (the first GBF that has its generators).
+  std::optional<std::pair<const GbfType*, std::array<int, 2>>> direction_of(const std::string& text) const {
+    for (const GbfType& g : program_.gbfs)
+      if (const auto d = displacement(g, text)) return std::pair{&g, *d};
+    return std::nullopt;
+  }
+
+  /// x |d> y: y's coordinates are x's moved by d (wrapped along a cyclic generator).
+  ir::Expr direction_guard(const std::string& text, int k) const {
+    const auto [g, d] = *direction_of(text);
+    ir::Expr all;
+    for (std::size_t c = 0; c < 2; ++c) {
+      const std::string& coordinate = g->generators[c];
+      const ir::Expr moved = ir::field(k - 1, coordinate) + ir::constant(std::int64_t{d[c]});
+      ir::Expr target = moved;
+      if (const int period = g->period[c]; period > 0) {
+        const ir::Expr n = ir::constant(std::int64_t{period});
+        target = ir::select(ir::ge(moved, n), moved - n,
+                            ir::select(ir::lt(moved, ir::constant(std::int64_t{0})), moved + n, moved));
+      }
+      const ir::Expr same = ir::eq(ir::field(k, coordinate), target);
+      all = all ? ir::all_of(all, same) : same;
+    }
+    return all;
   }
 
   double rate(const ast::ExprPtr& e) const {

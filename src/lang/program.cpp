@@ -3,6 +3,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "lang/gbf.hpp"
 #include "lang/lower.hpp"
 #include "lang/parser.hpp"
 
@@ -27,6 +28,12 @@ const rewrite::Patch* Program::patch(std::string_view name) const {
   return nullptr;
 }
 
+const GbfType* Program::gbf(std::string_view name) const {
+  for (const auto& g : gbfs_)
+    if (g.name == name) return &g;
+  return nullptr;
+}
+
 std::size_t Program::phrases() const {
   return syntax_->decls.size();
 }
@@ -48,7 +55,7 @@ class Compiler {
 
   void run(std::vector<RecordType>& records, std::vector<StateType>& states,
            std::vector<rewrite::Transformation>& transformations, std::vector<rewrite::Patch>& patches,
-           std::map<std::string, Value>& globals) {
+           std::map<std::string, Value>& globals, std::vector<GbfType>& gbfs) {
     declare_names();
     for (const Decl& d : syntax_.decls) {
       switch (d.kind) {
@@ -84,6 +91,9 @@ class Compiler {
           patches.push_back(detail::lower_patch(d, scope_));
           break;
         case Decl::Kind::gbf:
+          scope_.gbfs.push_back(detail::gbf_type(d, *scope_.source));
+          gbfs.push_back(scope_.gbfs.back());
+          break;
         case Decl::Kind::expr:
           break;
       }
@@ -176,7 +186,8 @@ Program compile(std::string text, std::string name) {
   Program p;
   p.source_ = source;
   p.syntax_ = std::make_unique<ast::Program>(parse(source));
-  Compiler(source, *p.syntax_).run(p.records_, p.states_, p.transformations_, p.patches_, p.globals_);
+  Compiler(source, *p.syntax_)
+      .run(p.records_, p.states_, p.transformations_, p.patches_, p.globals_, p.gbfs_);
   return p;
 }
 

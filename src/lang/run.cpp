@@ -7,6 +7,7 @@
 #include <variant>
 
 #include "lang/ast.hpp"
+#include "lang/gbf.hpp"
 #include "lang/lower.hpp"
 #include "lang/stack_guard.hpp"
 #include "topocoll/complex/builders.hpp"
@@ -44,16 +45,16 @@ struct Closure {
 
 /// A transformation, patch or builtin with the options a call site gave it.
 struct Applicable {
-  enum class Kind : std::uint8_t { transformation, patch, builtin } kind = Kind::builtin;
+  enum class Kind : std::uint8_t { transformation, patch, builtin, gbf } kind = Kind::builtin;
   std::string name;
   std::map<std::string, RValue, std::less<>> options;
   bool fixpoint = false;  ///< [*]
 };
 
-const std::vector<std::string> builtin_names{"mechanics",   "betti",        "sheet", "grid", "ring", "line",
-                                             "icosahedron", "cube_surface", "tube",  "load", "save", "print",
-                                             "size",        "set_value",    "sqrt",  "abs",  "exp",  "log",
-                                             "cos",         "sin",          "float", "int",  "min",  "max"};
+const std::vector<std::string> builtin_names{
+    "mechanics", "count", "betti", "sheet", "grid", "ring",      "line", "icosahedron", "cube_surface",
+    "tube",      "load",  "save",  "print", "size", "set_value", "sqrt", "abs",         "exp",
+    "log",       "cos",   "sin",   "float", "int",  "min",       "max"};
 
 constexpr int max_call_depth = 10000;
 constexpr std::int64_t fixpoint_cap = 1'000'000;
@@ -205,8 +206,13 @@ struct Runner::State {
         if (options.echo_results) options.print(show(v) + "\n");
         return;
       }
-      case ast::Decl::Kind::gbf:
-        fail(d.span, "gbf collections are parsed but cannot be built yet");
+      case ast::Decl::Kind::gbf: {
+        auto a = std::make_shared<Applicable>();
+        a->kind = Applicable::Kind::gbf;
+        a->name = d.name;
+        globals.insert_or_assign(d.name, std::shared_ptr<const Applicable>(a));
+        return;
+      }
       case ast::Decl::Kind::record:
       case ast::Decl::Kind::state:
         return;
@@ -414,6 +420,7 @@ struct Runner::State {
       return run_mechanics(**a, collection(args[0], *at.args[1]), at);
     }
     if ((*a)->kind == Applicable::Kind::builtin) return builtin(**a, args, at);
+    if ((*a)->kind == Applicable::Kind::gbf) return build(**a, args, at);
     if (args.size() != 1) fail(at.span, "a transformation applies to one collection: " + (*a)->name + "(c)");
     return apply_rewriting(**a, collection(args[0], *at.args[1]), at);
   }
@@ -665,6 +672,7 @@ struct Runner::State {
       return static_cast<std::int64_t>(c->count(static_cast<int>(d)));
     }
     if (n == "set_value") return set_value(args, at);
+    if (n == "count") return count_value(args, at);
     if (n == "betti") {
       arity(2, 2);
       const auto c = collection(args[0], arg(0));
@@ -691,6 +699,51 @@ struct Runner::State {
     if (n == "float") return x;
     if (n == "int") return static_cast<std::int64_t>(x);
     fail(at.span, "unknown builtin '" + n + "'");
+  }
+
+  /// G(n1, n2): the GBF's positions as 2-cells (gbf.hpp).
+  RValue build(const Applicable& g, const std::vector<RValue>& args, const Expr& at) {
+    if (args.size() != 2) fail(at.span, g.name + "(n1, n2) takes the sizes along its first two generators");
+    try {
+      return std::make_shared<Complex>(detail::build_gbf(*program().gbf(g.name),
+                                                         static_cast<CellId>(integer(args[0], *at.args[1])),
+                                                         static_cast<CellId>(integer(args[1], *at.args[2]))));
+    } catch (const SyntaxError&) {
+      throw;
+    } catch (const ValueError& e) {
+      fail(at.span, engine_message(e));
+    }
+  }
+
+  /// count(c, dim, "field", value): how many dim-cells hold the value (a topocoll
+  /// extension, for what a program prints).
+  RValue count_value(const std::vector<RValue>& args, const Expr& at) {
+    if (args.size() != 4) fail(at.span, "count(c, dim, \"field\", value) takes 4 arguments");
+    const auto c = collection(args[0], *at.args[1]);
+    const std::int64_t d = integer(args[1], *at.args[2]);
+    const auto* field = std::get_if<std::string>(&args[2]);
+    if (!field) fail(at.args[3]->span, "the field is named by a string");
+    if (d < 0 || d > c->dimension()) fail(at.args[2]->span, "no cells of dimension " + std::to_string(d));
+    const int dim = static_cast<int>(d);
+    if (!c->fields(dim).find(*field))
+      fail(at.args[3]->span, "the " + std::to_string(d) + "-cells have no field '" + *field + "'");
+    std::int64_t n = 0;
+    for (CellId x = 0; x < c->count(dim); ++x) {
+      const Value v = c->values().get(dim, x, *field);
+      bool same = false;
+      if (const auto* s = std::get_if<SymbolName>(&args[3])) {
+        const auto* y = std::get_if<Symbol>(&v);
+        same = y && c->values().symbols().name(*y) == s->name;
+      } else if (const auto* b = std::get_if<bool>(&args[3])) {
+        same = std::holds_alternative<bool>(v) && std::get<bool>(v) == *b;
+      } else {
+        const double want = number(args[3], *at.args[4]);
+        if (const auto* x = std::get_if<double>(&v)) same = *x == want;
+        if (const auto* i = std::get_if<std::int64_t>(&v)) same = static_cast<double>(*i) == want;
+      }
+      n += same ? 1 : 0;
+    }
+    return n;
   }
 
   /// set_value(c, dim, id, "field", value): a topocoll extension to place initial

@@ -205,3 +205,56 @@ def test_bubble_sort_example_sorts_to_a_fixpoint(tmp_path):
 def test_death_example_removes_the_middle_cube(tmp_path):
     s = run_example("death.mgs", tmp_path)["s"]
     assert s.is_valid() and s.counts == (16, 24, 12, 2) and s.betti() == (2, 0, 0, 0)
+
+
+def test_group_based_fields_build_grids_cylinders_tori_and_hexagons():
+    run = tc.mgs.compile(
+        """
+        gbf grid2 = <east, north>;;
+        gbf cylinder = <east, north; 6 east = 0>;;
+        gbf torus = <east, north; 4 east = 0, 5 north = 0>;;
+        gbf hexa = <a, b, c; a + b = c>;;
+        g := grid2(3, 2);;
+        y := cylinder(0, 3);;
+        t := torus(0, 0);;
+        h := hexa(3, 3);;
+        """
+    ).run()
+    c = run.collections
+    assert c["g"].counts == (12, 17, 6) and c["g"].betti() == (1, 0, 0)
+    assert c["y"].counts == (24, 42, 18) and c["y"].betti() == (1, 1, 0)
+    assert c["t"].counts == (20, 40, 20) and c["t"].betti() == (1, 2, 1)
+    assert c["h"].counts[2] == 9 and c["h"].betti() == (1, 0, 0)
+    assert all(x.is_valid() for x in c.values())
+    # Each position knows its coordinates along the first two generators.
+    assert list(c["g"].field(2, "east")) == [0, 0, 1, 1, 2, 2] and list(c["g"].field(2, "north")) == [0, 1] * 3
+    # In a hexagonal field, the neighbours along a, b and a + b share an edge.
+    h = c["h"]
+    middle = 4  # (a, b) = (1, 1)
+    around = {(int(h.field(2, "a")[f]), int(h.field(2, "b")[f])) for f in h.neighbors(2, middle, 1)}
+    assert around == {(0, 1), (2, 1), (1, 0), (1, 2), (0, 0), (2, 2)}
+
+
+def test_traffic_example_is_rule_184_on_a_ring_road(tmp_path):
+    lane = run_example("traffic.mgs", tmp_path)["lane"]
+    cars = {int(e) for e, v in zip(lane.field(2, "east"), lane.field(2, "value")) if v == lane.symbol("car")}
+    road = [k < 4 for k in range(12)]
+    for _ in range(30):  # every car with a free cell ahead (east, wrapping) moves, all at once
+        road = [(road[k] and road[(k + 1) % 12]) or (road[k - 1] and not road[k]) for k in range(12)]
+    assert cars == {k for k in range(12) if road[k]}
+
+
+def test_dla_example_sticks_every_particle_to_the_cluster(tmp_path):
+    field = run_example("dla.mgs", tmp_path)["field"]
+    value = field.field(2, "value")
+    fixed = set(np.flatnonzero(value == field.symbol("fixed")).tolist())
+    assert len(fixed) == 26 and not np.any(value == field.symbol("mobile"))
+    # The cluster is connected: every fixed cell is reached from the seed through fixed neighbours.
+    seed = next(f for f in fixed if field.field(2, "a")[f] == 12 and field.field(2, "b")[f] == 12)
+    reached, frontier = {seed}, [seed]
+    while frontier:
+        for g in field.neighbors(2, frontier.pop(), 1):
+            if int(g) in fixed and int(g) not in reached:
+                reached.add(int(g))
+                frontier.append(int(g))
+    assert reached == fixed

@@ -28,6 +28,18 @@ struct StateType {
   std::vector<std::pair<std::string, Value>> fixed;
 };
 
+/// A group-based field (`gbf G = <north, east; 6 north = 0>`) as topocoll builds it:
+/// two generators, each free or cyclic (a grid of squares, a cylinder, a torus), or
+/// three with one relation a + b = c (hexagons). Its positions are the 2-cells of
+/// the complex G(n1, n2) builds; each carries its coordinates along the first two
+/// generators as int64 fields named after them.
+struct GbfType {
+  std::string name;
+  std::vector<std::string> generators;
+  std::vector<int> period;  ///< per generator: 0 free, n for the relation n g = 0
+  bool hexagonal = false;   ///< three generators, the third the sum of the first two
+};
+
 /// A compiled program: its declarations lowered, its phrases kept for running.
 class Program {
  public:
@@ -43,6 +55,8 @@ class Program {
   const std::vector<rewrite::Patch>& patches() const { return patches_; }
   /// `name := constant` globals.
   const std::map<std::string, Value>& globals() const { return globals_; }
+  const std::vector<GbfType>& gbfs() const { return gbfs_; }
+  const GbfType* gbf(std::string_view name) const;
   const rewrite::Transformation* transformation(std::string_view name) const;
   const rewrite::Patch* patch(std::string_view name) const;
   /// Every declared name, for "did you mean" suggestions.
@@ -65,6 +79,7 @@ class Program {
   std::vector<rewrite::Transformation> transformations_;
   std::vector<rewrite::Patch> patches_;
   std::map<std::string, Value> globals_;
+  std::vector<GbfType> gbfs_;
 };
 
 /// Parses, resolves, checks and lowers `text` (`name` names it in errors). Throws

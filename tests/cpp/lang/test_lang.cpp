@@ -111,7 +111,7 @@ TEST_CASE("malformed programs: each a clear error at its place") {
       {"record R = { a:flaot };;", "unknown field type 'flaot' (did you mean 'float'?)", 1, 14},
       {"trans <0> t = { x => self.(3) };;", "", 0, 0},  // a number is read as a cell reference: allowed
       {"$", "unexpected character '$'", 1, 1},
-      {"trans <0> t = { x |north> y => x, y };;", "needs a GBF collection", 1, 27},
+      {"trans <0> t = { x |north> y => x, y };;", "needs a GBF (gbf G = <...>;;)", 1, 27},
       {"patch p = { a:[dim=0] b:[dim=0] => };;\npatch q = { => };;", "", 0, 0},
   };
   for (const auto& c : cases) {
