@@ -48,9 +48,37 @@ lang::RunOptions run_options(const RunArgs& a, std::shared_ptr<ProgressLine> lin
   return o;
 }
 
-int check(const std::string& file) {
+/// With `on` (an MGS expression such as "sheet(20, 2)"), also compiles every
+/// transformation and patch, in order, against that collection and prints its plan
+/// (a rule that reads fields the collection lacks says so instead).
+int check(const std::string& file, const std::string& on) {
   const lang::Program program = lang::load(file);
   std::cout << program.describe();
+  if (on.empty()) return success;
+  const lang::Program with = lang::compile(program.source().text() + "\n__on := " + on + ";;\n", file);
+  lang::RunOptions o;
+  o.declarations_only = true;
+  lang::Runner runner(with, o);
+  runner.run();
+  runner.run_from(with, with.phrases() - 1);
+  Complex& c = runner.collection("__on");
+  for (const RecordType& t : with.record_types())
+    if (!c.values().record_types().find(t.name)) c.values().record_types().declare(t);
+  std::cout << "\nplans on " << on << ":\n";
+  for (const auto& t : with.transformations()) {
+    try {
+      std::cout << rewrite::CompiledTransformation(t, c).explain();
+    } catch (const std::exception& e) {
+      std::cout << "transformation '" << t.name << "': not compiled on this collection: " << e.what() << "\n";
+    }
+  }
+  for (const auto& p : with.patches()) {
+    try {
+      std::cout << rewrite::CompiledPatch(p, c).explain(c);
+    } catch (const std::exception& e) {
+      std::cout << "patch '" << p.name << "': not compiled on this collection: " << e.what() << "\n";
+    }
+  }
   return success;
 }
 
@@ -113,9 +141,13 @@ int repl(const RunArgs& a) {
 
 void add_mgs(CLI::App& app, Action& action) {
   auto file = std::make_shared<std::string>();
+  auto on = std::make_shared<std::string>();
   CLI::App* c = add_command(app, "check", "Parse, check and lower an MGS program; print what it declares");
   c->add_option("FILE", *file, "an MGS program (.mgs)")->required()->check(CLI::ExistingFile);
-  c->callback([file, &action] { action = [file] { return check(*file); }; });
+  c->add_option("--on", *on,
+                "an MGS expression (\"sheet(20, 2)\"): print every plan compiled on that collection")
+      ->type_name("EXPR");
+  c->callback([file, on, &action] { action = [file, on] { return check(*file, *on); }; });
 
   auto a = std::make_shared<RunArgs>();
   CLI::App* r = add_command(app, "run", "Run an MGS program (Ctrl-C stops it)");

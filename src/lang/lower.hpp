@@ -75,6 +75,9 @@ class ExprLowering {
   Val lower(const ast::ExprPtr& e, const Env& env);
   /// A Val used as a number, bool or symbol: an element or cell stands for its value field.
   rewrite::Expr scalar(const Val& v, const ast::ExprPtr& at);
+  /// What a field or an accumulator stores for v: a cell reference for a cell or a
+  /// visited cell, the value otherwise.
+  rewrite::Expr stored(const Val& v, const ast::ExprPtr& at);
   [[noreturn]] void fail(Span span, const std::string& message) const;
 
  private:

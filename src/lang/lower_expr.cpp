@@ -81,6 +81,12 @@ rewrite::Expr ExprLowering::scalar(const Val& v, const ast::ExprPtr& at) {
   }
 }
 
+rewrite::Expr ExprLowering::stored(const Val& v, const ast::ExprPtr& at) {
+  if (v.kind == Val::Kind::cell) return v.e;
+  if (v.kind == Val::Kind::item) return ir::item_cell();
+  return scalar(v, at);
+}
+
 rewrite::Expr ExprLowering::cell_of(const Val& v) const {
   switch (v.kind) {
     case Val::Kind::element:
@@ -124,7 +130,8 @@ Val ExprLowering::lower(const ast::ExprPtr& ep, const Env& env) {
     case K::string:
       fail(e.span, "strings have no field type: a rule cannot compute one (use a symbol `name)");
     case K::undef:
-      fail(e.span, "<undef> empties a position of a GBF; path transformations on complexes cannot use it");
+      // In a rule, no cell: the empty reference a cell field holds before it is set.
+      return scalar_val(ir::constant(CellRef{0, -1}));
     case K::name:
       return name(e, env);
     case K::self: {
@@ -335,7 +342,11 @@ Val ExprLowering::choose(const rewrite::Expr& condition, const Val& yes, const V
     fail(at.span, std::string("the branches of this 'if' are ") + kind_name(yes.kind) + " and " +
                       kind_name(no.kind) +
                       ": a rule chooses between numbers, or between records with the same fields");
-  if (is_cell(yes) && is_cell(no)) return cell_val(ir::select(condition, cell_of(yes), cell_of(no)));
+  // A cell on either side makes both cells (if first then v else acc.vi fi).
+  if (is_cell(yes) || is_cell(no)) {
+    const ir::Expr a = is_cell(yes) ? cell_of(yes) : yes.e, b = is_cell(no) ? cell_of(no) : no.e;
+    return cell_val(ir::select(condition, a, b));
+  }
   auto as_scalar = [&](const Val& v, const ast::ExprPtr& where) { return scalar(v, where); };
   return scalar_val(ir::select(condition, as_scalar(yes, at.args[1]), as_scalar(no, at.args[2])));
 }
@@ -445,10 +456,10 @@ Val ExprLowering::fold(rewrite::FoldOver over, const std::vector<Val>& args, con
         if (m == n) x = &y;
       if (!x)
         fail(at.args[1]->span, "the fold's function does not return the field '" + n + "' of its start");
-      step.push_back(scalar(*x, at.args[1]));
+      step.push_back(stored(*x, at.args[1]));
     }
   } else {
-    step.push_back(scalar(next, at.args[1]));
+    step.push_back(stored(next, at.args[1]));
   }
   const ir::Expr folded = over == ir::FoldOver::incident
                               ? ir::incident_fold(of.element, 0, names, start, step)

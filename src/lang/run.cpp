@@ -15,6 +15,7 @@
 #include "topocoll/complex/topology.hpp"
 #include "topocoll/dynamics/mechanics.hpp"
 #include "topocoll/io/state.hpp"
+#include "topocoll/io/time_series.hpp"
 #include "topocoll/rewrite/apply.hpp"
 
 namespace topocoll::lang {
@@ -30,9 +31,13 @@ struct SymbolName {
 };
 struct Closure;
 struct Applicable;
-using RValue =
-    std::variant<std::monostate, double, std::int64_t, bool, std::string, SymbolName,
-                 std::shared_ptr<Complex>, std::shared_ptr<const Closure>, std::shared_ptr<const Applicable>>;
+/// A time series being written (series("run.h5")): frames, then close.
+struct Series {
+  std::unique_ptr<TimeSeriesWriter> writer;
+};
+using RValue = std::variant<std::monostate, double, std::int64_t, bool, std::string, SymbolName,
+                            std::shared_ptr<Complex>, std::shared_ptr<const Closure>,
+                            std::shared_ptr<const Applicable>, std::shared_ptr<Series>>;
 using Env = std::map<std::string, RValue, std::less<>>;
 
 struct Closure {
@@ -51,10 +56,12 @@ struct Applicable {
   bool fixpoint = false;  ///< [*]
 };
 
+// Every builtin the toplevel knows by name (for lookups and suggestions).
 const std::vector<std::string> builtin_names{
-    "mechanics", "count", "betti", "sheet", "grid", "ring",      "line", "icosahedron", "cube_surface",
-    "tube",      "load",  "save",  "print", "size", "set_value", "sqrt", "abs",         "exp",
-    "log",       "cos",   "sin",   "float", "int",  "min",       "max"};
+    "series", "frame", "close", "mechanics",   "count",        "betti", "sheet",
+    "grid",   "ring",  "line",  "icosahedron", "cube_surface", "tube",  "load",
+    "save",   "print", "size",  "set_value",   "sqrt",         "abs",   "exp",
+    "log",    "cos",   "sin",   "float",       "int",          "min",   "max"};
 
 constexpr int max_call_depth = 10000;
 constexpr std::int64_t fixpoint_cap = 1'000'000;
@@ -78,6 +85,7 @@ struct Runner::State {
     std::string made_with;
   };
   std::map<const Complex*, MechanicsState> mechanics;
+  std::vector<std::shared_ptr<Series>> open_series;  ///< closed when the run ends
   int depth = 0;
   std::unique_ptr<detail::StackGuard> stack;  ///< made where a run starts
 
@@ -110,6 +118,8 @@ struct Runner::State {
         return "a collection";
       case 7:
         return "a function";
+      case 9:
+        return "a time series";
       default: {
         const auto& a = *std::get<std::shared_ptr<const Applicable>>(v);
         return a.kind == Applicable::Kind::builtin ? "the builtin " + a.name
@@ -173,7 +183,12 @@ struct Runner::State {
 
   // -- Phrases --------------------------------------------------------------------
   void run() {
-    for (const ast::Decl& d : program().syntax().decls) phrase(d);
+    for (const ast::Decl& d : program().syntax().decls) {
+      // Constant globals are declarations too: the rules already folded them.
+      const bool computes = d.kind == ast::Decl::Kind::expr ||
+                            (d.kind == ast::Decl::Kind::global && !program().globals().contains(d.name));
+      if (!(options.declarations_only && computes)) phrase(d);
+    }
   }
 
   void phrase(const ast::Decl& d) {
@@ -603,6 +618,16 @@ struct Runner::State {
     return c;
   }
 
+  /// The series a finished run left open are complete: move them into place.
+  void close_series() {
+    for (const auto& s : open_series)
+      if (s->writer) {
+        s->writer->close();
+        s->writer.reset();
+      }
+    open_series.clear();
+  }
+
   void declare_records(Complex& c) {
     for (const RecordType& t : program().record_types())
       if (!c.values().record_types().find(t.name)) c.values().record_types().declare(t);
@@ -673,6 +698,7 @@ struct Runner::State {
     }
     if (n == "set_value") return set_value(args, at);
     if (n == "count") return count_value(args, at);
+    if (n == "series" || n == "frame" || n == "close") return time_series(n, args, at);
     if (n == "betti") {
       arity(2, 2);
       const auto c = collection(args[0], arg(0));
@@ -712,6 +738,49 @@ struct Runner::State {
       throw;
     } catch (const ValueError& e) {
       fail(at.span, engine_message(e));
+    }
+  }
+
+  /// series("run.h5") opens an HDF5 + XDMF time series, frame(s, c, t) appends the
+  /// collection at time t (its topology again only when it changed), close(s)
+  /// moves both files into place; a series the program leaves open is closed when
+  /// the run ends. (topocoll extensions: MGS writes its output through its own
+  /// library.)
+  RValue time_series(const std::string& n, const std::vector<RValue>& args, const Expr& at) {
+    auto series_of = [&](std::size_t i) {
+      const auto* s = std::get_if<std::shared_ptr<Series>>(&args[i]);
+      if (!s)
+        fail(at.args[i + 1]->span,
+             "expected a time series (series(\"run.h5\")), found " + type_name(args[i]));
+      if (!(*s)->writer) fail(at.args[i + 1]->span, "this time series is closed");
+      return *s;
+    };
+    try {
+      if (n == "series") {
+        const auto* path = args.size() == 1 ? std::get_if<std::string>(&args[0]) : nullptr;
+        if (!path) fail(at.span, "series(\"run.h5\") takes the HDF5 file's name");
+        auto s = std::make_shared<Series>();
+        s->writer = std::make_unique<TimeSeriesWriter>(*path);
+        open_series.push_back(s);
+        return s;
+      }
+      if (n == "frame") {
+        if (args.size() != 3) fail(at.span, "frame(s, c, t) takes a series, a collection and a time");
+        const auto s = series_of(0);
+        s->writer->write(*collection(args[1], *at.args[2]), number(args[2], *at.args[3]));
+        return s;
+      }
+      if (args.size() != 1) fail(at.span, "close(s) takes a series");
+      const auto s = series_of(0);
+      s->writer->close();
+      s->writer.reset();
+      return std::monostate{};
+    } catch (const SyntaxError&) {
+      throw;
+    } catch (const ValueError& e) {
+      fail(at.span, engine_message(e));
+    } catch (const IoError& e) {
+      throw IoError(program().source().render(at.span, engine_message(e)));
     }
   }
 
@@ -790,6 +859,7 @@ Runner& Runner::operator=(Runner&&) noexcept = default;
 void Runner::run() {
   state_->stack = std::make_unique<detail::StackGuard>();
   state_->run();
+  state_->close_series();
 }
 
 void Runner::run_from(const Program& program, std::size_t first) {

@@ -171,6 +171,12 @@ def test_the_seed_model_as_text_closes_the_sheet_like_the_built_in_scene():
     value = tube.field(3, "value")
     assert list(np.flatnonzero(value == tube.symbol("token"))) == [2]
     assert list(np.flatnonzero(value == tube.symbol("back"))) == [0]
+    assert out[-1] == "the paper's rules made 100 steps on the tube\n"
+    assert all(np.all(np.isfinite(tube.field(0, f))) for f in ("px", "py", "pz"))
+    # init_1 gave each edge its two ends, which the surgery's merges renamed with the cells.
+    vi, vj = tube.field(1, "vi"), tube.field(1, "vj")
+    for e in range(tube.count(1)):
+        assert {int(vi[e]), int(vj[e])} == {int(v) for v in tube.faces(1, e)}
     built = tc.TubeScene(20, 2).run()
     assert built["closure_step"] == 7961
 
@@ -194,6 +200,8 @@ def test_diffusion_example_spreads_the_pulse_and_keeps_the_total(tmp_path):
     u = run_example("diffusion.mgs", tmp_path)["r"].field(2, "u")
     assert abs(u.sum() - 24.0) < 1e-12 and np.ptp(u) < 1e-3
     assert tc.load(tmp_path / "diffusion.h5").counts == (48, 72, 24)
+    xdmf = (tmp_path / "diffusion_frames.xdmf").read_text()
+    assert xdmf.count("<Time ") == 5 and (tmp_path / "diffusion_frames.h5").exists()
 
 
 def test_bubble_sort_example_sorts_to_a_fixpoint(tmp_path):

@@ -28,6 +28,10 @@ struct RunOptions {
   /// fixpoint); may throw to stop the run (Ctrl-C).
   std::function<void(const std::string&, std::int64_t, std::int64_t)> progress;
   bool echo_results = false;  ///< print the value of every expression phrase (the toplevel's habit)
+  /// run() binds the functions, transformations, patches and GBFs but skips the
+  /// phrases that compute (globals, expressions): what `topocoll check --on` needs
+  /// before it evaluates the collection to explain the plans on.
+  bool declarations_only = false;
 };
 
 class Runner {
