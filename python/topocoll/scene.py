@@ -23,6 +23,7 @@ class _StepBar:
 
     def __init__(self) -> None:
         self._steps = 0
+        self._phase = ""
         self._start = time.monotonic()
         try:
             from tqdm.auto import tqdm  # type: ignore[import-untyped]
@@ -39,10 +40,13 @@ class _StepBar:
             self._bar.set_description(phase, refresh=False)
             self._bar.set_postfix_str(what, refresh=False)
             self._bar.update(steps - self._steps)
+            if phase != self._phase:  # every phase shows, however fast it passes (tqdm throttles updates)
+                self._bar.refresh()
         else:
             rate = steps / max(time.monotonic() - self._start, 1e-9)
             sys.stderr.write(f"\r{phase}: {what + ', ' if what else ''}step {steps}, {rate:.0f} steps/s   ")
             sys.stderr.flush()
+        self._phase = phase
         self._steps = steps
 
     def close(self) -> None:
