@@ -20,6 +20,7 @@ namespace topocoll::lang::detail {
 
 struct Val;
 struct Closure;
+struct NamedVal;
 using Env = std::map<std::string, Val, std::less<>>;
 
 struct Val {
@@ -36,8 +37,17 @@ struct Val {
   Kind kind = Kind::scalar;
   rewrite::Expr e;
   int element = -1;
-  std::vector<std::pair<std::string, Val>> fields;
+  // Not a vector of pair<string, Val>: instantiating the pair inside Val's own
+  // definition asks whether Val is default-constructible before it is complete,
+  // which clang (with libstdc++ 12) rejects.
+  std::vector<NamedVal> fields;
   std::shared_ptr<const Closure> closure;
+};
+
+/// A record's field: its name and its value.
+struct NamedVal {
+  std::string name;
+  Val value;
 };
 
 struct Closure {

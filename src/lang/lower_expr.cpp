@@ -142,7 +142,7 @@ Val ExprLowering::lower(const ast::ExprPtr& ep, const Env& env) {
     case K::record: {
       Val v;
       v.kind = Val::Kind::record;
-      for (const auto& f : e.fields) v.fields.emplace_back(f.name, lower(f.value, env));
+      for (const auto& f : e.fields) v.fields.push_back({f.name, lower(f.value, env)});
       return v;
     }
     case K::tuple:
@@ -284,7 +284,7 @@ Val ExprLowering::binary(const ast::Expr& e, const Env& env) {
       bool replaced = false;
       for (auto& [m, y] : out.fields)
         if (m == n) y = x, replaced = true;
-      if (!replaced) out.fields.emplace_back(n, x);
+      if (!replaced) out.fields.push_back({n, x});
     }
     return out;
   }
@@ -330,10 +330,10 @@ Val ExprLowering::choose(const rewrite::Expr& condition, const Val& yes, const V
     for (std::size_t i = 0; i < yes.fields.size(); ++i) {
       const Val* other = nullptr;
       for (const auto& [n, x] : no.fields)
-        if (n == yes.fields[i].first) other = &x;
+        if (n == yes.fields[i].name) other = &x;
       if (!other)
-        fail(at.span, "the 'then' branch has field '" + yes.fields[i].first + "', the 'else' branch not");
-      out.fields.emplace_back(yes.fields[i].first, choose(condition, yes.fields[i].second, *other, at));
+        fail(at.span, "the 'then' branch has field '" + yes.fields[i].name + "', the 'else' branch not");
+      out.fields.push_back({yes.fields[i].name, choose(condition, yes.fields[i].value, *other, at)});
     }
     return out;
   }
@@ -430,7 +430,7 @@ Val ExprLowering::fold(rewrite::FoldOver over, const std::vector<Val>& args, con
     for (const auto& [n, x] : initial.fields) {
       names.push_back(n);
       start.push_back(scalar(x, at.args[2]));
-      accumulator.fields.emplace_back(n, scalar_val(ir::accumulator(n)));
+      accumulator.fields.push_back({n, scalar_val(ir::accumulator(n))});
     }
   } else {
     // Named after the function's accumulator parameter (fun y s -> ...), as a
@@ -467,7 +467,7 @@ Val ExprLowering::fold(rewrite::FoldOver over, const std::vector<Val>& args, con
   if (!record) return scalar_val(ir::fold_result(folded, names.front()));
   Val out;
   out.kind = Val::Kind::record;
-  for (const std::string& n : names) out.fields.emplace_back(n, scalar_val(ir::fold_result(folded, n)));
+  for (const std::string& n : names) out.fields.push_back({n, scalar_val(ir::fold_result(folded, n))});
   return out;
 }
 
