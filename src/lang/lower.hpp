@@ -76,6 +76,8 @@ struct ProgramScope {
   std::set<std::string, std::less<>> cell_fields;    ///< fields declared of type cell in some record
   std::set<std::string, std::less<>> runtime_names;  ///< transformations, patches, run-time globals
   std::vector<GbfType> gbfs;                         ///< declared so far
+  /// The fixed fields of each `state` type (state Germ0 = Cell + {grow = 0}).
+  std::map<std::string, std::vector<std::pair<std::string, Value>>, std::less<>> state_fields;
 };
 
 class ExprLowering {

@@ -99,6 +99,10 @@ class TransformationLowering {
       el.symbol = pe.symbol;
       el.record_type = pe.type;
       std::vector<ir::Expr> tests;
+      // x:State: the state's record type, and its fixed fields at their values.
+      if (const auto it = program_.state_fields.find(pe.type); it != program_.state_fields.end())
+        for (const auto& [field, value] : it->second)
+          tests.push_back(ir::eq(ir::field(static_cast<int>(k), field), ir::constant(value)));
       if (pe.literal) {
         const Val lit = lowering.lower(pe.literal, env);
         tests.push_back(

@@ -67,7 +67,10 @@ class Compiler {
           for (const auto& [f, type] : st.type.fields)
             if (type.kind() == FieldKind::cell) scope_.cell_fields.insert(f);
           records.push_back(st.type);
-          if (d.kind == Decl::Kind::state) states.push_back(std::move(st));
+          if (d.kind == Decl::Kind::state) {
+            scope_.state_fields[d.name] = st.fixed;
+            states.push_back(std::move(st));
+          }
           break;
         }
         case Decl::Kind::global:

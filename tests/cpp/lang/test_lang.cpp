@@ -255,3 +255,25 @@ TEST_CASE("a rule's rate, also on a one-variable pattern (x ={ rate = r }=> ...)
   REQUIRE(t.rules[0].name.empty());
   REQUIRE(t.rules[1].rate == 4.0);
 }
+
+TEST_CASE("a state type in a pattern tests its fields and its fixed values") {
+  const Program p = compile(R"(
+    record Cell = { size:float };;
+    state Germ0 = Cell + { grow = 0 };;
+    trans <0> sprout = { x:Germ0 => x + { grow = 1 } };;
+  )");
+  REQUIRE(p.states().size() == 1);
+  REQUIRE(p.record_types()[1].fields.size() == 2);
+  Complex c = line(4);
+  c.fields(0).add("size", FieldType::float64());
+  c.fields(0).add("grow", FieldType::int64());
+  for (CellId v = 0; v < 4; ++v) {
+    c.values().set(0, v, "size", 1.0);
+    c.values().set(0, v, "grow", std::int64_t{v % 2});
+  }
+  for (const RecordType& t : p.record_types()) c.values().record_types().declare(t);
+  const CompiledTransformation sprout(*p.transformation("sprout"), c);
+  const ApplyResult r = apply(c, sprout);
+  REQUIRE(r.applied[0] == 2);  // the two cells with grow = 0
+  for (CellId v = 0; v < 4; ++v) REQUIRE(c.values().get(0, v, "grow") == Value{std::int64_t{1}});
+}
