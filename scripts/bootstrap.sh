@@ -10,6 +10,7 @@ apt_packages=(
   build-essential cmake ninja-build pkg-config ccache
   libcgal-dev libeigen3-dev catch2 libhdf5-dev libosmesa6-dev libpng-dev libcli11-dev
   python3 python3-dev python3-venv
+  clang-16 lld-16 llvm-16 libclang-rt-16-dev
 )
 
 missing=()

@@ -93,6 +93,7 @@ class ExprLowering {
   [[noreturn]] void fail(Span span, const std::string& message) const;
 
  private:
+  Val lower_node(const ast::ExprPtr& e, const Env& env);
   Val name(const ast::Expr& e, const Env& env);
   Val field(const Val& v, const ast::Expr& e);
   Val binary(const ast::Expr& e, const Env& env);
@@ -109,6 +110,8 @@ class ExprLowering {
   const ProgramScope& program_;
   const RuleScope& rule_;
   int inline_depth_ = 0;
+  int lower_depth_ = 0;
+  static constexpr int max_lower_depth = 1000;
 };
 
 /// A constant expression (numbers, bools, symbols, constants, arithmetic, sqrt...)

@@ -118,6 +118,30 @@ std::vector<std::string> ExprLowering::visible_names(const Env& env) const {
 }
 
 Val ExprLowering::lower(const ast::ExprPtr& ep, const Env& env) {
+  // Inlining multiplies the syntax's depth (a function of 200 levels called 64 deep):
+  // a limit here, and the IR's own on the expressions it builds, keep the recursion
+  // off the end of the stack.
+  if (++lower_depth_ > max_lower_depth) {
+    lower_depth_ = 0;
+    fail(ep->span, "this expression is too deep once its functions are inlined (over " +
+                       std::to_string(max_lower_depth) + " levels)");
+  }
+  struct Leave {
+    int& d;
+    ~Leave() { --d; }
+  } leave{lower_depth_};
+  try {
+    return lower_node(ep, env);
+  } catch (const SyntaxError&) {
+    throw;
+  } catch (const ValueError& error) {
+    std::string message = error.what();
+    if (const auto at = message.rfind(" [src/"); at != std::string::npos) message.erase(at);
+    fail(ep->span, message + " once its functions are inlined");
+  }
+}
+
+Val ExprLowering::lower_node(const ast::ExprPtr& ep, const Env& env) {
   const Expr& e = *ep;
   switch (e.kind) {
     case K::integer:
@@ -501,7 +525,11 @@ class ConstantEvaluator {
       case K::unary: {
         const Value a = eval(e.args[0]);
         if (e.text == "!") return !std::get<bool>(require_bool(a, e));
-        if (const auto* i = std::get_if<std::int64_t>(&a)) return -*i;
+        if (const auto* i = std::get_if<std::int64_t>(&a)) {
+          if (*i == std::numeric_limits<std::int64_t>::min())
+            fail(e.span, "integer overflow in a constant expression");
+          return -*i;
+        }
         return -number(a, e);
       }
       case K::binary:

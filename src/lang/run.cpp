@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <variant>
@@ -321,7 +322,10 @@ struct Runner::State {
       case K::unary: {
         const RValue a = eval(e.args[0], env);
         if (e.text == "!") return !boolean(a, *e.args[0]);
-        if (const auto* i = std::get_if<std::int64_t>(&a)) return -*i;
+        if (const auto* i = std::get_if<std::int64_t>(&a)) {
+          if (*i == std::numeric_limits<std::int64_t>::min()) fail(e.span, "integer overflow");
+          return -*i;
+        }
         return -number(a, *e.args[0]);
       }
       case K::binary:

@@ -1,5 +1,6 @@
 #include "topocoll/rewrite/expr.hpp"
 
+#include <algorithm>
 #include <sstream>
 
 #include "core/check.hpp"
@@ -13,6 +14,9 @@ ExprNode node(ExprNode::Kind kind) {
   return n;
 }
 Expr make(ExprNode n) {
+  for (const Expr& a : n.args) n.depth = std::max(n.depth, a->depth + 1);
+  TC_REQUIRE(n.depth <= max_expr_depth, ValueError,
+             "pattern expression: deeper than " << max_expr_depth << " levels");
   return std::make_shared<const ExprNode>(std::move(n));
 }
 void need(const Expr& e, const char* what) {

@@ -83,7 +83,13 @@ struct ExprNode {
   Value value = 0.0;
   std::vector<std::string> names;  ///< fold accumulator fields
   std::vector<Expr> args;
+  int depth = 1;  ///< of the tree below this node, shared subexpressions counted once per path
 };
+
+/// The deepest expression the constructors make: compiling, evaluating and printing
+/// recurse on the tree, so a deeper one (a rule a front end inlined into 2^13
+/// levels) is a ValueError when it is built, not a stack overflow later.
+inline constexpr int max_expr_depth = 1000;
 
 // -- Constructors ----------------------------------------------------------------
 Expr constant(Value value);
