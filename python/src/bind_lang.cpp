@@ -64,17 +64,28 @@ void bind_lang(py::module_& m) {
              lang::RunOptions o;
              o.threads = threads;
              o.seed = seed;
-             if (!print.is_none())
-               o.print = [print](std::string_view s) {
+             // The engine copies these callbacks while the GIL is released (into each
+             // application's options), so they hold the Python callable through a
+             // shared_ptr: copies never touch its reference count, and the last one
+             // lets go of it with the GIL held.
+             auto held = [](py::object f) {
+               return std::shared_ptr<py::object>(new py::object(std::move(f)), [](py::object* o) {
                  py::gil_scoped_acquire gil;
-                 print(std::string(s));
+                 delete o;
+               });
+             };
+             if (!print.is_none())
+               o.print = [fn = held(print)](std::string_view s) {
+                 py::gil_scoped_acquire gil;
+                 (*fn)(std::string(s));
                };
              if (!progress.is_none())
-               o.progress = [progress](const std::string& what, std::int64_t done, std::int64_t total) {
+               o.progress = [fn = held(progress)](const std::string& what, std::int64_t done,
+                                                  std::int64_t total) {
                  py::gil_scoped_acquire gil;
                  // Ctrl-C reaches the run here, between steps.
                  if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-                 progress(what, done, total);
+                 (*fn)(what, done, total);
                };
              return std::make_unique<lang::Runner>(program, std::move(o));
            }),
