@@ -62,8 +62,7 @@ int check(const std::string& file, const std::string& on) {
   runner.run();
   runner.run_from(with, with.phrases() - 1);
   Complex& c = runner.collection("__on");
-  for (const RecordType& t : with.record_types())
-    if (!c.values().record_types().find(t.name)) c.values().record_types().declare(t);
+  with.declare_record_types(c);
   std::cout << "\nplans on " << on << ":\n";
   for (const auto& t : with.transformations()) {
     try {

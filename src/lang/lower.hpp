@@ -126,6 +126,12 @@ Value literal_number(const ast::Expr& e, const Source& source);
 /// a op b on int64 for + - * / mod; nullopt on overflow, division by zero and
 /// other operators.
 std::optional<std::int64_t> integer_arithmetic(std::string_view op, std::int64_t a, std::int64_t b);
+/// a op b on float64 for + - * / mod and the comparisons (a double or a bool);
+/// nullopt for other operators.
+std::optional<Value> float_arithmetic(std::string_view op, double a, double b);
+/// An engine error's text without the source location some carry ("[file:line] "
+/// before it, " [src/...]" after it): the program's place replaces it.
+std::string engine_message(const std::exception& e);
 
 rewrite::Transformation lower_transformation(const ast::Decl& d, const ProgramScope& program);
 rewrite::Patch lower_patch(const ast::Decl& d, const ProgramScope& program);

@@ -135,9 +135,7 @@ Val ExprLowering::lower(const ast::ExprPtr& ep, const Env& env) {
   } catch (const SyntaxError&) {
     throw;
   } catch (const ValueError& error) {
-    std::string message = error.what();
-    if (const auto at = message.rfind(" [src/"); at != std::string::npos) message.erase(at);
-    fail(ep->span, message + " once its functions are inlined");
+    fail(ep->span, engine_message(error) + " once its functions are inlined");
   }
 }
 
@@ -573,18 +571,8 @@ class ConstantEvaluator {
       if (op == "+" || op == "-" || op == "*" || op == "/" || op == "mod")
         fail(e.span, "integer overflow in a constant expression");
     }
-    const double x = number(a, *e.args[0]), y = number(b, *e.args[1]);
-    if (op == "+") return x + y;
-    if (op == "-") return x - y;
-    if (op == "*") return x * y;
-    if (op == "/") return x / y;
-    if (op == "mod") return std::fmod(x, y);
-    if (op == "==") return x == y;
-    if (op == "!=") return x != y;
-    if (op == "<") return x < y;
-    if (op == "<=") return x <= y;
-    if (op == ">") return x > y;
-    if (op == ">=") return x >= y;
+    const double x = number(a, *e.args[0]), y = number(b, *e.args[1]);  // the left operand's error first
+    if (const auto v = float_arithmetic(op, x, y)) return *v;
     fail(e.span, "'" + op + "' is not a constant operation");
   }
 
@@ -656,6 +644,29 @@ Value literal_number(const ast::Expr& e, const Source& source) {
   } catch (const std::exception&) {
   }
   throw SyntaxError(source, e.span, "the number " + e.text + " is out of the range of a float (64 bits)");
+}
+
+std::optional<Value> float_arithmetic(std::string_view op, double a, double b) {
+  if (op == "+") return a + b;
+  if (op == "-") return a - b;
+  if (op == "*") return a * b;
+  if (op == "/") return a / b;
+  if (op == "mod") return std::fmod(a, b);
+  if (op == "==") return a == b;
+  if (op == "!=") return a != b;
+  if (op == "<") return a < b;
+  if (op == "<=") return a <= b;
+  if (op == ">") return a > b;
+  if (op == ">=") return a >= b;
+  return std::nullopt;
+}
+
+std::string engine_message(const std::exception& e) {
+  std::string m = e.what();
+  if (!m.empty() && m[0] == '[')
+    if (const auto close = m.find("] "); close != std::string::npos) m = m.substr(close + 2);
+  if (const auto open = m.rfind(" [src/"); open != std::string::npos && m.back() == ']') m.erase(open);
+  return m;
 }
 
 std::optional<std::int64_t> integer_arithmetic(std::string_view op, std::int64_t a, std::int64_t b) {

@@ -6,6 +6,7 @@
 #include "lang/gbf.hpp"
 #include "lang/lower.hpp"
 #include "lang/parser.hpp"
+#include "topocoll/complex/complex.hpp"
 
 namespace topocoll::lang {
 
@@ -32,6 +33,11 @@ const GbfType* Program::gbf(std::string_view name) const {
   for (const auto& g : gbfs_)
     if (g.name == name) return &g;
   return nullptr;
+}
+
+void Program::declare_record_types(Complex& complex) const {
+  for (const RecordType& t : records_)
+    if (!complex.values().record_types().find(t.name)) complex.values().record_types().declare(t);
 }
 
 std::size_t Program::phrases() const {

@@ -380,16 +380,11 @@ struct Runner::State {
       if (const auto v = detail::integer_arithmetic(op, *ia, *ib)) return *v;
       if (op == "+" || op == "-" || op == "*" || op == "/" || op == "mod") fail(e.span, "integer overflow");
     }
-    const double x = number(a, *e.args[0]), y = number(b, *e.args[1]);
-    if (op == "+") return x + y;
-    if (op == "-") return x - y;
-    if (op == "*") return x * y;
-    if (op == "/") return x / y;
-    if (op == "mod") return std::fmod(x, y);
-    if (op == "<") return x < y;
-    if (op == "<=") return x <= y;
-    if (op == ">") return x > y;
-    if (op == ">=") return x >= y;
+    const double x = number(a, *e.args[0]), y = number(b, *e.args[1]);  // the left operand's error first
+    if (const auto v = detail::float_arithmetic(op, x, y)) {
+      if (const auto* d = std::get_if<double>(&*v)) return *d;
+      return std::get<bool>(*v);
+    }
     fail(e.span, "'" + op + "' does not apply to " + type_name(a) + " and " + type_name(b));
   }
 
@@ -496,15 +491,6 @@ struct Runner::State {
     return o;
   }
 
-  /// An engine error's text without the source location some carry ("[file:line] ").
-  static std::string engine_message(const std::exception& e) {
-    std::string m = e.what();
-    if (!m.empty() && m[0] == '[')
-      if (const auto close = m.find("] "); close != std::string::npos) m = m.substr(close + 2);
-    if (const auto open = m.rfind(" [src/"); open != std::string::npos && m.back() == ']') m.erase(open);
-    return m;
-  }
-
   /// Applies a transformation or patch; the engine's errors (a field the complex
   /// lacks, a dimension it does not have, an edit the map refuses) are reported at
   /// the application, since the program's text is what the user can change.
@@ -514,18 +500,18 @@ struct Runner::State {
     } catch (const SyntaxError&) {
       throw;
     } catch (const ValueError& e) {
-      fail(at.span, "applying " + a.name + ": " + engine_message(e));
+      fail(at.span, "applying " + a.name + ": " + detail::engine_message(e));
     } catch (const KeyError& e) {
-      fail(at.span, "applying " + a.name + ": " + engine_message(e));
+      fail(at.span, "applying " + a.name + ": " + detail::engine_message(e));
     } catch (const IndexError& e) {
-      fail(at.span, "applying " + a.name + ": " + engine_message(e));
+      fail(at.span, "applying " + a.name + ": " + detail::engine_message(e));
     }
   }
 
   RValue apply_rewriting_unchecked(const Applicable& a, const std::shared_ptr<Complex>& c, const Expr& at) {
     const ApplyOptions o = apply_options(a, at);
     const std::pair<std::string, const Complex*> key{a.name, c.get()};
-    declare_records(*c);
+    program().declare_record_types(*c);
     if (a.kind == Applicable::Kind::transformation) {
       auto& compiled = transformations[key];
       if (!compiled)
@@ -632,11 +618,6 @@ struct Runner::State {
     open_series.clear();
   }
 
-  void declare_records(Complex& c) {
-    for (const RecordType& t : program().record_types())
-      if (!c.values().record_types().find(t.name)) c.values().record_types().declare(t);
-  }
-
   RValue builtin(const Applicable& b, const std::vector<RValue>& args, const Expr& at) {
     const std::string& n = b.name;
     auto arity = [&](std::size_t lo, std::size_t hi) {
@@ -666,7 +647,7 @@ struct Runner::State {
     } catch (const SyntaxError&) {
       throw;
     } catch (const ValueError& e) {
-      fail(at.span, engine_message(e));
+      fail(at.span, detail::engine_message(e));
     }
     if (n == "load") {
       arity(1, 1);
@@ -675,7 +656,7 @@ struct Runner::State {
       try {
         return made(topocoll::load(*path));
       } catch (const IoError& e) {
-        throw IoError(program().source().render(at.span, engine_message(e)));
+        throw IoError(program().source().render(at.span, detail::engine_message(e)));
       }
     }
     if (n == "save") {
@@ -741,7 +722,7 @@ struct Runner::State {
     } catch (const SyntaxError&) {
       throw;
     } catch (const ValueError& e) {
-      fail(at.span, engine_message(e));
+      fail(at.span, detail::engine_message(e));
     }
   }
 
@@ -782,9 +763,9 @@ struct Runner::State {
     } catch (const SyntaxError&) {
       throw;
     } catch (const ValueError& e) {
-      fail(at.span, engine_message(e));
+      fail(at.span, detail::engine_message(e));
     } catch (const IoError& e) {
-      throw IoError(program().source().render(at.span, engine_message(e)));
+      throw IoError(program().source().render(at.span, detail::engine_message(e)));
     }
   }
 

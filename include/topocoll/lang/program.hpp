@@ -16,6 +16,10 @@
 #include "topocoll/rewrite/transformation.hpp"
 #include "topocoll/values/record.hpp"
 
+namespace topocoll {
+class Complex;
+}
+
 namespace topocoll::lang {
 
 namespace ast {
@@ -51,6 +55,9 @@ class Program {
   /// `record` and `state` types in declaration order (states as their record type).
   const std::vector<RecordType>& record_types() const { return records_; }
   const std::vector<StateType>& states() const { return states_; }
+  /// Declares the record types `complex` does not know yet, so that patterns
+  /// typed e:Edge compile against it.
+  void declare_record_types(Complex& complex) const;
   const std::vector<rewrite::Transformation>& transformations() const { return transformations_; }
   const std::vector<rewrite::Patch>& patches() const { return patches_; }
   /// `name := constant` globals.
