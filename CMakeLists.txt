@@ -157,6 +157,7 @@ set(topocoll_sources
   src/lang/lower_expr.cpp
   src/lang/lower_trans.cpp
   src/lang/lower_patch.cpp
+  src/lang/lower_refine.cpp
   src/lang/program.cpp
   src/lang/run.cpp
   src/lang/gbf.cpp

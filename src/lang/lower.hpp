@@ -4,6 +4,7 @@
 // reference, the visited cell of a fold, a record of values, a function. A `let`
 // binds a Val, a call to a user function or a lambda binds its parameters and lowers
 // its body (inlining), so the IR holds only arithmetic, field reads and folds.
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -132,6 +133,17 @@ std::optional<Value> float_arithmetic(std::string_view op, double a, double b);
 /// An engine error's text without the source location some carry ("[file:line] "
 /// before it, " [src/...]" after it): the program's place replaces it.
 std::string engine_message(const std::exception& e);
+
+/// What lowering a refining right-hand side needs from the patch around it.
+struct RefineContext {
+  const Source& source;
+  std::string where;  ///< "patch 'P'"
+  /// A new cell's value (its {field = ...}), lowered in the patch's scope.
+  std::function<std::vector<std::pair<std::string, rewrite::Expr>>(const ast::FreshCell&)> values;
+};
+/// Lowers a right-hand side of new cells that cut matched cells into parts
+/// (lower_refine.cpp): appends the split operations and values to p.rhs.
+void lower_refinement(const ast::PatchRule& r, rewrite::Patch& p, const RefineContext& cx);
 
 rewrite::Transformation lower_transformation(const ast::Decl& d, const ProgramScope& program);
 rewrite::Patch lower_patch(const ast::Decl& d, const ProgramScope& program);

@@ -7,8 +7,8 @@
 //     boundary cells a and b (the seed's surgery); the other new cells name the pairs
 //     of their faces merged with them (unmatched_cofaces(x, y)) and give their values;
 //   * nothing on the right: the matched cells that are not kept (~) are removed;
-//   * a matched cell with a value (c:[{...}]): its fields are set.
-// Any other right-hand side is refused with a message saying so.
+//   * a matched cell with a value (c:[{...}]): its fields are set;
+//   * new cells that cut matched cells into parts: the splits (lower_refine.cpp).
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -327,13 +327,12 @@ class PatchLowering {
     for (const auto& c : r.rhs)
       if (c.fresh && c.cofaces && c.cofaces->whole) top = &c;
     if (top) return identification(r, *top, p, lowering);
+    if (std::any_of(r.rhs.begin(), r.rhs.end(), [](const ast::FreshCell& c) { return c.fresh; })) {
+      const RefineContext cx{*program_.source, scope_.where,
+                             [&](const ast::FreshCell& c) { return values(c, lowering); }};
+      return lower_refinement(r, p, cx);
+    }
     for (const auto& c : r.rhs) {
-      if (c.fresh)
-        fail(c.span, scope_.where +
-                         ": topocoll lowers patches that identify two cells (a new cell with "
-                         "cofaces = cofaces(a, b)), remove the matched cells (nothing after '=>') or "
-                         "give matched cells new values (c:[{...}]); making this new cell `" +
-                         c.name + " otherwise is not supported");
       const int k = index_of(c.name);
       if (k < 0)
         fail(c.span, scope_.where + ": '" + c.name + "' is not a clause of this patch" +

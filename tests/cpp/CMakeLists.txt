@@ -67,5 +67,7 @@ topocoll_test(test_scene
   scene/test_growth_scene.cpp)
 topocoll_test(test_lang
   lang/test_lang.cpp
-  lang/test_error_corpus.cpp)
-target_compile_definitions(test_lang PRIVATE TOPOCOLL_ERROR_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/lang/errors")
+  lang/test_error_corpus.cpp
+  lang/test_refine.cpp)
+target_compile_definitions(test_lang PRIVATE TOPOCOLL_ERROR_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/lang/errors"
+  TOPOCOLL_EXAMPLES="${PROJECT_SOURCE_DIR}/examples/mgs")

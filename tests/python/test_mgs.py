@@ -215,6 +215,27 @@ def test_death_example_removes_the_middle_cube(tmp_path):
     assert s.is_valid() and s.counts == (16, 24, 12, 2) and s.betti() == (2, 0, 0, 0)
 
 
+def test_loop_subdivision_example_matches_the_catalogue_scheme(tmp_path):
+    sphere = run_example("loop_subdivision.mgs", tmp_path)["sphere"]
+    assert sphere.is_valid() and sphere.counts == (162, 480, 320) and sphere.betti() == (1, 0, 1)
+    built = tc.icosahedron()
+    tc.models.models.loop_subdivision().refine(built, 2)
+
+    def points(c):
+        p = np.stack([c.field(0, k) for k in ("px", "py", "pz")], axis=1)
+        return p[np.lexsort(np.round(p, 9).T[::-1])]
+
+    assert np.abs(points(sphere) - points(built)).max() < 1e-12
+
+
+def test_cell_division_example_cuts_the_middle_cube_twice(tmp_path):
+    tissue = run_example("cell_division.mgs", tmp_path)["tissue"]
+    assert tissue.is_valid() and tissue.counts == (24, 44, 26, 5) and tissue.betti() == (1, 0, 0, 0)
+    # Cut across x: the new vertices sit at x = 1.5, then at 1.25 or 1.75.
+    xs = sorted(set(np.round(tissue.field(0, "px"), 12)))
+    assert len(xs) == 6 and 1.5 in xs
+
+
 def test_group_based_fields_build_grids_cylinders_tori_and_hexagons():
     run = tc.mgs.compile(
         """
