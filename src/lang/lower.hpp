@@ -105,6 +105,9 @@ class ExprLowering {
   Val fold(rewrite::FoldOver over, const std::vector<Val>& args, const ast::Expr& at);
   Val choose(const rewrite::Expr& condition, const Val& yes, const Val& no, const ast::Expr& at);
   rewrite::Expr cell_of(const Val& v) const;  ///< null when v is not a cell
+  /// Whether v's value is present (an element's value field, a field that is not a
+  /// cell reference); null for other values.
+  rewrite::Expr presence(const Val& v) const;
   bool is_cell(const Val& v) const;
   std::vector<std::string> visible_names(const Env& env) const;
 
@@ -114,6 +117,9 @@ class ExprLowering {
   int lower_depth_ = 0;
   static constexpr int max_lower_depth = 1000;
 };
+
+/// Whether v is <undef> (the empty cell reference, or in a replacement an absent value).
+bool is_undef(const Val& v);
 
 /// A constant expression (numbers, bools, symbols, constants, arithmetic, sqrt...)
 /// evaluated at compile time; SyntaxError on anything else or a division by zero.
@@ -144,6 +150,17 @@ struct RefineContext {
 /// Lowers a right-hand side of new cells that cut matched cells into parts
 /// (lower_refine.cpp): appends the split operations and values to p.rhs.
 void lower_refinement(const ast::PatchRule& r, rewrite::Patch& p, const RefineContext& cx);
+
+/// A record-type test `T(x)`: the record's name called on one name.
+struct TypeTest {
+  std::string cell, type;
+  Span span;
+};
+/// Takes the type tests off the top-level conjuncts of a guard (`x / Edge(x) && x.k
+/// > 0`): they become the cells' record types, as `x:Edge` does, and the rest of the
+/// guard is returned (null when nothing is left).
+ast::ExprPtr take_type_tests(const ast::ExprPtr& guard, const ProgramScope& program,
+                             std::vector<TypeTest>& tests);
 
 rewrite::Transformation lower_transformation(const ast::Decl& d, const ProgramScope& program);
 rewrite::Patch lower_patch(const ast::Decl& d, const ProgramScope& program);

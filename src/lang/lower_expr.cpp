@@ -335,12 +335,35 @@ Val ExprLowering::compare(const ast::Expr& e, const Val& a, const Val& b) {
                     : e.text == ">"  ? ir::Op::gt
                                      : ir::Op::ge;
   // Two cells compare as cells (vi == ve.vi, ve.vi declared `cell`); a pattern
-  // variable compared with anything else stands for its value.
-  if (is_cell(a) && is_cell(b)) {
+  // variable compared with anything else, or ordered (x > y: cells have no order),
+  // stands for its value.
+  const bool ordering = op != ir::Op::eq && op != ir::Op::ne;
+  // x == <undef>, x.f != <undef>: whether the value (a field that is not a cell
+  // reference) is absent; a cell field compares with the empty reference.
+  if (!ordering && (is_undef(a) || is_undef(b))) {
+    const Val& other = is_undef(a) ? b : a;
+    if (const ir::Expr p = presence(other)) return scalar_val(op == ir::Op::eq ? ir::negation(p) : p);
+  }
+  const bool values = a.kind == Val::Kind::element && b.kind == Val::Kind::element;
+  if (is_cell(a) && is_cell(b) && !(ordering && values)) {
     if (op != ir::Op::eq && op != ir::Op::ne) fail(e.span, "cells compare only with == and !=");
     return scalar_val(ir::binary(op, cell_of(a), cell_of(b)));
   }
   return scalar_val(ir::binary(op, scalar(a, e.args[0]), scalar(b, e.args[1])));
+}
+
+bool is_undef(const Val& v) {
+  if (v.kind != Val::Kind::scalar || !v.e || v.e->kind != ir::ExprNode::Kind::constant) return false;
+  const auto* c = std::get_if<CellRef>(&v.e->value);
+  return c && c->id < 0;
+}
+
+ir::Expr ExprLowering::presence(const Val& v) const {
+  if (v.kind == Val::Kind::element) return ir::present(v.element, rule_.value_field);
+  if (v.kind == Val::Kind::scalar && v.e && v.e->kind == ir::ExprNode::Kind::field &&
+      !program_.cell_fields.contains(v.e->name))
+    return ir::present(v.e->element, v.e->name);
+  return nullptr;
 }
 
 Val ExprLowering::choose(const rewrite::Expr& condition, const Val& yes, const Val& no, const ast::Expr& at) {
@@ -373,8 +396,35 @@ Val ExprLowering::choose(const rewrite::Expr& condition, const Val& yes, const V
   return scalar_val(ir::select(condition, as_scalar(yes, at.args[1]), as_scalar(no, at.args[2])));
 }
 
+ast::ExprPtr take_type_tests(const ast::ExprPtr& guard, const ProgramScope& program,
+                             std::vector<TypeTest>& tests) {
+  if (guard->kind == K::binary && guard->text == "&&") {
+    ast::ExprPtr a = take_type_tests(guard->args[0], program, tests);
+    ast::ExprPtr b = take_type_tests(guard->args[1], program, tests);
+    if (!a || !b) return a ? a : b;
+    if (a == guard->args[0] && b == guard->args[1]) return guard;
+    auto both = std::make_shared<ast::Expr>(*guard);
+    both->args = {a, b};
+    return both;
+  }
+  if (guard->kind == K::call && guard->args.size() == 2 && guard->args[0]->kind == K::name &&
+      program.records.contains(guard->args[0]->text) && !program.functions.contains(guard->args[0]->text) &&
+      guard->args[1]->kind == K::name) {
+    tests.push_back({guard->args[1]->text, guard->args[0]->text, guard->span});
+    return nullptr;
+  }
+  return guard;
+}
+
 Val ExprLowering::call(const ast::Expr& e, const Env& env) {
   const ast::ExprPtr& callee = e.args[0];
+  if (callee->kind == K::name && program_.records.contains(callee->text) && !env.contains(callee->text) &&
+      !program_.functions.contains(callee->text))
+    fail(e.span, "the record test " + callee->text +
+                     "(x) is supported as a guard, alone or joined by &&, on a pattern element or a clause "
+                     "(x / " +
+                     callee->text + "(x), the same as x:" + callee->text +
+                     "): the engine tests record types when it matches, not inside expressions");
   std::vector<Val> args;
   for (std::size_t i = 1; i < e.args.size(); ++i) args.push_back(lower(e.args[i], env));
   if (callee->kind == K::name && !env.contains(callee->text) && !program_.functions.contains(callee->text)) {

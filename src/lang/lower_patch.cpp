@@ -35,13 +35,20 @@ class PatchLowering {
     const ast::PatchRule& r = d_.patch_rules.front();
     ir::Patch p;
     p.name = d_.name;
+    patch_ = &p;
     for (const auto& o : d_.options)
       p.parameters[o.name] = o.value ? constant_value(o.value, program_) : Value{0.0};
     scope_.where = "patch '" + d_.name + "'";
     for (const auto& [n, _] : p.parameters) scope_.parameters.insert(n);
     clauses(r, p);
     ExprLowering lowering(program_, scope_);
+    std::vector<ast::ExprPtr> guards;
     for (const auto& g : r.guards) {
+      std::vector<TypeTest> tests;
+      if (ast::ExprPtr rest = take_type_tests(g, program_, tests)) guards.push_back(rest);
+      for (const TypeTest& t : tests) type_clause(t);
+    }
+    for (const auto& g : guards) {
       const ir::Expr e = lowering.scalar(lowering.lower(g, env_), g);
       p.predicate = p.predicate ? ir::all_of(p.predicate, e) : e;
     }
@@ -302,11 +309,28 @@ class PatchLowering {
           ic.on_boundary = true;
           return;
         }
-        const ir::Expr e = lowering.scalar(lowering.lower(a.test, env_), a.test);
+        std::vector<TypeTest> tests;
+        const ast::ExprPtr rest = take_type_tests(a.test, program_, tests);
+        for (const TypeTest& t : tests) type_clause(t);
+        if (!rest) return;
+        const ir::Expr e = lowering.scalar(lowering.lower(rest, env_), rest);
         ic.test = ic.test ? ir::all_of(ic.test, e) : e;
         return;
       }
     }
+  }
+
+  /// T(x) in a clause's test or a guard: clause x has record type T.
+  void type_clause(const TypeTest& t) {
+    const int k = index_of(t.cell);
+    if (k < 0)
+      fail(t.span, scope_.where + ": " + t.type + "(" + t.cell + ") tests '" + t.cell +
+                       "', which is not a clause of this patch" + did_you_mean(t.cell, scope_.element_names));
+    auto& type = scope_.element_types[static_cast<std::size_t>(k)];
+    if (!type.empty() && type != t.type)
+      fail(t.span, scope_.where + ": '" + t.cell + "' is typed " + type + " and tested as " + t.type);
+    type = t.type;
+    patch_->clauses[static_cast<std::size_t>(k)].record_type = t.type;
   }
 
   /// The two cells an argument list names (cofaces(a, b), unmatched_cofaces(a, b)).
@@ -392,6 +416,7 @@ class PatchLowering {
   const ast::Decl& d_;
   const ProgramScope& program_;
   RuleScope scope_;
+  ir::Patch* patch_ = nullptr;  ///< the patch being built
   Env env_;
   std::set<std::pair<std::string, std::string>> implied_;  ///< (vertex, edge) incidences a polygon implies
 };

@@ -16,7 +16,8 @@ namespace {
 void elements_read(const ir::Expr& e, std::set<int>& out) {
   if (!e) return;
   using NK = ir::ExprNode::Kind;
-  if (e->kind == NK::field || e->kind == NK::cell || e->kind == NK::fold) out.insert(e->element);
+  if (e->kind == NK::field || e->kind == NK::cell || e->kind == NK::fold || e->kind == NK::present)
+    out.insert(e->element);
   for (const auto& a : e->args) elements_read(a, out);
 }
 
@@ -64,8 +65,28 @@ class TransformationLowering {
     ir::Rule r;
     r.name = pr.name;
     Env env;
+    // x:T, or a guard T(x): the element's record type.
+    std::vector<std::string> types;
+    std::vector<std::vector<ast::ExprPtr>> guards(pr.pattern.size());
+    std::vector<TypeTest> tests;
+    for (std::size_t k = 0; k < pr.pattern.size(); ++k) {
+      types.push_back(pr.pattern[k].type);
+      for (const auto& g : pr.pattern[k].guards)
+        if (ast::ExprPtr rest = take_type_tests(g, program_, tests)) guards[k].push_back(rest);
+    }
+    for (const TypeTest& t : tests) {
+      std::size_t k = 0;
+      while (k < pr.pattern.size() && pr.pattern[k].name != t.cell) ++k;
+      if (k == pr.pattern.size())
+        fail(t.span, scope.where + ": " + t.type + "(" + t.cell + ") tests '" + t.cell +
+                         "', which is not an element of this path");
+      if (!types[k].empty() && types[k] != t.type)
+        fail(t.span, scope.where + ": '" + t.cell + "' is typed " + types[k] + " and tested as " + t.type);
+      types[k] = t.type;
+    }
     for (std::size_t k = 0; k < pr.pattern.size(); ++k) {
       const ast::PatternElement& pe = pr.pattern[k];
+      const std::string& type = types[k];
       if (!pe.direction.empty() && !direction_of(pe.direction))
         fail(pe.span, scope.where + ": the directional neighbour |" + pe.direction +
                           (program_.gbfs.empty()
@@ -73,10 +94,10 @@ class TransformationLowering {
                                : "> names no generator of a GBF of this program"));
       if (!pe.alias.empty())
         fail(pe.span, scope.where + ": 'as' names a repeated sub-path, which rules on complexes do not bind");
-      if (!pe.type.empty() && !program_.records.contains(pe.type)) {
+      if (!type.empty() && !program_.records.contains(type)) {
         std::vector<std::string> names;
         for (const auto& [n, _] : program_.records) names.push_back(n);
-        fail(pe.span, scope.where + ": unknown record type '" + pe.type + "'" + did_you_mean(pe.type, names));
+        fail(pe.span, scope.where + ": unknown record type '" + type + "'" + did_you_mean(type, names));
       }
       if (!pe.name.empty()) {
         if (env.contains(pe.name))
@@ -88,27 +109,31 @@ class TransformationLowering {
         env.emplace(pe.name, v);
       }
       scope.element_names.push_back(pe.name);
-      scope.element_types.push_back(pe.type);
+      scope.element_types.push_back(type);
     }
     ExprLowering lowering(program_, scope);
     std::vector<ir::Expr> rule_guards;
     for (std::size_t k = 0; k < pr.pattern.size(); ++k) {
       const ast::PatternElement& pe = pr.pattern[k];
+      const std::string& type = types[k];
       ir::Element el;
       el.name = pe.name;
       el.symbol = pe.symbol;
-      el.record_type = pe.type;
+      el.record_type = type;
       std::vector<ir::Expr> tests;
       // x:State: the state's record type, and its fixed fields at their values.
-      if (const auto it = program_.state_fields.find(pe.type); it != program_.state_fields.end())
+      if (const auto it = program_.state_fields.find(type); it != program_.state_fields.end())
         for (const auto& [field, value] : it->second)
           tests.push_back(ir::eq(ir::field(static_cast<int>(k), field), ir::constant(value)));
-      if (pe.literal) {
+      if (pe.literal && pe.literal->kind == ast::Expr::Kind::undef) {
+        tests.push_back(
+            ir::negation(ir::present(static_cast<int>(k), scope.value_field)));  // an empty position
+      } else if (pe.literal) {
         const Val lit = lowering.lower(pe.literal, env);
         tests.push_back(
             ir::eq(ir::field(static_cast<int>(k), scope.value_field), lowering.scalar(lit, pe.literal)));
       }
-      for (const auto& g : pe.guards) {
+      for (const auto& g : guards[k]) {
         const ir::Expr test = lowering.scalar(lowering.lower(g, env), g);
         std::set<int> read;
         elements_read(test, read);
@@ -175,9 +200,14 @@ class TransformationLowering {
   ir::Replacement replacement(ExprLowering& lowering, const ast::ExprPtr& e, int k, const Env& env,
                               const RuleScope& scope) {
     const Val v = lowering.lower(e, env);
+    std::vector<std::string> absent;
     auto assignments = [&](const Val& rec) {
       std::vector<std::pair<std::string, ir::Expr>> out;
       for (const auto& [n, x] : rec.fields) {
+        if (is_undef(x) && !program_.cell_fields.contains(n)) {  // {f = <undef>}: f goes absent
+          absent.push_back(n);
+          continue;
+        }
         if (x.kind == Val::Kind::record || x.kind == Val::Kind::fusion || x.kind == Val::Kind::closure)
           fail(e->span,
                scope.where + ": field '" + n +
@@ -195,10 +225,19 @@ class TransformationLowering {
                             " + {...} replaces element " + std::to_string(k + 1) +
                             ": a fusion rewrites the element it starts from (write it at position " +
                             std::to_string(v.element + 1) + ")");
-        return ir::Replacement::fuse_with(assignments(v));
+        {
+          ir::Replacement r = ir::Replacement::fuse_with(assignments(v));
+          r.absent = std::move(absent);
+          return r;
+        }
       case Val::Kind::record:
         return ir::Replacement::new_record(assignments(v));
       default:
+        if (is_undef(v)) {  // <undef>: the value goes absent (an empty position)
+          ir::Replacement r = ir::Replacement::fuse_with({});
+          r.absent = {scope.value_field};
+          return r;
+        }
         return ir::Replacement::value(lowering.scalar(v, e));
     }
   }

@@ -133,13 +133,29 @@ class Parser {
       d.name_span = t.span;
       d.name = identifier("a global's name");
       take();
-      d.body = expression();
+      d.body = sequence();
     } else {
       d.kind = Decl::Kind::expr;
-      d.body = expression();
+      d.body = sequence();
     }
     d.span = {begin, last_span().end};
     return d;
+  }
+
+  /// A phrase's value: an expression, or `e1, e2, ..., s` (MGS builds a sequence
+  /// with the comma: the elements put before the collection s, as in 1, 2, seq:()).
+  ExprPtr sequence() {
+    ExprPtr first = expression();
+    if (!peek().is(",")) return first;
+    std::vector<ExprPtr> items{first};
+    while (accept(",")) items.push_back(expression());
+    const Span span{first->span.begin, items.back()->span.end};
+    return node(Expr::Kind::tuple, span, "", std::move(items));
+  }
+
+  /// `seq:()` and `():seq`, the empty sequence: the builtin call seq().
+  ExprPtr empty_seq(Span span) {
+    return node(Expr::Kind::call, span, "", {node(Expr::Kind::name, span, "seq")});
   }
 
   Decl record_decl() {
@@ -818,6 +834,11 @@ class Parser {
       case Tok::ident:
         if (t.text == "true" || t.text == "false") return node(Expr::Kind::boolean, take().span, t.text);
         if (t.text == "self") return node(Expr::Kind::self, take().span, "self");
+        if (t.text == "seq" && peek(1).is(":") && peek(2).is("(") && peek(3).is(")")) {
+          const Span begin = take().span;
+          take(), take(), take();
+          return empty_seq({begin.begin, last_span().end});
+        }
         return node(Expr::Kind::name, t.span, identifier("a name"));
       case Tok::punct:
         if (t.is("(")) return parenthesised();
@@ -832,6 +853,10 @@ class Parser {
 
   ExprPtr parenthesised() {
     const Span open = take().span;
+    if (peek().is(")") && peek(1).is(":") && peek(2).is_word("seq")) {
+      take(), take(), take();
+      return empty_seq({open.begin, last_span().end});
+    }
     std::vector<ExprPtr> items;
     if (!peek().is(")")) {
       do items.push_back(expression());

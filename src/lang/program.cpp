@@ -264,10 +264,16 @@ std::string describe_transformation(const rewrite::Transformation& t) {
             out << rewrite::to_string(rep.assignments[0].second, names);
             break;
           }
+          if (rep.assignments.empty() && rep.absent == std::vector<std::string>{t.value_field}) {
+            out << "<undef>";
+            break;
+          }
           out << (rep.kind == rewrite::Replacement::Kind::fuse ? "+ {" : "{");
           for (std::size_t i = 0; i < rep.assignments.size(); ++i)
             out << (i ? ", " : " ") << rep.assignments[i].first << " = "
                 << rewrite::to_string(rep.assignments[i].second, names);
+          for (std::size_t i = 0; i < rep.absent.size(); ++i)
+            out << (i || !rep.assignments.empty() ? ", " : " ") << rep.absent[i] << " = <undef>";
           out << " }";
           break;
       }

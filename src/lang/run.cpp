@@ -13,6 +13,7 @@
 #include "lang/stack_guard.hpp"
 #include "topocoll/complex/builders.hpp"
 #include "topocoll/complex/complex.hpp"
+#include "topocoll/complex/incidence.hpp"
 #include "topocoll/complex/topology.hpp"
 #include "topocoll/dynamics/mechanics.hpp"
 #include "topocoll/io/state.hpp"
@@ -59,10 +60,10 @@ struct Applicable {
 
 // Every builtin the toplevel knows by name (for lookups and suggestions).
 const std::vector<std::string> builtin_names{
-    "series", "frame", "close", "mechanics",   "count",        "betti", "sheet",
-    "grid",   "ring",  "line",  "icosahedron", "cube_surface", "tube",  "load",
-    "save",   "print", "size",  "set_value",   "sqrt",         "abs",   "exp",
-    "log",    "cos",   "sin",   "float",       "int",          "min",   "max"};
+    "series", "frame",     "close",       "mechanics",    "count", "betti", "sheet", "grid",
+    "ring",   "line",      "icosahedron", "cube_surface", "tube",  "load",  "save",  "print",
+    "size",   "set_value", "sqrt",        "abs",          "exp",   "log",   "cos",   "sin",
+    "float",  "int",       "min",         "max",          "seq",   "iota"};
 
 constexpr int max_call_depth = 10000;
 constexpr std::int64_t fixpoint_cap = 1'000'000;
@@ -87,6 +88,8 @@ struct Runner::State {
   };
   std::map<const Complex*, MechanicsState> mechanics;
   std::vector<std::shared_ptr<Series>> open_series;  ///< closed when the run ends
+  /// The collections that are seqs (built by seq:(), e1, ..., s and iota).
+  std::map<const Complex*, std::weak_ptr<Complex>> seqs;
   int depth = 0;
   std::unique_ptr<detail::StackGuard> stack;  ///< made where a run starts
 
@@ -143,6 +146,9 @@ struct Runner::State {
       out << *s;
     } else if (const auto* y = std::get_if<SymbolName>(&v)) {
       out << '`' << y->name;
+    } else if (const auto* c = std::get_if<std::shared_ptr<Complex>>(&v); c && is_seq(*c)) {
+      for (const RValue& x : seq_items(**c)) out << show(x) << ", ";
+      out << "seq:()";
     } else if (const auto* c = std::get_if<std::shared_ptr<Complex>>(&v)) {
       const Complex& x = **c;
       out << "<collection: " << x.dimension() << "-complex, cells";
@@ -340,17 +346,138 @@ struct Runner::State {
         return std::shared_ptr<const Closure>(c);
       }
       case K::tuple:
+        return cons(e, env);
+      case K::undef:
+        return std::monostate{};  // the empty value: count(c, d, "f", <undef>) counts the cells without one
       case K::record:
       case K::field:
       case K::at:
       case K::self:
-      case K::undef:
         fail(e.span,
              "this expression belongs in a rule; at the toplevel a program builds collections and "
              "applies transformations to them");
       default:
         fail(e.span, "unsupported expression");
     }
+  }
+
+  // -- Sequences ------------------------------------------------------------------
+  // A seq is a line of vertices whose ids run in the sequence's order, each holding
+  // an element in the vertex field `value`; rules on it match paths left to right.
+
+  bool is_seq(const std::shared_ptr<Complex>& c) const {
+    const auto it = seqs.find(c.get());
+    return it != seqs.end() && it->second.lock() == c;
+  }
+
+  /// The elements of a seq, in order.
+  std::vector<RValue> seq_items(const Complex& c) const {
+    std::vector<RValue> out;
+    if (c.count(0) == 0 || !c.fields(0).contains("value")) return out;
+    for (CellId v = 0; v < c.count(0); ++v) {
+      const Value x = c.values().get(0, v, "value");
+      if (const auto* d = std::get_if<double>(&x))
+        out.emplace_back(*d);
+      else if (const auto* i = std::get_if<std::int64_t>(&x))
+        out.emplace_back(*i);
+      else if (const auto* b = std::get_if<bool>(&x))
+        out.emplace_back(*b);
+      else if (const auto* y = std::get_if<Symbol>(&x))
+        out.emplace_back(SymbolName{c.values().symbols().name(*y)});
+    }
+    return out;
+  }
+
+  /// A new seq of these elements: numbers (float64 if any is a float), bools or symbols.
+  RValue make_seq(const std::vector<RValue>& items, const std::vector<const Expr*>& at, Span where) {
+    auto c =
+        std::make_shared<Complex>(items.empty() ? empty_line() : line(static_cast<CellId>(items.size())));
+    if (!items.empty()) {
+      enum class Kind { number, boolean, symbol };
+      auto kind_of = [&](std::size_t k) {
+        const RValue& x = items[k];
+        if (std::holds_alternative<double>(x) || std::holds_alternative<std::int64_t>(x)) return Kind::number;
+        if (std::holds_alternative<bool>(x)) return Kind::boolean;
+        if (std::holds_alternative<SymbolName>(x)) return Kind::symbol;
+        fail(at[k] ? at[k]->span : where, "a seq holds numbers, bools or symbols, not " + type_name(x));
+      };
+      const Kind kind = kind_of(0);
+      bool floats = false;
+      for (std::size_t k = 0; k < items.size(); ++k) {
+        if (kind_of(k) != kind)
+          fail(at[k] ? at[k]->span : where, "the elements of a seq are of one kind: this is " +
+                                                type_name(items[k]) + ", the first is " +
+                                                type_name(items.front()));
+        floats = floats || std::holds_alternative<double>(items[k]);
+      }
+      const FieldType type = kind == Kind::boolean  ? FieldType::boolean()
+                             : kind == Kind::symbol ? FieldType::symbol()
+                             : floats               ? FieldType::float64()
+                                                    : FieldType::int64();
+      c->fields(0).add("value", type);
+      for (std::size_t k = 0; k < items.size(); ++k) {
+        const RValue& x = items[k];
+        const auto v = static_cast<CellId>(k);
+        if (type == FieldType::float64())
+          c->values().set(0, v, "value", number(x, at[k] ? *at[k] : *at.back()));
+        else if (const auto* i = std::get_if<std::int64_t>(&x))
+          c->values().set(0, v, "value", *i);
+        else if (const auto* b = std::get_if<bool>(&x))
+          c->values().set(0, v, "value", *b);
+        else
+          c->values().set(0, v, "value", c->values().symbols().intern(std::get<SymbolName>(x).name));
+      }
+    }
+    seqs[c.get()] = c;
+    return c;
+  }
+
+  static Complex empty_line() {
+    IncidenceData in;
+    in.dimension = 1;
+    return Complex::from_incidence(in, {}, 1);
+  }
+
+  /// e1, e2, ..., s: the elements put before the seq s (a new seq).
+  RValue cons(const Expr& e, const Env& env) {
+    std::vector<RValue> items;
+    std::vector<const Expr*> at;
+    for (std::size_t k = 0; k + 1 < e.args.size(); ++k) {
+      items.push_back(eval(e.args[k], env));
+      at.push_back(e.args[k].get());
+    }
+    const RValue last = eval(e.args.back(), env);
+    const auto* tail = std::get_if<std::shared_ptr<Complex>>(&last);
+    if (!tail || !is_seq(*tail))
+      fail(e.args.back()->span, "a sequence e1, e2, ..., s ends with a seq (1, 2, seq:()); this is " +
+                                    (tail ? std::string("a collection that is not a seq") : type_name(last)));
+    for (RValue& x : seq_items(**tail)) {
+      items.push_back(std::move(x));
+      at.push_back(nullptr);
+    }
+    return make_seq(items, at, e.args.back()->span);
+  }
+
+  /// On a seq, a <0,1> rule's consecutive elements are consecutive in the sequence:
+  /// each one's vertex id is below the next one's. An element's value is its
+  /// element, so `y, x` copies the value field only (the vertices keep their place).
+  rewrite::Transformation ordered_on_seq(rewrite::Transformation t, const Expr& at) const {
+    if (t.n != 0 || t.p != 1) return t;
+    for (auto& r : t.rules)
+      for (std::size_t k = 0; k + 1 < r.pattern.size(); ++k) {
+        for (const auto* el : {&r.pattern[k], &r.pattern[k + 1]})
+          if (el->min_repeat != 1 || el->max_repeat != 1)
+            fail(at.span,
+                 "applying " + t.name + " to a seq: repeated elements (x+, x*) are not supported on seqs");
+        const rewrite::Expr before =
+            rewrite::lt(rewrite::cell(static_cast<int>(k)), rewrite::cell(static_cast<int>(k + 1)));
+        r.guard = r.guard ? rewrite::all_of(r.guard, before) : before;
+      }
+    for (auto& r : t.rules)
+      for (auto& rep : r.replacement)
+        if (rep.kind == rewrite::Replacement::Kind::copy)
+          rep = rewrite::Replacement::value(rewrite::field(rep.source, t.value_field));
+    return t;
   }
 
   RValue binary(const Expr& e, const Env& env) {
@@ -513,9 +640,12 @@ struct Runner::State {
     const std::pair<std::string, const Complex*> key{a.name, c.get()};
     program().declare_record_types(*c);
     if (a.kind == Applicable::Kind::transformation) {
-      auto& compiled = transformations[key];
+      const bool seq = is_seq(c);
+      auto& compiled = transformations[{seq ? a.name + "@seq" : a.name, c.get()}];
       if (!compiled)
-        compiled = std::make_unique<rewrite::CompiledTransformation>(*program().transformation(a.name), *c);
+        compiled = std::make_unique<rewrite::CompiledTransformation>(
+            seq ? ordered_on_seq(*program().transformation(a.name), at) : *program().transformation(a.name),
+            *c);
       topocoll::apply(*c, *compiled, o);
     } else {
       auto& compiled = patches[key];
@@ -648,6 +778,20 @@ struct Runner::State {
       throw;
     } catch (const ValueError& e) {
       fail(at.span, detail::engine_message(e));
+    }
+    if (n == "seq") return arity(0, 0), make_seq({}, {}, at.span);
+    if (n == "iota") {
+      arity(2, 2);
+      const std::int64_t k = integer(args[0], arg(0));
+      if (k < 0 || k > 100'000'000)
+        fail(arg(0).span, "iota(n, s) needs n from 0 to 10^8, given " + std::to_string(k));
+      const auto tail = collection(args[1], arg(1));
+      if (!is_seq(tail))
+        fail(arg(1).span, "iota(n, s) puts 0, ..., n - 1 before the seq s; this collection is not a seq");
+      std::vector<RValue> items;
+      for (std::int64_t i = 0; i < k; ++i) items.emplace_back(i);
+      for (RValue& x : seq_items(*tail)) items.push_back(std::move(x));
+      return make_seq(items, std::vector<const Expr*>(items.size(), &arg(0)), at.span);
     }
     if (n == "load") {
       arity(1, 1);
@@ -782,7 +926,14 @@ struct Runner::State {
     if (!c->fields(dim).find(*field))
       fail(at.args[3]->span, "the " + std::to_string(d) + "-cells have no field '" + *field + "'");
     std::int64_t n = 0;
+    const Column& column = c->fields(dim).get(*field);
+    const bool empty = std::holds_alternative<std::monostate>(args[3]);  // count(..., <undef>)
     for (CellId x = 0; x < c->count(dim); ++x) {
+      const bool present = column.present(static_cast<std::size_t>(x));
+      if (empty || !present) {
+        n += empty && !present ? 1 : 0;
+        continue;
+      }
       const Value v = c->values().get(dim, x, *field);
       bool same = false;
       if (const auto* s = std::get_if<SymbolName>(&args[3])) {

@@ -50,6 +50,13 @@ Expr field(int element, std::string name) {
   return make(std::move(n));
 }
 
+Expr present(int element, std::string name) {
+  ExprNode n = node(ExprNode::Kind::present);
+  n.element = element;
+  n.name = std::move(name);
+  return make(std::move(n));
+}
+
 Expr cell(int element) {
   ExprNode n = node(ExprNode::Kind::cell);
   n.element = element;
@@ -273,6 +280,7 @@ bool leaf(const ExprNode& e) {
     case ExprNode::Kind::accumulator:
     case ExprNode::Kind::item_field:
     case ExprNode::Kind::item_cell:
+    case ExprNode::Kind::present:
       return true;
     default:
       return false;
@@ -381,6 +389,9 @@ void ExprPrinter::render(const Expr& e, std::ostream& out, bool top) {
       break;
     case ExprNode::Kind::item_cell:
       out << "item";
+      break;
+    case ExprNode::Kind::present:
+      out << "present(" << element_name(e->element) << "." << e->name << ")";
       break;
   }
 }

@@ -68,6 +68,7 @@ topocoll_test(test_scene
 topocoll_test(test_lang
   lang/test_lang.cpp
   lang/test_error_corpus.cpp
-  lang/test_refine.cpp)
+  lang/test_refine.cpp
+  lang/test_seq.cpp)
 target_compile_definitions(test_lang PRIVATE TOPOCOLL_ERROR_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/lang/errors"
   TOPOCOLL_EXAMPLES="${PROJECT_SOURCE_DIR}/examples/mgs")

@@ -206,8 +206,8 @@ def test_diffusion_example_spreads_the_pulse_and_keeps_the_total(tmp_path):
 
 def test_bubble_sort_example_sorts_to_a_fixpoint(tmp_path):
     s = run_example("bubble_sort.mgs", tmp_path)["s"]
-    order = np.argsort(s.field(0, "px"))
-    assert list(s.field(0, "u")[order]) == [float(k) for k in range(1, 11)]
+    assert list(s.field(0, "value")) == list(range(1, 11))  # a seq's vertex ids run in its order
+    assert s.counts == (10, 9) and tc.load(tmp_path / "sorted.h5").counts == (10, 9)
 
 
 def test_death_example_removes_the_middle_cube(tmp_path):
@@ -275,9 +275,11 @@ def test_traffic_example_is_rule_184_on_a_ring_road(tmp_path):
 
 def test_dla_example_sticks_every_particle_to_the_cluster(tmp_path):
     field = run_example("dla.mgs", tmp_path)["field"]
-    value = field.field(2, "value")
-    fixed = set(np.flatnonzero(value == field.symbol("fixed")).tolist())
-    assert len(fixed) == 26 and not np.any(value == field.symbol("mobile"))
+    value, held = field.field(2, "value"), field.present(2, "value")
+    fixed = set(np.flatnonzero(held & (value == field.symbol("fixed"))).tolist())
+    assert len(fixed) == 26 and not np.any(held & (value == field.symbol("mobile")))
+    # Empty positions hold no value (<undef>): all but the cluster.
+    assert int((~field.present(2, "value")).sum()) == 25 * 25 - 26
     # The cluster is connected: every fixed cell is reached from the seed through fixed neighbours.
     seed = next(f for f in fixed if field.field(2, "a")[f] == 12 and field.field(2, "b")[f] == 12)
     reached, frontier = {seed}, [seed]

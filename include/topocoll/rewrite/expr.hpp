@@ -73,6 +73,7 @@ struct ExprNode {
     accumulator,  ///< inside a fold body: the accumulator field `name`
     item_field,   ///< inside a fold body: the field `name` of the visited cell
     item_cell,    ///< inside a fold body: the visited cell
+    present,      ///< whether element.name holds a value (MGS: x.name != <undef>); a bool
   };
   Kind kind = Kind::constant;
   Op op = Op::add;
@@ -98,8 +99,13 @@ Expr symbol(std::string name);
 Expr parameter(std::string name);
 /// The field `name` of the matched element `element` (its index in the pattern).
 Expr field(int element, std::string name);
-/// The matched element `element` as a cell reference (compares with cell fields).
+/// The matched element `element` as a cell reference (compares with cell fields,
+/// and orders by id).
 Expr cell(int element);
+/// Whether field `name` of the matched element holds a value: false where it is
+/// absent, and on every cell when the cells have no such field. Reading an absent
+/// field fails the match instead; this is the test for MGS's empty value, <undef>.
+Expr present(int element, std::string name);
 /// self.(reference).name: a field of the cell that the cell expression refers to.
 Expr cell_field(Expr reference, std::string name);
 Expr unary(Op op, Expr a);

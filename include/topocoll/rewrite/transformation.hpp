@@ -59,6 +59,9 @@ struct Replacement {
   };
   Kind kind = Kind::keep;
   std::vector<std::pair<std::string, Expr>> assignments;
+  /// Fields made absent (MGS: the value <undef>, an empty position); with keep or
+  /// fuse. A field the cells do not have is left alone.
+  std::vector<std::string> absent;
   int source = -1;
 
   static Replacement keep_value() { return {}; }

@@ -125,6 +125,7 @@ class Stepper {
     records_.clear();
     copies_.clear();
     cleared_.clear();
+    made_absent_.clear();
     binding_ = rewrite::detail::bind(t_.program(), c_, o_.parameters, n_, t_.source().p);
     item_terms_.clear();
     auto match = [&](std::size_t r, std::span<const std::uint8_t> consumed) {
@@ -248,6 +249,8 @@ class Stepper {
         for (Index cell : target) cleared_.emplace_back(cell, slots);
       }
       evaluate(rule, k, rows, target);
+      if (!rep.absent_slots.empty())
+        for (Index cell : target) made_absent_.emplace_back(cell, &rep.absent_slots);
     }
   }
 
@@ -425,6 +428,14 @@ class Stepper {
           col->set_present(static_cast<std::size_t>(cell), false);
       }
     for (const Pending& p : pending_) write(p);
+    for (const auto& [cell, slots] : made_absent_)
+      for (int slot : *slots) {
+        Column* col = binding_.columns[static_cast<std::size_t>(slot)];
+        if (col->type().kind() == FieldKind::symbol)
+          col->write_symbol(static_cast<std::size_t>(cell), 0, false);
+        else
+          col->set_present(static_cast<std::size_t>(cell), false);
+      }
     for (std::size_t k = 0; k < copies_.size(); ++k) c_.values().replace(n_, copies_[k].first, copied[k]);
     for (const auto& [cell, record] : records_) c_.values().fuse(n_, cell, record);
   }
@@ -441,6 +452,7 @@ class Stepper {
   std::vector<std::pair<Index, Record>> records_;
   std::vector<std::pair<Index, Index>> copies_;
   std::vector<std::pair<Index, std::vector<int>>> cleared_;
+  std::vector<std::pair<Index, const std::vector<int>*>> made_absent_;  // <undef> written
 };
 
 }  // namespace

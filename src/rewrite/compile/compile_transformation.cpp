@@ -218,6 +218,7 @@ class RuleCompiler {
     const std::string rw = where + ", replacement of element " + std::to_string(k);
     detail::CompiledReplacement c;
     c.kind = rep.kind;
+    c.absent = rep.absent;
     if (rep.kind == Replacement::Kind::copy) {
       TC_REQUIRE(rep.source >= 0 && static_cast<std::size_t>(rep.source) < rule.pattern.size(), ValueError,
                  "transformation '" << t_.name << "', " << rw << ": copies element " << rep.source
@@ -387,6 +388,8 @@ class RulePlanWriter {
           const std::string& target = rep.assignments[i].first;
           e << (i ? ", " : "") << (target.empty() ? t_.value_field : target) << " = " << values[i];
         }
+        for (std::size_t i = 0; i < rep.absent.size(); ++i)
+          e << (i || !values.empty() ? ", " : "") << rep.absent[i] << " = <undef>";
         e << "}";
         break;
       }
@@ -414,6 +417,10 @@ CompiledTransformation::CompiledTransformation(const Transformation& t, Complex&
   for (auto& cr : rules_)
     for (auto& rep : cr->replacements)
       for (auto& a : rep.assignments) a.slot = program_->slot(t.n, a.field);
+  for (auto& cr : rules_)
+    for (auto& rep : cr->replacements)
+      for (const auto& name : rep.absent)
+        if (complex.fields(t.n).find(name)) rep.absent_slots.push_back(program_->slot(t.n, name));
   for (std::size_t r = 0; r < rules_.size(); ++r) {
     order_anchors(*rules_[r]);
     RulePlanWriter(t, t.rules[r], *rules_[r]).write();

@@ -30,6 +30,8 @@ struct CompiledReplacement {
     const Node* value = nullptr;
   };
   std::vector<Assignment> assignments;
+  std::vector<std::string> absent;  ///< fields made absent
+  std::vector<int> absent_slots;    ///< their slots, for the fields that exist
   int source = -1;
 };
 

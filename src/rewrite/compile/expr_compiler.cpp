@@ -115,6 +115,9 @@ const Node* ExprCompiler::walk(const Expr& e) {
     case K::item_cell:
       out = walk_item_cell(*e);
       break;
+    case K::present:
+      out = walk_present(*e);
+      break;
   }
   for (const Node* a : out->args)
     if (a->in_frame) out->in_frame = true;
@@ -173,6 +176,20 @@ Node* ExprCompiler::walk_field(const ExprNode& e) {
   check_element(e.element);
   const int dim = ctx_.dims[static_cast<std::size_t>(e.element)];
   Node* out = node(e, field_type(dim, e.name, "an expression"));
+  out->slot = program_.slot(dim, e.name);
+  return out;
+}
+
+Node* ExprCompiler::walk_present(const ExprNode& e) {
+  check_element(e.element);
+  const int dim = ctx_.dims[static_cast<std::size_t>(e.element)];
+  Node* out = node(e, FieldType::boolean());
+  if (!complex_.fields(dim).find(e.name)) {  // no such field: absent everywhere
+    out->kind = ExprNode::Kind::constant;
+    out->i = 0;
+    out->uniform = true;
+    return out;
+  }
   out->slot = program_.slot(dim, e.name);
   return out;
 }
@@ -248,7 +265,9 @@ Node* ExprCompiler::walk_binary(const ExprNode& e) {
     case Op::le:
     case Op::gt:
     case Op::ge:
-      if (!numeric(ta) || !numeric(tb)) fail_type("ordering a " + ta.name() + " and a " + tb.name());
+      // Cells order by id: what a seq's left-to-right order is made of.
+      if (!(numeric(ta) && numeric(tb)) && !(ta == tb && ta.kind() == FieldKind::cell))
+        fail_type("ordering a " + ta.name() + " and a " + tb.name());
       break;
     case Op::logical_and:
     case Op::logical_or:
@@ -397,7 +416,9 @@ Node* ExprCompiler::derived(ExprNode::Kind kind, Op op, FieldType type, std::vec
 }
 
 bool ExprCompiler::reads_element(const Node* n) {
-  if (n->kind == ExprNode::Kind::field || n->kind == ExprNode::Kind::cell) return true;
+  if (n->kind == ExprNode::Kind::field || n->kind == ExprNode::Kind::cell ||
+      n->kind == ExprNode::Kind::present)
+    return true;
   for (const Node* a : n->args)
     if (reads_element(a)) return true;
   return false;

@@ -87,6 +87,7 @@ class ExprCompiler {
   Node* walk_accumulator(const ExprNode& e);
   Node* walk_item_field(const ExprNode& e);
   Node* walk_item_cell(const ExprNode& e);
+  Node* walk_present(const ExprNode& e);
   /// The dimension of the cells a fold over element e.element visits, and the fold's
   /// name for messages; fails where such a fold cannot be compiled.
   int fold_item_dim(const ExprNode& e, const char*& kind) const;

@@ -482,6 +482,12 @@ void Evaluator::compute(const Node* node, Reg& out) {
     case K::item_cell:
       for (std::size_t r = 0; r < n; ++r) out.i[r] = frame_.item[r];
       return;
+    case K::present: {
+      const Column& col = *b_.columns[static_cast<std::size_t>(node->slot)];
+      const Index* c = cells_[static_cast<std::size_t>(node->element)];
+      for (std::size_t r = 0; r < n; ++r) out.i[r] = col.present(static_cast<std::size_t>(c[r])) ? 1 : 0;
+      return;
+    }
     case K::accumulator:
       copy_accumulator(node, (*frame_.acc)[static_cast<std::size_t>(node->acc)], out);
       return;

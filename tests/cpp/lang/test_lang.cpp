@@ -277,3 +277,92 @@ TEST_CASE("a state type in a pattern tests its fields and its fixed values") {
   REQUIRE(r.applied[0] == 2);  // the two cells with grow = 0
   for (CellId v = 0; v < 4; ++v) REQUIRE(c.values().get(0, v, "grow") == Value{std::int64_t{1}});
 }
+
+TEST_CASE("a record name called on an element is its type test, Edge(x) the same as x:Edge") {
+  const Program p = compile(R"(
+    record Spring = { k:float, l0:float };;
+    trans <1> stiffen = { e / Spring(e) && e.k < 2.0 => e + { k = e.k * 2.0 } };;
+    trans <1> typed = { e:Spring / e.k < 2.0 => e + { k = e.k * 2.0 } };;
+    patch cut = { e:[dim=1, Spring(e)] => };;
+    patch cut_guard = { e:[dim=1] [Spring(e)] => };;
+  )");
+  const auto& a = *p.transformation("stiffen");
+  const auto& b = *p.transformation("typed");
+  CHECK(a.rules[0].pattern[0].record_type == "Spring");
+  CHECK(rewrite::to_string(a.rules[0].pattern[0].test) == rewrite::to_string(b.rules[0].pattern[0].test));
+  CHECK(p.patch("cut")->clauses[0].record_type == "Spring");
+  CHECK(!p.patch("cut")->clauses[0].test);
+  CHECK(p.patch("cut_guard")->clauses[0].record_type == "Spring");
+  CHECK(!p.patch("cut_guard")->predicate);
+
+  // Only springs with both fields present are stiffened.
+  Complex c = line(4);
+  c.fields(1).add("k", FieldType::float64());
+  c.fields(1).add("l0", FieldType::float64());
+  for (CellId e = 0; e < 3; ++e) {
+    c.values().set(1, e, "k", 1.0);
+    if (e != 1) c.values().set(1, e, "l0", 1.0);
+  }
+  c.fields(1).get("l0").set_present(1, false);
+  for (const RecordType& t : p.record_types()) c.values().record_types().declare(t);
+  const ApplyResult r = apply(c, CompiledTransformation(a, c));
+  CHECK(r.applied[0] == 2);
+  CHECK(c.values().get(1, 1, "k") == Value{1.0});
+
+  // Elsewhere than a guard's conjuncts it is an error that says where it works.
+  CHECK_THAT(
+      error_of("record Spring = {k};;\ntrans <1> t = { e => if Spring(e) then 1.0 else 0.0 fi };;").message(),
+      Catch::Contains("supported as a guard"));
+  CHECK_THAT(error_of("record Spring = {k};;\ntrans <1> t = { e / Spring(f) => e };;").message(),
+             Catch::Contains("'f', which is not an element of this path"));
+  CHECK_THAT(error_of("record A = {k};;\nrecord B = {l};;\ntrans <1> t = { e:A / B(e) => e };;").message(),
+             Catch::Contains("'e' is typed A and tested as B"));
+}
+
+TEST_CASE("<undef> is an empty value: matched by a pattern, written by a replacement, tested in guards") {
+  const Program p = compile(R"(
+    record Vertex = { vi:cell, u };;
+    trans <0,1> move = { x / x == `p, <undef> => <undef>, x };;
+    trans <0,1> clear = { x / x.u > 1.0 => x + { u = <undef> } };;
+    trans <0,1> refill = { x / x.u == <undef> => x + { u = 0.0 } };;
+    trans <0,1> unlinked = { x:Vertex / x.vi == <undef> => x + { u = 5.0 } };;
+  )");
+  const auto& move = *p.transformation("move");
+  CHECK(rewrite::to_string(move.rules[0].pattern[1].test) == "!(present($1.value))");
+  CHECK(move.rules[0].replacement[0].absent == std::vector<std::string>{"value"});
+  CHECK(p.transformation("clear")->rules[0].replacement[0].absent == std::vector<std::string>{"u"});
+  CHECK(rewrite::to_string(p.transformation("refill")->rules[0].pattern[0].test) == "!(present($0.u))");
+  // A cell field's <undef> is the empty reference, as before.
+  CHECK_THAT(rewrite::to_string(p.transformation("unlinked")->rules[0].pattern[0].test),
+             Catch::Contains("none"));
+
+  // The token `p walks into the empty positions of a line, one neighbour a step;
+  // every other position stays empty.
+  Complex c = line(5);
+  c.fields(0).add("value", FieldType::symbol());
+  c.values().set(0, 0, "value", c.values().symbols().intern("p"));
+  for (CellId v = 1; v < 5; ++v) c.values().set(0, v, "value", c.values().symbols().intern("wall"));
+  for (CellId v = 1; v < 5; ++v) c.fields(0).get("value").write_symbol(static_cast<std::size_t>(v), 0, false);
+  const CompiledTransformation step(move, c);
+  CellId at = 0;
+  for (int s = 1; s <= 6; ++s) {
+    REQUIRE(apply(c, step).applied[0] == 1);
+    std::vector<CellId> held;
+    for (CellId v = 0; v < 5; ++v)
+      if (c.fields(0).get("value").present(static_cast<std::size_t>(v))) held.push_back(v);
+    REQUIRE(held.size() == 1);
+    REQUIRE(std::abs(held[0] - at) == 1);
+    REQUIRE(c.values().get(0, held[0], "value") == Value{c.values().symbols().intern("p")});
+    at = held[0];
+  }
+
+  // Fields go absent and come back.
+  Complex d = line(3);
+  d.fields(0).add("u", FieldType::float64());
+  for (CellId v = 0; v < 3; ++v) d.values().set(0, v, "u", static_cast<double>(v));
+  apply(d, CompiledTransformation(*p.transformation("clear"), d));
+  CHECK(d.fields(0).get("u").present(0));
+  CHECK(!d.fields(0).get("u").present(2));
+  CHECK(apply(d, CompiledTransformation(*p.transformation("refill"), d)).applied[0] == 1);
+  CHECK(d.values().get(0, 2, "u") == Value{0.0});
+}

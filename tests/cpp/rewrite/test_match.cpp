@@ -6,6 +6,7 @@
 
 #include "topocoll/complex/builders.hpp"
 #include "topocoll/models/models.hpp"
+#include "topocoll/rewrite/apply.hpp"
 #include "topocoll/rewrite/compiled_transformation.hpp"
 
 using namespace topocoll;
@@ -136,4 +137,48 @@ TEST_CASE("matches do not depend on the number of threads") {
   REQUIRE(one.cells == two.cells);
   REQUIRE(one.offsets == two.offsets);
   REQUIRE(one.bounds == two.bounds);
+}
+
+TEST_CASE("present() tests whether a value is there; cells order by id") {
+  Complex c = line(6);
+  c.fields(0).add("u", FieldType::float64(), false);
+  for (CellId v = 0; v < 6; v += 2) c.values().set(0, v, "u", 1.0);  // u absent on 1, 3, 5
+  // x, y with y's u absent: reading y.u would fail the match, present(y.u) does not.
+  const auto empty_right = paths(0, 1, {any("x"), such_that(negation(present(1, "u")), "y")});
+  std::set<std::vector<Index>> want;
+  for (Index v = 0; v < 6; v += 2)
+    for (Index w : {v - 1, v + 1})
+      if (w >= 0 && w < 6) want.insert({v, w});
+  // Odd-to-odd pairs are never neighbours, so only even-to-odd pairs remain.
+  CHECK(all_matches(match(c, CompiledTransformation(empty_right, c))) == want);
+  // A field the cells do not have is absent everywhere.
+  const auto no_field = paths(0, 1, {such_that(present(0, "nope"), "x")});
+  CHECK(match(c, CompiledTransformation(no_field, c)).size() == 0);
+  // Left to right: x's id below y's.
+  Transformation rightwards = paths(0, 1, {any("x"), any("y")});
+  rightwards.rules[0].guard = lt(cell(0), cell(1));
+  const auto ordered = all_matches(match(c, CompiledTransformation(rightwards, c)));
+  CHECK(ordered.size() == 5);
+  for (const auto& m : ordered) CHECK(m[0] + 1 == m[1]);
+}
+
+TEST_CASE("a replacement makes fields absent (<undef>) and the values around it stay") {
+  Complex c = line(4);
+  c.fields(0).add("u", FieldType::float64());
+  c.fields(0).add("s", FieldType::symbol());
+  for (CellId v = 0; v < 4; ++v) {
+    c.values().set(0, v, "u", static_cast<double>(v));
+    c.values().set(0, v, "s", c.values().symbols().intern("a"));
+  }
+  Transformation t = paths(0, 1, {such_that(gt(field(0, "u"), constant(1.5)), "x")});
+  Replacement r = Replacement::fuse_with({});
+  r.absent = {"u", "s", "missing"};
+  t.rules[0].replacement = {r};
+  CHECK(apply(c, CompiledTransformation(t, c)).applied[0] == 2);
+  for (CellId v = 0; v < 4; ++v) {
+    CHECK(c.fields(0).get("u").present(static_cast<std::size_t>(v)) == (v < 2));
+    CHECK(c.fields(0).get("s").present(static_cast<std::size_t>(v)) == (v < 2));
+  }
+  CHECK(!c.fields(0).contains("missing"));
+  CHECK(c.is_valid());
 }
