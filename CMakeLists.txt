@@ -121,6 +121,7 @@ set(topocoll_sources
   src/io/atomic_path.cpp
   src/io/hdf5_file.cpp
   src/io/state.cpp
+  src/io/mesh_text.cpp
   src/io/time_series.cpp
   src/dynamics/integrators.cpp
   src/dynamics/springs.cpp

@@ -8,6 +8,7 @@
 #include "topocoll/dynamics/integrators.hpp"
 #include "topocoll/dynamics/mechanics.hpp"
 #include "topocoll/dynamics/springs.hpp"
+#include "topocoll/io/mesh_text.hpp"
 #include "topocoll/io/state.hpp"
 #include "topocoll/io/time_series.hpp"
 #include "topocoll/lang/program.hpp"

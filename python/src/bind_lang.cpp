@@ -60,7 +60,7 @@ void bind_lang(py::module_& m) {
 
   py::class_<lang::Runner>(m, "MgsRunner", "Runs an MGS program's phrases (lang::Runner).")
       .def(py::init([](const lang::Program& program, int threads, std::uint64_t seed, py::object print,
-                       py::object progress) {
+                       py::object progress, py::object load_mesh) {
              lang::RunOptions o;
              o.threads = threads;
              o.seed = seed;
@@ -87,10 +87,15 @@ void bind_lang(py::module_& m) {
                  if (PyErr_CheckSignals() != 0) throw py::error_already_set();
                  (*fn)(what, done, total);
                };
+             if (!load_mesh.is_none())
+               o.load_mesh = [fn = held(load_mesh)](const std::string& path) {
+                 py::gil_scoped_acquire gil;
+                 return py::cast<const Complex&>((*fn)(path)).copy();
+               };
              return std::make_unique<lang::Runner>(program, std::move(o));
            }),
            py::arg("program"), py::arg("threads") = 0, py::arg("seed") = 0, py::arg("print") = py::none(),
-           py::arg("progress") = py::none(), py::keep_alive<1, 2>())
+           py::arg("progress") = py::none(), py::arg("load_mesh") = py::none(), py::keep_alive<1, 2>())
       .def("run", &lang::Runner::run, py::call_guard<py::gil_scoped_release>())
       .def("collections", &lang::Runner::collections)
       .def("collection", &lang::Runner::collection, py::arg("name"),

@@ -101,10 +101,18 @@ class Program:
         """Runs the program's phrases in order. ``progress(what, done, asked)`` is
         called every 100 steps of a long application; Ctrl-C stops the run there
         with ``KeyboardInterrupt``. ``print`` receives what ``print(...)`` writes
-        (default: stdout). Results do not depend on ``threads``."""
-        runner = _core.MgsRunner(self._p, int(threads), int(seed), print, progress)
+        (default: stdout). ``load("file")`` reads topocoll's HDF5 states, .obj and
+        .off itself, and any other mesh file through :func:`topocoll.read_mesh`
+        (meshio). Results do not depend on ``threads``."""
+        runner = _core.MgsRunner(self._p, int(threads), int(seed), print, progress, _read_mesh_core)
         runner.run()
         return Run(runner)
+
+
+def _read_mesh_core(path: str) -> _core.Complex:
+    from .io import read_mesh
+
+    return read_mesh(path)._c
 
 
 def compile(text: str, name: str = "<string>") -> Program:

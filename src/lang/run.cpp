@@ -1,6 +1,7 @@
 #include "topocoll/lang/run.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -16,6 +17,7 @@
 #include "topocoll/complex/incidence.hpp"
 #include "topocoll/complex/topology.hpp"
 #include "topocoll/dynamics/mechanics.hpp"
+#include "topocoll/io/mesh_text.hpp"
 #include "topocoll/io/state.hpp"
 #include "topocoll/io/time_series.hpp"
 #include "topocoll/rewrite/apply.hpp"
@@ -798,6 +800,13 @@ struct Runner::State {
       const auto* path = std::get_if<std::string>(&args[0]);
       if (!path) fail(arg(0).span, "load takes a file name");
       try {
+        if (is_mesh_text(*path)) return made(read_mesh_text(*path));
+        const std::string ext = std::filesystem::path(*path).extension().string();
+        const bool state = ext == ".h5" || ext == ".hdf5";
+        if (!state && options.load_mesh) return made(options.load_mesh(*path));
+        if (!state && std::filesystem::exists(*path))
+          fail(arg(0).span, "load reads topocoll's HDF5 states (.h5), .obj and .off here; '" + ext +
+                                "' files load when the program runs from Python (tc.mgs, with meshio)");
         return made(topocoll::load(*path));
       } catch (const IoError& e) {
         throw IoError(program().source().render(at.span, detail::engine_message(e)));

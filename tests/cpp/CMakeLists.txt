@@ -36,7 +36,8 @@ topocoll_test(test_complex
   complex/test_undo.cpp)
 topocoll_test(test_io
   io/test_state.cpp
-  io/test_time_series.cpp)
+  io/test_time_series.cpp
+  io/test_mesh_text.cpp)
 
 
 # The installed package works for a project of one's own (find_package + link).
@@ -69,6 +70,6 @@ topocoll_test(test_lang
   lang/test_lang.cpp
   lang/test_error_corpus.cpp
   lang/test_refine.cpp
-  lang/test_seq.cpp)
+  lang/test_collections.cpp)
 target_compile_definitions(test_lang PRIVATE TOPOCOLL_ERROR_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/lang/errors"
   TOPOCOLL_EXAMPLES="${PROJECT_SOURCE_DIR}/examples/mgs")

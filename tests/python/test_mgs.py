@@ -289,3 +289,17 @@ def test_dla_example_sticks_every_particle_to_the_cluster(tmp_path):
                 reached.add(int(g))
                 frontier.append(int(g))
     assert reached == fixed
+
+
+def test_load_reads_any_mesh_file_meshio_reads_when_run_from_python(tmp_path):
+    meshio = pytest.importorskip("meshio")
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], dtype=float)
+    meshio.write(tmp_path / "two.vtu", meshio.Mesh(points, [("triangle", np.array([[0, 1, 2], [1, 3, 2]]))]))
+    (tmp_path / "quad.obj").write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
+    program = tc.mgs.compile(
+        f'a := load("{tmp_path / "two.vtu"}");;\nb := load("{tmp_path / "quad.obj"}");;\n'
+        "trans <2> mark = { f => f + { u = 1.0 } };;\na := mark(a);;"
+    )
+    got = program.run(print=lambda s: None).collections
+    assert got["a"].counts == (4, 5, 2) and list(got["a"].field(2, "u")) == [1.0, 1.0]
+    assert got["b"].counts == (4, 4, 1)

@@ -27,6 +27,10 @@ struct RunOptions {
   /// Called during long applications with (what, steps done, steps asked; -1 for a
   /// fixpoint); may throw to stop the run (Ctrl-C).
   std::function<void(const std::string&, std::int64_t, std::int64_t)> progress;
+  /// Reads the mesh files load(...) does not read itself (it reads topocoll's HDF5
+  /// states, .obj and .off): Python passes meshio's reader here. Unset: such a
+  /// file is an error naming the formats.
+  std::function<Complex(const std::string& path)> load_mesh;
   bool echo_results = false;  ///< print the value of every expression phrase (the toplevel's habit)
   /// run() binds the functions, transformations, patches and GBFs but skips the
   /// phrases that compute (globals, expressions): what `topocoll check --on` needs

@@ -1,9 +1,12 @@
-// seq collections: built with the comma, seq:() and iota, printed in order, and
-// rewritten left to right by <0,1> rules (bubble sort).
+// The toplevel's collections: seqs (built with the comma, seq:() and iota,
+// printed in order, rewritten left to right by <0,1> rules) and loaded meshes.
 #include <catch2/catch.hpp>
 
+#include <filesystem>
+#include <fstream>
 #include <string>
 
+#include "topocoll/complex/builders.hpp"
 #include "topocoll/complex/complex.hpp"
 #include "topocoll/lang/program.hpp"
 #include "topocoll/lang/run.hpp"
@@ -91,4 +94,30 @@ TEST_CASE("a seq's vertices keep their place: a swap moves values, not positions
     CHECK(s.values().get(0, v, "value") == Value{std::int64_t{v + 1}});
     CHECK(s.values().get(0, v, "px") == Value{static_cast<double>(v)});
   }
+}
+
+TEST_CASE("load reads .obj and .off meshes; other formats need the Python reader") {
+  const auto dir = std::filesystem::temp_directory_path() / "topocoll_mgs_load";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "tri.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n";
+  std::ofstream(dir / "tri.vtu") << "<VTKFile/>\n";
+  const std::string obj = (dir / "tri.obj").string(), vtu = (dir / "tri.vtu").string();
+  CHECK(printed("m := load(\"" + obj + "\");;\nprint(size(m, 0), size(m, 1), size(m, 2), betti(m, 0));;") ==
+        "4 5 2 1\n");
+  CHECK_THAT(run_error("m := load(\"" + vtu + "\");;"),
+             Catch::Contains("seq.mgs:1:11") &&
+                 Catch::Contains("'.vtu' files load when the program runs from Python"));
+  // With a reader for them (what Python passes), they load through it.
+  RunOptions o;
+  o.print = [](std::string_view) {};
+  std::string asked;
+  o.load_mesh = [&](const std::string& path) {
+    asked = path;
+    return line(3);
+  };
+  const Program p = compile("m := load(\"" + vtu + "\");;", "seq.mgs");
+  Runner r(p, o);
+  r.run();
+  CHECK(asked == vtu);
+  CHECK(r.collection("m").count(0) == 3);
 }
