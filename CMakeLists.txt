@@ -63,6 +63,9 @@ find_package(CGAL 5.5 REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Threads REQUIRED)
+# libpng writes frames; OSMesa and EGL are opened with dlopen when rendering starts,
+# so neither is needed to build or link (only their GL headers, from libgl-dev).
+find_package(PNG REQUIRED)
 
 # -fno-math-errno and -fno-trapping-math let g++ vectorise loops that call sqrt and
 # select between values (nothing here traps on floating-point exceptions; results stay
@@ -118,10 +121,15 @@ set(topocoll_sources
   src/complex/topology.cpp
   src/complex/builders.cpp
   src/complex/fibers.cpp
-  src/io/atomic_path.cpp
+  src/core/atomic_path.cpp
   src/io/hdf5_file.cpp
   src/io/state.cpp
   src/io/mesh_text.cpp
+  src/render/context.cpp
+  src/render/surface.cpp
+  src/render/renderer.cpp
+  src/render/colormap.cpp
+  src/render/png.cpp
   src/io/time_series.cpp
   src/dynamics/integrators.cpp
   src/dynamics/springs.cpp
@@ -169,7 +177,7 @@ target_include_directories(topocoll_objects
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(topocoll_objects PRIVATE ${topocoll_cxx_flags})
-target_link_libraries(topocoll_objects PUBLIC Eigen3::Eigen PRIVATE hdf5::hdf5 Threads::Threads)
+target_link_libraries(topocoll_objects PUBLIC Eigen3::Eigen PRIVATE hdf5::hdf5 PNG::PNG Threads::Threads)
 target_compile_definitions(topocoll_objects PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
 
 # The two translation units that instantiate the CGAL map. CGAL's compile flags
@@ -190,7 +198,7 @@ add_library(topocoll::topocoll ALIAS topocoll)
 target_include_directories(topocoll PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(topocoll PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5 Threads::Threads)
+target_link_libraries(topocoll PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5 PNG::PNG Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(topocoll PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
 set_target_properties(topocoll PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 
@@ -198,7 +206,7 @@ set_target_properties(topocoll PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION $
 # (which must not depend on a shared library at run time).
 add_library(topocoll_static STATIC $<TARGET_OBJECTS:topocoll_objects> $<TARGET_OBJECTS:topocoll_cgal>)
 target_include_directories(topocoll_static PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(topocoll_static PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5 Threads::Threads)
+target_link_libraries(topocoll_static PUBLIC Eigen3::Eigen PRIVATE CGAL::CGAL hdf5::hdf5 PNG::PNG Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(topocoll_static PUBLIC TOPOCOLL_VERSION="${PROJECT_VERSION}")
 
 if(NOT SKBUILD)

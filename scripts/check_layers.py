@@ -26,6 +26,7 @@ LAYERS: dict[str, list[str]] = {
     "models": ["rewrite"],
     "dynamics": ["complex"],
     "io": ["complex"],
+    "render": ["complex"],
     "scene": ["models", "dynamics", "io"],
     "lang": ["scene"],
 }

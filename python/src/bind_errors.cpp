@@ -11,6 +11,11 @@ void bind_errors(py::module_& m) {
       "topocoll._core.TopologyError",
       "An edit or input the combinatorial map cannot hold (non-manifold, non-orientable).", PyExc_ValueError,
       nullptr));
+  static py::object render_error = py::reinterpret_steal<py::object>(PyErr_NewExceptionWithDoc(
+      "topocoll._core.RenderError",
+      "Off-screen rendering is not available (no OSMesa or EGL: the message names what to install) or failed.",
+      PyExc_RuntimeError, nullptr));
+  m.attr("RenderError") = render_error;
   m.attr("FieldTypeError") = field_type_error;
   m.attr("TopologyError") = topology_error;
   py::register_exception_translator([](std::exception_ptr p) {
@@ -28,6 +33,8 @@ void bind_errors(py::module_& m) {
       PyErr_SetString(PyExc_IndexError, e.what());
     } catch (const IoError& e) {
       PyErr_SetString(PyExc_OSError, e.what());
+    } catch (const RenderError& e) {
+      PyErr_SetString(render_error.ptr(), e.what());
     } catch (const NumericalError& e) {
       PyErr_SetString(PyExc_FloatingPointError, e.what());
     }

@@ -3,7 +3,7 @@
 #include <cstring>
 
 #include "core/check.hpp"
-#include "io/atomic_path.hpp"
+#include "core/atomic_path.hpp"
 #include "io/hdf5_file.hpp"
 
 namespace topocoll {
@@ -356,7 +356,7 @@ Complex read_state(const io::File& file) {
 
 void save(const Complex& complex, const std::filesystem::path& path) {
   io::QuietErrors quiet;
-  io::AtomicPath target(path);
+  core::AtomicPath target(path);
   {
     io::File file = io::File::create(target.temporary(), path.string());
     write_state(file, complex);

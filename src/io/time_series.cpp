@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "core/check.hpp"
-#include "io/atomic_path.hpp"
+#include "core/atomic_path.hpp"
 #include "io/hdf5_file.hpp"
 
 namespace topocoll {
@@ -267,7 +267,7 @@ std::string xdmf_data_item(const std::string& h5_name, const std::string& path,
 
 /// Writes `text` to `path` through a temporary file, replacing it at once.
 void write_text_atomically(const std::filesystem::path& path, const std::string& text) {
-  io::AtomicPath file(path);
+  core::AtomicPath file(path);
   {
     std::ofstream out(file.temporary());
     out << text;
@@ -282,7 +282,7 @@ void write_text_atomically(const std::filesystem::path& path, const std::string&
 struct TimeSeriesWriter::State {
   std::filesystem::path path;
   TimeSeriesOptions options;
-  io::AtomicPath h5;
+  core::AtomicPath h5;
   std::unique_ptr<io::QuietErrors> quiet;
   std::unique_ptr<io::File> file;
   std::weak_ptr<const View> last_view;

@@ -34,6 +34,8 @@ topocoll_test(test_complex
   complex/test_cell_handles.cpp
   complex/test_edit.cpp
   complex/test_undo.cpp)
+topocoll_test(test_render
+  render/test_render.cpp)
 topocoll_test(test_io
   io/test_state.cpp
   io/test_time_series.cpp

@@ -4,7 +4,8 @@
 // Python interpreter. The Python binding maps them one to one:
 //   ValueError -> ValueError, IndexError -> IndexError, KeyError -> KeyError,
 //   TypeError -> topocoll.FieldTypeError (a TypeError and a ValueError),
-//   IoError -> OSError, NumericalError -> FloatingPointError.
+//   IoError -> OSError, NumericalError -> FloatingPointError,
+//   RenderError -> topocoll.RenderError (a RuntimeError).
 #include <stdexcept>
 #include <string>
 
@@ -36,6 +37,13 @@ class KeyError : public std::out_of_range {
 
 /// A file that cannot be read or written, or whose contents are not valid.
 class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Off-screen rendering is not available (no OSMesa, no EGL on the machine) or the
+/// GL failed; the message names what to install or what the GL reported.
+class RenderError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };

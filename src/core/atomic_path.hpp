@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <string>
 
-namespace topocoll::io {
+namespace topocoll::core {
 
 class AtomicPath {
  public:
@@ -26,4 +26,4 @@ class AtomicPath {
   bool committed_ = false;
 };
 
-}  // namespace topocoll::io
+}  // namespace topocoll::core

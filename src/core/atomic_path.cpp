@@ -1,4 +1,4 @@
-#include "io/atomic_path.hpp"
+#include "core/atomic_path.hpp"
 
 #include <unistd.h>
 
@@ -6,7 +6,7 @@
 
 #include "core/check.hpp"
 
-namespace topocoll::io {
+namespace topocoll::core {
 
 namespace {
 std::atomic<unsigned> counter{0};
@@ -41,4 +41,4 @@ void AtomicPath::commit() {
   committed_ = true;
 }
 
-}  // namespace topocoll::io
+}  // namespace topocoll::core
