@@ -13,7 +13,8 @@ pybind11_add_module(_core MODULE
   src/bind_rewrite.cpp
   src/bind_patch.cpp
   src/bind_scene.cpp
-  src/bind_lang.cpp)
+  src/bind_lang.cpp
+  src/bind_render.cpp)
 target_link_libraries(_core PRIVATE topocoll_static)
 target_compile_options(_core PRIVATE ${topocoll_cxx_flags})
 install(TARGETS _core LIBRARY DESTINATION topocoll)

@@ -33,6 +33,7 @@ void bind_patch(py::module_& m);
 void bind_loop(py::module_& m);
 void bind_scene(py::module_& m);
 void bind_lang(py::module_& m);
+void bind_render(py::module_& m);
 
 // Shared by bind_rewrite.cpp and bind_patch.cpp (defined in bind_rewrite.cpp).
 

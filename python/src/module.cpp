@@ -13,4 +13,5 @@ PYBIND11_MODULE(_core, m) {
   topocoll::python::bind_loop(m);
   topocoll::python::bind_scene(m);
   topocoll::python::bind_lang(m);
+  topocoll::python::bind_render(m);
 }

@@ -17,7 +17,7 @@ topology: surgery, subdivision, cell death) are in :mod:`topocoll.rules`.
 """
 
 from . import mgs, patches, rules
-from ._core import CellRef, FieldTypeError, Symbol, TopologyError, __version__
+from ._core import CellRef, FieldTypeError, RenderError, Symbol, TopologyError, __version__
 from .builders import (
     closed_ring_of_cubes,
     cube_surface,
@@ -33,10 +33,18 @@ from .builders import (
 from .complex import Cell, Complex
 from .dynamics import INTEGRATORS, Mechanics
 from .io import TimeSeriesWriter, from_meshio, load, read_mesh, save
+from .render import Camera, Movie, Renderer, load_png, render, save_png
 from .scene import FoldScene, GrowthScene, TubeScene
 from .sweeps import sweep
 
 __all__ = [
+    "Camera",
+    "Movie",
+    "RenderError",
+    "Renderer",
+    "load_png",
+    "render",
+    "save_png",
     "Cell",
     "CellRef",
     "Complex",

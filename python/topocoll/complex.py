@@ -308,6 +308,18 @@ class Complex:
         fields = {d: list(self.fields(d)) for d in range(self.dimension + 1) if self.fields(d)}
         return f"Complex(dimension={self.dimension}, counts={self.counts}, fields={fields})"
 
+    def _repr_png_(self) -> bytes | None:
+        """A 640 x 400 picture of the complex, for Jupyter (None where no off-screen
+        GL is available, so that the text repr shows instead)."""
+        from .render import RenderError, png_bytes, render
+
+        if self.count(0) == 0 or "px" not in self.fields(0):
+            return None
+        try:
+            return png_bytes(render(self, size=(640, 400)))
+        except RenderError:
+            return None
+
 
 class Cell:
     """A cell of a :class:`Complex`, named so that the name outlives topology changes.
