@@ -47,8 +47,9 @@ test: build
 	$(MAKE) --no-print-directory ctest
 	$(MAKE) --no-print-directory pytest
 
-demo: build
+demo: build python
 	$(BUILD)/topocoll demo --out $(OUT)
+	$(PY) -m topocoll pictures --out $(OUT)
 
 # The checks CI adds to `make test`: layers, formatting, lint, types.
 check: python

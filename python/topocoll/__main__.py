@@ -1,13 +1,23 @@
-"""``python -m topocoll sweep FILE.toml``: the Python side of the topocoll command (the
-other subcommands are the C++ command's)."""
+"""``python -m topocoll sweep FILE.toml`` and ``python -m topocoll pictures``: the
+Python side of the topocoll command (the other subcommands are the C++ command's)."""
 
 import sys
 
-from .sweeps import main
+usage = (
+    "usage: python -m topocoll sweep FILE.toml [--scheduler ADDRESS] [--workers N] [--out FILE]\n"
+    "       python -m topocoll pictures [--out DIR] [--size WxH] [--fps N]"
+)
+command = sys.argv[1] if len(sys.argv) > 1 else ""
+if command == "pictures":
+    from .pictures import main as pictures
 
-if len(sys.argv) < 2 or sys.argv[1] != "sweep":
-    print("usage: python -m topocoll sweep FILE.toml [--scheduler ADDRESS] [--workers N] [--out FILE]", file=sys.stderr)
+    sys.exit(pictures(sys.argv[2:]))
+if command != "sweep":
+    print(usage, file=sys.stderr)
     sys.exit(2)
+
+from .sweeps import main  # noqa: E402
+
 try:
     sys.exit(main(sys.argv[2:]))
 except KeyboardInterrupt:

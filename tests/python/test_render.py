@@ -165,3 +165,19 @@ def test_bad_input(renderer):
     assert ids is None
     with pytest.raises(tc.RenderError, match="one back end per process"):
         tc.Renderer(backend="egl")
+
+
+def test_the_flagship_in_pictures(tmp_path):
+    pytest.importorskip("imageio_ffmpeg")
+    from topocoll.pictures import flagship
+
+    written = flagship(tmp_path, size=(320, 180))
+    assert set(written) == {"movie", "flat_sheet", "before_surgery", "after_surgery", "token_half_way"}
+    for name, path in written.items():
+        assert path.exists(), name
+    before, after = tc.load_png(written["before_surgery"]), tc.load_png(written["after_surgery"])
+    assert before.shape == (180, 320, 4) and not np.array_equal(before, after)
+    import imageio_ffmpeg
+
+    frames, _ = imageio_ffmpeg.count_frames_and_secs(str(written["movie"]))
+    assert frames > 100

@@ -1,0 +1,100 @@
+"""The flagship scene in pictures: ``python -m topocoll pictures --out DIR`` (run by
+``make demo``) runs the 20 x 2 tube scene and writes ``tube.mp4`` (the fold coloured
+by spring strain, the surgery, the token lapping the tube coloured by the token's
+field) and four key frames as PNGs."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .complex import Complex
+from .render import Camera, Movie, Renderer, save_png
+from .scene import TubeScene
+
+KEY_FRAMES = ("flat_sheet", "before_surgery", "after_surgery", "token_half_way")
+
+
+def spring_strain(c: Complex) -> None:
+    """Face field ``strain``: the mean over a face's edges of length / L0_target - 1,
+    how far the springs are from the lengths the fold drives them to."""
+    p = c.points()
+    _, ends = c.csr("faces", 1)
+    ab = ends.reshape(-1, 2)
+    length = np.linalg.norm(p[ab[:, 0]] - p[ab[:, 1]], axis=1)
+    strain = length / c.field(1, "L0_target") - 1.0
+    offsets, edges = c.csr("faces", 2)
+    per_face = np.add.reduceat(strain[edges], offsets[:-1]) / np.diff(offsets)
+    if "strain" not in c.fields(2):
+        c.add_field(2, "strain", "float64")
+    c.field(2, "strain")[:] = per_face
+
+
+def flagship(out: Path, size: tuple[int, int] = (1280, 720), fps: float = 30, every: int = 100) -> dict[str, Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    scene = TubeScene(20, 2)
+    c = scene.complex
+    renderer = Renderer(size)
+    # Looking along the sheet's width: the fold curls in the picture's plane.
+    renderer.render(c, camera=Camera(direction=(0.15, -1.0, 0.35)))
+    fitted = renderer.last_camera
+    assert fitted.position is not None and fitted.target is not None
+    offset = np.subtract(fitted.position, fitted.target)
+
+    def camera() -> Camera:
+        """The flat sheet's camera, following the centre of the complex as it curls."""
+        p = c.points()
+        centre = (p.min(axis=0) + p.max(axis=0)) / 2
+        return Camera(position=tuple(centre + offset), target=tuple(centre))
+
+    paths = {name: out / f"tube_{k}_{name}.png" for k, name in enumerate(KEY_FRAMES)}
+    state = {"last": None, "token_moves": 0, "closed": False}
+    t0 = time.perf_counter()
+
+    with Movie(out / "tube.mp4", fps=fps, renderer=renderer) as movie:
+
+        def frame(phase: str, step: int, t: float) -> None:
+            if phase == "token":
+                token = np.flatnonzero(c.field(3, "value") == c.symbol("token"))
+                image = renderer.render(c, "value", camera(), highlight=[(3, int(f)) for f in token])
+                state["token_moves"] += 1
+                if state["token_moves"] == 10:  # half of the 20 cells of the row
+                    save_png(image, paths["token_half_way"])
+            else:
+                spring_strain(c)
+                image = renderer.render(c, (2, "strain"), camera(), colormap="coolwarm", range=(-0.5, 0.5))
+                if state["last"] is None:
+                    save_png(image, paths["flat_sheet"])
+                if phase == "closed" and not state["closed"]:
+                    save_png(state["last"], paths["before_surgery"])
+                    save_png(image, paths["after_surgery"])
+                    state["closed"] = True
+            state["last"] = image.copy()
+            movie.add(image)
+
+        summary = scene.run(frame, every=every)
+    seconds = time.perf_counter() - t0
+    print(f"pictures: {movie.frames} frames in {seconds:.1f} s (closed at step {summary['closure_step']})")
+    written = {"movie": out / "tube.mp4", **paths}
+    for name, path in written.items():
+        print(f"  {name:15s} {path}")
+    return written
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="python -m topocoll pictures", description=__doc__)
+    parser.add_argument("--out", default="out", help="the directory written (default: out)")
+    parser.add_argument("--size", default="1280x720", help="frame size WxH (default: 1280x720)")
+    parser.add_argument("--fps", type=float, default=30)
+    a = parser.parse_args(argv)
+    w, h = (int(x) for x in a.size.lower().split("x"))
+    flagship(Path(a.out), (w, h), a.fps)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
