@@ -233,7 +233,8 @@ if(TOPOCOLL_BUILD_CLI)
   find_package(CLI11 CONFIG REQUIRED)
   add_executable(topocoll_cli src/cli/main.cpp src/cli/common.cpp src/cli/scene_commands.cpp
     src/cli/growth_command.cpp src/cli/sweep_command.cpp src/cli/collection_commands.cpp
-    src/cli/mgs_commands.cpp)
+    src/cli/mgs_commands.cpp
+    src/cli/render_commands.cpp)
   set_target_properties(topocoll_cli PROPERTIES OUTPUT_NAME topocoll)
   target_include_directories(topocoll_cli PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(topocoll_cli PRIVATE topocoll_static CLI11::CLI11)

@@ -25,4 +25,8 @@ void add_build(CLI::App& app, Action& action);
 // mgs_commands.cpp: MGS programs (check, run, repl).
 void add_mgs(CLI::App& app, Action& action);
 
+// render_commands.cpp: pictures and movies.
+void add_render(CLI::App& app, Action& action);
+void add_movie(CLI::App& app, Action& action);
+
 }  // namespace topocoll::cli

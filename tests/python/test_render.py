@@ -181,3 +181,50 @@ def test_the_flagship_in_pictures(tmp_path):
 
     frames, _ = imageio_ffmpeg.count_frames_and_secs(str(written["movie"]))
     assert frames > 100
+
+
+CLI = "topocoll"
+
+
+def test_the_cli_renders_a_saved_state_and_a_series_across_a_topology_change(tmp_path):
+    pytest.importorskip("h5py")
+    s = tc.sheet(4, 1)
+    tc.save(s, tmp_path / "s.h5")
+    done = subprocess.run(
+        [CLI, "render", str(tmp_path / "s.h5"), "--out", str(tmp_path / "s.png"), "--size", "200x100", "--view", "30,20"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr
+    assert tc.load_png(tmp_path / "s.png").shape == (100, 200, 4)
+    bad = subprocess.run(
+        [CLI, "render", str(tmp_path / "s.h5"), "--out", str(tmp_path / "b.png"), "--color-by", "nope"],
+        capture_output=True,
+        text=True,
+    )
+    assert bad.returncode == 1 and "no cells have a field 'nope'" in bad.stderr
+    assert not (tmp_path / "b.png").exists()
+
+    # A series whose middle cube dies half way: frames after the change have the new topology.
+    s.add_field(3, "dead", "bool")
+    s.add_field(3, "age", "float64")[:] = [0.0, 1.0, 2.0, 3.0]
+    with tc.TimeSeriesWriter(tmp_path / "run.h5") as series:
+        for t in range(3):
+            series.write(s, float(t))
+        s.field(3, "dead")[1] = True
+        tc.rules.models.death(3, "dead").apply(s)
+        for t in range(3, 6):
+            series.write(s, float(t))
+    assert s.counts[3] == 3
+    from topocoll.pictures import series_frames
+
+    counts = [c.counts[3] for _, c in series_frames(tmp_path / "run.xdmf")]
+    assert counts == [4, 4, 4, 3, 3, 3]
+    made = subprocess.run(
+        [CLI, "movie", str(tmp_path / "run.xdmf"), "--out", str(tmp_path / "run.mp4"), "--size", "160x120"]
+        + ["--color-by", "age"],
+        capture_output=True,
+        text=True,
+    )
+    assert made.returncode == 0, made.stderr
+    assert "6 frames" in made.stdout
