@@ -7,8 +7,8 @@
 #include <set>
 #include <sstream>
 
-#include "core/check.hpp"
 #include "core/atomic_path.hpp"
+#include "core/check.hpp"
 #include "io/hdf5_file.hpp"
 
 namespace topocoll {
@@ -147,6 +147,7 @@ struct Frame {
   double time;
   std::size_t topology;
   std::vector<std::pair<int, std::string>> fields;  // (dimension, name) written
+  std::vector<std::string> vectors;                 // vertex vectors written (velocity, ...)
 };
 
 struct TopologyRecord {
@@ -300,6 +301,7 @@ struct TimeSeriesWriter::State {
   void write_frame(const Complex& complex, const View& view, const std::vector<double>& xyz, double time);
   std::string xdmf_document() const;
   void xdmf_frame(std::ostream& x, std::size_t n) const;
+  void write_vectors(const Complex& complex, const std::string& base, Frame& frame);
 };
 
 void TimeSeriesWriter::State::check_frame(const Complex& complex, double time) const {
@@ -333,7 +335,7 @@ void TimeSeriesWriter::State::write_frame(const Complex& complex, const View& vi
                                           const std::vector<double>& xyz, double time) {
   io::File& f = *file;
   const TopologyRecord& topo = topologies.back();
-  Frame frame{time, topologies.size() - 1, {}};
+  Frame frame{time, topologies.size() - 1, {}, {}};
   const std::string base = "/frames/" + std::to_string(frames.size());
   f.write(base + "/points", xyz, {static_cast<hsize_t>(view.count(0)), 3});
   f.set_attribute(base, "time", time);
@@ -346,6 +348,7 @@ void TimeSeriesWriter::State::write_frame(const Complex& complex, const View& vi
     write_column(f, base + "/fields/" + std::to_string(d) + "/" + name, complex.field(d, name));
     frame.fields.emplace_back(d, name);
   }
+  write_vectors(complex, base, frame);
   frame_attributes.emplace_back();
   for (const auto& [d, name] : frame.fields)
     frame_attributes.back().push_back(xdmf_attribute(d, name, complex.field(d, name)));
@@ -360,6 +363,32 @@ std::string TimeSeriesWriter::State::xdmf_document() const {
   for (std::size_t n = 0; n < frames.size(); ++n) xdmf_frame(x, n);
   x << "  </Grid>\n </Domain>\n</Xdmf>\n";
   return x.str();
+}
+
+/// The vertex vectors whose components a frame holds as scalar fields: also written
+/// as one (n, 3) dataset each, a Vector attribute that ParaView draws as glyphs
+/// without a calculator (XDMF could JOIN the components instead, but meshio's reader
+/// does not follow such functions).
+constexpr std::array<std::array<const char*, 4>, 3> vertex_vectors{
+    {{"velocity", "vx", "vy", "vz"}, {"acceleration", "ax", "ay", "az"}, {"force", "fx", "fy", "fz"}}};
+
+void TimeSeriesWriter::State::write_vectors(const Complex& complex, const std::string& base, Frame& frame) {
+  for (const auto& [name, cx, cy, cz] : vertex_vectors) {
+    std::vector<const Column*> parts;
+    for (const char* c : {cx, cy, cz})
+      for (const auto& [d, field] : frame.fields)
+        if (d == 0 && field == c && complex.field(0, field).type() == FieldType::float64())
+          parts.push_back(&complex.field(0, field));
+    if (parts.size() != 3) continue;
+    const std::size_t rows = parts[0]->rows();
+    std::vector<double> xyz(3 * rows);
+    for (std::size_t k = 0; k < 3; ++k) {
+      const auto v = parts[k]->values<double>();
+      for (std::size_t r = 0; r < rows; ++r) xyz[3 * r + k] = v[r];
+    }
+    file->write(base + "/vectors/" + name, xyz, {static_cast<hsize_t>(rows), 3});
+    frame.vectors.emplace_back(name);
+  }
 }
 
 /// Frame n as a uniform grid: its time, topology, points and attributes.
@@ -388,6 +417,11 @@ void TimeSeriesWriter::State::xdmf_frame(std::ostream& x, std::size_t n) const {
       << xdmf_data_item(h5_name, base + "/fields/" + key, dims, number_type, precision)
       << "\n    </Attribute>\n";
   }
+  for (const std::string& name : frame.vectors)
+    x << "    <Attribute Name=\"" << name << "\" AttributeType=\"Vector\" Center=\"Node\">\n     "
+      << xdmf_data_item(h5_name, base + "/vectors/" + name, {static_cast<hsize_t>(topo.vertices), 3}, "Float",
+                        "8")
+      << "\n    </Attribute>\n";
   x << "   </Grid>\n";
 }
 

@@ -118,3 +118,33 @@ TEST_CASE("2D and 1D series, and a failed series leaves no file") {
   }
   REQUIRE(entries == 4);  // ring.h5, ring.xdmf, line.h5, line.xdmf
 }
+
+TEST_CASE("vertex vectors are also written as Vector attributes") {
+  TempDir dir;
+  Complex s = sheet(2, 1);
+  for (const char* c : {"vx", "vy", "vz", "ax", "ay"}) s.fields(0).add(c, FieldType::float64());
+  for (CellId v = 0; v < s.count(0); ++v) {
+    s.values().set(0, v, "vx", 1.0 * v);
+    s.values().set(0, v, "vy", 2.0 * v);
+    s.values().set(0, v, "vz", 3.0 * v);
+  }
+  {
+    TimeSeriesWriter series(dir.path / "v.h5");
+    series.write(s, 0.0);
+    series.close();
+  }
+  const std::string xdmf = read_text(dir.path / "v.xdmf");
+  CHECK(count(xdmf, "<Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">") == 1);
+  CHECK(count(xdmf, "v.h5:/frames/0/vectors/velocity") == 1);
+  CHECK(count(xdmf, "acceleration") == 0);  // az is missing: no vector
+  io::QuietErrors quiet;
+  const io::File f = io::File::open(dir.path / "v.h5", "v.h5");
+  std::vector<hsize_t> dims;
+  const auto v = f.read_f64("/frames/0/vectors/velocity", dims);
+  REQUIRE(dims == std::vector<hsize_t>{static_cast<hsize_t>(s.count(0)), 3});
+  for (std::size_t k = 0; k < static_cast<std::size_t>(s.count(0)); ++k) {
+    CHECK(v[3 * k] == 1.0 * static_cast<double>(k));
+    CHECK(v[3 * k + 1] == 2.0 * static_cast<double>(k));
+    CHECK(v[3 * k + 2] == 3.0 * static_cast<double>(k));
+  }
+}
