@@ -119,8 +119,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         t = time.perf_counter()
         subprocess.run([sys.executable, "-m", "topocoll", "pictures", "--out", d], check=True, capture_output=True)
-        print(f"flagship movie (python -m topocoll pictures, 1280x720, 113 frames, with the scene): "
-              f"{time.perf_counter() - t:.1f} s (goal < 10 s)")
+        print(
+            f"flagship movie (python -m topocoll pictures, 1280x720, 113 frames, with the scene): "
+            f"{time.perf_counter() - t:.1f} s (goal < 10 s)"
+        )
 
 
 if __name__ == "__main__":

@@ -11,10 +11,11 @@ void bind_errors(py::module_& m) {
       "topocoll._core.TopologyError",
       "An edit or input the combinatorial map cannot hold (non-manifold, non-orientable).", PyExc_ValueError,
       nullptr));
-  static py::object render_error = py::reinterpret_steal<py::object>(PyErr_NewExceptionWithDoc(
-      "topocoll._core.RenderError",
-      "Off-screen rendering is not available (no OSMesa or EGL: the message names what to install) or failed.",
-      PyExc_RuntimeError, nullptr));
+  static py::object render_error = py::reinterpret_steal<py::object>(
+      PyErr_NewExceptionWithDoc("topocoll._core.RenderError",
+                                "Off-screen rendering is not available (no OSMesa or EGL: the message names "
+                                "what to install) or failed.",
+                                PyExc_RuntimeError, nullptr));
   m.attr("RenderError") = render_error;
   m.attr("FieldTypeError") = field_type_error;
   m.attr("TopologyError") = topology_error;

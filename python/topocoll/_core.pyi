@@ -10,6 +10,7 @@ import typing
 
 __all__: list[str] = [
     "AdaptiveOptions",
+    "Camera",
     "CellHandle",
     "CellRef",
     "Clause",
@@ -39,10 +40,13 @@ __all__: list[str] = [
     "Op",
     "Patch",
     "PatchOp",
+    "RenderError",
+    "Renderer",
     "Replacement",
     "Rule",
     "SpringClass",
     "SpringModel",
+    "Style",
     "Subdivision",
     "Symbol",
     "TimeSeriesWriter",
@@ -53,6 +57,8 @@ __all__: list[str] = [
     "apply",
     "apply_patch",
     "closed_ring_of_cubes",
+    "colormap",
+    "colormaps",
     "cube_surface",
     "declare_mechanics_records",
     "expr_accumulator",
@@ -78,6 +84,7 @@ __all__: list[str] = [
     "integrators",
     "line",
     "load",
+    "load_png",
     "mgs_compile",
     "mgs_load",
     "model_catmull_clark",
@@ -109,11 +116,17 @@ __all__: list[str] = [
     "patch_with_values",
     "ring",
     "save",
+    "save_png",
     "sheet",
     "state_format_version",
     "strategies",
     "triangle",
 ]
+
+class RenderError(RuntimeError):
+    """
+    Off-screen rendering is not available (no OSMesa or EGL: the message names what to install) or failed.
+    """
 
 class FieldTypeError(TypeError, ValueError):
     """
@@ -1124,6 +1137,155 @@ class MgsRunner:
     def run(self) -> None: ...
     def show(self, name: str) -> str: ...
 
+class Camera:
+    """
+    A camera (render::Camera): fitted to the complex unless position is set.
+    """
+
+    projection: str
+    def __init__(self) -> None: ...
+    def orbited(
+        self,
+        azimuth_degrees: typing.SupportsFloat | typing.SupportsIndex,
+        elevation_degrees: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+    ) -> Camera: ...
+    @property
+    def direction(self) -> typing.Annotated[list[float], "FixedSize(3)"]: ...
+    @direction.setter
+    def direction(
+        self,
+        arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"],
+    ) -> None: ...
+    @property
+    def fov_degrees(self) -> float: ...
+    @fov_degrees.setter
+    def fov_degrees(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def position(self) -> typing.Annotated[list[float], "FixedSize(3)"] | None: ...
+    @position.setter
+    def position(
+        self,
+        arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"]
+        | None,
+    ) -> None: ...
+    @property
+    def target(self) -> typing.Annotated[list[float], "FixedSize(3)"] | None: ...
+    @target.setter
+    def target(
+        self,
+        arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"]
+        | None,
+    ) -> None: ...
+    @property
+    def up(self) -> typing.Annotated[list[float], "FixedSize(3)"]: ...
+    @up.setter
+    def up(
+        self,
+        arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"],
+    ) -> None: ...
+
+class Style:
+    """
+    How a frame colours the complex (render::Style).
+    """
+
+    color_by: str
+    colormap: str
+    edges: bool
+    points: bool
+    def __init__(self) -> None: ...
+    @property
+    def background(self) -> typing.Annotated[list[int], "FixedSize(4)"]: ...
+    @background.setter
+    def background(
+        self,
+        arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(4)"],
+    ) -> None: ...
+    @property
+    def color_dim(self) -> int: ...
+    @color_dim.setter
+    def color_dim(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+    @property
+    def edge_color(self) -> typing.Annotated[list[int], "FixedSize(4)"]: ...
+    @edge_color.setter
+    def edge_color(
+        self,
+        arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(4)"],
+    ) -> None: ...
+    @property
+    def highlight(self) -> list[tuple[int, int]]: ...
+    @highlight.setter
+    def highlight(
+        self,
+        arg0: collections.abc.Sequence[
+            tuple[typing.SupportsInt | typing.SupportsIndex, typing.SupportsInt | typing.SupportsIndex]
+        ],
+    ) -> None: ...
+    @property
+    def highlight_color(self) -> typing.Annotated[list[int], "FixedSize(4)"]: ...
+    @highlight_color.setter
+    def highlight_color(
+        self,
+        arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(4)"],
+    ) -> None: ...
+    @property
+    def missing(self) -> typing.Annotated[list[int], "FixedSize(4)"]: ...
+    @missing.setter
+    def missing(
+        self,
+        arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(4)"],
+    ) -> None: ...
+    @property
+    def point_color(self) -> typing.Annotated[list[int], "FixedSize(4)"]: ...
+    @point_color.setter
+    def point_color(
+        self,
+        arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(4)"],
+    ) -> None: ...
+    @property
+    def point_size(self) -> float: ...
+    @point_size.setter
+    def point_size(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None: ...
+    @property
+    def range(self) -> typing.Annotated[list[float], "FixedSize(2)"] | None: ...
+    @range.setter
+    def range(
+        self,
+        arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(2)"]
+        | None,
+    ) -> None: ...
+    @property
+    def surface(self) -> typing.Annotated[list[int], "FixedSize(4)"]: ...
+    @surface.setter
+    def surface(
+        self,
+        arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(4)"],
+    ) -> None: ...
+
+class Renderer:
+    """
+    An off-screen renderer with its own GL context (render::Renderer).
+    """
+    def __init__(
+        self, backend: str = "auto", rasterizer_threads: typing.SupportsInt | typing.SupportsIndex = 0
+    ) -> None: ...
+    def render(
+        self, complex: Complex, style: Style, camera: Camera, out: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8]
+    ) -> None: ...
+    def render_ids(
+        self, complex: Complex, style: Style, camera: Camera, out: typing.Annotated[numpy.typing.ArrayLike, numpy.int64]
+    ) -> None: ...
+    @property
+    def backend(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def last_camera(self) -> Camera: ...
+    @property
+    def last_times(self) -> dict[str, typing.Any]: ...
+    @property
+    def warnings(self) -> list[str]: ...
+
 def apply(
     complex: Complex,
     transformation: CompiledTransformation,
@@ -1155,6 +1317,10 @@ def closed_ring_of_cubes(
     ny: typing.SupportsInt | typing.SupportsIndex,
     a: typing.SupportsFloat | typing.SupportsIndex = 1.0,
 ) -> Complex: ...
+def colormap(
+    name: str, t: typing.SupportsFloat | typing.SupportsIndex
+) -> typing.Annotated[list[int], "FixedSize(4)"]: ...
+def colormaps() -> list[str]: ...
 def cube_surface(a: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> Complex: ...
 def declare_mechanics_records(complex: Complex, embedding: typing.SupportsInt | typing.SupportsIndex) -> None: ...
 def expr_accumulator(name: str) -> Expr: ...
@@ -1209,6 +1375,7 @@ def line(
     n: typing.SupportsInt | typing.SupportsIndex, a: typing.SupportsFloat | typing.SupportsIndex = 1.0
 ) -> Complex: ...
 def load(path: str) -> Complex: ...
+def load_png(path: str) -> numpy.typing.NDArray[numpy.uint8]: ...
 def mgs_compile(text: str, name: str = "<string>") -> MgsProgram: ...
 def mgs_load(path: str) -> MgsProgram: ...
 def model_catmull_clark() -> Subdivision: ...
@@ -1270,6 +1437,7 @@ def ring(
     n: typing.SupportsInt | typing.SupportsIndex, a: typing.SupportsFloat | typing.SupportsIndex = 1.0
 ) -> Complex: ...
 def save(complex: Complex, path: str) -> None: ...
+def save_png(rgba: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], path: str, alpha: bool = False) -> None: ...
 def sheet(
     nx: typing.SupportsInt | typing.SupportsIndex,
     ny: typing.SupportsInt | typing.SupportsIndex,

@@ -12,12 +12,11 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-
-from collections.abc import Iterator
-from typing import Any
 
 from .builders import from_arrays, from_polygons
 from .complex import Complex
@@ -60,28 +59,31 @@ def flagship(out: Path, size: tuple[int, int] = (1280, 720), fps: float = 30, ev
         return Camera(position=tuple(centre + offset), target=tuple(centre))
 
     paths = {name: out / f"tube_{k}_{name}.png" for k, name in enumerate(KEY_FRAMES)}
-    state = {"last": None, "token_moves": 0, "closed": False}
+    last: list[np.ndarray] = []  # the previous frame, saved as "before the surgery" when it fires
+    token_moves = 0
+    closed = False
     t0 = time.perf_counter()
 
     with Movie(out / "tube.mp4", fps=fps, renderer=renderer) as movie:
 
         def frame(phase: str, step: int, t: float) -> None:
+            nonlocal token_moves, closed
             if phase == "token":
                 token = np.flatnonzero(c.field(3, "value") == c.symbol("token"))
                 image = renderer.render(c, "value", camera(), highlight=[(3, int(f)) for f in token])
-                state["token_moves"] += 1
-                if state["token_moves"] == 10:  # half of the 20 cells of the row
+                token_moves += 1
+                if token_moves == 10:  # half of the 20 cells of the row
                     save_png(image, paths["token_half_way"])
             else:
                 spring_strain(c)
                 image = renderer.render(c, (2, "strain"), camera(), colormap="coolwarm", range=(-0.5, 0.5))
-                if state["last"] is None:
+                if not last:
                     save_png(image, paths["flat_sheet"])
-                if phase == "closed" and not state["closed"]:
-                    save_png(state["last"], paths["before_surgery"])
+                if phase == "closed" and not closed:
+                    save_png(last[0], paths["before_surgery"])
                     save_png(image, paths["after_surgery"])
-                    state["closed"] = True
-            state["last"] = image.copy()
+                    closed = True
+            last[:] = [image.copy()]
             movie.add(image)
 
         summary = scene.run(frame, every=every)
@@ -100,10 +102,12 @@ def _topology(group: Any, points: np.ndarray) -> Complex:
     if kind in ("Hexahedron", "Quadrilateral", "Triangle"):
         return from_arrays(points, connectivity)
     if kind == "Mixed":  # 3, size, vertices..., per polygon
-        offsets, vertices, k = [0], [], 0
+        offsets: list[int] = [0]
+        vertices: list[int] = []
+        k = 0
         while k < len(connectivity):
             size = int(connectivity[k + 1])
-            vertices.extend(connectivity[k + 2 : k + 2 + size])
+            vertices.extend(int(v) for v in connectivity[k + 2 : k + 2 + size])
             offsets.append(len(vertices))
             k += 2 + size
         return from_polygons(points, np.array(offsets), np.array(vertices))

@@ -337,7 +337,8 @@ class Movie:
         if self._process is None:
             self._start(w, h)
         elif self._size != (w, h):
-            raise ValueError(f"frame {self.frames}: {w} x {h}, the movie is {self._size[0]} x {self._size[1]}")
+            mw, mh = self._size or (0, 0)
+            raise ValueError(f"frame {self.frames}: {w} x {h}, the movie is {mw} x {mh}")
         assert self._process is not None and self._process.stdin is not None
         try:
             self._process.stdin.write(image.tobytes())

@@ -59,7 +59,8 @@ int main(int argc, char** argv) {
   app.allow_extras();
   app.footer(footer);
   Action action;
-  for (auto add : {add_demo, add_tube, add_fold, add_grow, add_sweep, add_info, add_build, add_mgs, add_render, add_movie})
+  for (auto add : {add_demo, add_tube, add_fold, add_grow, add_sweep, add_info, add_build, add_mgs,
+                   add_render, add_movie})
     add(app, action);
 
   try {

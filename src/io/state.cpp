@@ -2,8 +2,8 @@
 
 #include <cstring>
 
-#include "core/check.hpp"
 #include "core/atomic_path.hpp"
+#include "core/check.hpp"
 #include "io/hdf5_file.hpp"
 
 namespace topocoll {

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import topocoll as tc
 from golden_scenes import SCENES
 
@@ -191,7 +190,17 @@ def test_the_cli_renders_a_saved_state_and_a_series_across_a_topology_change(tmp
     s = tc.sheet(4, 1)
     tc.save(s, tmp_path / "s.h5")
     done = subprocess.run(
-        [CLI, "render", str(tmp_path / "s.h5"), "--out", str(tmp_path / "s.png"), "--size", "200x100", "--view", "30,20"],
+        [
+            CLI,
+            "render",
+            str(tmp_path / "s.h5"),
+            "--out",
+            str(tmp_path / "s.png"),
+            "--size",
+            "200x100",
+            "--view",
+            "30,20",
+        ],
         capture_output=True,
         text=True,
     )
