@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -71,8 +72,10 @@ int render_file(const RenderArgs& a) {
   return success;
 }
 
-/// The python3 beside this executable (a virtual environment's bin/), else PATH's.
+/// $TOPOCOLL_PYTHON, else the python3 beside this executable (a virtual
+/// environment's bin/), else PATH's.
 std::string python_beside_this_command() {
+  if (const char* chosen = std::getenv("TOPOCOLL_PYTHON"); chosen && *chosen) return chosen;
   std::error_code error;
   const fs::path self = fs::read_symlink("/proc/self/exe", error);
   if (!error && fs::exists(self.parent_path() / "python3", error))

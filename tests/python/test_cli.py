@@ -25,6 +25,8 @@ SUBCOMMANDS = {
     "grow": ["--cells", "--rate", "--division-area", "--divide-every", "--out", "--every"],
     "sweep": ["FILE", "--scheduler", "--workers", "--out"],
     "info": ["FILE"],
+    "render": ["FILE", "--out", "--color-by", "--colormap", "--size", "--view", "--orthographic", "--backend"],
+    "movie": ["SERIES", "--out", "--color-by", "--size", "--fps"],
     "build": ["sheet", "ring", "tube", "grid"],
     "build sheet": ["NX", "NY", "--a", "--out"],
     "build ring": ["N", "--a", "--out"],

@@ -182,7 +182,7 @@ def test_the_flagship_in_pictures(tmp_path):
     assert frames > 100
 
 
-CLI = "topocoll"
+CLI = os.environ.get("TOPOCOLL_CLI", "topocoll")
 
 
 def test_the_cli_renders_a_saved_state_and_a_series_across_a_topology_change(tmp_path):
@@ -234,6 +234,7 @@ def test_the_cli_renders_a_saved_state_and_a_series_across_a_topology_change(tmp
         + ["--color-by", "age"],
         capture_output=True,
         text=True,
+        env={**os.environ, "TOPOCOLL_PYTHON": sys.executable},  # this test's Python and topocoll
     )
     assert made.returncode == 0, made.stderr
     assert "6 frames" in made.stdout
