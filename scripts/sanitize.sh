@@ -19,6 +19,8 @@ cmake --build "$build"
 
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1
+# Mesa's own leaks (the off-screen GL the render tests open) are suppressed, ours not.
+export LSAN_OPTIONS=suppressions="$root/scripts/lsan.supp":print_suppressions=0
 ctest --test-dir "$build" --output-on-failure -j2
 
 # Python is not instrumented: the ASan runtime is preloaded so that it comes first, and
