@@ -1451,4 +1451,4 @@ def strategies() -> list[str]:
 def triangle(a: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> Complex: ...
 
 __version__: str = "0.1.0"
-state_format_version: int = 1
+state_format_version: int = 2

@@ -1,5 +1,6 @@
 #include "io/hdf5_file.hpp"
 
+#include <algorithm>
 #include <sstream>
 
 #include "core/check.hpp"
@@ -119,29 +120,57 @@ void File::write_scalar(const std::string& path, std::int64_t value) {
 }
 
 namespace {
+/// Variable-length strings: what format version 1 wrote. Reading them follows
+/// pointers into HDF5's global heap, which libhdf5 trusts: a corrupted file can crash
+/// it there, so they are only read, for the files of that version.
 Handle utf8_string_type() {
   Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
   H5Tset_size(t.get(), H5T_VARIABLE);
   H5Tset_cset(t.get(), H5T_CSET_UTF8);
   return t;
 }
+
+/// Fixed-length strings of `size` bytes, NUL-padded: read as plain bytes, sizes known
+/// before any read.
+Handle fixed_string_type(std::size_t size) {
+  Handle t(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(t.get(), std::max<std::size_t>(size, 1));
+  H5Tset_strpad(t.get(), H5T_STR_NULLPAD);
+  H5Tset_cset(t.get(), H5T_CSET_UTF8);
+  return t;
+}
+
+/// Bytes a string table may take: far beyond any symbol table, far below what a
+/// corrupted size field could ask for.
+constexpr std::size_t max_string_bytes = std::size_t{1} << 30;
+
+std::string without_padding(const char* p, std::size_t size) {
+  std::size_t n = 0;
+  while (n < size && p[n] != '\0') ++n;
+  return {p, n};
+}
 }  // namespace
 
 void File::write_strings(const std::string& path, const std::vector<std::string>& strings) {
-  std::vector<const char*> ptrs;
-  for (const auto& s : strings) ptrs.push_back(s.c_str());
-  Handle t = utf8_string_type();
-  write_raw(path, t.get(), t.get(), ptrs.data(), {strings.size()});
+  std::size_t width = 1;
+  for (const auto& s : strings) width = std::max(width, s.size());
+  std::vector<char> bytes(width * strings.size(), '\0');
+  for (std::size_t k = 0; k < strings.size(); ++k)
+    std::copy(strings[k].begin(), strings[k].end(), &bytes[k * width]);
+  Handle t = fixed_string_type(width);
+  write_raw(path, t.get(), t.get(), bytes.data(), {strings.size()});
 }
 
 void File::set_attribute(const std::string& object, const std::string& name, const std::string& value) {
-  Handle t = utf8_string_type();
+  Handle t = fixed_string_type(value.size());
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
   Handle a(H5Acreate_by_name(id(), object.c_str(), name.c_str(), t.get(), space.get(), H5P_DEFAULT,
                              H5P_DEFAULT, H5P_DEFAULT),
            H5Aclose);
-  const char* p = value.c_str();
-  if (!a.valid() || H5Awrite(a.get(), t.get(), &p) < 0) fail(object, "cannot write attribute '" + name + "'");
+  std::string padded = value;
+  padded.resize(std::max<std::size_t>(value.size(), 1), '\0');
+  if (!a.valid() || H5Awrite(a.get(), t.get(), padded.data()) < 0)
+    fail(object, "cannot write attribute '" + name + "'");
 }
 
 void File::set_attribute(const std::string& object, const std::string& name, std::int64_t value) {
@@ -228,12 +257,25 @@ std::int64_t File::read_scalar_i64(const std::string& path) const {
 std::vector<std::string> File::read_strings(const std::string& path) const {
   Handle set = open_dataset(path);
   Handle type(H5Dget_type(set.get()), H5Tclose);
-  if (H5Tget_class(type.get()) != H5T_STRING || !H5Tis_variable_str(type.get()))
-    fail(path, "wrong element type (expected variable-length strings)");
+  if (H5Tget_class(type.get()) != H5T_STRING) fail(path, "wrong element type (expected strings)");
   Handle space(H5Dget_space(set.get()), H5Sclose);
   if (H5Sget_simple_extent_ndims(space.get()) != 1) fail(path, "expected a one-dimensional dataset");
   hsize_t n = 0;
   H5Sget_simple_extent_dims(space.get(), &n, nullptr);
+  if (!H5Tis_variable_str(type.get())) {
+    const std::size_t width = H5Tget_size(type.get());
+    if (width == 0 || n > max_string_bytes / width)
+      fail(path, std::to_string(n) + " strings of " + std::to_string(width) +
+                     " bytes: too large for a string table");
+    std::vector<char> bytes(width * static_cast<std::size_t>(n));
+    if (n > 0 && H5Dread(set.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()) < 0)
+      fail(path, "cannot read the strings");
+    std::vector<std::string> out;
+    for (std::size_t k = 0; k < n; ++k) out.push_back(without_padding(&bytes[k * width], width));
+    return out;
+  }
+  refuse_variable_strings(path);
+  if (n > max_string_bytes / sizeof(char*)) fail(path, "too many strings");
   std::vector<char*> ptrs(static_cast<std::size_t>(n), nullptr);
   Handle mem = utf8_string_type();
   if (n > 0 && H5Dread(set.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
@@ -242,6 +284,13 @@ std::vector<std::string> File::read_strings(const std::string& path) const {
   for (char* p : ptrs) out.emplace_back(p ? p : "");
   if (n > 0) H5Dvlen_reclaim(mem.get(), space.get(), H5P_DEFAULT, ptrs.data());
   return out;
+}
+
+void File::refuse_variable_strings(const std::string& where) const {
+  if (!variable_strings_)
+    fail(where,
+         "variable-length strings are not read from this file (only format version 1 has them; "
+         "they point into HDF5's global heap, which a damaged file can corrupt)");
 }
 
 bool File::has_attribute(const std::string& object, const std::string& name) const {
@@ -254,6 +303,7 @@ std::string File::attribute_string(const std::string& object, const std::string&
   Handle type(H5Aget_type(a.get()), H5Tclose);
   if (H5Tget_class(type.get()) != H5T_STRING) fail(object, "attribute '" + name + "' is not a string");
   if (H5Tis_variable_str(type.get())) {
+    refuse_variable_strings(object + " attribute '" + name + "'");
     char* p = nullptr;
     Handle mem = utf8_string_type();
     if (H5Aread(a.get(), mem.get(), &p) < 0) fail(object, "cannot read attribute '" + name + "'");
@@ -262,10 +312,13 @@ std::string File::attribute_string(const std::string& object, const std::string&
     return out;
   }
   const std::size_t size = H5Tget_size(type.get());
-  std::string out(size, '\0');
-  if (H5Aread(a.get(), type.get(), out.data()) < 0) fail(object, "cannot read attribute '" + name + "'");
-  out.resize(out.find('\0') == std::string::npos ? size : out.find('\0'));
-  return out;
+  Handle space(H5Aget_space(a.get()), H5Sclose);
+  if (size == 0 || size > (std::size_t{1} << 20) || H5Sget_simple_extent_npoints(space.get()) != 1)
+    fail(object, "attribute '" + name + "' is not a string of a sensible size");
+  // Read as stored (no character-set conversion): plain bytes into a buffer of that size.
+  std::vector<char> bytes(size);
+  if (H5Aread(a.get(), type.get(), bytes.data()) < 0) fail(object, "cannot read attribute '" + name + "'");
+  return without_padding(bytes.data(), size);
 }
 
 std::int64_t File::attribute_i64(const std::string& object, const std::string& name) const {

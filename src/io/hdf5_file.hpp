@@ -47,6 +47,10 @@ class File {
   hid_t id() const { return handle_.get(); }
   const std::string& label() const { return label_; }
   void close();
+  /// Whether variable-length strings may be read (format version 1's). Reading one
+  /// follows HDF5's global heap, which libhdf5 trusts; files of later versions hold
+  /// fixed-length strings only, so a variable-length one there is refused unread.
+  void allow_variable_strings(bool allowed) { variable_strings_ = allowed; }
 
   // -- Writing (groups are created with their parents, tracking creation order) --
   void write(const std::string& path, const std::vector<double>& data, std::vector<hsize_t> dims);
@@ -81,6 +85,8 @@ class File {
 
  private:
   File(Handle h, std::string label) : handle_(std::move(h)), label_(std::move(label)) {}
+  void refuse_variable_strings(const std::string& where) const;
+  bool variable_strings_ = false;
   Handle open_dataset(const std::string& path) const;
   template <class T>
   std::vector<T> read_numeric(const std::string& path, std::vector<hsize_t>& dims, H5T_class_t cls,

@@ -249,14 +249,18 @@ void read_field(const io::File& file, Values& values, int d, const std::string& 
 }
 
 /// Checks the root attributes; returns the dimension and the embedding dimension.
-std::pair<int, int> read_header(const io::File& file) {
-  if (!file.has_attribute("/", "format") || file.attribute_string("/", "format") != "topocoll")
-    file.fail("/", "not a topocoll state file (root attribute 'format' is not \"topocoll\")");
+std::pair<int, int> read_header(io::File& file) {
+  // The version first (an integer): it says whether the strings may be variable-length.
+  if (!file.has_attribute("/", "format") || !file.has_attribute("/", "format_version"))
+    file.fail("/", "not a topocoll state file (no root attributes 'format' and 'format_version')");
   const std::int64_t version = file.attribute_i64("/", "format_version");
-  if (version != state_format_version)
+  if (version != 1 && version != state_format_version)
     file.fail("/", "format_version " + std::to_string(version) +
-                       " is not supported (this build reads version " + std::to_string(state_format_version) +
-                       ")");
+                       " is not supported (this build reads versions 1 and " +
+                       std::to_string(state_format_version) + ")");
+  file.allow_variable_strings(version == 1);
+  if (file.attribute_string("/", "format") != "topocoll")
+    file.fail("/", "not a topocoll state file (root attribute 'format' is not \"topocoll\")");
   const std::int64_t D = file.attribute_i64("/", "dimension");
   if (D < 1 || D > 3) file.fail("/", "dimension " + std::to_string(D) + " is not 1, 2 or 3");
   const std::int64_t E = file.attribute_i64("/", "embedding_dimension");
@@ -340,7 +344,7 @@ void read_fields(const io::File& file, Values& values, int D, const Counts& coun
     }
 }
 
-Complex read_state(const io::File& file) {
+Complex read_state(io::File& file) {
   const auto [D, E] = read_header(file);
   const IncidenceData in = read_incidence(file, D);
   const std::vector<double> positions = read_positions(file, static_cast<std::size_t>(in.vertices), E);
@@ -367,7 +371,7 @@ void save(const Complex& complex, const std::filesystem::path& path) {
 
 Complex load(const std::filesystem::path& path) {
   io::QuietErrors quiet;
-  const io::File file = io::File::open(path, path.string());
+  io::File file = io::File::open(path, path.string());
   return read_state(file);
 }
 

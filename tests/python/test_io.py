@@ -42,8 +42,9 @@ def test_layout_is_readable_with_plain_h5py(tmp_path, sheet):
     path = tmp_path / "sheet.h5"
     sheet.save(path)
     with h5py.File(path, "r") as f:
-        assert f.attrs["format"] == "topocoll"
-        assert f.attrs["format_version"] == 1
+        # Fixed-length strings (format version 2): h5py reads them as bytes.
+        assert f.attrs["format"] == b"topocoll"
+        assert f.attrs["format_version"] == 2
         assert f.attrs["dimension"] == 3
         assert f["cells/0/count"][()] == 126
         for d, n in [(1, 267), (2, 182), (3, 40)]:
@@ -55,7 +56,7 @@ def test_layout_is_readable_with_plain_h5py(tmp_path, sheet):
         assert np.array_equal(f["fields/0/px"][:], sheet.field(0, "px"))
         assert f["fields/0/px"].shape == (126,)
         assert f["fields/0/v"].shape == (126, 3)
-        assert f["fields/3/state"].attrs["type"] == "symbol"
+        assert f["fields/3/state"].attrs["type"] == b"symbol"
         assert list(f["symbols"].asstr()[:]) == ["cell", "token"]
         assert list(f["presence/1/active"][:5]) == [0, 0, 1, 0, 0]
         assert "m" not in f["presence/0"] if "presence/0" in f else True
@@ -78,8 +79,8 @@ def test_bad_files(tmp_path, sheet):
         tc.load(tmp_path / "good.h5")
     sheet.save(tmp_path / "v2.h5")
     with h5py.File(tmp_path / "v2.h5", "a") as f:
-        f.attrs["format_version"] = 2
-    with pytest.raises(OSError, match="format_version 2"):
+        f.attrs["format_version"] = 3
+    with pytest.raises(OSError, match="format_version 3"):
         tc.load(tmp_path / "v2.h5")
     data = (tmp_path / "good.h5").read_bytes()
     sheet.save(tmp_path / "full.h5")
@@ -112,7 +113,7 @@ def test_time_series_with_a_topology_change(tmp_path):
     xdmf = (tmp_path / "run.xdmf").read_text()
     assert xdmf.count('<Grid Name="frame_') == 4
     with h5py.File(tmp_path / "run.h5", "r") as f:
-        assert f.attrs["format"] == "topocoll-series"
+        assert f.attrs["format"] == b"topocoll-series"
         assert f["topologies/0/connectivity"].shape == (12, 8)
         assert f["topologies/1/connectivity"].shape == (12, 8)
         assert f["frames/3"].attrs["topology"] == 1

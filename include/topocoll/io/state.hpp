@@ -17,7 +17,8 @@ void save(const Complex& complex, const std::filesystem::path& path);
 /// newer-version file throws IoError naming the file and the dataset at fault.
 Complex load(const std::filesystem::path& path);
 
-/// The format version this build writes and reads.
-inline constexpr std::int64_t state_format_version = 1;
+/// The format version this build writes (it also reads version 1, whose strings were
+/// variable-length; version 2's are fixed-length, see docs/format.md).
+inline constexpr std::int64_t state_format_version = 2;
 
 }  // namespace topocoll

@@ -1,6 +1,8 @@
 #include <hdf5.h>
 #include <catch2/catch.hpp>
 
+#include "io/hdf5_file.hpp"
+
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -138,12 +140,12 @@ TEST_CASE("loading a missing, foreign or malformed file names the problem") {
   const fs::path foreign = broken_copy("foreign.h5", [](hid_t f) { H5Adelete(f, "format"); });
   CHECK_THROWS_WITH(load(foreign), Catch::Contains("format"));
   const fs::path newer = broken_copy("newer.h5", [](hid_t f) {
-    const std::int64_t v = 2;
+    const std::int64_t v = 3;
     hid_t a = H5Aopen(f, "format_version", H5P_DEFAULT);
     H5Awrite(a, H5T_NATIVE_INT64, &v);
     H5Aclose(a);
   });
-  CHECK_THROWS_WITH(load(newer), Catch::Contains("format_version 2"));
+  CHECK_THROWS_WITH(load(newer), Catch::Contains("format_version 3"));
   const fs::path missing =
       broken_copy("missing.h5", [](hid_t f) { H5Ldelete(f, "/cells/2/faces", H5P_DEFAULT); });
   CHECK_THROWS_WITH(load(missing), Catch::Contains("/cells/2/faces") && Catch::Contains("missing"));
@@ -214,4 +216,68 @@ TEST_CASE("saving is atomic and reports unwritable places") {
   save(sheet(1, 1), dir / "state.h5");
   save(c, dir / "state.h5");
   REQUIRE(load(dir / "state.h5").counts() == c.counts());
+}
+
+namespace {
+
+/// Replaces a string attribute by a variable-length one (what format version 1 wrote).
+void variable_length_attribute(hid_t object, const char* name, const char* value) {
+  H5Adelete(object, name);
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, H5T_VARIABLE);
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  hid_t space = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(object, name, t, space, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, t, &value);
+  H5Aclose(a);
+  H5Sclose(space);
+  H5Tclose(t);
+}
+
+void set_version(hid_t f, std::int64_t v) {
+  hid_t a = H5Aopen(f, "format_version", H5P_DEFAULT);
+  H5Awrite(a, H5T_NATIVE_INT64, &v);
+  H5Aclose(a);
+}
+
+}  // namespace
+
+TEST_CASE("strings are fixed-length; variable-length ones are read from version 1 files only") {
+  TempDir dir;
+  Complex c = sheet(2, 1);
+  decorate(c);
+  const fs::path p = dir / "s.h5";
+  save(c, p);
+  {
+    io::QuietErrors quiet;
+    const io::File f = io::File::open(p, "s.h5");
+    CHECK(f.attribute_i64("/", "format_version") == 2);
+  }
+  hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  hid_t a = H5Aopen(f, "format", H5P_DEFAULT);
+  hid_t t = H5Aget_type(a);
+  CHECK(H5Tis_variable_str(t) == 0);
+  H5Tclose(t);
+  H5Aclose(a);
+  hid_t s = H5Dopen2(f, "/symbols", H5P_DEFAULT);
+  t = H5Dget_type(s);
+  CHECK(H5Tis_variable_str(t) == 0);
+  H5Tclose(t);
+  H5Dclose(s);
+  H5Fclose(f);
+
+  // A version 1 file (variable-length strings) still loads, the same complex.
+  const fs::path v1 = dir / "v1.h5";
+  fs::copy_file(p, v1);
+  edit_file(v1, [](hid_t file) {
+    set_version(file, 1);
+    variable_length_attribute(file, "format", "topocoll");
+  });
+  require_same(c, load(v1));
+
+  // In a version 2 file a variable-length string is refused before it is read.
+  const fs::path v2 = dir / "v2.h5";
+  fs::copy_file(p, v2);
+  edit_file(v2, [](hid_t file) { variable_length_attribute(file, "format", "topocoll"); });
+  CHECK_THROWS_WITH(load(v2), Catch::Contains("variable-length strings are not read"));
 }
