@@ -6,6 +6,7 @@
 #include <EGL/eglext.h>
 
 #include <cstdlib>
+#include <initializer_list>
 #include <mutex>
 #include <vector>
 
@@ -41,6 +42,20 @@ void* library(const char* name) {
   return dlopen(name, RTLD_NOW | RTLD_LOCAL);
 }
 
+/// The library a back end opens: $variable when set (a build of Mesa elsewhere, as
+/// conda installs one), else the system's names in order.
+void* back_end_library(const char* variable, std::initializer_list<const char*> names, std::string& tried) {
+  if (const char* chosen = std::getenv(variable); chosen && *chosen) {
+    tried = std::string(chosen) + " ($" + variable + ")";
+    return library(chosen);
+  }
+  for (const char* n : names) {
+    tried += (tried.empty() ? "" : ", ") + std::string(n);
+    if (void* lib = library(n)) return lib;
+  }
+  return nullptr;
+}
+
 template <class F>
 F symbol(void* lib, const char* name) {
   return reinterpret_cast<F>(dlsym(lib, name));
@@ -67,12 +82,13 @@ constexpr int osmesa_format = 0x22, osmesa_depth_bits = 0x30, osmesa_stencil_bit
 class OsmesaContext final : public Context {
  public:
   OsmesaContext() : Context(Backend::osmesa) {
-    void* lib = library("libOSMesa.so.8");
-    if (!lib) lib = library("libOSMesa.so.6");
-    TC_REQUIRE(
-        lib, RenderError,
-        "OSMesa is not installed (libOSMesa.so.8): apt-get install libosmesa6 (Debian, Ubuntu), or use the "
-        "EGL back end (libegl1, libegl-mesa0)");
+    std::string tried;
+    void* lib = back_end_library("TOPOCOLL_OSMESA_LIBRARY", {"libOSMesa.so.8", "libOSMesa.so.6"}, tried);
+    TC_REQUIRE(lib, RenderError,
+               "OSMesa is not installed (tried "
+                   << tried
+                   << "): apt-get install libosmesa6 (Debian, Ubuntu), or use the EGL "
+                      "back end (libegl1, libegl-mesa0)");
     const auto create = symbol<CreateContextAttribs>(lib, "OSMesaCreateContextAttribs");
     make_current_ = symbol<MakeCurrent>(lib, "OSMesaMakeCurrent");
     destroy_ = symbol<DestroyContext>(lib, "OSMesaDestroyContext");
@@ -121,8 +137,10 @@ class OsmesaContext final : public Context {
 class EglContext final : public Context {
  public:
   EglContext() : Context(Backend::egl) {
-    void* lib = library("libEGL.so.1");
-    TC_REQUIRE(lib, RenderError, "EGL is not installed (libEGL.so.1): apt-get install libegl1 libegl-mesa0");
+    std::string tried;
+    void* lib = back_end_library("TOPOCOLL_EGL_LIBRARY", {"libEGL.so.1"}, tried);
+    TC_REQUIRE(lib, RenderError,
+               "EGL is not installed (tried " << tried << "): apt-get install libegl1 libegl-mesa0");
     const auto proc = symbol<PFNEGLGETPROCADDRESSPROC>(lib, "eglGetProcAddress");
     TC_REQUIRE(proc, RenderError, "libEGL has no eglGetProcAddress");
     auto egl = [&](const char* name) { return reinterpret_cast<void*>(proc(name)); };

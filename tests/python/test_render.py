@@ -238,3 +238,19 @@ def test_the_cli_renders_a_saved_state_and_a_series_across_a_topology_change(tmp
     )
     assert made.returncode == 0, made.stderr
     assert "6 frames" in made.stdout
+
+
+def test_no_osmesa_and_no_egl_is_a_clear_error_naming_what_to_install():
+    """The libraries are opened at run time: where neither opens, topocoll still
+    imports, and rendering says what to install (simulated by pointing both back ends
+    at libraries that do not exist)."""
+    code = "import topocoll as tc\ntry:\n    tc.Renderer()\nexcept tc.RenderError as e:\n    print(e)\n"
+    env = {
+        **os.environ,
+        "TOPOCOLL_OSMESA_LIBRARY": "/nonexistent/libOSMesa.so",
+        "TOPOCOLL_EGL_LIBRARY": "/nonexistent/libEGL.so",
+    }
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert "no off-screen GL" in done.stdout
+    assert "apt-get install libosmesa6" in done.stdout and "apt-get install libegl1 libegl-mesa0" in done.stdout
+    assert "/nonexistent/libOSMesa.so ($TOPOCOLL_OSMESA_LIBRARY)" in done.stdout
