@@ -2,8 +2,13 @@
 
 #include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
 #include <ostream>
 
 namespace topocoll::cli {
@@ -77,6 +82,31 @@ void ProgressLine::show(const std::string& what, std::int64_t steps) {
 
 ProgressLine::~ProgressLine() {
   if (on_) std::fputc('\n', stderr);
+}
+
+namespace {
+std::string python_of_this_environment() {
+  if (const char* chosen = std::getenv("TOPOCOLL_PYTHON"); chosen && *chosen) return chosen;
+  std::error_code error;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  if (!error && std::filesystem::exists(self.parent_path() / "python3", error))
+    return (self.parent_path() / "python3").string();
+  return "python3";
+}
+}  // namespace
+
+int run_python_subcommand(const std::string& subcommand, const std::vector<std::string>& args,
+                          const std::string& install) {
+  std::vector<std::string> all{python_of_this_environment(), "-m", "topocoll", subcommand};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& s : all) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  std::cout.flush();
+  execvp(argv[0], argv.data());
+  std::cerr << "topocoll " << subcommand << ": error: cannot run " << all[0] << " (" << std::strerror(errno)
+            << "): " << install << "\n";
+  return failure;
 }
 
 }  // namespace topocoll::cli

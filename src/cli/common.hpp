@@ -66,4 +66,12 @@ CLI::Option* add_checked(CLI::App& command, const std::string& name, T& value, c
 /// Dimension, counts, Betti numbers and fields of `c`, as `info` and `build` print them.
 void describe(const Complex& c, std::ostream& out);
 
+/// Replaces this process by `python -m topocoll SUBCOMMAND args...`, for the
+/// subcommands the Python package implements (sweep, movie). The interpreter is
+/// $TOPOCOLL_PYTHON, else the python3 beside this executable (a virtual environment's
+/// bin/, where pip puts the command), else the one on the PATH. Returns only when it
+/// cannot start, having said so with `install` as the remedy.
+int run_python_subcommand(const std::string& subcommand, const std::vector<std::string>& args,
+                          const std::string& install);
+
 }  // namespace topocoll::cli

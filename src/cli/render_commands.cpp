@@ -1,12 +1,6 @@
 // `topocoll render FILE --out frame.png`: a picture of a saved collection (or a mesh
 // file), drawn off-screen; and `topocoll movie RUN.xdmf --out run.mp4`, which the
 // Python package makes (ffmpeg comes from imageio-ffmpeg there).
-#include <unistd.h>
-
-#include <cerrno>
-#include <cstdlib>
-#include <cstring>
-#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
@@ -18,8 +12,6 @@
 namespace topocoll::cli {
 
 namespace {
-
-namespace fs = std::filesystem;
 
 struct RenderArgs {
   std::string file, out, color_by, size = "1280x720", view, backend = "auto", colormap = "viridis";
@@ -72,30 +64,6 @@ int render_file(const RenderArgs& a) {
   return success;
 }
 
-/// $TOPOCOLL_PYTHON, else the python3 beside this executable (a virtual
-/// environment's bin/), else PATH's.
-std::string python_beside_this_command() {
-  if (const char* chosen = std::getenv("TOPOCOLL_PYTHON"); chosen && *chosen) return chosen;
-  std::error_code error;
-  const fs::path self = fs::read_symlink("/proc/self/exe", error);
-  if (!error && fs::exists(self.parent_path() / "python3", error))
-    return (self.parent_path() / "python3").string();
-  return "python3";
-}
-
-int movie(const std::vector<std::string>& forwarded) {
-  std::vector<std::string> args{python_beside_this_command(), "-m", "topocoll", "movie"};
-  args.insert(args.end(), forwarded.begin(), forwarded.end());
-  std::vector<char*> argv;
-  for (std::string& s : args) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  std::cout.flush();
-  execvp(argv[0], argv.data());
-  std::cerr << "topocoll movie: error: cannot run " << args[0] << " (" << std::strerror(errno)
-            << "): movies are made by the Python package: pip install '.[render]'\n";
-  return failure;
-}
-
 }  // namespace
 
 void add_render(CLI::App& app, Action& action) {
@@ -140,7 +108,8 @@ void add_movie(CLI::App& app, Action& action) {
       std::vector<std::string> forwarded{
           a->series, "--out", a->out, "--size", a->size, "--fps", std::to_string(a->fps)};
       if (!a->color_by.empty()) forwarded.insert(forwarded.end(), {"--color-by", a->color_by});
-      return movie(forwarded);
+      return run_python_subcommand("movie", forwarded,
+                                   "movies are made by the Python package: pip install '.[render]'");
     };
   });
 }

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 #include "core/check.hpp"
 #include "render/gl.hpp"
@@ -412,9 +413,13 @@ struct Renderer::State {
       last_view = std::move(view);
     }
     const detail::Positions p = detail::vertex_positions(complex);
-    detail::Drawn drawn = detail::without_bad_vertices(complex, topology, p);
+    // Only a frame with non-finite vertices copies the surface, leaving their cells out.
+    std::optional<detail::Drawn> filtered;
+    if (!p.bad.empty()) filtered = detail::without_bad_vertices(complex, topology, p);
+    const detail::SurfaceTopology& drawn = filtered ? filtered->kept : topology;
     const detail::Colors colors = detail::surface_colors(complex, topology, drawn.line_edges, style);
-    warnings = drawn.warnings;
+    warnings.clear();
+    if (filtered) warnings.push_back(filtered->warning);
     Prepared out;
     out.frame = frame_for(camera, p, width, height);
     last_camera = out.frame.camera;
@@ -447,10 +452,7 @@ struct Renderer::State {
     out.lines = drawn.lines.size() / 2;
     out.vertices = static_cast<std::size_t>(complex.count(0));
     array_buffer(GL_ELEMENT_ARRAY_BUFFER, triangles, drawn.triangles);
-    // The line indices follow the triangles in the same element buffer's neighbour.
-    g.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, line_indices);
-    g.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(drawn.lines.size() * 4),
-                 drawn.lines.empty() ? nullptr : drawn.lines.data(), GL_DYNAMIC_DRAW);
+    array_buffer(GL_ELEMENT_ARRAY_BUFFER, line_indices, drawn.lines);
     g.check("uploading the complex");
     times.upload = ms_since(t0);
     framebuffer(width, height);

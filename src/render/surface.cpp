@@ -199,13 +199,6 @@ Positions vertex_positions(const Complex& complex) {
 
 Drawn without_bad_vertices(const Complex& complex, const SurfaceTopology& t, const Positions& p) {
   Drawn d;
-  if (p.bad.empty()) {
-    d.triangles = t.triangles;
-    d.triangle_face = t.triangle_face;
-    d.lines = t.lines;
-    d.line_edges = t.line_edges;
-    return d;
-  }
   std::vector<std::uint8_t> bad(static_cast<std::size_t>(complex.count(0)), 0);
   for (CellId v : p.bad) bad[static_cast<std::size_t>(v)] = 1;
   // A face with one bad corner goes whole (all its triangles).
@@ -219,18 +212,18 @@ Drawn without_bad_vertices(const Complex& complex, const SurfaceTopology& t, con
     if (dropped[k]) dropped_faces.push_back(t.faces[k]);
   for (std::size_t k = 0; k < t.triangle_face.size(); ++k) {
     if (dropped[t.triangle_face[k]]) continue;
-    d.triangles.insert(d.triangles.end(), &t.triangles[3 * k], &t.triangles[3 * k] + 3);
-    d.triangle_face.push_back(t.triangle_face[k]);
+    d.kept.triangles.insert(d.kept.triangles.end(), &t.triangles[3 * k], &t.triangles[3 * k] + 3);
+    d.kept.triangle_face.push_back(t.triangle_face[k]);
   }
   for (std::size_t k = 0; k < t.line_edges.size(); ++k) {
     if (bad[t.lines[2 * k]] || bad[t.lines[2 * k + 1]]) continue;
-    d.lines.insert(d.lines.end(), {t.lines[2 * k], t.lines[2 * k + 1]});
-    d.line_edges.push_back(t.line_edges[k]);
+    d.kept.lines.insert(d.kept.lines.end(), {t.lines[2 * k], t.lines[2 * k + 1]});
+    d.kept.line_edges.push_back(t.line_edges[k]);
   }
   std::ostringstream w;
   w << p.bad.size() << " vertices have non-finite positions and are left out with their cells (vertices "
     << some_ids(p.bad) << "; 2-cells " << (dropped_faces.empty() ? "none" : some_ids(dropped_faces)) << ")";
-  d.warnings.push_back(w.str());
+  d.warning = w.str();
   return d;
 }
 

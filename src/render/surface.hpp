@@ -38,11 +38,12 @@ struct Positions {
 
 Positions vertex_positions(const Complex& complex);
 
-/// The triangles and lines without a non-finite vertex (a copy only when some are).
+/// The surface without the cells of the vertices that are not finite (p.bad, not
+/// empty: a frame without bad vertices draws the topology's arrays as they are), and
+/// the warning that names them.
 struct Drawn {
-  std::vector<std::uint32_t> triangles, triangle_face, lines;
-  std::vector<CellId> line_edges;
-  std::vector<std::string> warnings;
+  SurfaceTopology kept;
+  std::string warning;
 };
 Drawn without_bad_vertices(const Complex& complex, const SurfaceTopology& t, const Positions& p);
 

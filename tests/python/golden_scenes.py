@@ -23,7 +23,7 @@ def _grid_scalar(r: tc.Renderer) -> npt.NDArray[np.uint8]:
 def _icosahedron(r: tc.Renderer) -> npt.NDArray[np.uint8]:
     ball = tc.icosahedron()
     tc.models.models.loop_subdivision().refine(ball, 1)
-    return r.render(ball, ("pz"), tc.Camera(direction=(1.0, 0.4, 0.3)), colormap="plasma", points=True)
+    return r.render(ball, "pz", tc.Camera(direction=(1.0, 0.4, 0.3)), colormap="plasma", points=True)
 
 
 def _tube_token(r: tc.Renderer) -> npt.NDArray[np.uint8]:

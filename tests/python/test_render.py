@@ -159,9 +159,7 @@ def test_bad_input(renderer):
     g = tc.grid(3, 1)
     g.field(0, "px")[0] = np.inf
     with pytest.warns(RuntimeWarning, match="non-finite positions"):
-        ids = renderer.ids(g) if False else None
         renderer.render(g)
-    assert ids is None
     with pytest.raises(tc.RenderError, match="one back end per process"):
         tc.Renderer(backend="egl")
 
