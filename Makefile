@@ -5,6 +5,7 @@
 
 BUILD   ?= build/cpp
 SANITIZE_BUILD ?= build/sanitize
+TSAN_BUILD ?= build/tsan
 VENV    ?= .venv
 PY      := $(VENV)/bin/python
 OUT     ?= out
@@ -18,7 +19,7 @@ CMAKE_ARGS ?=
 PYTHON_CMAKE_ARGS = -DTOPOCOLL_BUILD_PYTHON=ON -DPython_EXECUTABLE=$(abspath $(PY)) \
                     -Dpybind11_DIR=$$($(PY) -m pybind11 --cmakedir)
 
-.PHONY: all demo test bootstrap configure build ctest pytest python bench check format sanitize clean
+.PHONY: all demo test bootstrap configure build ctest pytest python bench check format sanitize tsan clean
 
 all: build
 
@@ -63,6 +64,10 @@ format: bootstrap
 # and the pytest suite (the extension module instrumented too).
 sanitize: bootstrap
 	scripts/sanitize.sh $(SANITIZE_BUILD)
+
+# Python threads on shared complexes under ThreadSanitizer (tests/python/test_threads.py).
+tsan: bootstrap
+	scripts/tsan.sh $(TSAN_BUILD)
 
 bench: configure python
 	$(PY) -m pip install -q -r bench/requirements.txt

@@ -5,6 +5,7 @@ find_package(pybind11 2.12 CONFIG REQUIRED)
 # package in python/topocoll/ is the real API.
 pybind11_add_module(_core MODULE
   src/module.cpp
+  src/caller_lock.cpp
   src/bind_errors.cpp
   src/bind_values.cpp
   src/bind_complex.cpp

@@ -1,3 +1,5 @@
+#include <thread>
+
 #include "binding.hpp"
 
 namespace topocoll::python {
@@ -302,6 +304,38 @@ void bind_builders(py::module_& m) {
       py::arg("points"), py::arg("offsets"), py::arg("vertices"));
 }
 
+/// A Python `with` block that holds a complex's caller lock across several calls.
+class HeldComplex {
+ public:
+  explicit HeldComplex(const Complex& complex) : complex_(complex) {}
+  void enter() {
+    if (lock_) throw ValueError("this lock of the complex is already held (use a new complex.lock())");
+    lock_ = std::make_unique<CallerLock>(caller_mutexes(complex_));
+    owner_ = std::this_thread::get_id();
+  }
+  void exit() {
+    if (!lock_) return;
+    if (owner_ != std::this_thread::get_id())
+      throw ValueError("a complex's lock is released by the thread that took it");
+    lock_.reset();
+  }
+
+ private:
+  const Complex& complex_;
+  std::unique_ptr<CallerLock> lock_;
+  std::thread::id owner_;
+};
+
+void bind_lock(py::module_& m, py::class_<Complex>& c) {
+  py::class_<HeldComplex>(m, "ComplexLock", "Holds a complex's caller lock in a with block (Complex.lock).")
+      .def("__enter__", &HeldComplex::enter)
+      .def(
+          "__exit__",
+          [](HeldComplex& h, const py::object&, const py::object&, const py::object&) { h.exit(); },
+          py::arg("type"), py::arg("value"), py::arg("traceback"));
+  c.def("lock", [](const Complex& x) { return std::make_unique<HeldComplex>(x); }, py::keep_alive<0, 1>());
+}
+
 }  // namespace
 
 Renumbered renumbering_arrays(const Renaming& renaming) {
@@ -318,6 +352,7 @@ void bind_complex(py::module_& m) {
   bind_symbols(c);
   bind_edits(c);
   bind_handles(m, c);
+  bind_lock(m, c);
   bind_builders(m);
 }
 

@@ -197,7 +197,8 @@ void bind_fold_scene(py::module_& m) {
           [](FoldOptions& o, const std::string& p) { o.precision = parse_precision(p); });
   py::class_<FoldScene>(m, "FoldScene")
       .def(py::init<const FoldOptions&>(), py::arg("options"), py::call_guard<py::gil_scoped_release>())
-      .def_property_readonly("complex", &FoldScene::complex, py::return_value_policy::reference_internal)
+      .def_property_readonly("complex", py::overload_cast<>(&FoldScene::complex),
+                             py::return_value_policy::reference_internal)
       .def_property_readonly("mechanics", &FoldScene::mechanics, py::return_value_policy::reference_internal)
       .def("gap", &FoldScene::gap)
       .def("closed", &FoldScene::closed)

@@ -23,6 +23,7 @@ RhsFunction python_rhs(py::object fn) {
   auto held = std::make_shared<py::object>(std::move(fn));
   return [held](const Complex& self, std::span<const CellId> cells) {
     py::gil_scoped_acquire gil;
+    const CallbackPermit permit(self);
     py::array_t<CellId> ids(static_cast<py::ssize_t>(cells.size()));
     std::copy(cells.begin(), cells.end(), ids.mutable_data());
     py::object out = (*held)(py::cast(&self, py::return_value_policy::reference), ids);
@@ -46,6 +47,7 @@ GuardFunction python_guard(py::object fn) {
   auto held = std::make_shared<py::object>(std::move(fn));
   return [held](const Complex& self, std::span<const CellId> cells) {
     py::gil_scoped_acquire gil;
+    const CallbackPermit permit(self);
     py::array_t<CellId> ids(static_cast<py::ssize_t>(cells.size()));
     std::copy(cells.begin(), cells.end(), ids.mutable_data());
     return (*held)(py::cast(&self, py::return_value_policy::reference), ids).cast<bool>();

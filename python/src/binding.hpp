@@ -10,6 +10,7 @@
 #include <memory>
 #include <span>
 
+#include "caller_lock.hpp"
 #include "topocoll/topocoll.hpp"
 
 namespace topocoll::python {

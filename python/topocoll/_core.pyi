@@ -17,6 +17,7 @@ __all__: list[str] = [
     "CompiledPatch",
     "CompiledTransformation",
     "Complex",
+    "ComplexLock",
     "Element",
     "ExplicitOptions",
     "Expr",
@@ -220,6 +221,7 @@ class Complex:
         self, dim: typing.SupportsInt | typing.SupportsIndex, cell: typing.SupportsInt | typing.SupportsIndex, type: str
     ) -> bool: ...
     def is_valid(self) -> bool: ...
+    def lock(self) -> ComplexLock: ...
     def memory_bytes(self) -> int: ...
     def neighbors(
         self,
@@ -282,6 +284,13 @@ class CellHandle:
     def key(self) -> int: ...
     @property
     def taken_as(self) -> int: ...
+
+class ComplexLock:
+    """
+    Holds a complex's caller lock in a with block (Complex.lock).
+    """
+    def __enter__(self) -> None: ...
+    def __exit__(self, type: typing.Any, value: typing.Any, traceback: typing.Any) -> None: ...
 
 class TimeSeriesWriter:
     def __init__(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
+from contextlib import AbstractContextManager
 from typing import Any
 
 import numpy as np
@@ -298,7 +299,21 @@ class Complex:
     def points(self) -> np.ndarray:
         """Vertex positions as a new float64 array of shape (n, embedding_dimension) (a copy)."""
         names = ["px", "py", "pz"][: self.embedding_dimension]
-        return np.stack([self.field(0, n) for n in names], axis=1) if names else np.zeros((self.count(0), 0))
+        with self.lock():
+            return np.stack([self.field(0, n) for n in names], axis=1) if names else np.zeros((self.count(0), 0))
+
+    def lock(self) -> AbstractContextManager[None]:
+        """Holds the complex for a block of calls made by this thread::
+
+            with c.lock():
+                n = c.count(0)
+                x = c.field(0, "px").copy()  # n rows: no other thread's edit in between
+
+        Every call on a complex holds it already, for that call: calls from other
+        threads on it (directly, or through a Mechanics, a scene or a transformation
+        applied to it) wait, and calls on other complexes do not. The lock is
+        re-entrant for this thread; the block must end on the thread that began it."""
+        return self._c.lock()
 
     def save(self, path: str) -> None:
         """Save to HDF5 (see :func:`topocoll.save`)."""

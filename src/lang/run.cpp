@@ -74,6 +74,7 @@ constexpr std::int64_t fixpoint_cap = 1'000'000;
 
 struct Runner::State {
   const Program* program_;
+  mutable std::mutex caller_mutex;
   RunOptions options;
   Env globals;
   std::vector<std::string> collection_order;
@@ -999,6 +1000,9 @@ Runner::Runner(const Program& program, RunOptions options)
     : state_(std::make_unique<State>(program, std::move(options))) {}
 Runner::~Runner() = default;
 Runner::Runner(Runner&&) noexcept = default;
+std::mutex& Runner::caller_mutex() const {
+  return state_->caller_mutex;
+}
 Runner& Runner::operator=(Runner&&) noexcept = default;
 
 void Runner::run() {

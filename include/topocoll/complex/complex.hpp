@@ -239,6 +239,12 @@ class Complex {
   /// the vertices they change in step). Cost: O(vertices).
   void sync_map_points();
 
+  /// The lock of callers that share this complex between threads. A complex is not
+  /// thread-safe (a View snapshot is, for reading) and its methods do not take this
+  /// lock: callers that share one take it around each call, as the Python binding
+  /// does for every call that reads or writes a complex. A moved complex gets a new lock.
+  std::mutex& caller_mutex() const { return caller_mutex_; }
+
   /// Bytes held by the map and the values (not counting the view cache).
   /// Cost: O(dimensions + fields), from the capacities.
   std::size_t memory_bytes() const;
@@ -269,6 +275,7 @@ class Complex {
   // Made on the first handle(): most complexes never name a cell this way.
   mutable std::unique_ptr<detail::CellHandles> handles_;
   mutable std::mutex handles_mutex_;
+  mutable std::mutex caller_mutex_;
 };
 
 }  // namespace topocoll

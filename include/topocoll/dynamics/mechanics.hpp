@@ -98,6 +98,7 @@ class Mechanics {
 
   const MechanicsOptions& options() const { return options_; }
   Complex& complex() { return complex_; }
+  const Complex& complex() const { return complex_; }
   const SpringNetwork& network() const;
   /// What the last topology change did to the springs (update_springs): the
   /// vertices and blocks rebuilt, or a recompile.

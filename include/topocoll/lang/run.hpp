@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -56,6 +57,10 @@ class Runner {
   Complex& collection(std::string_view name);
   /// The printed form of a global's value ("" when unbound).
   std::string show(std::string_view name) const;
+  /// The lock of callers that share this runner between threads (the runner's own
+  /// state; each collection has its own, Complex::caller_mutex). Not taken by the
+  /// runner itself: a runner is not thread-safe.
+  std::mutex& caller_mutex() const;
 
  private:
   struct State;

@@ -98,6 +98,7 @@ class Loop {
   std::vector<std::int64_t> run(std::int64_t steps);
   std::int64_t step() const { return step_; }
   double time() const { return time_; }
+  Complex& complex() const { return complex_; }
 
  private:
   Complex& complex_;

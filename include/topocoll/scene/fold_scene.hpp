@@ -42,6 +42,7 @@ class FoldScene {
   ~FoldScene();
 
   Complex& complex() { return *complex_; }
+  const Complex& complex() const { return *complex_; }
   Mechanics& mechanics() { return *mechanics_; }
   const FoldOptions& options() const { return options_; }
 
