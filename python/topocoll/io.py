@@ -35,22 +35,38 @@ class TimeSeriesWriter:
         with tc.TimeSeriesWriter("run.h5") as series:
             series.write(c, time=0.0)
 
-    Both files appear under their final names when the series closes, also when
-    the ``with`` body raises; a series whose own write failed is discarded.
-    ``fields`` lists ``(dim, name)`` to write with each frame (default: all the
-    fields of the vertices and of the cells shown).
+    Frames go to a hidden working copy; every ``flush_seconds`` (0: every frame,
+    ``math.inf``: only at close) and on :meth:`flush` the frames written so far are
+    published under the final names, both files replaced at once. A run killed at
+    any moment leaves a readable series holding every frame up to the last flush
+    (root attribute ``status`` ``"running"``; ``"complete"`` after :meth:`close`,
+    which the ``with`` block calls also when its body raises). A flush writes the
+    frames since the previous one a second time. A series whose own write failed
+    keeps what it had flushed. ``fields`` lists ``(dim, name)`` to write with each
+    frame (default: all the fields of the vertices and of the cells shown).
     """
 
-    def __init__(self, path: str | os.PathLike[str], fields: Iterable[tuple[int, str]] = ()):
-        self._w = _core.TimeSeriesWriter(os.fspath(path), list(fields))
+    def __init__(
+        self, path: str | os.PathLike[str], fields: Iterable[tuple[int, str]] = (), flush_seconds: float = 5.0
+    ):
+        self._w = _core.TimeSeriesWriter(os.fspath(path), list(fields), float(flush_seconds))
 
     def write(self, complex: Complex, time: float) -> None:
         """Append a frame at ``time`` (non-decreasing)."""
         self._w.write(complex._c, float(time))
 
+    def flush(self) -> None:
+        """Publish the frames written so far under the final names."""
+        self._w.flush()
+
     def close(self) -> None:
         """Finish and move both files into place."""
         self._w.close()
+
+    @property
+    def flushed_frames(self) -> int:
+        """Frames the file under the final name holds."""
+        return self._w.flushed_frames
 
     @property
     def frames(self) -> int:

@@ -37,6 +37,7 @@ struct SheetArgs {
 struct TrajectoryArgs {
   std::string out;
   std::int64_t every = 100;
+  double flush_seconds = TimeSeriesOptions{}.flush_seconds;
 };
 
 std::vector<std::string> integrator_names() {
@@ -79,12 +80,20 @@ void add_trajectory_options(CLI::App& command, TrajectoryArgs& a) {
   command.add_option("--out", a.out, "write the trajectory to this HDF5 file (and its .xdmf)")
       ->type_name("FILE");
   add_checked(command, "--every", a.every, "write a frame every this many steps", at_least(1));
+  add_checked(command, "--flush", a.flush_seconds,
+              "publish the frames written so far every this many seconds (0: every frame); a killed run "
+              "keeps them",
+              non_negative())
+      ->type_name("SECONDS");
 }
 
-std::unique_ptr<TimeSeriesWriter> open_trajectory(const fs::path& out, const Complex& first) {
+std::unique_ptr<TimeSeriesWriter> open_trajectory(const TrajectoryArgs& a, const Complex& first) {
+  const fs::path out = a.out;
   if (out.empty()) return nullptr;
   if (out.has_parent_path()) fs::create_directories(out.parent_path());
-  auto series = std::make_unique<TimeSeriesWriter>(out);
+  TimeSeriesOptions options;
+  options.flush_seconds = a.flush_seconds;
+  auto series = std::make_unique<TimeSeriesWriter>(out, options);
   series->write(first, 0.0);
   return series;
 }
@@ -118,14 +127,14 @@ struct FoldRun {
   std::size_t frames = 0;
 };
 
-/// Folds, writing a frame every `every` steps to `out` (if not empty).
-FoldRun run_fold(FoldScene& scene, std::int64_t max_steps, bool until_closed, const fs::path& out,
-                 std::int64_t every) {
-  std::unique_ptr<TimeSeriesWriter> series = open_trajectory(out, scene.complex());
+/// Folds, writing a frame every `trajectory.every` steps to its file (if any).
+FoldRun run_fold(FoldScene& scene, std::int64_t max_steps, bool until_closed,
+                 const TrajectoryArgs& trajectory) {
+  std::unique_ptr<TimeSeriesWriter> series = open_trajectory(trajectory, scene.complex());
   Mechanics::Run run;
   run.max_steps = max_steps;
   if (until_closed) run.stop = [&](const Mechanics&) { return scene.closed(); };
-  run.every = every;
+  run.every = trajectory.every;
   if (series) run.progress = [&](const Mechanics& m) { series->write(scene.complex(), m.time()); };
   const auto t0 = std::chrono::steady_clock::now();
   scene.mechanics().run(run);
@@ -146,7 +155,7 @@ int fold(const FoldArgs& a) {
   FoldScene scene(a.sheet.options());
   const bool fixed = a.steps >= 0;
   const fs::path out = a.trajectory.out;
-  const FoldRun r = run_fold(scene, fixed ? a.steps : a.max_steps, !fixed, out, a.trajectory.every);
+  const FoldRun r = run_fold(scene, fixed ? a.steps : a.max_steps, !fixed, a.trajectory);
   std::cout << "fold " << sheet_title(scene.options()) << ": " << scene.mechanics().steps() << " steps in "
             << r.seconds << " s\n";
   if (r.closure_step >= 0)
@@ -172,10 +181,10 @@ struct TubeArgs {
   }
 };
 
-/// Runs the tube scene, writing a frame every `every` steps and at every phase
-/// change (the frames after the surgery have the new topology) to `out` if given.
-TubeSummary run_tube(TubeScene& scene, const fs::path& out, std::int64_t every, std::size_t* frames) {
-  std::unique_ptr<TimeSeriesWriter> series = open_trajectory(out, scene.complex());
+/// Runs the tube scene, writing a frame every `trajectory.every` steps and at every
+/// phase change (the frames after the surgery have the new topology) to its file if any.
+TubeSummary run_tube(TubeScene& scene, const TrajectoryArgs& trajectory, std::size_t* frames) {
+  std::unique_ptr<TimeSeriesWriter> series = open_trajectory(trajectory, scene.complex());
   TubeSummary summary;
   {
     ProgressLine bar;
@@ -186,7 +195,7 @@ TubeSummary run_tube(TubeScene& scene, const fs::path& out, std::int64_t every, 
       if (phase == TubeScene::Phase::folding) what << ": gap " << s.gap() << " a";
       bar.show(what.str(), s.mechanics().steps());
     };
-    summary = scene.run(frame, every);
+    summary = scene.run(frame, trajectory.every);
   }
   if (series) {
     if (frames) *frames = series->frames();
@@ -200,7 +209,7 @@ int tube(const TubeArgs& a) {
   TubeScene scene(o);
   const fs::path out = a.trajectory.out;
   std::size_t frames = 0;
-  const TubeSummary s = run_tube(scene, out, a.trajectory.every, &frames);
+  const TubeSummary s = run_tube(scene, a.trajectory, &frames);
   std::cout << "tube " << sheet_title(o.fold) << "\n" << topocoll::describe(s, o);
   print_trajectory(out, frames);
   if (!s.tube) std::cerr << "topocoll tube: error: not a tube: " << s.problem << "\n";
@@ -218,7 +227,9 @@ bool demo_scene(const fs::path& out, int dim) {
   std::cout << (dim == 3 ? "the flagship sheet, 20x2 cubes:\n" : "\nthe 2D row of 12 Odell squares:\n");
   cli::describe(scene.complex(), std::cout);
   std::size_t frames = 0;
-  const TubeSummary s = run_tube(scene, out / (name_of + ".h5"), 100, &frames);
+  TrajectoryArgs trajectory;
+  trajectory.out = (out / (name_of + ".h5")).string();
+  const TubeSummary s = run_tube(scene, trajectory, &frames);
   std::cout << "folded with " << name(o.fold.integrator.integrator) << " (dt = " << o.fold.integrator.dt()
             << ", k = " << o.fold.k << ", mu = " << o.fold.mu << ", T_ramp = " << o.fold.ramp_time << ")\n"
             << topocoll::describe(s, o);

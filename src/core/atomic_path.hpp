@@ -19,6 +19,9 @@ class AtomicPath {
   void commit();
   /// Removes the temporary file now.
   void discard();
+  /// Removes the temporaries of `target` that processes no longer running left
+  /// (a killed run's), and returns how many.
+  static int remove_stale(const std::filesystem::path& target);
 
  private:
   std::filesystem::path target_;

@@ -54,6 +54,14 @@ File File::open(const std::filesystem::path& path, const std::string& label) {
   return File(Handle(id, H5Fclose), label);
 }
 
+File File::open_for_append(const std::filesystem::path& path, const std::string& label) {
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get());
+  TC_REQUIRE(id >= 0, IoError, "cannot open '" << label << "' to add to it");
+  return File(Handle(id, H5Fclose), label);
+}
+
 void File::close() {
   if (handle_.valid()) {
     H5Fflush(handle_.get(), H5F_SCOPE_GLOBAL);

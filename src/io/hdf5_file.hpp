@@ -44,6 +44,8 @@ class File {
  public:
   static File create(const std::filesystem::path& path, const std::string& label);
   static File open(const std::filesystem::path& path, const std::string& label);
+  /// Opens a file this library wrote, to add to it.
+  static File open_for_append(const std::filesystem::path& path, const std::string& label);
   hid_t id() const { return handle_.get(); }
   const std::string& label() const { return label_; }
   void close();

@@ -1,7 +1,11 @@
 #include "topocoll/io/time_series.hpp"
 
+#include <fcntl.h>
+#include <stdio.h>
+
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -266,6 +270,33 @@ std::string xdmf_data_item(const std::string& h5_name, const std::string& path,
   return o.str();
 }
 
+/// Swaps the names of two files at once (Linux's renameat2); false where the
+/// system or the file system cannot.
+bool exchange_names(const std::filesystem::path& a, const std::filesystem::path& b) {
+#ifdef RENAME_EXCHANGE
+  return ::renameat2(AT_FDCWD, a.c_str(), AT_FDCWD, b.c_str(), RENAME_EXCHANGE) == 0;
+#else
+  return false;
+#endif
+}
+
+void replace_attribute(io::File& f, const std::string& name, const std::string& value) {
+  if (H5Aexists_by_name(f.id(), "/", name.c_str(), H5P_DEFAULT) > 0)
+    H5Adelete_by_name(f.id(), "/", name.c_str(), H5P_DEFAULT);
+  f.set_attribute("/", name, value);
+}
+
+/// Copies the object at `path` (a frame or a topology group, with its contents)
+/// from `from` into `to`.
+void copy_object(const io::File& from, io::File& to, const std::string& path) {
+  if (H5Ocopy(from.id(), path.c_str(), to.id(), path.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0)
+    to.fail(path, "cannot copy it from '" + from.label() + "' into the working copy");
+}
+
+std::filesystem::path xdmf_path_of(std::filesystem::path h5) {
+  return h5.replace_extension(".xdmf");
+}
+
 /// Writes `text` to `path` through a temporary file, replacing it at once.
 void write_text_atomically(const std::filesystem::path& path, const std::string& text) {
   core::AtomicPath file(path);
@@ -293,13 +324,23 @@ struct TimeSeriesWriter::State {
   bool failed = false;
   bool closed = false;
   int dimension = -1;
+  // What the file under the final name holds (none before the first flush).
+  bool published = false;
+  std::size_t published_frames = 0;
+  std::size_t published_topologies = 0;
+  std::size_t xdmf_frames = 0;  // the frames the published XDMF sidecar lists
+  std::chrono::steady_clock::time_point last_flush = std::chrono::steady_clock::now();
 
   State(const std::filesystem::path& p, TimeSeriesOptions o) : path(p), options(std::move(o)), h5(p) {}
 
   void check_frame(const Complex& complex, double time) const;
   void write_topology(const View& view, const std::vector<double>& xyz);
   void write_frame(const Complex& complex, const View& view, const std::vector<double>& xyz, double time);
-  std::string xdmf_document() const;
+  std::string xdmf_document(std::size_t frame_count) const;
+  void publish(bool complete);
+  void reopen_working_copy();
+  void catch_up(const std::filesystem::path& published_file);
+  bool flush_due() const;
   void xdmf_frame(std::ostream& x, std::size_t n) const;
   void write_vectors(const Complex& complex, const std::string& base, Frame& frame);
 };
@@ -355,12 +396,62 @@ void TimeSeriesWriter::State::write_frame(const Complex& complex, const View& vi
   frames.push_back(std::move(frame));
 }
 
-std::string TimeSeriesWriter::State::xdmf_document() const {
+bool TimeSeriesWriter::State::flush_due() const {
+  const std::chrono::duration<double> since = std::chrono::steady_clock::now() - last_flush;
+  return since.count() >= options.flush_seconds;
+}
+
+void TimeSeriesWriter::State::reopen_working_copy() {
+  file = std::make_unique<io::File>(io::File::open_for_append(h5.temporary(), path.string()));
+}
+
+/// The working copy (the file published two flushes ago) takes the frames and
+/// topologies the last flush published.
+void TimeSeriesWriter::State::catch_up(const std::filesystem::path& published_file) {
+  const io::File from = io::File::open(published_file, path.string());
+  for (std::size_t t = published_topologies; t < topologies.size(); ++t)
+    copy_object(from, *file, "/topologies/" + std::to_string(t));
+  for (std::size_t n = published_frames; n < frames.size(); ++n)
+    copy_object(from, *file, "/frames/" + std::to_string(n));
+}
+
+/// Closes the working copy and gives it the final name, at once. A rename is the
+/// commit point: before it the final name holds the previous flush, whole.
+/// While running, the file it replaces (two flushes old) becomes the working copy
+/// and catches up; the first flush replaces what was there before and copies itself.
+void TimeSeriesWriter::State::publish(bool complete) {
+  replace_attribute(*file, "status", complete ? "complete" : "running");
+  file->close();
+  const std::filesystem::path& working = h5.temporary();
+  if (complete) {
+    h5.commit();
+  } else if (published && exchange_names(working, path)) {
+    reopen_working_copy();
+    catch_up(path);
+  } else {
+    std::filesystem::rename(working, path);
+    std::filesystem::copy_file(path, working, std::filesystem::copy_options::overwrite_existing);
+    reopen_working_copy();
+  }
+  published = true;
+  published_frames = frames.size();
+  published_topologies = topologies.size();
+  last_flush = std::chrono::steady_clock::now();
+  // The sidecar lists every frame, so rewriting it at each flush would cost O(frames²)
+  // in all: it is rewritten when it would grow by an eighth (O(frames) in all), and at
+  // the end. It never names a frame the HDF5 file lacks.
+  if (complete || published_frames - xdmf_frames >= std::max<std::size_t>(1, xdmf_frames / 8)) {
+    write_text_atomically(xdmf_path_of(path), xdmf_document(published_frames));
+    xdmf_frames = published_frames;
+  }
+}
+
+std::string TimeSeriesWriter::State::xdmf_document(std::size_t frame_count) const {
   std::ostringstream x;
   x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n";
   x << "  <Grid Name=\"series\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
   x.precision(17);
-  for (std::size_t n = 0; n < frames.size(); ++n) xdmf_frame(x, n);
+  for (std::size_t n = 0; n < frame_count; ++n) xdmf_frame(x, n);
   x << "  </Grid>\n </Domain>\n</Xdmf>\n";
   return x.str();
 }
@@ -427,10 +518,14 @@ void TimeSeriesWriter::State::xdmf_frame(std::ostream& x, std::size_t n) const {
 
 TimeSeriesWriter::TimeSeriesWriter(const std::filesystem::path& path, TimeSeriesOptions options)
     : state_(std::make_unique<State>(path, std::move(options))) {
+  TC_REQUIRE(state_->options.flush_seconds >= 0, ValueError,
+             "TimeSeriesWriter: flush_seconds " << state_->options.flush_seconds << " is not >= 0");
+  core::AtomicPath::remove_stale(path);
   state_->quiet = std::make_unique<io::QuietErrors>();
   state_->file = std::make_unique<io::File>(io::File::create(state_->h5.temporary(), path.string()));
   state_->file->set_attribute("/", "format", std::string("topocoll-series"));
   state_->file->set_attribute("/", "format_version", std::int64_t{1});
+  state_->file->set_attribute("/", "status", std::string("running"));
 }
 
 TimeSeriesWriter::~TimeSeriesWriter() {
@@ -452,10 +547,11 @@ std::size_t TimeSeriesWriter::topologies() const {
 const std::filesystem::path& TimeSeriesWriter::path() const {
   return state_->path;
 }
+std::size_t TimeSeriesWriter::flushed_frames() const {
+  return state_->published_frames;
+}
 std::filesystem::path TimeSeriesWriter::xdmf_path() const {
-  std::filesystem::path x = state_->path;
-  x.replace_extension(".xdmf");
-  return x;
+  return xdmf_path_of(state_->path);
 }
 
 void TimeSeriesWriter::write(const Complex& complex, double time) {
@@ -471,6 +567,21 @@ void TimeSeriesWriter::write(const Complex& complex, double time) {
       s.last_view = view;
     }
     s.write_frame(complex, *view, xyz, time);
+    if (s.flush_due()) s.publish(false);
+  } catch (...) {
+    s.failed = true;
+    throw;
+  }
+}
+
+void TimeSeriesWriter::flush() {
+  State& s = *state_;
+  TC_REQUIRE(!s.closed, IoError, "TimeSeriesWriter::flush: the series '" << s.path.string() << "' is closed");
+  TC_REQUIRE(!s.failed, IoError,
+             "TimeSeriesWriter::flush: the series '" << s.path.string() << "' had a failed write");
+  if (s.published && s.published_frames == s.frames.size()) return;
+  try {
+    s.publish(false);
   } catch (...) {
     s.failed = true;
     throw;
@@ -482,14 +593,15 @@ void TimeSeriesWriter::close() {
   if (s.closed) return;
   if (s.failed) {
     s.closed = true;
-    s.file->close();
+    if (s.file) s.file->close();
     s.h5.discard();
-    TC_FAIL(IoError, "the series '" << s.path.string() << "' had a failed write and is discarded");
+    TC_FAIL(IoError, "the series '" << s.path.string() << "' had a failed write: "
+                                    << (s.published ? "it holds the " + std::to_string(s.published_frames) +
+                                                          " frames flushed before it"
+                                                    : std::string("it is discarded")));
   }
-  s.file->close();
-  s.h5.commit();
   s.closed = true;
-  write_text_atomically(xdmf_path(), s.xdmf_document());
+  s.publish(true);
   s.quiet.reset();
 }
 

@@ -20,7 +20,7 @@ pytestmark = pytest.mark.skipif(
 
 SUBCOMMANDS = {
     "demo": ["--out"],
-    "tube": ["--nx", "--check-every", "--settle", "--laps", "--max-steps", "--every"],
+    "tube": ["--nx", "--check-every", "--settle", "--laps", "--max-steps", "--every", "--flush"],
     "fold": ["--nx", "--ny", "--dim", "--dt", "--integrator", "--steps", "--max-steps"],
     "grow": ["--cells", "--rate", "--division-area", "--divide-every", "--out", "--every"],
     "sweep": ["FILE", "--scheduler", "--workers", "--out"],

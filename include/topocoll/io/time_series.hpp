@@ -3,9 +3,11 @@
 // between frames, with an XDMF sidecar that ParaView opens as a time series
 // (hexahedra in 3D, quads or triangles in 2D, in VTK node order).
 //
-// The HDF5 file is written under a temporary name and renamed into place by
-// close(), with the XDMF file next to it: an interrupted run leaves no truncated
-// file under the final names. Layout: docs/format.md.
+// Frames are written to a working copy under a temporary name, and published
+// (flushed) under the final name every `flush_seconds` and by close(): a run
+// killed at any moment leaves, under the final names, a whole series holding
+// every frame up to the last flush, never a truncated file. Layout and what a
+// killed run leaves: docs/format.md.
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -20,6 +22,11 @@ struct TimeSeriesOptions {
   /// Fields written with every frame, as (dimension, name). Empty: every field of
   /// the vertices and of the cells the XDMF grid shows.
   std::vector<std::pair<int, std::string>> fields;
+  /// Seconds between flushes: a frame written this long after the last flush is
+  /// flushed with it. 0: every frame; infinity: at close only. A flush writes the
+  /// frames since the last one a second time (the working copy catches up with the
+  /// published file), so flushing costs one more write of each frame.
+  double flush_seconds = 5.0;
 };
 
 class TimeSeriesWriter {
@@ -34,10 +41,14 @@ class TimeSeriesWriter {
 
   /// Appends a frame at `time`; the topology is written again only if it changed.
   void write(const Complex& complex, double time);
-  /// Finishes both files and moves them into place.
+  /// Publishes the frames written so far under the final names (see flush_seconds).
+  void flush();
+  /// Finishes both files and moves them into place (status "complete").
   void close();
 
   std::size_t frames() const;
+  /// Frames the file under the final name holds.
+  std::size_t flushed_frames() const;
   std::size_t topologies() const;
   const std::filesystem::path& path() const;
   std::filesystem::path xdmf_path() const;

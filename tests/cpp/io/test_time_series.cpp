@@ -1,7 +1,12 @@
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <catch2/catch.hpp>
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <limits>
 #include <sstream>
 
 #include "io/hdf5_file.hpp"
@@ -147,4 +152,116 @@ TEST_CASE("vertex vectors are also written as Vector attributes") {
     CHECK(v[3 * k + 1] == 2.0 * static_cast<double>(k));
     CHECK(v[3 * k + 2] == 3.0 * static_cast<double>(k));
   }
+}
+
+namespace {
+/// What the file under the final name holds: its frame count and status.
+struct Published {
+  std::size_t frames = 0;
+  std::string status;
+};
+
+Published published(const fs::path& path) {
+  io::QuietErrors quiet;
+  const io::File f = io::File::open(path, path.string());
+  return {f.members("/frames").size(), f.attribute_string("/", "status")};
+}
+
+std::size_t files_in(const fs::path& dir) {
+  return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
+}
+
+/// Writes frame n of a deterministic run: a sheet whose vertices move with n.
+void write_frame(TimeSeriesWriter& series, Complex& s, int n) {
+  auto px = s.field(0, "px").values<double>();
+  for (std::size_t v = 0; v < px.size(); ++v) px[v] += 0.01 * n;
+  series.write(s, n);
+}
+}  // namespace
+
+TEST_CASE("flushes publish whole series under the final name while the run goes on") {
+  TempDir dir;
+  const fs::path path = dir.path / "run.h5";
+  Complex s = sheet(3, 1);
+  TimeSeriesOptions options;
+  options.flush_seconds = 0;  // every frame
+  TimeSeriesWriter series(path, options);
+  for (int n = 0; n < 4; ++n) {
+    write_frame(series, s, n);
+    REQUIRE(series.flushed_frames() == static_cast<std::size_t>(n + 1));
+    const Published p = published(path);
+    REQUIRE(p.frames == static_cast<std::size_t>(n + 1));
+    REQUIRE(p.status == "running");
+    REQUIRE(count(read_text(dir.path / "run.xdmf"), "<Grid Name=\"frame_") ==
+            static_cast<std::size_t>(n + 1));
+    REQUIRE(files_in(dir.path) == 3);  // run.h5, run.xdmf and the working copy
+  }
+  std::vector<SewPair> pairs{{0, 3 * 3, 0, 3 * 2}};
+  s.sew(pairs);  // a new topology, copied into the working copy at the next flush
+  write_frame(series, s, 4);
+  write_frame(series, s, 5);
+  series.close();
+  const Published p = published(path);
+  REQUIRE(p.frames == 6);
+  REQUIRE(p.status == "complete");
+  REQUIRE(files_in(dir.path) == 2);
+  io::QuietErrors quiet;
+  const io::File f = io::File::open(path, path.string());
+  REQUIRE(f.members("/topologies").size() == 2);
+  std::vector<hsize_t> dims;
+  REQUIRE(f.read_f64("/frames/5/points", dims)[0] == s.field(0, "px").values<double>()[0]);
+  REQUIRE(f.attribute_i64("/frames/5", "topology") == 1);
+}
+
+TEST_CASE("flush_seconds: at close only, on demand, and checked") {
+  TempDir dir;
+  const fs::path path = dir.path / "run.h5";
+  Complex s = sheet(2, 1);
+  TimeSeriesOptions options;
+  options.flush_seconds = std::numeric_limits<double>::infinity();
+  TimeSeriesWriter series(path, options);
+  write_frame(series, s, 0);
+  write_frame(series, s, 1);
+  REQUIRE(!fs::exists(path));
+  series.flush();
+  REQUIRE(published(path).frames == 2);
+  write_frame(series, s, 2);
+  REQUIRE(published(path).frames == 2);
+  series.close();
+  REQUIRE(published(path).frames == 3);
+  options.flush_seconds = -1;
+  REQUIRE_THROWS_AS(TimeSeriesWriter(dir.path / "bad.h5", options), ValueError);
+}
+
+TEST_CASE("a run killed after a flush leaves every frame flushed, readable") {
+  TempDir dir;
+  const fs::path path = dir.path / "killed.h5";
+  constexpr int written = 5;
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    Complex s = sheet(3, 1);
+    TimeSeriesOptions options;
+    options.flush_seconds = 0;
+    TimeSeriesWriter series(path, options);
+    for (int n = 0; n < written; ++n) write_frame(series, s, n);
+    ::raise(SIGKILL);  // no destructor, no close: what a kill leaves
+  }
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  REQUIRE(WIFSIGNALED(status));
+  REQUIRE(WTERMSIG(status) == SIGKILL);
+  const Published p = published(path);
+  REQUIRE(p.frames == written);
+  REQUIRE(p.status == "running");
+  io::QuietErrors quiet;
+  const io::File f = io::File::open(path, path.string());
+  std::vector<hsize_t> dims;
+  REQUIRE(f.read_f64("/frames/4/points", dims)[0] == Approx(0.01 * (0 + 1 + 2 + 3 + 4)));
+  REQUIRE(files_in(dir.path) == 3);  // and the killed run's working copy
+  {
+    TimeSeriesWriter next(path);  // the next series on this path removes it
+    REQUIRE(files_in(dir.path) == 3);
+  }
+  REQUIRE(files_in(dir.path) == 2);
 }
