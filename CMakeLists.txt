@@ -135,6 +135,8 @@ set(topocoll_sources
   src/dynamics/springs.cpp
   src/dynamics/spring_update.cpp
   src/dynamics/forces.cpp
+  src/dynamics/stability.cpp
+  src/dynamics/stability_table.cpp
   src/dynamics/integrators/step.cpp
   src/dynamics/integrators/paper_euler.cpp
   src/dynamics/integrators/euler.cpp

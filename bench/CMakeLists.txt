@@ -21,3 +21,15 @@ topocoll_bench(bench_growth bench_growth.cpp)
 topocoll_bench(bench_stencil bench_stencil.cpp)
 topocoll_bench(bench_implicit bench_implicit.cpp)
 topocoll_bench(bench_mgs bench_mgs.cpp)
+
+# The mechanics step with and without the kernels' NaN/Inf check (bench_guard.py
+# compares them): the unchecked one compiles its own copy of the kernel sources,
+# which the linker takes before the library's.
+topocoll_bench(bench_guard bench_guard.cpp)
+set(topocoll_kernel_sources ${PROJECT_SOURCE_DIR}/src/dynamics/forces.cpp)
+foreach(scheme paper_euler euler symplectic_euler verlet rk4 implicit_euler dopri5)
+  list(APPEND topocoll_kernel_sources ${PROJECT_SOURCE_DIR}/src/dynamics/integrators/${scheme}.cpp)
+endforeach()
+topocoll_bench(bench_guard_unchecked bench_guard.cpp ${topocoll_kernel_sources})
+target_compile_definitions(bench_guard_unchecked PRIVATE TOPOCOLL_UNCHECKED_KERNELS)
+target_link_libraries(bench_guard_unchecked PRIVATE Eigen3::Eigen)

@@ -173,6 +173,13 @@ void bind_mechanics(py::module_& m) {
       .def_property_readonly("solver_iterations", &Mechanics::solver_iterations)
       .def_property_readonly("springs", [](const Mechanics& x) { return x.network().springs(); })
       .def("diagnostics", [](const Mechanics& x) { return diagnostics(x.diagnostics()); })
+      .def("stiffest_mode",
+           [](const Mechanics& x) {
+             const StiffestMode s = x.stiffest_mode();
+             return py::make_tuple(s.omega, s.zeta);
+           })
+      .def("stable_dt",
+           [](const Mechanics& x) { return stable_dt(x.options().integrator.integrator, x.stiffest_mode()); })
       .def("ramp", &Mechanics::ramp, py::arg("t"))
       .def("spring_arrays", &spring_arrays);
 }

@@ -219,6 +219,20 @@ class Mechanics:
         """``step, time, kinetic, potential, energy, momentum, angular_momentum``."""
         return self._m.diagnostics()
 
+    def stiffest_mode(self) -> tuple[float, float]:
+        """``(omega, zeta)``: a bound on the springs' highest angular frequency
+        (Gershgorin's, over M^-1 K: omega^2 <= max of 2 sum(k) / m over the vertices) and
+        that mode's damping ratio."""
+        omega, zeta = self._m.stiffest_mode()
+        return float(omega), float(zeta)
+
+    def stable_dt(self) -> float:
+        """The stability table's largest dt for this integrator at this stiffness
+        (docs/dynamics.md): 2/omega (symplectic_euler, verlet), 2.83/omega (rk4),
+        2 zeta/omega (euler, paper_euler: 0 undamped), ``inf`` (implicit_euler,
+        dopri5). From a bound on omega, so on the safe side."""
+        return float(self._m.stable_dt())
+
     def spring_arrays(self) -> dict[str, np.ndarray]:
         """Every spring once, as new arrays of shape (springs,): ``a``, ``b`` (int64,
         the two ends, a < b), ``rest_start``, ``rest_end``, ``k``, ``mu`` (float64)."""

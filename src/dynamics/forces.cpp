@@ -193,6 +193,16 @@ ForceTable<T> force_table(const SpringNetwork& net) {
 }
 
 /// Phase 2: each vertex of [b, e) takes the sum of its owned springs and subtracts,
+/// The first vertex of [b, e) whose acceleration is not finite (looked for only in a
+/// block that has one).
+template <class T, int Dim>
+std::int64_t first_non_finite(VectorRefT<T> out, std::size_t b, std::size_t e) {
+  for (std::size_t i = b; i < e; ++i)
+    for (int c = 0; c < Dim; ++c)
+      if (!finite(out.x[static_cast<std::size_t>(c)][i])) return static_cast<std::int64_t>(i);
+  return -1;
+}
+
 /// class by class, the forces of the springs it is the other end of, by increasing
 /// owner; then the acceleration. The order does not depend on the cut into blocks.
 template <class T, int Dim>
@@ -202,6 +212,7 @@ std::int64_t vertex_sums(const SpringNetwork& net, const ForceTable<T>& forces, 
   std::int64_t bad = -1;
   constexpr std::size_t bits = SpringNetwork::block_bits;
   for (std::size_t x = b >> bits; x << bits < e; ++x) {
+    bool all_finite = true;
     // The block's incoming lists, read through plain pointers in the loop below.
     const std::uint32_t* in_begin[2];
     const Index* in_owner[2];
@@ -229,9 +240,10 @@ std::int64_t vertex_sums(const SpringNetwork& net, const ForceTable<T>& forces, 
       for (int c = 0; c < Dim; ++c) {
         const T a = (acc[c] - drag * s.v[static_cast<std::size_t>(c)][i]) / mi;
         out.x[static_cast<std::size_t>(c)][i] = a;
-        if (!std::isfinite(a) && bad < 0) bad = static_cast<std::int64_t>(i);
+        all_finite = all_finite & finite(a);  // no branch: the check costs a compare
       }
     }
+    if (!all_finite && bad < 0) bad = first_non_finite<T, Dim>(out, base, end);
   }
   return bad;
 }

@@ -3,6 +3,7 @@
 // pulls its own forces from its incidence lists in a fixed order, so the result is
 // the same for any number of threads, bit for bit.
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -25,6 +26,19 @@ struct MassRef {
   const double* per_vertex = nullptr;  // null: uniform
   double of(std::size_t i) const { return per_vertex ? per_vertex[i] : uniform; }
 };
+
+/// The check every kernel fuses into its pass over the vertices, so that a run stops
+/// at the first non-finite value. Defining TOPOCOLL_UNCHECKED_KERNELS compiles it away:
+/// only bench_guard_unchecked does, to measure what the check costs.
+template <class T>
+inline bool finite(T x) {
+#ifdef TOPOCOLL_UNCHECKED_KERNELS
+  (void)x;
+  return true;
+#else
+  return std::isfinite(x);
+#endif
+}
 
 /// Where a kernel writes: `dim` components.
 template <class T>

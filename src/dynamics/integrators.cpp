@@ -1,6 +1,7 @@
 #include "topocoll/dynamics/integrators.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "core/check.hpp"
 

@@ -7,6 +7,7 @@
 #include "core/check.hpp"
 #include "core/parallel.hpp"
 #include "dynamics/integrators/step.hpp"
+#include "dynamics/stability.hpp"
 
 namespace topocoll {
 
@@ -266,6 +267,11 @@ std::int64_t Mechanics::run(const Run& r) {
     r.progress(*this);
   }
   return taken;
+}
+
+StiffestMode Mechanics::stiffest_mode() const {
+  const_cast<Mechanics*>(this)->refresh();
+  return detail::stiffest_mode(work_->net, options_.springs, work_->mass);
 }
 
 Diagnostics Mechanics::diagnostics() const {

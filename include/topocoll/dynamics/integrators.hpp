@@ -28,6 +28,22 @@ const std::vector<Integrator>& all_integrators();
 /// The nominal order of accuracy.
 int order(Integrator integrator);
 
+/// The stiffest mode of a spring network, from a bound (Gershgorin's) on the
+/// eigenvalues of M^-1 K: omega^2 <= max over vertices of 2 sum(k) / m. An upper bound,
+/// so stable_dt from it is on the safe side.
+struct StiffestMode {
+  double omega = 0;  ///< angular frequency bound, rad per time unit
+  double zeta = 0;   ///< its damping ratio, (2 sum(mu) + drag) / (2 m omega) at that vertex
+};
+
+/// The stability table: the largest dt at which `integrator` keeps the damped mode
+/// x'' = -omega^2 x - 2 zeta omega x' bounded, from the spectral radius of the
+/// scheme's one-step map on it. Undamped: symplectic_euler, verlet 2 / omega; rk4
+/// 2 sqrt(2) / omega; euler, paper_euler 0 (they need damping: 2 zeta / omega when
+/// zeta is small; a limit below 1e-4 / omega is reported as 0). Heavy damping lowers every explicit limit
+/// (symplectic_euler: 2 / (omega (zeta + sqrt(zeta^2 + 1)))). implicit_euler, dopri5: infinity.
+double stable_dt(Integrator integrator, StiffestMode mode);
+
 /// paper_euler, euler, symplectic_euler, verlet, rk4.
 struct ExplicitOptions {
   double dt = 0.01;  ///< time step (> 0, finite)

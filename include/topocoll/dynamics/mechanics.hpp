@@ -88,6 +88,9 @@ class Mechanics {
   std::int64_t solver_iterations() const { return solver_iterations_; }
 
   Diagnostics diagnostics() const;
+  /// The bound on the springs' stiffest mode; stable_dt(options().integrator.integrator,
+  /// stiffest_mode()) is the stability table's largest dt. Cost: O(springs).
+  StiffestMode stiffest_mode() const;
   /// The spring rest length scale at time t: min(1, t / ramp_time).
   double ramp(double t) const;
 

@@ -112,7 +112,7 @@ void accept(StepContext& step, double h, double grow) {
     for (std::size_t c = 0; c < dims; ++c) {
       w.p[c][i] = w.tmp_p[c * n + i];
       w.v[c][i] = w.tmp_v[c * n + i];
-      ok = ok && std::isfinite(w.p[c][i]) && std::isfinite(w.v[c][i]);
+      ok = ok & finite(w.p[c][i]) & finite(w.v[c][i]);
     }
     return ok;
   }));

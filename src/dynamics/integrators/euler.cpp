@@ -19,7 +19,7 @@ void euler_step(StepContext& step, StateColumns<T>& w) {
                               const T v_old = w.v[c][i];
                               w.v[c][i] = v_old + h * w.acc[c * n + i];
                               w.p[c][i] += h * v_old;
-                              ok = ok && std::isfinite(w.p[c][i]) && std::isfinite(w.v[c][i]);
+                              ok = ok & finite(w.p[c][i]) & finite(w.v[c][i]);
                             }
                             return ok;
                           }),

@@ -169,7 +169,8 @@ void implicit_euler_step(StepContext& step) {
   const ImplicitSolve solve = implicit_euler_solve(w.net, step.model, w.current(step.dim), w.mass, t1,
                                                    options, w.threads, w.dv, w.implicit_geometry);
   if (solve.bad_vertex >= 0)
-    non_finite(step.steps, step.time, solve.bad_vertex, w.current(step.dim), "the spring force");
+    non_finite(step.steps, step.time, solve.bad_vertex, w.current(step.dim), "the spring force",
+               step.stability_hint());
   TC_REQUIRE(std::isfinite(solve.residual) && solve.residual <= options.cg_tolerance * 10, NumericalError,
              "Mechanics: step " << step.steps << " (t = " << step.time
                                 << "): the conjugate-gradient solve of implicit_euler"
@@ -182,7 +183,7 @@ void implicit_euler_step(StepContext& step) {
     for (std::size_t c = 0; c < dims; ++c) {
       w.v[c][i] += w.dv[c * n + i];
       w.p[c][i] += dt * w.v[c][i];
-      ok = ok && std::isfinite(w.p[c][i]) && std::isfinite(w.v[c][i]);
+      ok = ok & finite(w.p[c][i]) & finite(w.v[c][i]);
     }
     return ok;
   }));

@@ -20,7 +20,7 @@ void paper_euler_step(StepContext& step, StateColumns<T>& w) {
                               w.v[c][i] = v_old + h * w.a[c][i];
                               w.p[c][i] += h * v_old;
                               w.a[c][i] = w.acc[c * n + i];
-                              ok = ok && std::isfinite(w.p[c][i]) && std::isfinite(w.v[c][i]);
+                              ok = ok & finite(w.p[c][i]) & finite(w.v[c][i]);
                             }
                             return ok;
                           }),

@@ -62,7 +62,7 @@ void rk4_step(StepContext& step, StateColumns<T>& w) {
                             for (std::size_t c = 0; c < dims; ++c) {
                               w.p[c][i] += sixth * w.sum_p[c * n + i];
                               w.v[c][i] += sixth * w.sum_v[c * n + i];
-                              ok = ok && std::isfinite(w.p[c][i]) && std::isfinite(w.v[c][i]);
+                              ok = ok & finite(w.p[c][i]) & finite(w.v[c][i]);
                             }
                             return ok;
                           }),

@@ -82,11 +82,11 @@ struct MechanicsWorkspace : StateColumns<double> {
   SingleState single;
 };
 
-/// The NumericalError of a non-finite value at `vertex`, naming its field.
+/// The NumericalError of a non-finite value at `vertex`, naming its field, then `hint`.
 [[noreturn]] void non_finite(std::int64_t step, double time, std::int64_t vertex, const StateRef& s,
-                             const char* what);
+                             const char* what, const std::string& hint);
 [[noreturn]] void non_finite(std::int64_t step, double time, std::int64_t vertex, const StateRefT<float>& s,
-                             const char* what);
+                             const char* what, const std::string& hint);
 
 /// One step of the Mechanics as an integrator sees it: the workspace, the options,
 /// and the Mechanics' clock and counters, which the step advances (all but `steps`,
@@ -107,15 +107,29 @@ struct StepContext {
   template <class T>
   void forces(const StateRefT<T>& s, double t, VectorRefT<T> out) const {
     const std::int64_t bad = accelerations(w.net, model, s, t, w.mass, out, w.threads);
-    if (bad >= 0) non_finite(steps, time, bad, s, "the spring force");
+    if (bad >= 0) non_finite(steps, time, bad, s, "the spring force", stability_hint());
   }
-  /// Reports the first vertex a pass over `state` left non-finite (if bad >= 0) as a NumericalError.
+  /// Reports the first vertex at or after `from` that a pass over `state` left
+  /// non-finite (if from >= 0, see vertex_pass) as a NumericalError.
   template <class T>
-  void finish(std::int64_t bad, const StateColumns<T>& state) const {
+  void finish(std::int64_t from, const StateColumns<T>& state) const {
+    if (from < 0) return;
+    const StateRefT<T> s = state.current(dim);
+    const auto finite_at = [&](std::size_t i) {
+      for (std::size_t c = 0; c < static_cast<std::size_t>(dim); ++c)
+        if (!finite(s.p[c][i]) || !finite(s.v[c][i])) return false;
+      return true;
+    };
+    auto vertex = static_cast<std::size_t>(from);
+    while (vertex + 1 < s.n && finite_at(vertex)) ++vertex;
     // last_dt is still the previous step's: for fixed steps, time + last_dt is where this one ends.
-    if (bad >= 0) non_finite(steps + 1, time + last_dt, bad, state.current(dim), "the state");
+    non_finite(steps + 1, time + last_dt, static_cast<std::int64_t>(vertex), s, "the state",
+               stability_hint());
   }
   void finish(std::int64_t bad) const { finish(bad, static_cast<const StateColumns<double>&>(w)); }
+  /// The stability table's dt for this integrator at the network's stiffness, beside
+  /// the dt in use: what an error on a non-finite value suggests.
+  std::string stability_hint() const;
   /// The acceleration scratch of `state`.
   template <class T>
   VectorRefT<T> acc(StateColumns<T>& state) const {
@@ -124,19 +138,20 @@ struct StepContext {
   VectorRef acc() const { return acc<double>(w); }
 };
 
-/// A pass over the vertices that writes new values and reports the first vertex
-/// whose values are not finite (-1 if none).
+/// A pass over the vertices that writes new values: body(i) updates vertex i and
+/// returns whether its new values are finite, without branching (`ok & finite(x)`),
+/// so that the check costs a compare per value. Returns the start of the first block
+/// holding a non-finite value (finish() finds the vertex there), or -1.
 template <class Body>
 std::int64_t vertex_pass(std::size_t n, int threads, Body&& body) {
   const std::size_t blocks = (n + parallel_block - 1) / parallel_block;
   std::vector<std::int64_t> bad(std::max<std::size_t>(blocks, 1), -1);
   parallel_blocks(n, threads, [&](std::size_t b, std::size_t e) {
     for (std::size_t s = b; s < e; s += parallel_block) {
-      std::int64_t first = -1;
+      bool all_finite = true;
       const std::size_t stop = std::min(e, s + parallel_block);
-      for (std::size_t i = s; i < stop; ++i)
-        if (!body(i) && first < 0) first = static_cast<std::int64_t>(i);
-      bad[s / parallel_block] = first;
+      for (std::size_t i = s; i < stop; ++i) all_finite = all_finite & body(i);
+      bad[s / parallel_block] = all_finite ? -1 : static_cast<std::int64_t>(s);
     }
   });
   for (std::int64_t x : bad)

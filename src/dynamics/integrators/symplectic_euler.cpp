@@ -18,7 +18,7 @@ void symplectic_euler_step(StepContext& step, StateColumns<T>& w) {
                             for (std::size_t c = 0; c < dims; ++c) {
                               w.v[c][i] = w.v[c][i] + h * w.acc[c * n + i];
                               w.p[c][i] += h * w.v[c][i];
-                              ok = ok && std::isfinite(w.p[c][i]) && std::isfinite(w.v[c][i]);
+                              ok = ok & finite(w.p[c][i]) & finite(w.v[c][i]);
                             }
                             return ok;
                           }),

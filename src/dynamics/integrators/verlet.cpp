@@ -32,7 +32,7 @@ void verlet_step(StepContext& step, StateColumns<T>& w) {
                               w.tmp_v[c * n + i] = v_half + half * w.a[c][i];  // predicted end velocity
                               w.v[c][i] = v_half;
                               w.p[c][i] += h * v_half;
-                              ok = ok && std::isfinite(w.p[c][i]) && std::isfinite(v_half);
+                              ok = ok & finite(w.p[c][i]) & finite(v_half);
                             }
                             return ok;
                           }),
@@ -46,7 +46,7 @@ void verlet_step(StepContext& step, StateColumns<T>& w) {
                             for (std::size_t c = 0; c < dims; ++c) {
                               w.v[c][i] += half * w.acc[c * n + i];
                               w.a[c][i] = w.acc[c * n + i];
-                              ok = ok && std::isfinite(w.v[c][i]);
+                              ok = ok & finite(w.v[c][i]);
                             }
                             return ok;
                           }),

@@ -209,3 +209,43 @@ TEST_CASE("the mechanics follows a topology change") {
   REQUIRE(m.network().springs() == s.count(1) + 2 * s.count(2));
   for (double x : s.field(0, "px").values<double>()) REQUIRE(std::isfinite(x));
 }
+
+TEST_CASE("the stability table, computed from each scheme's one-step map") {
+  const double w = 10.0;
+  auto limit = [&](Integrator i, double zeta) { return stable_dt(i, StiffestMode{w, zeta}) * w; };
+  // Undamped, the map's eigenvalues sit on the unit circle up to the limit, where they
+  // meet (a defective map, whose powers grow slowly): found within 0.1%, below it.
+  for (auto [integrator, exact] :
+       {std::pair{Integrator::symplectic_euler, 2.0}, std::pair{Integrator::verlet, 2.0},
+        std::pair{Integrator::rk4, 2 * std::sqrt(2.0)}}) {
+    CHECK(limit(integrator, 0) == Approx(exact).epsilon(1e-3));
+    CHECK(limit(integrator, 0) <= exact * (1 + 1e-12));
+  }
+  CHECK(limit(Integrator::euler, 0) == 0);
+  CHECK(limit(Integrator::paper_euler, 0) == 0);
+  for (double zeta : {0.1, 1.0, 10.0}) {
+    INFO(zeta);
+    // Jury's conditions on symplectic Euler's 2x2 map: w h (zeta + sqrt(zeta^2 + 1)) < 2.
+    CHECK(limit(Integrator::symplectic_euler, zeta) == Approx(2 / (zeta + std::sqrt(zeta * zeta + 1))));
+  }
+  CHECK(limit(Integrator::euler, 0.1) == Approx(0.2));  // |1 + h lambda| < 1: 2 zeta
+  CHECK(std::isinf(stable_dt(Integrator::implicit_euler, StiffestMode{w, 0})));
+  CHECK(std::isinf(stable_dt(Integrator::dopri5, StiffestMode{w, 0})));
+}
+
+TEST_CASE("a run beyond the table's dt stops with the table's dt in the error") {
+  Complex c = line(2);
+  c.field(0, "px").values<double>()[1] = 1.1;
+  MechanicsOptions o;
+  o.integrator.integrator = Integrator::verlet;
+  o.springs.sides = {100.0, 0.0};
+  o.springs.rest_start = o.springs.rest_end = 1.0;
+  const double table = 2 / std::sqrt(200.0);  // one spring between two unit masses: exact
+  o.integrator.set_dt(1.05 * table);
+  Mechanics m(c, o);
+  REQUIRE(m.stiffest_mode().omega == Approx(std::sqrt(200.0)));
+  Mechanics::Run run;
+  run.max_steps = 100000;
+  CHECK_THROWS_WITH(m.run(run), Catch::Contains("stability table gives dt < 0.141") &&
+                                    Catch::Contains("take a smaller dt") && Catch::Contains("vertex "));
+}
