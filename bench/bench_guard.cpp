@@ -34,7 +34,8 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[++i]);
     if (!std::strcmp(argv[i], "--integrators")) {
       integrators.clear();
-      for (char* t = std::strtok(argv[++i], ","); t; t = std::strtok(nullptr, ",")) integrators.emplace_back(t);
+      for (char* t = std::strtok(argv[++i], ","); t; t = std::strtok(nullptr, ","))
+        integrators.emplace_back(t);
     }
   }
 #ifdef TOPOCOLL_UNCHECKED_KERNELS
@@ -60,7 +61,8 @@ int main(int argc, char** argv) {
       run.max_steps = m.steps() + steps;
       const auto t0 = std::chrono::steady_clock::now();
       m.run(run);
-      per_step.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / steps);
+      per_step.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+                         steps);
     }
     // The tab-separated line bench_guard.py reads.
     std::printf("%s\t%s\t%d\t%.6g\n", variant, name.c_str(), size, median(per_step));

@@ -38,6 +38,8 @@ void bind_errors(py::module_& m) {
       PyErr_SetString(render_error.ptr(), e.what());
     } catch (const NumericalError& e) {
       PyErr_SetString(PyExc_FloatingPointError, e.what());
+    } catch (const ResourceError& e) {
+      PyErr_SetString(PyExc_MemoryError, e.what());
     }
   });
 }

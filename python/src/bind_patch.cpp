@@ -165,7 +165,8 @@ void bind_apply_patch(py::module_& m) {
   m.def("apply_patch", &apply_from_python<CompiledPatch>, py::arg("complex"), py::arg("patch"),
         py::arg("strategy"), py::arg("iterations"), py::arg("until_fixpoint"), py::arg("seed"),
         py::arg("first_step"), py::arg("threads"), py::arg("parameters"), py::arg("progress"),
-        py::arg("every"));
+        py::arg("every"), py::arg("max_cells") = 0, py::arg("max_bytes") = 0);
+  m.def("default_max_bytes", &default_max_bytes);
 }
 
 void bind_patch_models(py::module_& m) {

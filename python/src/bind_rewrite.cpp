@@ -290,7 +290,7 @@ void bind_apply(py::module_& m) {
   m.def("apply", &apply_from_python<CompiledTransformation>, py::arg("complex"), py::arg("transformation"),
         py::arg("strategy"), py::arg("iterations"), py::arg("until_fixpoint"), py::arg("seed"),
         py::arg("first_step"), py::arg("threads"), py::arg("parameters"), py::arg("progress"),
-        py::arg("every"));
+        py::arg("every"), py::arg("max_cells") = 0, py::arg("max_bytes") = 0);
 }
 
 void bind_transformation_models(py::module_& m) {

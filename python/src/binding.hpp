@@ -57,9 +57,11 @@ template <class Compiled>
 Dict apply_from_python(Complex& c, const Compiled& rewriting, const std::string& strategy,
                        std::int64_t iterations, bool until_fixpoint, std::uint64_t seed,
                        std::int64_t first_step, int threads, const Dict& parameters, py::object progress,
-                       std::int64_t every) {
-  const ApplyOptions o = python_options(strategy, iterations, until_fixpoint, seed, first_step, threads,
-                                        parameters, std::move(progress), every);
+                       std::int64_t every, std::int64_t max_cells, std::size_t max_bytes) {
+  ApplyOptions o = python_options(strategy, iterations, until_fixpoint, seed, first_step, threads, parameters,
+                                  std::move(progress), every);
+  o.max_cells = max_cells;
+  o.max_bytes = max_bytes;
   ApplyResult r;
   {
     py::gil_scoped_release release;

@@ -62,6 +62,7 @@ __all__: list[str] = [
     "colormaps",
     "cube_surface",
     "declare_mechanics_records",
+    "default_max_bytes",
     "expr_accumulator",
     "expr_binary",
     "expr_cell",
@@ -1315,6 +1316,8 @@ def apply(
     parameters: dict[str, typing.Any],
     progress: typing.Any,
     every: typing.SupportsInt | typing.SupportsIndex,
+    max_cells: typing.SupportsInt | typing.SupportsIndex = 0,
+    max_bytes: typing.SupportsInt | typing.SupportsIndex = 0,
 ) -> dict[str, typing.Any]: ...
 def apply_patch(
     complex: Complex,
@@ -1328,6 +1331,8 @@ def apply_patch(
     parameters: dict[str, typing.Any],
     progress: typing.Any,
     every: typing.SupportsInt | typing.SupportsIndex,
+    max_cells: typing.SupportsInt | typing.SupportsIndex = 0,
+    max_bytes: typing.SupportsInt | typing.SupportsIndex = 0,
 ) -> dict[str, typing.Any]: ...
 def closed_ring_of_cubes(
     n: typing.SupportsInt | typing.SupportsIndex,
@@ -1340,6 +1345,7 @@ def colormap(
 def colormaps() -> list[str]: ...
 def cube_surface(a: typing.SupportsFloat | typing.SupportsIndex = 1.0) -> Complex: ...
 def declare_mechanics_records(complex: Complex, embedding: typing.SupportsInt | typing.SupportsIndex) -> None: ...
+def default_max_bytes() -> int: ...
 def expr_accumulator(name: str) -> Expr: ...
 def expr_binary(op: Op, a: Expr, b: Expr) -> Expr: ...
 def expr_cell(element: typing.SupportsInt | typing.SupportsIndex) -> Expr: ...

@@ -746,9 +746,16 @@ class CompiledPatch(CompiledRewriting):
         progress: Callable[[int], Any] | None = None,
         every: int = 100,
         first_step: int = 0,
+        max_cells: int = 0,
+        max_bytes: int = 0,
     ) -> ApplyResult:
         """Applies the patch ``iterations`` times (with ``until_fixpoint``, at most that
         many, stopping after the first step that finds no match).
+
+        A step that would grow the complex past ``max_cells`` cells (all dimensions;
+        0: no cap) or ``max_bytes`` bytes (0: half the machine's memory,
+        ``_core.default_max_bytes()``) raises MemoryError and leaves the complex as
+        it was before that step.
 
         A step matches, chooses (``maximal_parallel``: a maximal set of matches that
         share no cell of a clause not kept, ties broken by ``seed``; ``sequential``:
@@ -773,6 +780,8 @@ class CompiledPatch(CompiledRewriting):
             dict(parameters or {}),
             progress,
             int(every),
+            _check_count("max_cells", max_cells),
+            _check_count("max_bytes", max_bytes),
         )
         return _result(r)
 

@@ -421,6 +421,13 @@ EditCell Editor::checked(EditCell c, int dim, const char* what) const {
   return c;
 }
 
+CellId Editor::total_cells() const {
+  const Counts n = backend_.counts();
+  CellId total = 0;
+  for (CellId x : n) total += x;
+  return total;
+}
+
 EditCell Editor::cell(int d, CellId id) {
   return {d, backend_.cell_slot(d, static_cast<Index>(id))};
 }

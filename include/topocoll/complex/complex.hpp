@@ -78,6 +78,8 @@ struct EditCell {
 class Editor {
  public:
   EditCell cell(int d, CellId id);
+  /// Cells of every dimension the complex holds now, in the middle of the edit.
+  CellId total_cells() const;
   CellId id(EditCell c) const;
   /// False once the cell was removed (or, for a vertex named through a dart of a
   /// contracted edge, merged away).

@@ -54,6 +54,13 @@ class NumericalError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A step would grow the complex past a cap on its cells or bytes (ApplyOptions);
+/// the complex is left as it was before the step.
+class ResourceError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// An operation that would leave the complex in a state the combinatorial map
 /// cannot represent (non-manifold, non-orientable); the complex is left unchanged.
 class TopologyError : public ValueError {

@@ -45,7 +45,18 @@ struct ApplyOptions {
   /// may throw to stop the run (what the last step wrote stays).
   std::function<void(std::int64_t)> progress;
   std::int64_t every = 100;
+  /// Caps on what a patch step may grow the complex to: a step that would pass
+  /// either stops with ResourceError, the complex left as it was before that step.
+  /// max_cells: cells of every dimension together (0: none). max_bytes: the complex's
+  /// memory_bytes(), checked as a cell count at the step's bytes per cell (0: half
+  /// the machine's physical memory, so that an exploding rule stops before the
+  /// kernel's OOM killer stops the process).
+  std::int64_t max_cells = 0;
+  std::size_t max_bytes = 0;
 };
+
+/// The default of ApplyOptions::max_bytes: half the machine's physical memory.
+std::size_t default_max_bytes();
 
 struct ApplyResult {
   /// Steps taken: with until_fixpoint, up to and including the first that found no

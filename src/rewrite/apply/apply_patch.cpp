@@ -1,9 +1,12 @@
 // Applying patches: match, choose non-overlapping matches, evaluate the values on
 // the collection as it was, then commit onto the map — the merges of the step as one
 // sewing batch, the other operations as one edit — and write the values.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -217,6 +220,7 @@ class PatchStepper {
     }
     if (chosen.empty()) return 0;
     const std::vector<Staged> staged = stage(b, all, chosen);
+    cap_ = cell_cap();
     commit(all, chosen, staged);
     return static_cast<std::int64_t>(chosen.size());
   }
@@ -225,6 +229,31 @@ class PatchStepper {
   const std::optional<Renaming>& renamed() const { return renamed_; }
 
  private:
+  /// The cells a step may grow the complex to: max_cells, and max_bytes at the bytes
+  /// per cell the complex has now.
+  CellId cell_cap() const {
+    CellId total = 0;
+    for (CellId x : c_.counts()) total += x;
+    const double per_cell =
+        static_cast<double>(c_.memory_bytes()) / static_cast<double>(std::max<CellId>(total, 1));
+    const std::size_t bytes = o_.max_bytes > 0 ? o_.max_bytes : default_max_bytes();
+    const double from_bytes = static_cast<double>(bytes) / std::max(per_cell, 1.0);
+    CellId cap = from_bytes < 9e18 ? static_cast<CellId>(from_bytes) : std::numeric_limits<CellId>::max();
+    if (o_.max_cells > 0) cap = std::min(cap, o_.max_cells);
+    return cap;
+  }
+
+  /// Checked after each match's operations, inside the edit: passing the cap throws,
+  /// and the edit puts back what the step had done.
+  void check_cap(const Editor& ed) const {
+    const CellId now = ed.total_cells();
+    TC_REQUIRE(now <= cap_, ResourceError,
+               "patch '" << p_.source().name << "': this step would grow the complex past " << cap_
+                         << " cells (" << now << " so far; the caps are max_cells = " << o_.max_cells
+                         << ", max_bytes = " << (o_.max_bytes > 0 ? o_.max_bytes : default_max_bytes())
+                         << "); the complex is left as it was before the step");
+  }
+
   /// A maximal set of matches sharing no cell of a clause that is not kept, greedy
   /// in an order hashed from the seed, the step and each match's cells.
   std::vector<std::size_t> maximal(const PatchMatches& all, std::int64_t s) const {
@@ -369,7 +398,10 @@ class PatchStepper {
       for (std::size_t k = 0; k < K; ++k)
         if (cell[r][k] >= 0) clause_h[r][k] = ed.cell(d_.clauses[k].dim, cell[r][k]);
     }
-    for (std::size_t r = 0; r < cell.size(); ++r) run_ops(ed, clause_h[r], made_h[r]);
+    for (std::size_t r = 0; r < cell.size(); ++r) {
+      run_ops(ed, clause_h[r], made_h[r]);
+      check_cap(ed);
+    }
     for (std::size_t r = 0; r < cell.size(); ++r) {
       for (std::size_t k = 0; k < K; ++k) cell[r][k] = ed.alive(clause_h[r][k]) ? ed.id(clause_h[r][k]) : -1;
       for (std::size_t x = 0; x < d_.created.size(); ++x)
@@ -491,11 +523,19 @@ class PatchStepper {
   const CompiledPatchData& d_;
   const ApplyOptions& o_;
   std::optional<Renaming> renamed_;
+  CellId cap_ = std::numeric_limits<CellId>::max();
 };
 
 }  // namespace
 
+std::size_t default_max_bytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return std::numeric_limits<std::size_t>::max();
+  return static_cast<std::size_t>(pages) * static_cast<std::size_t>(page) / 2;
+}
+
 ApplyResult apply(Complex& complex, const CompiledPatch& patch, const ApplyOptions& o) {
+  TC_REQUIRE(o.max_cells >= 0, ValueError, "apply: max_cells = " << o.max_cells << " must be >= 0");
   TC_REQUIRE(o.iterations >= 0, ValueError, "apply: iterations = " << o.iterations << " must be >= 0");
   TC_REQUIRE(o.every >= 1, ValueError, "apply: every = " << o.every << " must be >= 1");
   TC_REQUIRE(o.threads >= 0, ValueError, "apply: threads = " << o.threads << " must be >= 0");

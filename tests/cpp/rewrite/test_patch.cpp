@@ -13,8 +13,10 @@
 #include "topocoll/complex/builders.hpp"
 #include "topocoll/core/error.hpp"
 #include "topocoll/models/models.hpp"
+#include "topocoll/models/subdivision.hpp"
 #include "topocoll/rewrite/apply.hpp"
 #include "topocoll/rewrite/compiled_patch.hpp"
+#include "topocoll/rewrite/compiled_transformation.hpp"
 
 using namespace topocoll;
 using namespace topocoll::rewrite;
@@ -569,4 +571,33 @@ TEST_CASE("refine checks the surface before changing anything") {
     REQUIRE_THROWS_AS(models::refine(c, models::sierpinski(3), 1), ValueError);
     require_valid(c, {8, 12, 6, 1});
   }
+}
+
+TEST_CASE("a patch step that would pass max_cells is refused, the complex left as it was") {
+  Complex c = triangle();
+  const models::Subdivision scheme = models::sierpinski();
+  models::refine(c, scheme, 1);
+  ApplyOptions o;
+  o.max_cells = 500;
+  bool refused = false;
+  for (int level = 0; level < 10 && !refused; ++level) {
+    for (const Transformation& t : scheme.before) apply(c, CompiledTransformation(t, c));
+    for (const auto* patch : {&scheme.edges, &scheme.faces}) {
+      const Counts before = c.counts();
+      try {
+        apply(c, CompiledPatch(*patch, c), o);
+      } catch (const ResourceError& e) {
+        refused = true;
+        REQUIRE_THAT(std::string(e.what()), Catch::Contains("past 500 cells"));
+        REQUIRE(c.counts() == before);
+        REQUIRE(c.is_valid());
+        break;
+      }
+    }
+    if (!refused)
+      for (const Transformation& t : scheme.after) apply(c, CompiledTransformation(t, c));
+  }
+  REQUIRE(refused);
+  o.max_cells = -1;
+  REQUIRE_THROWS_AS(apply(c, CompiledPatch(scheme.edges, c), o), ValueError);
 }
