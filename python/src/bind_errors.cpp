@@ -1,6 +1,20 @@
+#include <cstring>
+
 #include "binding.hpp"
 
 namespace topocoll::python {
+
+namespace {
+/// Sets the Python error from a C++ message, which may quote bytes of a damaged file
+/// that are not UTF-8: PyErr_SetString would then raise UnicodeDecodeError instead.
+void set_error(PyObject* type, const char* message) {
+  PyObject* text =
+      PyUnicode_DecodeUTF8(message, static_cast<Py_ssize_t>(std::strlen(message)), "backslashreplace");
+  if (!text) return;  // the decode error stays set
+  PyErr_SetObject(type, text);
+  Py_DECREF(text);
+}
+}  // namespace
 
 void bind_errors(py::module_& m) {
   // FieldTypeError is a TypeError and a ValueError; TopologyError a ValueError.
@@ -23,21 +37,21 @@ void bind_errors(py::module_& m) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const TypeError& e) {
-      PyErr_SetString(field_type_error.ptr(), e.what());
+      set_error(field_type_error.ptr(), e.what());
     } catch (const TopologyError& e) {
-      PyErr_SetString(topology_error.ptr(), e.what());
+      set_error(topology_error.ptr(), e.what());
     } catch (const ValueError& e) {
-      PyErr_SetString(PyExc_ValueError, e.what());
+      set_error(PyExc_ValueError, e.what());
     } catch (const KeyError& e) {
-      PyErr_SetString(PyExc_KeyError, e.what());
+      set_error(PyExc_KeyError, e.what());
     } catch (const IndexError& e) {
-      PyErr_SetString(PyExc_IndexError, e.what());
+      set_error(PyExc_IndexError, e.what());
     } catch (const IoError& e) {
-      PyErr_SetString(PyExc_OSError, e.what());
+      set_error(PyExc_OSError, e.what());
     } catch (const RenderError& e) {
-      PyErr_SetString(render_error.ptr(), e.what());
+      set_error(render_error.ptr(), e.what());
     } catch (const NumericalError& e) {
-      PyErr_SetString(PyExc_FloatingPointError, e.what());
+      set_error(PyExc_FloatingPointError, e.what());
     }
   });
 }

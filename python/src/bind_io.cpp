@@ -9,6 +9,9 @@ void bind_io(py::module_& m) {
   m.def(
       "load", [](const std::string& path) { return load(path); }, py::arg("path"),
       py::call_guard<py::gil_scoped_release>());
+  m.def(
+      "read_mesh_text", [](const std::string& path) { return read_mesh_text(path); }, py::arg("path"),
+      py::call_guard<py::gil_scoped_release>());
   m.attr("state_format_version") = state_format_version;
   py::class_<TimeSeriesWriter>(m, "TimeSeriesWriter")
       .def(py::init([](const std::string& path, const std::vector<std::pair<int, std::string>>& fields) {

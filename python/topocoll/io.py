@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Iterable
+from io import StringIO
 from typing import Any
 
 import numpy as np
@@ -110,6 +112,11 @@ def from_meshio(mesh: Any) -> Complex:
         kinds = sorted({b.type for b in blocks})
         raise ValueError(f"the mesh has no hexahedron, triangle, quad or polygon cells (it has {kinds})")
     used = np.unique(cells) if cells is not None else np.unique(np.concatenate(polys))
+    # numpy would read a negative id as counted from the end: a wrong id must not
+    # silently name another point.
+    if used.size and (used[0] < 0 or used[-1] >= points.shape[0]):
+        bad = used[0] if used[0] < 0 else used[-1]
+        raise IndexError(f"a cell names point {bad}, out of range (the mesh has {points.shape[0]} points)")
     compact = used.size != points.shape[0] or not np.array_equal(used, np.arange(points.shape[0]))
     renumber = np.full(points.shape[0], -1, dtype=np.int64)
     renumber[used] = np.arange(used.size)
@@ -130,13 +137,42 @@ def from_meshio(mesh: Any) -> Complex:
     return complex
 
 
+def read_mesh_text(path: str | os.PathLike[str]) -> Complex:
+    """Read an .obj or .off polygon mesh with the engine's own reader (what MGS ``load``
+    and the CLI use; no meshio). OSError names the file and the line at fault."""
+    return Complex(_core.read_mesh_text(os.fspath(path)))
+
+
 def read_mesh(path: str | os.PathLike[str]) -> Complex:
-    """Read any mesh file meshio reads (VTU, MSH, OBJ, ...) into a complex (see :func:`from_meshio`)."""
+    """Read any mesh file meshio reads (VTU, MSH, OBJ, ...) into a complex (see :func:`from_meshio`).
+
+    A file meshio cannot read, or whose cells do not form a complex, raises OSError
+    naming the file and what is wrong."""
     try:
         import meshio
     except ImportError as e:  # pragma: no cover - meshio is a test dependency
         raise ImportError("read_mesh needs meshio: pip install meshio") from e
-    return from_meshio(meshio.read(os.fspath(path)))
+    name = os.fspath(path)
+    mesh = _meshio_read(meshio, name)
+    try:
+        return from_meshio(mesh)
+    except (ValueError, IndexError) as e:
+        raise OSError(f"{name}: the cells do not form a complex: {e}") from e
+
+
+def _meshio_read(meshio: Any, name: str) -> Any:
+    # meshio prints why its reader failed and then calls sys.exit(1), and its readers
+    # raise whatever their parsing hit (ValueError, IndexError, UnicodeDecodeError...):
+    # a bad file must neither end the host process nor surface as a parser's internals.
+    said = StringIO()
+    try:
+        with contextlib.redirect_stdout(said):
+            return meshio.read(name)
+    except OSError as e:
+        raise OSError(f"{name}: cannot read the mesh: {e}") from e
+    except (Exception, SystemExit) as e:  # noqa: BLE001 - see above
+        reason = " ".join(said.getvalue().split()) or f"{type(e).__name__}: {e}"
+        raise OSError(f"{name}: meshio cannot read the mesh: {reason}") from e
 
 
 def _field_name(name: str) -> str:

@@ -290,9 +290,12 @@ Complex from_polygons(std::span<const double> points, int point_dim, std::span<c
                                            << " points)");
       loop.push_back(static_cast<Index>(v));
     }
-    for (std::size_t i = 0; i < loop.size(); ++i)
-      TC_REQUIRE(std::count(loop.begin(), loop.end(), loop[i]) == 1, ValueError,
-                 "from_polygons: polygon " << p << " repeats vertex " << loop[i]);
+    // Sorted, so that a polygon of a million corners is checked in n log n, not n^2.
+    std::vector<Index> sorted = loop;
+    std::sort(sorted.begin(), sorted.end());
+    const auto repeat = std::adjacent_find(sorted.begin(), sorted.end());
+    TC_REQUIRE(repeat == sorted.end(), ValueError,
+               "from_polygons: polygon " << p << " repeats vertex " << *repeat);
     for (std::size_t i = 0; i < loop.size(); ++i)
       in.faces[2].indices.push_back(edge(loop[i], loop[(i + 1) % loop.size()]));
     in.faces[2].offsets.push_back(static_cast<std::int64_t>(in.faces[2].indices.size()));

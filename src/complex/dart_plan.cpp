@@ -1,6 +1,7 @@
 #include "complex/dart_plan.hpp"
 
 #include <algorithm>
+#include <array>
 #include <numeric>
 
 #include "core/check.hpp"
@@ -130,22 +131,27 @@ class SideOrientation {
 
   /// 2D: each edge bounds at most two 2-cells; those two must run it in opposite ways.
   void constrain_2_cells() {
-    const Csr uses = loops_.transpose(static_cast<std::size_t>(in_.count(1)));
-    for (std::size_t e = 0; e < uses.rows(); ++e) {
-      auto fs = uses.row(e);
-      TC_REQUIRE(fs.size() <= 2, TopologyError,
-                 "from_incidence: edge " << e << " bounds " << fs.size()
+    // The uses of each edge (2-cell, position in its loop) in one pass over the loops:
+    // looking the positions up per edge would cost a 2-cell of k edges k^2.
+    const auto n_edges = static_cast<std::size_t>(in_.count(1));
+    std::vector<std::int64_t> count(n_edges, 0);
+    std::vector<std::array<std::pair<Index, std::size_t>, 2>> use(n_edges);
+    for (std::size_t f = 0; f < loops_.rows(); ++f) {
+      auto row = loops_.row(f);
+      for (std::size_t i = 0; i < row.size(); ++i) {
+        const auto e = static_cast<std::size_t>(row[i]);
+        if (count[e] < 2) use[e][static_cast<std::size_t>(count[e])] = {static_cast<Index>(f), i};
+        ++count[e];
+      }
+    }
+    for (std::size_t e = 0; e < n_edges; ++e) {
+      TC_REQUIRE(count[e] <= 2, TopologyError,
+                 "from_incidence: edge " << e << " bounds " << count[e]
                                          << " 2-cells; a 2-map holds at most two per edge (non-manifold)");
-      if (fs.size() < 2) continue;
-      auto position = [&](Index f, std::size_t skip) {
-        auto row = loops_.row(static_cast<std::size_t>(f));
-        std::size_t found = 0;
-        for (std::size_t i = 0; i < row.size(); ++i)
-          if (row[i] == static_cast<Index>(e) && found++ == skip) return i;
-        return std::size_t{0};
-      };
-      const std::size_t i = position(fs[0], 0), j = position(fs[1], fs[0] == fs[1] ? 1 : 0);
-      constrain(fs[0], fs[0], i, fs[1], fs[1], j, static_cast<Index>(e), "2-cell", fs[0]);
+      if (count[e] < 2) continue;
+      const auto [f, i] = use[e][0];
+      const auto [g, j] = use[e][1];
+      constrain(f, f, i, g, g, j, static_cast<Index>(e), "2-cell", f);
     }
   }
 

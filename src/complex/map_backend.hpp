@@ -251,6 +251,8 @@ class MapBackend final : public Backend {
   void link_3_cell(const TopCellDarts& t, const std::vector<Dart>& local, FirstSides& first);
   void link_2_cell(const TopCellDarts& t, const std::vector<Dart>& local, FirstSides& first);
   std::vector<Handle<0>> create_vertices(CellId count, std::span<const double> xyz);
+  template <int i>
+  void check_one_orbit_per_cell();
 
   // -- map_snapshot.hpp ----------------------------------------------------------
   struct OpsDerivation;

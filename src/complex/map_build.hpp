@@ -3,6 +3,7 @@
 // DartPlan, never held in a per-dart table). Included only by map_backend_2/3.cpp.
 #include "complex/dart_plan.hpp"
 #include "complex/map_backend.hpp"
+#include "core/check.hpp"
 
 namespace topocoll::detail {
 
@@ -101,6 +102,33 @@ void MapBackend<D>::link_2_cell(const TopCellDarts& t, const std::vector<Dart>& 
   }
 }
 
+/// The incidence can let cells meet at a vertex or an edge without being glued around
+/// it (two fans of 2-cells sharing only a vertex, two 3-cells sharing only an edge), or
+/// list as one 3-cell two shells that do not touch: the map then has two orbits
+/// carrying one attribute, which CGAL's is_valid() refuses and the edits would corrupt.
+/// The DartPlan sees cells, not orbits; this counts the orbits once the darts exist.
+template <int D>
+template <int i>
+void MapBackend<D>::check_one_orbit_per_cell() {
+  std::vector<std::uint8_t> seen(map_.template attributes<i>().size(), 0);
+  auto cells = map_.template one_dart_per_cell<i>();
+  for (auto it = cells.begin(); it != cells.end(); ++it) {
+    const auto id = static_cast<std::size_t>(map_.template attribute<i>(it)->info());
+    if (seen[id]++ == 0) continue;
+    if constexpr (i == D)
+      TC_FAIL(TopologyError, "from_incidence: " << D << "-cell " << id
+                                                << " is not one piece: its faces form separate shells");
+    else
+      TC_FAIL(TopologyError, "from_incidence: " << (i == 0   ? "vertex "
+                                                    : i == 1 ? "edge "
+                                                             : "2-cell ")
+                                                << id
+                                                << " is pinched: the cells around it form separate fans that "
+                                                   "meet only there; a combinatorial map holds only manifold "
+                                                   "complexes");
+  }
+}
+
 template <int D>
 void MapBackend<D>::build(const IncidenceData& in, std::span<const double> xyz) {
   const DartPlan plan(in);
@@ -121,6 +149,9 @@ void MapBackend<D>::build(const IncidenceData& in, std::span<const double> xyz) 
     else
       link_2_cell(t, local, first);
   });
+  check_one_orbit_per_cell<0>();
+  check_one_orbit_per_cell<1>();
+  if constexpr (D == 3) check_one_orbit_per_cell<3>();
   // The handles by id are the id table the edits keep up to date.
   this->template cells<0>() = std::move(cells.vertices);
   this->template cells<1>() = std::move(cells.edges);

@@ -1,9 +1,11 @@
 #include "io/hdf5_file.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <sstream>
 
 #include "core/check.hpp"
+#include "core/utf8.hpp"
 
 namespace topocoll::io {
 
@@ -199,6 +201,12 @@ bool File::exists(const std::string& path) const {
     if (part.empty()) continue;
     sofar += "/" + part;
     if (H5Lexists(id(), sofar.c_str(), H5P_DEFAULT) <= 0) return false;
+    // An external link would make libhdf5 open whatever file it names: a state file
+    // is self-contained, so one is refused before it is followed.
+    H5L_info_t info;
+    if (H5Lget_info(id(), sofar.c_str(), &info, H5P_DEFAULT) < 0) fail(sofar, "unreadable link");
+    if (info.type == H5L_TYPE_EXTERNAL || info.type >= H5L_TYPE_UD_MIN)
+      fail(sofar, "is a link to another file, which a state file does not hold");
   }
   return true;
 }
@@ -208,6 +216,46 @@ Handle File::open_dataset(const std::string& path) const {
   Handle set(H5Dopen2(id(), path.c_str(), H5P_DEFAULT), H5Dclose);
   if (!set.valid()) fail(path, "not a dataset, or unreadable");
   return set;
+}
+
+namespace {
+/// How much larger than its stored bytes a chunked dataset may be: compression of
+/// real data stays far below; a corrupt shape claiming terabytes goes far beyond.
+constexpr hsize_t max_compression = 1024;
+}  // namespace
+
+hsize_t File::checked_elements(const std::string& path, const std::vector<hsize_t>& dims,
+                               std::size_t element_size) const {
+  hsize_t total = 1;
+  const hsize_t limit = std::numeric_limits<hsize_t>::max() / std::max<std::size_t>(element_size, 1);
+  for (hsize_t d : dims) {
+    if (d != 0 && total > limit / d) fail(path, "a shape whose size overflows");
+    total *= d;
+  }
+  return total;
+}
+
+void File::check_storage(const Handle& set, const std::string& path, hsize_t bytes) const {
+  // Checked before anything is allocated for the data: the shape is the file's word,
+  // and a corrupt or crafted one could ask for any amount of memory.
+  if (bytes == 0) return;
+  Handle plist(H5Dget_create_plist(set.get()), H5Pclose);
+  if (!plist.valid()) fail(path, "unreadable storage properties");
+  if (H5Pget_external_count(plist.get()) > 0)
+    fail(path, "keeps its data in external files, which a state file does not hold");
+  const H5D_layout_t layout = H5Pget_layout(plist.get());
+  if (layout != H5D_CONTIGUOUS && layout != H5D_COMPACT && layout != H5D_CHUNKED)
+    fail(path, "has a storage layout this reader does not read (virtual or unknown)");
+  const hsize_t stored = H5Dget_storage_size(set.get());
+  hsize_t file_size = 0;
+  H5Fget_filesize(id(), &file_size);
+  if (stored > file_size)
+    fail(path, "claims " + std::to_string(stored) + " bytes of data in a file of " +
+                   std::to_string(file_size) + " (truncated or corrupt?)");
+  const bool fits = layout == H5D_CHUNKED ? bytes / max_compression <= stored : bytes == stored;
+  if (!fits)
+    fail(path, "its shape needs " + std::to_string(bytes) + " bytes but the file stores " +
+                   std::to_string(stored) + " for it (truncated, unwritten or corrupt?)");
 }
 
 template <class T>
@@ -226,8 +274,8 @@ std::vector<T> File::read_numeric(const std::string& path, std::vector<hsize_t>&
   if (rank < 0) fail(path, "unreadable shape");
   dims.assign(static_cast<std::size_t>(rank), 0);
   H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
-  hsize_t total = 1;
-  for (hsize_t d : dims) total *= d;
+  const hsize_t total = checked_elements(path, dims, sizeof(T));
+  check_storage(set, path, total * sizeof(T));
   std::vector<T> out(static_cast<std::size_t>(total));
   if (total > 0 && H5Dread(set.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
     fail(path, "cannot read the data (truncated or corrupt file?)");
@@ -262,20 +310,34 @@ std::vector<std::string> File::read_strings(const std::string& path) const {
   if (H5Sget_simple_extent_ndims(space.get()) != 1) fail(path, "expected a one-dimensional dataset");
   hsize_t n = 0;
   H5Sget_simple_extent_dims(space.get(), &n, nullptr);
-  if (!H5Tis_variable_str(type.get())) {
-    const std::size_t width = H5Tget_size(type.get());
-    if (width == 0 || n > max_string_bytes / width)
-      fail(path, std::to_string(n) + " strings of " + std::to_string(width) +
-                     " bytes: too large for a string table");
-    std::vector<char> bytes(width * static_cast<std::size_t>(n));
-    if (n > 0 && H5Dread(set.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()) < 0)
-      fail(path, "cannot read the strings");
-    std::vector<std::string> out;
-    for (std::size_t k = 0; k < n; ++k) out.push_back(without_padding(&bytes[k * width], width));
-    return out;
-  }
+  std::vector<std::string> out = H5Tis_variable_str(type.get()) ? read_variable_strings(set, space, path, n)
+                                                                : read_fixed_strings(set, type, path, n);
+  for (std::size_t k = 0; k < out.size(); ++k)
+    if (!detail::is_valid_utf8(out[k])) fail(path, "string " + std::to_string(k) + " is not valid UTF-8");
+  return out;
+}
+
+std::vector<std::string> File::read_fixed_strings(const Handle& set, const Handle& type,
+                                                  const std::string& path, hsize_t n) const {
+  const std::size_t width = H5Tget_size(type.get());
+  if (width == 0 || n > max_string_bytes / width)
+    fail(path,
+         std::to_string(n) + " strings of " + std::to_string(width) + " bytes: too large for a string table");
+  check_storage(set, path, n * width);
+  std::vector<char> bytes(width * static_cast<std::size_t>(n));
+  if (n > 0 && H5Dread(set.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()) < 0)
+    fail(path, "cannot read the strings");
+  std::vector<std::string> out;
+  for (std::size_t k = 0; k < n; ++k) out.push_back(without_padding(&bytes[k * width], width));
+  return out;
+}
+
+std::vector<std::string> File::read_variable_strings(const Handle& set, const Handle& space,
+                                                     const std::string& path, hsize_t n) const {
   refuse_variable_strings(path);
   if (n > max_string_bytes / sizeof(char*)) fail(path, "too many strings");
+  // Each stored element is a reference of at least one byte into the global heap.
+  check_storage(set, path, n);
   std::vector<char*> ptrs(static_cast<std::size_t>(n), nullptr);
   Handle mem = utf8_string_type();
   if (n > 0 && H5Dread(set.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)
@@ -300,6 +362,7 @@ bool File::has_attribute(const std::string& object, const std::string& name) con
 std::string File::attribute_string(const std::string& object, const std::string& name) const {
   if (!has_attribute(object, name)) fail(object, "missing attribute '" + name + "'");
   Handle a(H5Aopen_by_name(id(), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (!a.valid()) fail(object, "cannot open attribute '" + name + "'");
   Handle type(H5Aget_type(a.get()), H5Tclose);
   if (H5Tget_class(type.get()) != H5T_STRING) fail(object, "attribute '" + name + "' is not a string");
   if (H5Tis_variable_str(type.get())) {
@@ -321,19 +384,31 @@ std::string File::attribute_string(const std::string& object, const std::string&
   return without_padding(bytes.data(), size);
 }
 
-std::int64_t File::attribute_i64(const std::string& object, const std::string& name) const {
+Handle File::open_scalar_attribute(const std::string& object, const std::string& name, bool integer) const {
   if (!has_attribute(object, name)) fail(object, "missing attribute '" + name + "'");
   Handle a(H5Aopen_by_name(id(), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (!a.valid()) fail(object, "cannot open attribute '" + name + "'");
   Handle type(H5Aget_type(a.get()), H5Tclose);
-  if (H5Tget_class(type.get()) != H5T_INTEGER) fail(object, "attribute '" + name + "' is not an integer");
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if (cls != H5T_INTEGER && (integer || cls != H5T_FLOAT))
+    fail(object, "attribute '" + name + "' is not " + (integer ? "an integer" : "a number"));
+  // H5Aread writes every element: an array attribute read into one value would
+  // overrun it, so the attribute must hold exactly one.
+  Handle space(H5Aget_space(a.get()), H5Sclose);
+  if (H5Sget_simple_extent_npoints(space.get()) != 1)
+    fail(object, "attribute '" + name + "' is not a single value");
+  return a;
+}
+
+std::int64_t File::attribute_i64(const std::string& object, const std::string& name) const {
+  Handle a = open_scalar_attribute(object, name, true);
   std::int64_t v = 0;
   if (H5Aread(a.get(), H5T_NATIVE_INT64, &v) < 0) fail(object, "cannot read attribute '" + name + "'");
   return v;
 }
 
 double File::attribute_f64(const std::string& object, const std::string& name) const {
-  if (!has_attribute(object, name)) fail(object, "missing attribute '" + name + "'");
-  Handle a(H5Aopen_by_name(id(), object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  Handle a = open_scalar_attribute(object, name, false);
   double v = 0;
   if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, &v) < 0) fail(object, "cannot read attribute '" + name + "'");
   return v;
@@ -358,6 +433,8 @@ std::vector<std::string> File::members(const std::string& group) const {
     if (H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_INC, &idx, collect_name, &out) < 0)
       fail(group, "cannot list the group");
   }
+  for (const std::string& name : out)
+    if (!detail::is_valid_utf8(name)) fail(group, "has a member whose name is not valid UTF-8");
   return out;
 }
 

@@ -88,6 +88,14 @@ class File {
   void refuse_variable_strings(const std::string& where) const;
   bool variable_strings_ = false;
   Handle open_dataset(const std::string& path) const;
+  Handle open_scalar_attribute(const std::string& object, const std::string& name, bool integer) const;
+  hsize_t checked_elements(const std::string& path, const std::vector<hsize_t>& dims,
+                           std::size_t element_size) const;
+  void check_storage(const Handle& set, const std::string& path, hsize_t bytes) const;
+  std::vector<std::string> read_fixed_strings(const Handle& set, const Handle& type, const std::string& path,
+                                              hsize_t n) const;
+  std::vector<std::string> read_variable_strings(const Handle& set, const Handle& space,
+                                                 const std::string& path, hsize_t n) const;
   template <class T>
   std::vector<T> read_numeric(const std::string& path, std::vector<hsize_t>& dims, H5T_class_t cls,
                               bool is_signed, hid_t mem_type) const;

@@ -1,6 +1,8 @@
 #include "topocoll/io/state.hpp"
 
+#include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "core/atomic_path.hpp"
 #include "core/check.hpp"
@@ -113,12 +115,19 @@ Csr read_csr(const io::File& file, int d, std::int64_t rows_below) {
       file.fail(base + "/faces_offsets", "offsets decrease at row " + std::to_string(i));
   csr.indices.reserve(faces.size());
   for (std::int64_t x : faces) {
-    if (x < 0 || x >= rows_below)
+    if (x < 0 || x >= std::min<std::int64_t>(rows_below, std::numeric_limits<Index>::max()))
       file.fail(base + "/faces",
                 "lists cell " + std::to_string(x) + ", out of range 0.." + std::to_string(rows_below));
     csr.indices.push_back(static_cast<Index>(x));
   }
   return csr;
+}
+
+void check_csr_range(const io::File& file, int d, const Csr& csr, std::int64_t rows_below) {
+  for (Index x : csr.indices)
+    if (x >= rows_below)
+      file.fail(cells_path(d) + "/faces",
+                "lists cell " + std::to_string(x) + ", out of range 0.." + std::to_string(rows_below));
 }
 
 FieldType read_field_type(const io::File& file, const std::string& path) {
@@ -268,24 +277,47 @@ std::pair<int, int> read_header(io::File& file) {
   return {static_cast<int>(D), static_cast<int>(E)};
 }
 
+/// The vertex count, refused before anything is sized by it when no complex could have
+/// that many vertices: ids are 32-bit, and above dimension 1 every vertex is on an edge.
+std::int64_t read_vertex_count(const io::File& file, int D, const Csr& edges) {
+  const std::string path = cells_path(0) + "/count";
+  const std::int64_t n = file.read_scalar_i64(path);
+  if (n < 0) file.fail(path, "negative vertex count " + std::to_string(n));
+  if (n >= std::numeric_limits<Index>::max())
+    file.fail(path, std::to_string(n) + " vertices: more than cell ids can number");
+  if (D >= 2 && static_cast<std::size_t>(n) > edges.nnz())
+    file.fail(path, std::to_string(n) + " vertices, but the edges name only " + std::to_string(edges.nnz()) +
+                        " vertex places (every vertex of a " + std::to_string(D) + "-complex is on an edge)");
+  return n;
+}
+
 IncidenceData read_incidence(const io::File& file, int D) {
   IncidenceData in;
   in.dimension = D;
-  in.vertices = file.read_scalar_i64(cells_path(0) + "/count");
-  if (in.vertices < 0) file.fail(cells_path(0) + "/count", "negative vertex count");
-  for (int d = 1; d <= D; ++d) in.faces[d] = read_csr(file, d, in.count(d - 1));
+  // The edges first, with the ids they list range-checked once the count is known.
+  const std::int64_t unchecked = std::numeric_limits<std::int64_t>::max();
+  in.faces[1] = read_csr(file, 1, unchecked);
+  in.vertices = read_vertex_count(file, D, in.faces[1]);
+  check_csr_range(file, 1, in.faces[1], in.vertices);
+  for (int d = 2; d <= D; ++d) in.faces[d] = read_csr(file, d, in.count(d - 1));
   return in;
 }
 
 /// The vertex positions, interleaved (E per vertex), as Complex::from_incidence takes them.
 std::vector<double> read_positions(const io::File& file, std::size_t n0, int E) {
-  std::vector<double> positions(n0 * static_cast<std::size_t>(E));
+  std::vector<double> positions;
   for (int k = 0; k < E; ++k) {
     std::vector<hsize_t> dims;
     const std::string path = field_path(0, position_names[k]);
     auto p = file.read_f64(path, dims);
     if (dims != std::vector<hsize_t>{n0})
       file.fail(path, "expected " + std::to_string(n0) + " vertex positions");
+    for (std::size_t v = 0; v < n0; ++v)
+      if (!std::isfinite(p[v]))
+        file.fail(path, "the position of vertex " + std::to_string(v) + " is not finite (" +
+                            std::to_string(p[v]) + ")");
+    // Sized only once a dataset of n0 rows has been read: n0 is then backed by data.
+    if (k == 0) positions.resize(n0 * static_cast<std::size_t>(E));
     for (std::size_t v = 0; v < n0; ++v)
       positions[v * static_cast<std::size_t>(E) + static_cast<std::size_t>(k)] = p[v];
   }
@@ -313,7 +345,11 @@ Complex build_complex(const io::File& file, const IncidenceData& in, const std::
 void read_symbols(const io::File& file, Values& values) {
   for (const std::string& s : file.read_strings("/symbols")) {
     if (values.symbols().find(s)) file.fail("/symbols", "symbol '" + s + "' appears twice");
-    values.symbols().intern(s);
+    try {
+      values.symbols().intern(s);
+    } catch (const ValueError& e) {
+      file.fail("/symbols", e.what());
+    }
   }
 }
 
