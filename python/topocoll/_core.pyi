@@ -115,6 +115,7 @@ __all__: list[str] = [
     "patch_split_face",
     "patch_split_volume",
     "patch_with_values",
+    "read_mesh_text",
     "ring",
     "save",
     "save_png",
@@ -1442,6 +1443,7 @@ def patch_split_volume(
     volume: str, loop: collections.abc.Sequence[str], face: str, new_volume: str = ""
 ) -> PatchOp: ...
 def patch_with_values(op: PatchOp, values: collections.abc.Sequence[tuple[str, Expr]]) -> PatchOp: ...
+def read_mesh_text(path: str) -> Complex: ...
 def ring(
     n: typing.SupportsInt | typing.SupportsIndex, a: typing.SupportsFloat | typing.SupportsIndex = 1.0
 ) -> Complex: ...

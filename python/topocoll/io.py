@@ -166,7 +166,7 @@ def _meshio_read(meshio: Any, name: str) -> Any:
     # a bad file must neither end the host process nor surface as a parser's internals.
     said = StringIO()
     try:
-        with contextlib.redirect_stdout(said):
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(StringIO()):
             return meshio.read(name)
     except OSError as e:
         raise OSError(f"{name}: cannot read the mesh: {e}") from e

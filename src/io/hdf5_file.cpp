@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "core/check.hpp"
@@ -146,10 +147,14 @@ Handle fixed_string_type(std::size_t size) {
 /// corrupted size field could ask for.
 constexpr std::size_t max_string_bytes = std::size_t{1} << 30;
 
-std::string without_padding(const char* p, std::size_t size) {
+/// The string before its NUL padding; nullopt if bytes follow the padding (a NUL inside
+/// the string, which a reader stopping at the first NUL would silently cut there).
+std::optional<std::string> without_padding(const char* p, std::size_t size) {
   std::size_t n = 0;
   while (n < size && p[n] != '\0') ++n;
-  return {p, n};
+  for (std::size_t k = n; k < size; ++k)
+    if (p[k] != '\0') return std::nullopt;
+  return std::string(p, n);
 }
 }  // namespace
 
@@ -328,7 +333,11 @@ std::vector<std::string> File::read_fixed_strings(const Handle& set, const Handl
   if (n > 0 && H5Dread(set.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()) < 0)
     fail(path, "cannot read the strings");
   std::vector<std::string> out;
-  for (std::size_t k = 0; k < n; ++k) out.push_back(without_padding(&bytes[k * width], width));
+  for (std::size_t k = 0; k < n; ++k) {
+    auto text = without_padding(&bytes[k * width], width);
+    if (!text) fail(path, "string " + std::to_string(k) + " holds a NUL byte before its end");
+    out.push_back(std::move(*text));
+  }
   return out;
 }
 
@@ -356,7 +365,10 @@ void File::refuse_variable_strings(const std::string& where) const {
 }
 
 bool File::has_attribute(const std::string& object, const std::string& name) const {
-  return H5Aexists_by_name(id(), object.c_str(), name.c_str(), H5P_DEFAULT) > 0;
+  const htri_t found = H5Aexists_by_name(id(), object.c_str(), name.c_str(), H5P_DEFAULT);
+  // An error is not "absent": a damaged header would otherwise read as a foreign file.
+  if (found < 0) fail(object, "cannot read its attributes (looking for '" + name + "'; corrupt file?)");
+  return found > 0;
 }
 
 std::string File::attribute_string(const std::string& object, const std::string& name) const {
@@ -381,7 +393,9 @@ std::string File::attribute_string(const std::string& object, const std::string&
   // Read as stored (no character-set conversion): plain bytes into a buffer of that size.
   std::vector<char> bytes(size);
   if (H5Aread(a.get(), type.get(), bytes.data()) < 0) fail(object, "cannot read attribute '" + name + "'");
-  return without_padding(bytes.data(), size);
+  auto text = without_padding(bytes.data(), size);
+  if (!text) fail(object, "attribute '" + name + "' holds a NUL byte before its end");
+  return *text;
 }
 
 Handle File::open_scalar_attribute(const std::string& object, const std::string& name, bool integer) const {

@@ -163,6 +163,8 @@ std::vector<std::uint8_t> read_presence(const io::File& file, int d, const std::
     std::vector<hsize_t> dims;
     mask = file.read_u8(mask_path, dims);
     if (dims != std::vector<hsize_t>{rows}) file.fail(mask_path, "has the wrong shape");
+    for (std::uint8_t m : mask)
+      if (m > 1) file.fail(mask_path, "holds a mask value that is neither 0 nor 1");
   }
   return mask;
 }

@@ -39,7 +39,8 @@ topocoll_test(test_render
 topocoll_test(test_io
   io/test_state.cpp
   io/test_time_series.cpp
-  io/test_mesh_text.cpp)
+  io/test_mesh_text.cpp
+  io/test_malformed_files.cpp)
 
 
 # The installed package works for a project of one's own (find_package + link).
@@ -54,6 +55,7 @@ topocoll_test(test_dynamics
   dynamics/test_spring_updates.cpp)
 # The I/O tests break files on purpose with the raw HDF5 API.
 target_link_libraries(test_io PRIVATE hdf5::hdf5)
+target_compile_definitions(test_io PRIVATE TOPOCOLL_FILE_CORPUS="${PROJECT_SOURCE_DIR}/tests/python/corpus/files")
 topocoll_test(test_rewrite
   rewrite/test_compile.cpp
   rewrite/test_patch_compile.cpp
