@@ -445,6 +445,7 @@ def fuzz(a: argparse.Namespace) -> int:
         shutil.rmtree(work, ignore_errors=True)
         if log:
             log.close()
+    print(f"fuzz_files: --seed {a.seed}; rerun one file with --count past it and --keep")
     print_table(tally, files, time.monotonic() - start, worker.restarts)
     return 1 if tally.bugs else 0
 
