@@ -111,6 +111,35 @@ def _off_text(c: Any) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _as_version_1(source: Path, out: Path) -> Path:
+    """A format-version-1 file: the same state with variable-length strings."""
+    import h5py
+    import numpy as np
+
+    shutil.copyfile(source, out)
+    with h5py.File(out, "a") as f:
+        objects = [f] + [f[p] for p in _all_datasets(f)]
+        for obj in objects:
+            for k in list(obj.attrs):
+                if isinstance(obj.attrs[k], bytes):
+                    obj.attrs[k] = obj.attrs[k].decode()  # h5py writes a str variable-length
+        for path in _all_datasets(f):
+            if f[path].dtype.kind == "S":
+                data = [x.decode() for x in f[path][()]]
+                del f[path]
+                f.create_dataset(path, data=np.array(data, dtype=object), dtype=h5py.string_dtype())
+        f.attrs["format_version"] = np.int64(1)
+    return out
+
+
+def _all_datasets(f: Any) -> list[str]:
+    import h5py
+
+    names: list[str] = []
+    f.visititems(lambda name, obj: names.append(name) if isinstance(obj, h5py.Dataset) else None)
+    return names
+
+
 def build_seeds(folder: Path) -> list[Seed]:
     """Small valid files, each a different layout the loader must accept."""
     import topocoll as tc
@@ -133,6 +162,7 @@ def build_seeds(folder: Path) -> list[Seed]:
         path = folder / f"{name}.h5"
         tc.save(c, path)
         seeds.append(Seed(name, path, "state", c.dimension))
+    seeds.append(Seed("v1fields2d", _as_version_1(folder / "fields2d.h5", folder / "v1fields2d.h5"), "state", 2))
     for name, c in {"cube": tc.cube_surface(), "ico": tc.icosahedron()}.items():
         for suffix, text in ((".obj", _obj_text(c)), (".off", _off_text(c))):
             path = folder / f"{name}{suffix}"

@@ -285,6 +285,10 @@ def _header(rng: random.Random, f: h5py.File) -> str:
 def _absurd_count(rng: random.Random, f: h5py.File) -> str:
     value = rng.choice(ABSURD_COUNTS + [_count(f, 0) + 1, _count(f, 0) - 1, 0])
     _rewrite(f, "cells/0/count", np.int64(value))
+    if rng.random() < 0.3:
+        # Without positions nothing but the count says how many vertices there are.
+        f.attrs["embedding_dimension"] = np.int64(0)
+        return f"count={value}, embedding_dimension=0"
     return f"count={value}"
 
 

@@ -156,7 +156,7 @@ def read_mesh(path: str | os.PathLike[str]) -> Complex:
     mesh = _meshio_read(meshio, name)
     try:
         return from_meshio(mesh)
-    except (ValueError, IndexError) as e:
+    except (ValueError, IndexError, OverflowError, TypeError) as e:  # what a wrong id, size or value raises
         raise OSError(f"{name}: the cells do not form a complex: {e}") from e
 
 

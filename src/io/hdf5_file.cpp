@@ -240,7 +240,7 @@ hsize_t File::checked_elements(const std::string& path, const std::vector<hsize_
   return total;
 }
 
-void File::check_storage(const Handle& set, const std::string& path, hsize_t bytes) const {
+void File::check_storage(const Handle& set, const std::string& path, hsize_t bytes, bool exact) const {
   // Checked before anything is allocated for the data: the shape is the file's word,
   // and a corrupt or crafted one could ask for any amount of memory.
   if (bytes == 0) return;
@@ -257,7 +257,8 @@ void File::check_storage(const Handle& set, const std::string& path, hsize_t byt
   if (stored > file_size)
     fail(path, "claims " + std::to_string(stored) + " bytes of data in a file of " +
                    std::to_string(file_size) + " (truncated or corrupt?)");
-  const bool fits = layout == H5D_CHUNKED ? bytes / max_compression <= stored : bytes == stored;
+  const bool fits =
+      layout == H5D_CHUNKED ? bytes / max_compression <= stored : (exact ? bytes == stored : bytes <= stored);
   if (!fits)
     fail(path, "its shape needs " + std::to_string(bytes) + " bytes but the file stores " +
                    std::to_string(stored) + " for it (truncated, unwritten or corrupt?)");
@@ -345,8 +346,9 @@ std::vector<std::string> File::read_variable_strings(const Handle& set, const Ha
                                                      const std::string& path, hsize_t n) const {
   refuse_variable_strings(path);
   if (n > max_string_bytes / sizeof(char*)) fail(path, "too many strings");
-  // Each stored element is a reference of at least one byte into the global heap.
-  check_storage(set, path, n);
+  // Each element is stored as a reference into the global heap, of some bytes: the
+  // count is bounded by what is stored, not equal to it.
+  check_storage(set, path, n, false);
   std::vector<char*> ptrs(static_cast<std::size_t>(n), nullptr);
   Handle mem = utf8_string_type();
   if (n > 0 && H5Dread(set.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data()) < 0)

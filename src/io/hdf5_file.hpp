@@ -91,7 +91,9 @@ class File {
   Handle open_scalar_attribute(const std::string& object, const std::string& name, bool integer) const;
   hsize_t checked_elements(const std::string& path, const std::vector<hsize_t>& dims,
                            std::size_t element_size) const;
-  void check_storage(const Handle& set, const std::string& path, hsize_t bytes) const;
+  /// Refuses a dataset whose shape (`bytes` of data: exactly, or at least when not
+  /// `exact`) the file's stored bytes cannot hold, before anything is allocated for it.
+  void check_storage(const Handle& set, const std::string& path, hsize_t bytes, bool exact = true) const;
   std::vector<std::string> read_fixed_strings(const Handle& set, const Handle& type, const std::string& path,
                                               hsize_t n) const;
   std::vector<std::string> read_variable_strings(const Handle& set, const Handle& space,

@@ -279,27 +279,37 @@ std::pair<int, int> read_header(io::File& file) {
   return {static_cast<int>(D), static_cast<int>(E)};
 }
 
-/// The vertex count, refused before anything is sized by it when no complex could have
-/// that many vertices: ids are 32-bit, and above dimension 1 every vertex is on an edge.
-std::int64_t read_vertex_count(const io::File& file, int D, const Csr& edges) {
+/// Vertices of a 1-complex on no edge and without positions, which the file holds
+/// nothing for but the count: a few are plausible, 2^31 a corrupt count to refuse
+/// before the complex is sized by it.
+constexpr std::size_t max_bare_vertices = std::size_t{1} << 20;
+
+/// The vertex count, refused before anything is sized by it when the file cannot back
+/// it: ids are 32-bit; above dimension 1 every vertex is on an edge; in dimension 1,
+/// the positions (read next) back it, else the edges and a few bare vertices.
+std::int64_t read_vertex_count(const io::File& file, int D, int E, const Csr& edges) {
   const std::string path = cells_path(0) + "/count";
   const std::int64_t n = file.read_scalar_i64(path);
   if (n < 0) file.fail(path, "negative vertex count " + std::to_string(n));
   if (n >= std::numeric_limits<Index>::max())
     file.fail(path, std::to_string(n) + " vertices: more than cell ids can number");
-  if (D >= 2 && static_cast<std::size_t>(n) > edges.nnz())
+  const auto count = static_cast<std::size_t>(n);
+  if (D >= 2 && count > edges.nnz())
     file.fail(path, std::to_string(n) + " vertices, but the edges name only " + std::to_string(edges.nnz()) +
                         " vertex places (every vertex of a " + std::to_string(D) + "-complex is on an edge)");
+  if (D == 1 && E == 0 && count > edges.nnz() + max_bare_vertices)
+    file.fail(path, std::to_string(n) +
+                        " vertices with no positions, most on no edge: the file does not hold them");
   return n;
 }
 
-IncidenceData read_incidence(const io::File& file, int D) {
+IncidenceData read_incidence(const io::File& file, int D, int E) {
   IncidenceData in;
   in.dimension = D;
   // The edges first, with the ids they list range-checked once the count is known.
   const std::int64_t unchecked = std::numeric_limits<std::int64_t>::max();
   in.faces[1] = read_csr(file, 1, unchecked);
-  in.vertices = read_vertex_count(file, D, in.faces[1]);
+  in.vertices = read_vertex_count(file, D, E, in.faces[1]);
   check_csr_range(file, 1, in.faces[1], in.vertices);
   for (int d = 2; d <= D; ++d) in.faces[d] = read_csr(file, d, in.count(d - 1));
   return in;
@@ -384,7 +394,7 @@ void read_fields(const io::File& file, Values& values, int D, const Counts& coun
 
 Complex read_state(io::File& file) {
   const auto [D, E] = read_header(file);
-  const IncidenceData in = read_incidence(file, D);
+  const IncidenceData in = read_incidence(file, D, E);
   const std::vector<double> positions = read_positions(file, static_cast<std::size_t>(in.vertices), E);
   Complex complex = build_complex(file, in, positions, E);
   Values& values = complex.values();

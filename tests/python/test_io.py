@@ -125,3 +125,22 @@ def test_a_failed_series_is_discarded(tmp_path):
         with tc.TimeSeriesWriter(tmp_path / "bad.h5", fields=[(0, "nope")]) as series:
             series.write(tc.grid(2, 2), 0.0)
     assert os.listdir(tmp_path) == []
+
+
+def test_a_version_1_file_with_variable_length_string_tables_loads(tmp_path, sheet):
+    # Version 1 wrote every string variable-length: the tables too, stored as heap
+    # references (16 bytes each), which the size checks must not take for a wrong shape.
+    decorate(sheet)
+    path = tmp_path / "v1.h5"
+    tc.save(sheet, path)
+    with h5py.File(path, "a") as f:
+        tables = ["symbols"] + [f"records/{name}/{part}" for name in f["records"] for part in ("fields", "types")]
+        for table in tables:
+            text = [x.decode() for x in f[table][()]]
+            del f[table]
+            f.create_dataset(table, data=np.array(text, dtype=object), dtype=h5py.string_dtype())
+        f.attrs["format"] = "topocoll"  # a str: h5py writes it variable-length
+        f.attrs["format_version"] = 1
+    back = tc.load(path)
+    assert back.symbols == sheet.symbols and back.record_types == sheet.record_types
+    assert back.is_valid()
