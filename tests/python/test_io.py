@@ -144,3 +144,19 @@ def test_a_version_1_file_with_variable_length_string_tables_loads(tmp_path, she
     back = tc.load(path)
     assert back.symbols == sheet.symbols and back.record_types == sheet.record_types
     assert back.is_valid()
+
+
+def test_cells_that_a_map_cannot_hold_in_one_piece_are_refused_naming_the_cells(tmp_path):
+    # Cubes 0 and 2 of a row of three listed as one 3-cell: every edge of it bounds two
+    # of its faces, but its faces form two separate shells (two orbits of one cell).
+    path = tmp_path / "shells.h5"
+    tc.save(tc.sheet(3, 1), path)
+    with h5py.File(path, "a") as f:
+        offsets, faces = f["cells/3/faces_offsets"][:], f["cells/3/faces"][:]
+        rows = [faces[offsets[i] : offsets[i + 1]] for i in range(3)]
+        merged = [np.concatenate([rows[0], rows[2]]), rows[1]]
+        del f["cells/3/faces_offsets"], f["cells/3/faces"]
+        f["cells/3/faces_offsets"] = np.array([0, len(merged[0]), len(merged[0]) + len(merged[1])], dtype=np.int64)
+        f["cells/3/faces"] = np.concatenate(merged).astype(np.int64)
+    with pytest.raises(OSError, match=r"shells.h5': /cells: .*3-cell 0 is not one piece"):
+        tc.load(path)
