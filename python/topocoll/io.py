@@ -153,11 +153,34 @@ def read_mesh(path: str | os.PathLike[str]) -> Complex:
     except ImportError as e:  # pragma: no cover - meshio is a test dependency
         raise ImportError("read_mesh needs meshio: pip install meshio") from e
     name = os.fspath(path)
+    _check_off_counts(name)
     mesh = _meshio_read(meshio, name)
     try:
         return from_meshio(mesh)
     except (ValueError, IndexError, OverflowError, TypeError) as e:  # what a wrong id, size or value raises
         raise OSError(f"{name}: the cells do not form a complex: {e}") from e
+
+
+def _check_off_counts(name: str) -> None:
+    # meshio's OFF reader allocates what the header's counts ask before reading any
+    # value (np.fromfile with count=): a count the file's bytes cannot hold (a vertex
+    # takes at least 6, "0 0 0\n", a triangle 8) is refused first.
+    if not name.lower().endswith(".off") or not os.path.isfile(name):
+        return
+    with open(name, "rb") as f:
+        head = f.read(65536).decode("latin-1").splitlines()
+    lines = [line.split() for line in head[1:] if line.strip() and not line.lstrip().startswith("#")]
+    try:
+        vertices, faces = int(lines[0][0]), int(lines[0][1])
+    except (IndexError, ValueError):
+        return  # meshio says what is wrong with the header
+    size = os.path.getsize(name)
+    if vertices < 0 or faces < 0:
+        raise OSError(f"{name}: the header declares a negative count ({vertices} vertices, {faces} faces)")
+    if 6 * vertices + 8 * faces > size + 1:
+        raise OSError(
+            f"{name}: the header declares {vertices} vertices and {faces} faces, more than its {size} bytes hold"
+        )
 
 
 def _meshio_read(meshio: Any, name: str) -> Any:

@@ -36,3 +36,19 @@ def test_triangles_and_polygons():
 def test_unsupported_meshes():
     with pytest.raises(ValueError, match="no hexahedron"):
         tc.from_meshio(meshio.Mesh(np.zeros((2, 3)), [("line", np.array([[0, 1]]))]))
+
+
+def test_an_off_header_the_file_cannot_hold_is_refused_before_meshio_reads(tmp_path):
+    # meshio would allocate 2^31 faces' worth before reading one (an abort under ASan).
+    path = tmp_path / "big.off"
+    path.write_text("OFF\n3 2147483648 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+    with pytest.raises(OSError, match=r"big.off: the header declares 3 vertices and 2147483648 faces"):
+        tc.read_mesh(path)
+
+
+def test_what_meshio_cannot_read_is_an_oserror_naming_the_file(tmp_path):
+    # meshio prints the reason and calls sys.exit(1); the reason becomes the message.
+    path = tmp_path / "quads.off"
+    path.write_text("OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n")
+    with pytest.raises(OSError, match=r"quads.off: meshio cannot read the mesh: Can only read triangular faces"):
+        tc.read_mesh(path)
