@@ -76,6 +76,69 @@ void Values::check_cell(int d, CellId c, const char* where) const {
                    << t.rows() << ")");
 }
 
+namespace {
+
+/// The limits a raw write can break: the symbols interned, the cells per dimension.
+struct StoredLimits {
+  std::size_t symbols = 0;
+  std::array<std::size_t, max_dimension + 1> cells{};
+};
+
+template <class T>
+T stored(const Column& column, std::size_t row) {
+  T v{};
+  std::memcpy(&v, column.row_bytes(row), sizeof v);
+  return v;
+}
+
+/// Why row `row` of the column holds a value its type cannot, or "" (the common case,
+/// without building a string).
+std::string stored_value_problem(const Column& column, std::size_t row, const StoredLimits& limits) {
+  switch (column.type().kind()) {
+    case FieldKind::boolean: {
+      const auto b = stored<std::uint8_t>(column, row);
+      if (b > 1) return "bool byte " + std::to_string(b) + " is neither 0 nor 1";
+      return "";
+    }
+    case FieldKind::symbol: {
+      const auto id = stored<std::int32_t>(column, row);
+      if (!column.present(row) || (id >= 0 && static_cast<std::size_t>(id) < limits.symbols)) return "";
+      return "symbol id " + std::to_string(id) + " is not in the symbol table (" +
+             std::to_string(limits.symbols) + " symbols)";
+    }
+    case FieldKind::cell: {
+      const auto id = stored<CellId>(column, row);
+      const int k = column.type().cell_dim();
+      const auto n = static_cast<CellId>(limits.cells[static_cast<std::size_t>(k)]);
+      if (!column.present(row) || (id >= -1 && id < n)) return "";
+      return "cell reference " + std::to_string(id) + " is out of range for dimension " + std::to_string(k) +
+             " (-1 or 0.." + std::to_string(n - 1) + ")";
+    }
+    default:
+      return "";
+  }
+}
+
+}  // namespace
+
+std::string Values::invalid_stored_value() const {
+  StoredLimits limits;
+  limits.symbols = symbols_.size();
+  for (int d = 0; d <= dimension_; ++d) limits.cells[static_cast<std::size_t>(d)] = tables_[d].rows();
+  for (int d = 0; d <= dimension_; ++d)
+    for (const auto& column : tables_[d].columns()) {
+      const FieldKind kind = column->type().kind();
+      if (kind != FieldKind::boolean && kind != FieldKind::symbol && kind != FieldKind::cell) continue;
+      for (std::size_t row = 0; row < column->rows(); ++row) {
+        const std::string problem = stored_value_problem(*column, row, limits);
+        if (!problem.empty())
+          return "field '" + column->name() + "' of dimension " + std::to_string(d) + ", cell " +
+                 std::to_string(row) + ": " + problem;
+      }
+    }
+  return "";
+}
+
 Value Values::read_value(const Column& column, std::size_t row) const {
   const std::byte* p = column.row_bytes(row);
   switch (column.type().kind()) {
@@ -110,11 +173,24 @@ Value Values::read_value(const Column& column, std::size_t row) const {
   return 0.0;
 }
 
+void Values::check_storable(const std::string& field, const Value& value) const {
+  if (const auto* s = std::get_if<Symbol>(&value))
+    TC_REQUIRE(s->id >= 0 && static_cast<std::size_t>(s->id) < symbols_.size(), IndexError,
+               "field '" << field << "': symbol id " << s->id << " is not in the symbol table");
+  if (const auto* r = std::get_if<CellRef>(&value))
+    TC_REQUIRE(
+        r->id >= -1 && r->dim >= 0 && r->dim <= dimension_ &&
+            (r->id == -1 || static_cast<std::size_t>(r->id) < tables_[r->dim].rows()),
+        IndexError,
+        "field '" << field << "': cell reference " << r->id << " is out of range for dimension " << r->dim);
+}
+
 void Values::write_value(Column& column, std::size_t row, const Value& value) {
   const FieldType type = column.type();
   TC_REQUIRE(type_of(value) == type, TypeError,
              "field '" << column.name() << "' has type " << type.name() << ", cannot store a "
                        << type_of(value).name() << " value");
+  check_storable(column.name(), value);
   std::byte* p = column.row_bytes(row);
   switch (type.kind()) {
     case FieldKind::float64:
@@ -126,23 +202,12 @@ void Values::write_value(Column& column, std::size_t row, const Value& value) {
     case FieldKind::boolean:
       *p = std::byte(std::get<bool>(value) ? 1 : 0);
       break;
-    case FieldKind::symbol: {
-      const Symbol s = std::get<Symbol>(value);
-      TC_REQUIRE(s.id >= 0 && static_cast<std::size_t>(s.id) < symbols_.size(), IndexError,
-                 "field '" << column.name() << "': symbol id " << s.id << " is not in the symbol table");
-      std::memcpy(p, &s.id, 4);
+    case FieldKind::symbol:
+      std::memcpy(p, &std::get<Symbol>(value).id, 4);
       break;
-    }
-    case FieldKind::cell: {
-      const CellRef r = std::get<CellRef>(value);
-      TC_REQUIRE(r.id >= -1 && r.dim <= dimension_ &&
-                     (r.id == -1 || static_cast<std::size_t>(r.id) < tables_[r.dim].rows()),
-                 IndexError,
-                 "field '" << column.name() << "': cell reference " << r.id
-                           << " is out of range for dimension " << r.dim);
-      std::memcpy(p, &r.id, 8);
+    case FieldKind::cell:
+      std::memcpy(p, &std::get<CellRef>(value).id, 8);
       break;
-    }
     case FieldKind::vector:
       std::memcpy(p, std::get<std::vector<double>>(value).data(), type.row_size());
       break;
@@ -158,16 +223,18 @@ Record Values::record(int d, CellId c) const {
   return out;
 }
 
-void Values::fuse(int d, CellId c, const Record& r) {
-  check_cell(d, c, "Values::fuse");
-  // Check every type before writing anything, so that a bad record changes nothing.
+void Values::check_record(int d, const Record& r, const char* where) const {
   for (const auto& [name, value] : r) {
+    const FieldType type = type_of(value);  // ValueError for a vector no field type holds
     if (const Column* column = tables_[d].find(name))
-      TC_REQUIRE(column->type() == type_of(value), TypeError,
-                 "Values::fuse: field '" << name << "' of dimension " << d << " has type "
-                                         << column->type().name() << ", cannot store a "
-                                         << type_of(value).name() << " value");
+      TC_REQUIRE(column->type() == type, TypeError,
+                 where << ": field '" << name << "' of dimension " << d << " has type "
+                       << column->type().name() << ", cannot store a " << type.name() << " value");
+    check_storable(name, value);
   }
+}
+
+void Values::write_record(int d, CellId c, const Record& r) {
   for (const auto& [name, value] : r) {
     Column* column = tables_[d].find(name);
     if (!column) column = &tables_[d].add(name, type_of(value), false);
@@ -175,15 +242,20 @@ void Values::fuse(int d, CellId c, const Record& r) {
   }
 }
 
+void Values::fuse(int d, CellId c, const Record& r) {
+  check_cell(d, c, "Values::fuse");
+  // Every type and value is checked before anything is written (a symbol or a cell
+  // reference out of range too), so that a bad record changes nothing.
+  check_record(d, r, "Values::fuse");
+  write_record(d, c, r);
+}
+
 void Values::replace(int d, CellId c, const Record& r) {
   check_cell(d, c, "Values::replace");
-  for (const auto& [name, value] : r) {
-    if (const Column* column = tables_[d].find(name))
-      TC_REQUIRE(column->type() == type_of(value), TypeError,
-                 "Values::replace: field '" << name << "' has type " << column->type().name());
-  }
+  // Checked before the cell's fields are cleared: a bad record leaves its value as it was.
+  check_record(d, r, "Values::replace");
   for (const auto& column : tables_[d].columns()) column->set_present(static_cast<std::size_t>(c), false);
-  fuse(d, c, r);
+  write_record(d, c, r);
 }
 
 void Values::set(int d, CellId c, std::string_view field, const Value& value) {

@@ -97,6 +97,14 @@ class Values {
   void add_merge_hook(int d, MergeHook hook);
   void add_split_hook(int d, SplitHook hook);
 
+  /// The first stored value its type cannot hold, described ("field 's' of
+  /// dimension 2, cell 0: symbol id 3 is not in the symbol table (2 symbols)"), or
+  /// "" if there is none: a symbol id not in the table or a cell reference out of
+  /// range on a cell that has the field, a bool byte other than 0 or 1 on any row.
+  /// The API's writes cannot make these; raw writes (numpy views) can, and a saved
+  /// file holding them would not load. O(rows x fields).
+  std::string invalid_stored_value() const;
+
   /// Cost: O(rows x fields): every column is copied.
   Values clone() const;
 
@@ -106,6 +114,11 @@ class Values {
   friend struct detail::ValuesEditAccess;
 
   void check_cell(int d, CellId c, const char* where) const;
+  /// TypeError if a field of r exists with another type; IndexError for a symbol or a
+  /// cell reference out of range. Writes nothing.
+  void check_record(int d, const Record& r, const char* where) const;
+  void check_storable(const std::string& field, const Value& value) const;
+  void write_record(int d, CellId c, const Record& r);
   void write_value(Column& column, std::size_t row, const Value& value);
   Value read_value(const Column& column, std::size_t row) const;
 

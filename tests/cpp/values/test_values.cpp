@@ -89,3 +89,42 @@ TEST_CASE("merge and split policies") {
   REQUIRE(t.rows() == 2);
   REQUIRE(std::get<std::int64_t>(values.get(0, 1, "count")) == 3);
 }
+
+TEST_CASE("raw writes the types cannot hold are found, on the cells that have the field") {
+  Values values(2, {3, 2, 1, 0});
+  REQUIRE(values.invalid_stored_value().empty());
+  Column& state = values.table(2).add("state", FieldType::symbol());  // id 0, no symbol yet
+  REQUIRE(values.invalid_stored_value() ==
+          "field 'state' of dimension 2, cell 0: symbol id 0 is not in the "
+          "symbol table (0 symbols)");
+  values.symbols().intern("cell");
+  REQUIRE(values.invalid_stored_value().empty());
+  state.values<std::int32_t>()[0] = 5;  // a raw write, as through a numpy view
+  REQUIRE(values.invalid_stored_value().find("symbol id 5") != std::string::npos);
+  state.set_present(0, false);  // what an absent cell holds is not read
+  REQUIRE(values.invalid_stored_value().empty());
+
+  Column& ref = values.table(0).add("e", FieldType::cell(1));
+  ref.values<std::int64_t>()[2] = 2;  // the complex has two edges: 0 and 1
+  REQUIRE(values.invalid_stored_value() ==
+          "field 'e' of dimension 0, cell 2: cell reference 2 is out of range for dimension 1 (-1 or 0..1)");
+  ref.values<std::int64_t>()[2] = -1;  // no cell
+  REQUIRE(values.invalid_stored_value().empty());
+
+  Column& flag = values.table(1).add("on", FieldType::boolean(), false);
+  reinterpret_cast<std::uint8_t*>(flag.bytes())[1] = 7;  // the loader reads every bool row
+  REQUIRE(values.invalid_stored_value().find("cell 1: bool byte 7") != std::string::npos);
+}
+
+TEST_CASE("fuse and replace check every value before writing: a bad one changes nothing") {
+  Values values(2, {3, 2, 0, 0});
+  values.fuse(0, 1, Record{{"m", 2.0}});
+  // The reference is checked with the types: before, the new field 'e' was added and
+  // 'm' written before the reference failed, and replace cleared the cell first.
+  CHECK_THROWS_AS(values.fuse(0, 1, Record{{"m", 5.0}, {"e", CellRef{1, 7}}}), IndexError);
+  CHECK_THROWS_AS(values.replace(0, 1, Record{{"s", Symbol{3}}}), IndexError);
+  CHECK_THROWS_AS(values.replace(0, 1, Record{{"w", std::vector<double>{}}}), ValueError);  // no vec0
+  REQUIRE(!values.table(0).contains("e"));
+  REQUIRE(!values.table(0).contains("s"));
+  REQUIRE(values.record(0, 1) == Record{{"m", 2.0}});
+}
