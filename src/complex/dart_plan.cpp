@@ -1,6 +1,7 @@
 #include "complex/dart_plan.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <numeric>
 
 #include "core/check.hpp"
@@ -23,6 +24,7 @@ DartPlan::DartPlan(const IncidenceData& incidence) : in_(incidence), dim_(incide
   check_ranges();
   check_purity();
   orient();
+  check_stars();
 }
 
 void DartPlan::check_ranges() const {
@@ -198,14 +200,23 @@ class SideOrientation {
     }
   }
 
-  /// The flip of every side: the lowest side of each component keeps its stored direction.
-  std::vector<std::uint8_t> flips(std::size_t sides) {
+  /// The flip of every side: the lowest side of each component whose 2-cell has a
+  /// direction of its own keeps its stored direction. A 2-cell of one or two edges
+  /// lists the same edges both ways round: taking its direction would orient its
+  /// component by loop_vertices' choice, not by the cells' stored order, and a saved
+  /// complex would load reversed.
+  std::vector<std::uint8_t> flips(std::size_t sides, const std::function<Index(std::size_t)>& face_of_side) {
     std::vector<std::uint8_t> flip(sides, 0);
     std::vector<std::int8_t> base(sides, -1);
+    for (const bool directed_only : {true, false})
+      for (std::size_t s = 0; s < sides; ++s) {
+        if (directed_only && loops_.row_size(static_cast<std::size_t>(face_of_side(s))) < 3) continue;
+        auto [r, p] = uf_.find_with_parity(static_cast<Index>(s));
+        if (base[static_cast<std::size_t>(r)] < 0)
+          base[static_cast<std::size_t>(r)] = static_cast<std::int8_t>(p);
+      }
     for (std::size_t s = 0; s < sides; ++s) {
       auto [r, p] = uf_.find_with_parity(static_cast<Index>(s));
-      if (base[static_cast<std::size_t>(r)] < 0)
-        base[static_cast<std::size_t>(r)] = static_cast<std::int8_t>(p);
       flip[s] = p ^ static_cast<std::uint8_t>(base[static_cast<std::size_t>(r)]);
     }
     return flip;
@@ -249,7 +260,90 @@ class SideOrientation {
   std::vector<Index> starts_;
 };
 
+/// The k-cells of each row of `rows` (a CSR of lower cells per top cell or wall),
+/// through `cells_of`, sorted and without repeats.
+Csr cells_per_row(std::size_t count, const std::function<void(std::size_t, std::vector<Index>&)>& cells_of) {
+  Csr out;
+  out.offsets.reserve(count + 1);
+  std::vector<Index> row;
+  for (std::size_t r = 0; r < count; ++r) {
+    row.clear();
+    cells_of(r, row);
+    std::sort(row.begin(), row.end());
+    row.erase(std::unique(row.begin(), row.end()), row.end());
+    out.push_row(row);
+  }
+  return out;
+}
+
+/// A k-cell (k <= D - 2) of a map has one star: the top cells around it are joined
+/// through the (D-1)-cells ("walls") they share that contain it. Two fans of
+/// triangles meeting at a vertex (a bowtie), or two cubes sharing only an edge, have
+/// two; from such a mesh the map's cell would be two cells under one attribute (an
+/// invalid map), so it is refused. Cost: O(incidences of the k-cells with the top
+/// cells), one union-find entry per incidence.
+void check_stars(const char* kind, std::size_t cells, const Csr& cells_of_top, const Csr& tops_of_wall,
+                 const Csr& cells_of_wall, const char* top_kind) {
+  const Csr star = cells_of_top.transpose(cells);  // k-cell -> its top cells, ascending
+  UnionFind joined(star.nnz());
+  auto entry = [&](Index x, Index top) {
+    const auto row = star.row(static_cast<std::size_t>(x));
+    return static_cast<Index>(star.offsets[static_cast<std::size_t>(x)] +
+                              (std::lower_bound(row.begin(), row.end(), top) - row.begin()));
+  };
+  for (std::size_t w = 0; w < tops_of_wall.rows(); ++w) {
+    const auto tops = tops_of_wall.row(w);
+    if (tops.size() != 2 || tops[0] == tops[1]) continue;
+    for (Index x : cells_of_wall.row(w)) joined.unite(entry(x, tops[0]), entry(x, tops[1]));
+  }
+  for (std::size_t x = 0; x < star.rows(); ++x) {
+    const auto begin = static_cast<Index>(star.offsets[x]), end = static_cast<Index>(star.offsets[x + 1]);
+    std::size_t parts = 0;
+    for (Index i = begin; i < end; ++i) parts += joined.find(i) == i ? 1 : 0;
+    TC_REQUIRE(parts <= 1, TopologyError,
+               "from_incidence: " << kind << " " << x << " is where " << parts << " separate groups of "
+                                  << top_kind
+                                  << " meet, joined by no cell around it (non-manifold); a "
+                                     "combinatorial map holds one fan or cycle of cells around each "
+                                  << kind);
+  }
+}
+
 }  // namespace
+
+void DartPlan::check_stars() const {
+  const Csr& edges = in_.faces[1];
+  const Csr& loops = in_.faces[2];
+  std::vector<Index> sv;
+  auto loop_of = [&](Index f, std::vector<Index>& out) {
+    loop_vertices(f, sv);
+    out.insert(out.end(), sv.begin(), sv.end());
+  };
+  const auto vertices = static_cast<std::size_t>(in_.vertices);
+  if (dim_ == 2) {
+    const Csr faces_of_edge = loops.transpose(edges.rows());
+    const Csr vertices_of_face = cells_per_row(
+        loops.rows(), [&](std::size_t f, std::vector<Index>& out) { loop_of(static_cast<Index>(f), out); });
+    topocoll::detail::check_stars("vertex", vertices, vertices_of_face, faces_of_edge, edges, "2-cells");
+    return;
+  }
+  const Csr& vols = in_.faces[3];
+  const Csr volumes_of_face = vols.transpose(loops.rows());
+  const Csr vertices_of_face = cells_per_row(
+      loops.rows(), [&](std::size_t f, std::vector<Index>& out) { loop_of(static_cast<Index>(f), out); });
+  const Csr vertices_of_volume = cells_per_row(vols.rows(), [&](std::size_t c, std::vector<Index>& out) {
+    for (Index f : vols.row(c)) loop_of(f, out);
+  });
+  topocoll::detail::check_stars("vertex", vertices, vertices_of_volume, volumes_of_face, vertices_of_face,
+                                "3-cells");
+  const Csr edges_of_volume = cells_per_row(vols.rows(), [&](std::size_t c, std::vector<Index>& out) {
+    for (Index f : vols.row(c)) {
+      const auto row = loops.row(static_cast<std::size_t>(f));
+      out.insert(out.end(), row.begin(), row.end());
+    }
+  });
+  topocoll::detail::check_stars("edge", edges.rows(), edges_of_volume, volumes_of_face, loops, "3-cells");
+}
 
 void DartPlan::orient() {
   const Csr& loops = in_.faces[2];
@@ -261,7 +355,8 @@ void DartPlan::orient() {
     orientation.constrain_sides_of_2_cells();
     orientation.constrain_3_cells();
   }
-  flip_ = orientation.flips(sides);
+  flip_ = orientation.flips(
+      sides, [&](std::size_t s) { return dim_ == 3 ? in_.faces[3].indices[s] : static_cast<Index>(s); });
   total_darts_ = 0;
   if (dim_ == 2) {
     total_darts_ = static_cast<std::int64_t>(loops.nnz());

@@ -43,6 +43,8 @@ class DartPlan {
   void check_ranges() const;
   void check_purity() const;
   void orient();
+  /// Every vertex (and, in 3D, edge) has one connected star of top cells.
+  void check_stars() const;
 
   const IncidenceData& in_;
   int dim_;

@@ -71,7 +71,10 @@ class MapBackend final : public Backend {
   using Handle = typename Map::template Attribute_handle<i>::type;
 
   MapBackend() = default;
-  MapBackend(const MapBackend& other) : map_(other.map_) { index_cells(); }
+  MapBackend(const MapBackend& other) : map_(other.map_) {
+    index_cells();
+    keep_cell_darts(other);
+  }
 
   // map_build.hpp
   void build(const IncidenceData& in, std::span<const double> xyz);
@@ -223,6 +226,11 @@ class MapBackend final : public Backend {
   }
   /// Builds the id table from the attributes (after a build or a copy).
   void index_cells();
+  /// After a copy: gives every cell the copy of the dart it has in `other`. CGAL's
+  /// copy gives each cell the first of its darts that a hash map keyed by addresses
+  /// yields, and edits start from a cell's dart: without this, a copy (and a copy of
+  /// it) edits differently from the original, by the memory layout.
+  void keep_cell_darts(const MapBackend& other);
 
   /// One dart of each i-cell, by id.
   template <int i>

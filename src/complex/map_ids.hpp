@@ -2,6 +2,7 @@
 // MapBackend: the cells' ids and attributes as a whole: counts, renumbering after
 // an edit, the validity check, memory and points. Included only by map_backend_2/3.cpp.
 #include <string>
+#include <unordered_map>
 
 #include "complex/map_backend.hpp"
 
@@ -34,6 +35,25 @@ void MapBackend<D>::index_cells_of() {
 template <int D>
 void MapBackend<D>::index_cells() {
   for_each_dim([&](auto i) { index_cells_of<i>(); });
+}
+
+template <int D>
+void MapBackend<D>::keep_cell_darts(const MapBackend& other) {
+  // CGAL's copy makes the darts in the order of the original's, into an empty
+  // container: the k-th dart of the copy is the copy of the k-th of the original.
+  TC_REQUIRE(map_.number_of_darts() == other.map_.number_of_darts(), std::logic_error,
+             "internal error: a copied map has " << map_.number_of_darts() << " darts, not "
+                                                 << other.map_.number_of_darts());
+  std::unordered_map<const void*, Dart> copy_of;
+  copy_of.reserve(map_.number_of_darts());
+  auto mine = m().darts().begin();
+  for (auto theirs = other.m().darts().begin(); theirs != other.m().darts().end(); ++theirs, ++mine)
+    copy_of.emplace(&*theirs, mine);
+  for_each_dim([&](auto i) {
+    auto& table = cells<i>();
+    const auto& original = other.template cells<i>();
+    for (std::size_t id = 0; id < table.size(); ++id) table[id]->set_dart(copy_of.at(&*original[id]->dart()));
+  });
 }
 
 template <int D>

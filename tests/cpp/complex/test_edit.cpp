@@ -349,3 +349,37 @@ TEST_CASE(
     random_edits(c, 40, 11);
   }
 }
+
+namespace {
+
+/// Every cell's faces and every vertex's position: what an edit's result is made of.
+std::vector<std::vector<CellId>> cells_and_points(const Complex& c) {
+  std::vector<std::vector<CellId>> out;
+  for (int d = 1; d <= c.dimension(); ++d)
+    for (CellId i = 0; i < c.count(d); ++i) {
+      const auto f = c.faces(d, i);
+      out.emplace_back(f.begin(), f.end());
+    }
+  auto px = c.field(0, "px").values<const double>();
+  for (CellId v = 0; v < c.count(0); ++v) out.push_back({static_cast<CellId>(std::llround(px[v] * 1e9))});
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("edit: a copy, and a copy of a copy, edit exactly as the original does") {
+  // Each cell of a copy starts its edits from the copy of the original's dart (not
+  // from whichever dart CGAL's address-keyed copy met first).
+  const std::vector<std::function<Complex()>> builders{[] { return icosahedron(); },
+                                                       [] { return grid(3, 2); }};
+  for (const auto& build : builders)
+    for (CellId e = 0; e < build().count(1); ++e) {
+      Complex original = build();
+      Complex copy = build().copy().copy();
+      const Renaming a = original.edit([&](Editor& ed) { ed.contract(ed.cell(1, e)); });
+      const Renaming b = copy.edit([&](Editor& ed) { ed.contract(ed.cell(1, e)); });
+      INFO("edge " << e);
+      REQUIRE(cells_and_points(copy) == cells_and_points(original));
+      for (int d = 0; d <= original.dimension(); ++d) REQUIRE(a.table(d) == b.table(d));
+    }
+}

@@ -1,7 +1,9 @@
+#include <array>
 #include <cmath>
 
 #include "check_complex.hpp"
 #include "topocoll/complex/builders.hpp"
+#include "topocoll/core/error.hpp"
 
 using namespace topocoll;
 using topocoll::testing::require_valid;
@@ -116,4 +118,44 @@ TEST_CASE("from_arrays rejects what a combinatorial map cannot hold") {
   CHECK_THROWS_AS(from_arrays(p, 3, std::vector<CellId>{0, 1, 1}, CellShape::triangle), ValueError);
   const std::vector<double> bad{0, 0, 0, 1, 0, 0, 0, std::nan(""), 0};
   CHECK_THROWS_AS(from_arrays(bad, 3, std::vector<CellId>{0, 1, 2}, CellShape::triangle), ValueError);
+}
+
+TEST_CASE("from_arrays refuses cells that meet only at a vertex, which a map cannot hold") {
+  // Each would be one vertex attribute over two vertex orbits: CGAL's is_valid() failed.
+  const std::vector<double> p{0, 0, 0, 1, 0, 0, 0, 1, 0, -1, 0, 0, 0, -1, 0};
+  const std::vector<CellId> bowtie{0, 1, 2, 0, 3, 4};
+  CHECK_THROWS_WITH(from_arrays(p, 3, bowtie, CellShape::triangle),
+                    Catch::Contains("vertex 0 is where 2 separate groups of 2-cells meet"));
+  // A quad and a triangle closed around vertex 2 (fine), a third triangle on vertex 3 only.
+  const std::vector<double> q{0, 0, 1, 0, 1, 1, 0, 1, 2, 2, 3, 2};
+  const std::vector<std::int64_t> offsets{0, 4, 7, 10};
+  const std::vector<CellId> polygons{0, 1, 2, 3, 1, 2, 3, 3, 4, 5};
+  CHECK_THROWS_AS(from_polygons(q, 2, offsets, polygons), TopologyError);
+  std::vector<double> cubes;
+  for (int k = 0; k < 2; ++k)
+    for (const auto& [x, y, z] : std::vector<std::array<double, 3>>{
+             {0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}})
+      for (double c : {x + k, y + k, z + k}) cubes.push_back(c);
+  cubes.resize(15 * 3);  // the second cube's vertex 0 is the first cube's vertex 6
+  const std::vector<CellId> corner{0, 1, 2, 3, 4, 5, 6, 7, 6, 8, 9, 10, 11, 12, 13, 14};
+  CHECK_THROWS_WITH(from_arrays(cubes, 3, corner, CellShape::hexahedron),
+                    Catch::Contains("vertex 6 is where 2 separate groups of 3-cells meet"));
+}
+
+TEST_CASE("from_incidence orients a component by a 2-cell whose edge list has a direction") {
+  // 2-cell 0 is a 2-gon (edges 1, 0 between vertices 0 and 1): its list reads the same
+  // both ways round. 2-cell 1, a triangle on edge 1, must keep its stored cyclic order:
+  // a saved complex whose lowest 2-cell is a 2-gon loaded with every 2-cell reversed.
+  IncidenceData in;
+  in.dimension = 2;
+  in.vertices = 3;
+  for (const std::vector<Index>& e : std::vector<std::vector<Index>>{{0, 1}, {0, 1}, {1, 2}, {0, 2}})
+    in.faces[1].push_row(e);
+  in.faces[2].push_row(std::vector<Index>{1, 0});
+  in.faces[2].push_row(std::vector<Index>{1, 2, 3});
+  const std::vector<double> xyz{0, 0, 0, 1, 0, 0, 0, 1, 0};
+  const Complex c = Complex::from_incidence(in, xyz, 3);
+  require_valid(c, {3, 4, 2, 0});
+  const auto triangle = c.faces(2, 1);
+  REQUIRE(std::vector<CellId>(triangle.begin(), triangle.end()) == std::vector<CellId>{1, 2, 3});
 }
