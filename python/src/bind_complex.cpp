@@ -36,6 +36,13 @@ std::vector<double> flat_points(const py::array_t<double, py::array::c_style | p
   return std::vector<double>(points.data(), points.data() + points.size());
 }
 
+bool is_position(const Complex& x, const std::string& name) {
+  const std::array<const char*, 3> names{"px", "py", "pz"};
+  for (int k = 0; k < x.embedding_dimension() && k < 3; ++k)
+    if (name == names[static_cast<std::size_t>(k)]) return true;
+  return false;
+}
+
 Record to_record(Values& values, const Dict& d) {
   Record r;
   for (auto [k, v] : d) {
@@ -142,7 +149,16 @@ void bind_fields(py::class_<Complex>& c) {
           },
           py::arg("dim"), py::arg("name"), py::arg("type"), py::arg("present") = true)
       .def(
-          "remove_field", [](Complex& x, int d, const std::string& name) { x.fields(d).remove(name); },
+          "remove_field",
+          [](Complex& x, int d, const std::string& name) {
+            // The positions are the complex's embedding: without one, what it saved would
+            // not load (the loader builds the complex from them).
+            if (d == 0 && is_position(x, name))
+              throw ValueError("remove_field: '" + name +
+                               "' is a position of the vertices (embedding_dimension " +
+                               std::to_string(x.embedding_dimension()) + "), which a complex keeps");
+            x.fields(d).remove(name);
+          },
           py::arg("dim"), py::arg("name"))
       .def(
           "set_all_present",

@@ -1,11 +1,40 @@
+#include <array>
+#include <cmath>
+
 #include "binding.hpp"
 
 namespace topocoll::python {
 
+namespace {
+
+/// Why a file saved from `c` would not load, or "": numpy views can store what the
+/// loader refuses (a symbol id not interned, a cell reference out of range, a
+/// non-finite position).
+std::string unloadable(const Complex& c) {
+  std::string bad = c.values().invalid_stored_value();
+  const std::array<const char*, 3> positions{"px", "py", "pz"};
+  for (int k = 0; k < c.embedding_dimension() && k < 3 && bad.empty(); ++k) {
+    const auto x = c.field(0, positions[static_cast<std::size_t>(k)]).values<const double>();
+    for (std::size_t v = 0; v < x.size() && bad.empty(); ++v)
+      if (!std::isfinite(x[v]))
+        bad = std::string("position ") + positions[static_cast<std::size_t>(k)] + " of vertex " +
+              std::to_string(v) + " is not finite (" + std::to_string(x[v]) + ")";
+  }
+  return bad;
+}
+
+}  // namespace
+
 void bind_io(py::module_& m) {
   m.def(
-      "save", [](const Complex& c, const std::string& path) { save(c, path); }, py::arg("complex"),
-      py::arg("path"), py::call_guard<py::gil_scoped_release>());
+      "save",
+      [](const Complex& c, const std::string& path) {
+        // Refused here, so that a saved file always loads.
+        const std::string bad = unloadable(c);
+        if (!bad.empty()) throw ValueError("save '" + path + "': " + bad + "; the file would not load");
+        save(c, path);
+      },
+      py::arg("complex"), py::arg("path"), py::call_guard<py::gil_scoped_release>());
   m.def(
       "load", [](const std::string& path) { return load(path); }, py::arg("path"),
       py::call_guard<py::gil_scoped_release>());

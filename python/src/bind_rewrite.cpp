@@ -31,7 +31,13 @@ RhsFunction python_rhs(py::object fn) {
     Values& values = const_cast<Values&>(self.values());  // interning the symbols it names
     for (py::handle item : out) {
       Record r;
+      if (!py::isinstance<py::dict>(item))
+        throw TypeError("a right-hand side function returns one dict per cell, not a " +
+                        py::str(py::type::of(item).attr("__name__")).cast<std::string>());
       for (auto [key, value] : item.cast<py::dict>()) {
+        if (!py::isinstance<py::str>(key))
+          throw TypeError("a right-hand side function's field names are strings, not " +
+                          py::repr(key).cast<std::string>());
         const auto name = key.cast<std::string>();
         r.set(name, to_value(values, value, name));
       }
@@ -55,17 +61,23 @@ GuardFunction python_guard(py::object fn) {
 }
 
 Value constant_value(py::handle o) {
-  if (py::isinstance<py::bool_>(o)) return o.cast<bool>();
+  if (py::isinstance<py::bool_>(o) || is_numpy_scalar(o, "bool_")) return o.cast<bool>();
   if (py::isinstance<CellRef>(o)) return o.cast<CellRef>();
-  if (py::isinstance<py::int_>(o)) return o.cast<std::int64_t>();
-  if (py::isinstance<py::float_>(o)) return o.cast<double>();
+  if (py::isinstance<py::int_>(o) || is_numpy_scalar(o, "integer"))
+    return int64_value(o, "a constant in a rule");
+  if (py::isinstance<py::float_>(o) || is_numpy_scalar(o, "floating")) return o.cast<double>();
   throw TypeError("a constant in a rule must be a float, int, bool or topocoll.CellRef, not a " +
                   py::str(py::type::of(o).attr("__name__")).cast<std::string>());
 }
 
 std::map<std::string, Value> parameter_values(const Dict& d) {
   std::map<std::string, Value> out;
-  for (auto [k, v] : d) out[k.cast<std::string>()] = constant_value(v);
+  for (auto [k, v] : d) {
+    // A key that is not a str would fail in pybind11's caster, as a RuntimeError.
+    if (!py::isinstance<py::str>(k))
+      throw TypeError("parameter names are strings, not " + py::repr(k).cast<std::string>());
+    out[k.cast<std::string>()] = constant_value(v);
+  }
   return out;
 }
 

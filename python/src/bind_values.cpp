@@ -24,17 +24,56 @@ py::array column_view(Column& column) {
   return share(dtype_of(column.type()), shape, column.writable_buffer()->data(), column.writable_buffer());
 }
 
+bool is_numpy_scalar(py::handle o, const char* kind) {
+  return py::isinstance(o, py::module_::import("numpy").attr(kind));
+}
+
+std::int64_t int64_value(py::handle o, const std::string& what) {
+  int overflow = 0;
+  const long long v = PyLong_AsLongLongAndOverflow(o.ptr(), &overflow);
+  // An int beyond int64 must not reach pybind11's caster: its cast_error arrives as a
+  // RuntimeError that names neither the field nor the value.
+  if (overflow != 0)
+    throw ValueError(what + ": " + py::str(o).cast<std::string>() + " is outside the int64 range");
+  if (v == -1 && PyErr_Occurred()) throw py::error_already_set();
+  return static_cast<std::int64_t>(v);
+}
+
+namespace {
+
+bool is_number(py::handle o) {
+  return py::isinstance<py::float_>(o) || py::isinstance<py::int_>(o) || is_numpy_scalar(o, "floating") ||
+         is_numpy_scalar(o, "integer");
+}
+
+std::string type_name(py::handle o) {
+  return py::str(py::type::of(o).attr("__name__")).cast<std::string>();
+}
+
+/// A vec<n> value: every element must be a number (a nested list or a string would
+/// otherwise fail in pybind11's caster as an anonymous RuntimeError).
+std::vector<double> floats_value(py::handle o, const std::string& field) {
+  std::vector<double> out;
+  for (py::handle x : o) {
+    if (!is_number(x))
+      throw TypeError("field '" + field + "': element " + std::to_string(out.size()) +
+                      " of the sequence is a Python " + type_name(x) + ", not a number");
+    out.push_back(x.cast<double>());
+  }
+  return out;
+}
+
+}  // namespace
+
 Value to_value(Values& values, py::handle o, const std::string& field) {
-  if (py::isinstance<py::bool_>(o)) return o.cast<bool>();
+  if (py::isinstance<py::bool_>(o) || is_numpy_scalar(o, "bool_")) return o.cast<bool>();
   if (py::isinstance<SymbolName>(o)) return values.symbols().intern(o.cast<const SymbolName&>().name);
   if (py::isinstance<CellRef>(o)) return o.cast<CellRef>();
-  if (py::isinstance<py::int_>(o) || py::isinstance(o, py::module_::import("numpy").attr("integer")))
-    return o.cast<std::int64_t>();
-  if (py::isinstance<py::float_>(o) || py::isinstance(o, py::module_::import("numpy").attr("floating")))
-    return o.cast<double>();
-  if (py::isinstance<py::sequence>(o) && !py::isinstance<py::str>(o)) return o.cast<std::vector<double>>();
-  throw TypeError("field '" + field + "': cannot store a Python " +
-                  py::str(py::type::of(o).attr("__name__")).cast<std::string>() +
+  if (py::isinstance<py::int_>(o) || is_numpy_scalar(o, "integer"))
+    return int64_value(o, "field '" + field + "'");
+  if (py::isinstance<py::float_>(o) || is_numpy_scalar(o, "floating")) return o.cast<double>();
+  if (py::isinstance<py::sequence>(o) && !py::isinstance<py::str>(o)) return floats_value(o, field);
+  throw TypeError("field '" + field + "': cannot store a Python " + type_name(o) +
                   " (use float, int, bool, topocoll.Symbol, topocoll.CellRef or a sequence of floats)");
 }
 

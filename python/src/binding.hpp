@@ -95,6 +95,11 @@ struct SymbolName {
   std::string name;
 };
 
+/// True if `o` is an instance of numpy's `kind` ("integer", "floating", "bool_").
+bool is_numpy_scalar(py::handle o, const char* kind);
+/// A Python int (or numpy integer) as int64; ValueError naming `what` beyond its range.
+std::int64_t int64_value(py::handle o, const std::string& what);
+
 /// Conversions between Python objects and record values.
 Value to_value(Values& values, py::handle object, const std::string& field);
 py::object from_value(const Values& values, const Value& value);

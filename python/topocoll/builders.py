@@ -68,7 +68,7 @@ def from_arrays(points: np.ndarray, cells: np.ndarray) -> Complex:
     consistently. Raises :class:`topocoll.TopologyError` for a non-manifold or
     non-orientable mesh, IndexError for a bad vertex id.
     """
-    return Complex(_core.from_arrays(np.asarray(points, dtype=np.float64), np.asarray(cells, dtype=np.int64)))
+    return Complex(_core.from_arrays(np.asarray(points, dtype=np.float64), _ids("cells", cells)))
 
 
 def from_polygons(points: np.ndarray, offsets: np.ndarray, vertices: np.ndarray) -> Complex:
@@ -76,7 +76,25 @@ def from_polygons(points: np.ndarray, offsets: np.ndarray, vertices: np.ndarray)
     return Complex(
         _core.from_polygons(
             np.asarray(points, dtype=np.float64),
-            np.asarray(offsets, dtype=np.int64),
-            np.asarray(vertices, dtype=np.int64),
+            _ids("offsets", offsets, ndim=1),
+            _ids("vertices", vertices, ndim=1),
         )
     )
+
+
+def _ids(name: str, values: object, ndim: int | None = None) -> np.ndarray:
+    """Vertex ids or offsets as int64, refusing what a cast would change: a cast
+    truncates 1.5 to vertex 1 and reads True as vertex 1."""
+    a = np.asarray(values)
+    if ndim is not None and a.ndim != ndim:
+        raise ValueError(f"{name} must be a {ndim}-D array, not {a.ndim}-D (shape {a.shape})")
+    if a.size == 0:
+        return a.astype(np.int64)
+    integral = np.issubdtype(a.dtype, np.integer) or (
+        a.dtype.kind == "f" and bool(np.all(np.isfinite(a))) and bool(np.all(a == np.round(a)))
+    )
+    if not integral:
+        raise TypeError(f"{name} must hold integers, not {a.dtype} values")
+    if a.dtype != np.int64 and (a.min() < -(2**63) or a.max() >= 2**63):
+        raise ValueError(f"{name}: ids beyond the int64 range")
+    return a.astype(np.int64)

@@ -120,6 +120,9 @@ class Complex:
     def vertices_of(self, dim: int, cell: int) -> np.ndarray:
         """The vertices of a cell; for a 2-cell, in loop order."""
         if dim == 2:
+            # The engine's range check: slicing the CSR rows would take -1 for the last
+            # row and return [] beyond the end.
+            self._c.handle(dim, cell)
             offsets, loops = self._c.csr("loops", 2)
             return loops[offsets[cell] : offsets[cell + 1]].astype(np.int64)
         if dim == 0:
@@ -221,14 +224,61 @@ class Complex:
 
         ``dtype`` is one of float64, int64, bool, symbol, cell0..cell3, vec2..vec16.
         With ``present`` (the default) the field is on every cell, zero or
-        ``default``; otherwise it is absent everywhere until written.
+        ``default``; otherwise it is absent everywhere until written. ``default`` is
+        checked against the type (FieldTypeError: a symbol or its name for symbol
+        fields, an int for int64, a bool for bool, a cell id or CellRef of the right
+        dimension for cell<k> (IndexError out of range), numbers for float64 and
+        vec<k>); a default that does not fit adds no field.
         """
+        # Adding a field that exists with the same type returns it (the engine's add).
+        existed = isinstance(dim, int) and 0 <= dim <= self.dimension and name in self._c.field_names(dim)
         view = self._c.add_field(dim, name, dtype, present)
         if default is not None:
-            if dtype == "symbol" or isinstance(default, _core.Symbol):
-                default = self.symbol(default.name if isinstance(default, _core.Symbol) else str(default))
-            view[...] = default
+            try:
+                view[...] = self._default_value(name, self._c.field_type(dim, name), default)
+            except BaseException:
+                # A default that does not fit leaves no new field behind: the call has no effect.
+                if not existed:
+                    self._c.remove_field(dim, name)
+                raise
         return view
+
+    def _default_value(self, name: str, kind: str, default: Any) -> Any:
+        """What ``add_field`` writes for ``default`` into a field of type ``kind``: the
+        value numpy stores, checked as :meth:`set_value` checks (numpy itself would
+        truncate a float into an int64 field, or store a symbol id as a number)."""
+        where = f"field {name!r} ({kind}): default {default!r}"
+        is_symbol = isinstance(default, (_core.Symbol, str))
+        if kind == "symbol":
+            if not is_symbol:
+                raise _core.FieldTypeError(f"{where} is not a symbol (topocoll.Symbol or its name)")
+            return self.symbol(default.name if isinstance(default, _core.Symbol) else default)
+        if is_symbol or isinstance(default, _core.CellRef) and not kind.startswith("cell"):
+            raise _core.FieldTypeError(f"{where} does not fit the field")
+        if kind.startswith("cell"):
+            return self._default_cell(where, int(kind[4:]), default)
+        if kind == "bool":
+            if not isinstance(default, (bool, np.bool_)):
+                raise _core.FieldTypeError(f"{where} is not a bool")
+            return default
+        if kind == "int64":
+            if isinstance(default, (bool, np.bool_)) or not isinstance(default, (int, np.integer)):
+                raise _core.FieldTypeError(f"{where} is not an int")
+            if not -(2**63) <= default < 2**63:
+                raise ValueError(f"{where} is outside the int64 range")
+            return default
+        return np.asarray(default, dtype=np.float64)
+
+    def _default_cell(self, where: str, dim: int, default: Any) -> int:
+        if isinstance(default, _core.CellRef):
+            if default.dim != dim:
+                raise _core.FieldTypeError(f"{where} refers to a {default.dim}-cell, not a {dim}-cell")
+            default = default.id
+        if isinstance(default, (bool, np.bool_)) or not isinstance(default, (int, np.integer)):
+            raise _core.FieldTypeError(f"{where} is not a cell id")
+        if not -1 <= default < self.count(dim):
+            raise IndexError(f"{where}: cell id out of range (-1 or 0..{self.count(dim) - 1})")
+        return int(default)
 
     def remove_field(self, dim: int, name: str) -> None:
         """Remove a field (KeyError if there is none)."""

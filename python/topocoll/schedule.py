@@ -71,7 +71,10 @@ def _check_strategy(strategy: str) -> str:
 
 
 def _check_count(name: str, value: int) -> int:
-    if int(value) != value or value < 0:
+    # Not int(value) first: int(inf) raises OverflowError, int("3") accepts a string.
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer, float, np.floating)):
+        raise TypeError(f"{name} = {value!r} must be a non-negative integer")
+    if not np.isfinite(value) or int(value) != value or value < 0:
         raise ValueError(f"{name} = {value} must be a non-negative integer")
     return int(value)
 
