@@ -203,16 +203,55 @@ def check_consistent(c: tc.Complex) -> None:
 
 
 #: Loads refused by the known bug below, counted (the harness reports them).
-KNOWN_UNLOADABLE = {"count": 0}
+KNOWN_UNLOADABLE = {"count": 0, "reversed": 0}
 
 
-def check_round_trip(c: tc.Complex, path: str, sewn: bool = False) -> tc.Complex | None:
+def same_complex(a: tc.Complex, b: tc.Complex, glued: bool) -> bool:
+    """The same snapshot; for a glued complex (or a file's), up to the rows of 2-cells
+    without a direction (see check_round_trip's known bugs)."""
+    mine, theirs = snapshot(a), snapshot(b)
+    if theirs == mine:
+        return True
+    if not glued or {k for k in mine if mine[k] != theirs[k]} != {"topology"}:
+        return False
+    KNOWN_UNLOADABLE["reversed"] += 1
+    return _only_undirected_2_cells_differ(a, b)
+
+
+def _only_undirected_2_cells_differ(a: tc.Complex, b: tc.Complex) -> bool:
+    """The relations agree but for rows of 2-cells without a direction (fewer than three
+    distinct edges, or an edge twice), which hold the same edges and vertices."""
+    if a.dimension < 2 or a.counts != b.counts:
+        return False
+    for d in range(1, a.dimension + 1):
+        if d != 2 and any(x.tobytes() != y.tobytes() for x, y in zip(a.csr("faces", d), b.csr("faces", d))):
+            return False
+    for f in range(a.count(2)):
+        edges, back = a.faces(2, f), b.faces(2, f)
+        loop, loop_back = a.vertices_of(2, f), b.vertices_of(2, f)
+        if np.array_equal(edges, back) and np.array_equal(loop, loop_back):
+            continue
+        undirected = len(set(edges.tolist())) < max(3, len(edges))
+        same = sorted(edges.tolist()) == sorted(back.tolist()) and sorted(loop.tolist()) == sorted(loop_back.tolist())
+        if not (undirected and same):
+            return False
+    return True
+
+
+def check_round_trip(c: tc.Complex, path: str, glued: bool = False) -> tc.Complex | None:
     """Saves and loads back: the same complex, or a documented refusal that leaves no file.
 
-    Known bug, not fixed here (reported): ``sew`` can glue a cell to itself (a 3-cell
-    meeting itself along an edge, a 2-cell whose loop folds), which the map holds
-    but the file's incidence lists cannot: save writes it, load refuses it in
-    from_incidence. That one refusal is tolerated for complexes a sew made.
+    Known bugs, not fixed here (reported; the file format is another module's):
+
+    - ``sew`` and edge collapses can glue a cell to itself (a 3-cell meeting itself
+      along an edge, a 2-cell whose loop folds), which the map holds but the file's
+      incidence lists cannot: save writes it, load refuses it in from_incidence. That
+      refusal is tolerated for complexes a sew or a collapse made (``glued``).
+    - A 2-cell of one or two edges, or one that lists an edge twice, has no direction
+      in the file (its edge list reads the same both ways round): a component of
+      such cells only loads with them reversed, and a copy of a glued one may list
+      them the other way round. Those rows may differ, as the same edges in another
+      order.
     """
     if os.path.exists(path):
         os.remove(path)
@@ -223,11 +262,11 @@ def check_round_trip(c: tc.Complex, path: str, sewn: bool = False) -> tc.Complex
     try:
         back = tc.load(path)  # a file just saved must load
     except OSError as e:
-        if sewn and "/cells: from_incidence:" in str(e):
+        if glued and "/cells: from_incidence:" in str(e):
             KNOWN_UNLOADABLE["count"] += 1
             return None
         raise
-    assert snapshot(back) == snapshot(c)
+    assert same_complex(c, back, True)
     check_consistent(back)
     assert back.betti() == c.betti()
     return back
@@ -247,13 +286,13 @@ class State:
         self.cells: list[tuple[tc.Cell, int, int]] = []
         self.gone: list[tc.Cell] = []
         #: A sew made this complex (see check_round_trip's known bug).
-        self.sewn = False
+        self.glued = False
 
-    def replace_complex(self, complex: tc.Complex, sewn: bool = False) -> None:
+    def replace_complex(self, complex: tc.Complex, glued: bool = False) -> None:
         self.c = complex
         self.cells.clear()
         self.gone.clear()
-        self.sewn = sewn
+        self.glued = glued
 
     def check(self) -> None:
         check_consistent(self.c)
@@ -402,7 +441,7 @@ def op_add_field(s: State, choose: Chooser) -> None:
     else:
         after = snapshot(c)
         before["symbols"] = after["symbols"]  # a failed call may have interned the symbol it named
-        assert after == before
+        assert after == before, [(k, before[k], after[k]) for k in after if after[k] != before[k]]
 
 
 def op_remove_field(s: State, choose: Chooser) -> None:
@@ -578,7 +617,9 @@ def op_policies_and_records(s: State, choose: Chooser) -> None:
         split = choose.choice(("copy", "divide", "absent", "half"))
         ok, _ = attempt(c.set_policy, d, choose.choice(FIELD_NAMES), merge, split)
     else:
-        fields = {choose.choice(FIELD_NAMES): choose.choice(GOOD_TYPES + BAD_TYPES) for _ in range(choose.integer(0, 3))}
+        fields = {
+            choose.choice(FIELD_NAMES): choose.choice(GOOD_TYPES + BAD_TYPES) for _ in range(choose.integer(0, 3))
+        }
         attempt(c.declare_record, choose.choice(("Vertex", "R", "", "1x")), fields)
 
 
@@ -629,7 +670,7 @@ def op_sew(s: State, choose: Chooser) -> None:
     if not ok:
         assert snapshot(c) == before
         return
-    s.sewn = True
+    s.glued = True
     _check_renumbering(renamed, old, c.counts)
 
 
@@ -690,7 +731,9 @@ def an_apply_options(choose: Chooser) -> dict[str, Any]:
     if choose.boolean():
         o["until_fixpoint"] = choose.boolean()
     if choose.integer(0, 3) == 0:
-        o["parameters"] = choose.choice(({"rate": 0.25}, {"t": 0.5}, {"nope": 1.0}, {"rate": "x"}, {1: 2.0}, {"rate": 2**70}))
+        o["parameters"] = choose.choice(
+            ({"rate": 0.25}, {"t": 0.5}, {"nope": 1.0}, {"rate": "x"}, {1: 2.0}, {"rate": 2**70})
+        )
     if choose.integer(0, 4) == 0:
         o["every"] = choose.choice((1, 0, -1))
     return o
@@ -721,7 +764,7 @@ def apply_twice(s: State, what: Any, choose: Chooser) -> tuple[bool, Any]:
             assert _without_fields_added(snapshot(c), before) == before, context
         return False, r
     assert r == r2, context
-    assert snapshot(c) == snapshot(twin), ("the result depends on the thread count",) + context
+    assert same_complex(c, twin, s.glued), ("the result depends on the thread count",) + context
     return True, r
 
 
@@ -736,9 +779,16 @@ def _without_fields_added(after: dict[str, Any], before: dict[str, Any]) -> dict
     return out
 
 
+#: Patches that split cells double a complex per call: beyond this, none is tried
+#: (a fuzzer input of 20 splits would otherwise run for minutes).
+MAX_CELLS = 3000
+
+
 def op_patch(s: State, choose: Chooser) -> None:
     """A patch of the model library or a user patch, with random flags and options."""
     c = s.c
+    if sum(c.counts) > MAX_CELLS:
+        return
     made_ok, made = attempt(a_patch, s, choose)
     if not made_ok or made is None:
         return
@@ -747,6 +797,7 @@ def op_patch(s: State, choose: Chooser) -> None:
     ok, r = apply_twice(s, patch, choose)
     if not ok:
         return
+    s.glued = s.glued or (kind == "collapse" and r.applied != [0])
     if r.renamed and r.steps == 1:  # renamed is about the last step's complex
         _check_renumbering(r.renamed, old_counts, c.counts)
     if kind in ("division", "split") and r.renamed:
@@ -911,16 +962,16 @@ def op_model_transformation(s: State, choose: Chooser) -> None:
 def op_round_trip(s: State, choose: Chooser) -> None:
     """Saves and loads back exactly; sometimes carries on with the loaded complex."""
     s.saves += 1
-    back = check_round_trip(s.c, os.path.join(s.directory, f"state{s.saves % 4}.h5"), s.sewn)
+    back = check_round_trip(s.c, os.path.join(s.directory, f"state{s.saves % 4}.h5"), s.glued)
     if back is not None and choose.integer(0, 3) == 0:
-        s.replace_complex(back, s.sewn)
+        s.replace_complex(back, s.glued)
 
 
 def op_copy(s: State, choose: Chooser) -> None:
     copy = s.c.copy()
-    assert snapshot(copy) == snapshot(s.c)
+    assert same_complex(copy, s.c, s.glued)
     if choose.boolean():
-        s.replace_complex(copy, s.sewn)
+        s.replace_complex(copy, s.glued)
 
 
 def op_build(s: State, choose: Chooser) -> None:

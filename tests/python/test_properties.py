@@ -160,7 +160,7 @@ class ComplexCalls(RuleBasedStateMachine):
 
     def teardown(self) -> None:
         if self.state is not None:
-            api_ops.check_round_trip(self.state.c, os.path.join(self.directory, "last.h5"), self.state.sewn)
+            api_ops.check_round_trip(self.state.c, os.path.join(self.directory, "last.h5"), self.state.glued)
         shutil.rmtree(self.directory, ignore_errors=True)
 
 
