@@ -339,6 +339,7 @@ struct TimeSeriesWriter::State {
   std::string xdmf_document(std::size_t frame_count) const;
   void publish(bool complete);
   void reopen_working_copy();
+  void reuse_old_copy();
   void catch_up(const std::filesystem::path& published_file);
   bool flush_due() const;
   void xdmf_frame(std::ostream& x, std::size_t n) const;
@@ -405,6 +406,23 @@ void TimeSeriesWriter::State::reopen_working_copy() {
   file = std::make_unique<io::File>(io::File::open_for_append(h5.temporary(), path.string()));
 }
 
+/// After the exchange the working name holds the file published two flushes ago,
+/// which catches up. A reader that opened it then and still reads it holds HDF5's
+/// lock on it, and must not see it change: the working copy is then a fresh copy
+/// of the published file instead.
+void TimeSeriesWriter::State::reuse_old_copy() {
+  try {
+    reopen_working_copy();
+    catch_up(path);
+    return;
+  } catch (const IoError&) {
+    file.reset();
+  }
+  std::filesystem::remove(h5.temporary());
+  std::filesystem::copy_file(path, h5.temporary());
+  reopen_working_copy();
+}
+
 /// The working copy (the file published two flushes ago) takes the frames and
 /// topologies the last flush published.
 void TimeSeriesWriter::State::catch_up(const std::filesystem::path& published_file) {
@@ -426,8 +444,7 @@ void TimeSeriesWriter::State::publish(bool complete) {
   if (complete) {
     h5.commit();
   } else if (published && exchange_names(working, path)) {
-    reopen_working_copy();
-    catch_up(path);
+    reuse_old_copy();
   } else {
     std::filesystem::rename(working, path);
     std::filesystem::copy_file(path, working, std::filesystem::copy_options::overwrite_existing);

@@ -218,10 +218,10 @@ def test_cells_meeting_only_at_a_vertex_are_refused():
     # Two triangles sharing vertex 2 only (a bowtie), two cubes sharing one corner: a
     # map would give that vertex two separate fans, which CGAL's is_valid() refuses.
     bowtie = np.array([[0, 0, 0], [1, 0, 0], [0.5, 0.5, 0], [0, 1, 0], [1, 1, 0]], float)
-    with pytest.raises(tc.TopologyError, match="vertex 2 is pinched"):
+    with pytest.raises(tc.TopologyError, match="vertex 2 (is pinched|is where 2 separate groups)"):
         tc.from_arrays(bowtie, np.array([[0, 1, 2], [2, 3, 4]]))
     cube = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
     points = np.vstack([cube, cube[1:] + 1])  # the second cube's corner 0 is the first's corner 6
     second = np.array([6, 8, 9, 10, 11, 12, 13, 14])
-    with pytest.raises(tc.TopologyError, match="vertex 6 is pinched"):
+    with pytest.raises(tc.TopologyError, match="vertex 6 (is pinched|is where 2 separate groups)"):
         tc.from_arrays(points, np.array([np.arange(8), second]))

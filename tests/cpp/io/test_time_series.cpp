@@ -265,3 +265,21 @@ TEST_CASE("a run killed after a flush leaves every frame flushed, readable") {
   }
   REQUIRE(files_in(dir.path) == 2);
 }
+
+TEST_CASE("a reader holding a published file open does not stop the flushes, nor sees its file change") {
+  TempDir dir;
+  const fs::path path = dir.path / "run.h5";
+  Complex s = sheet(2, 1);
+  TimeSeriesOptions options;
+  options.flush_seconds = 0;
+  TimeSeriesWriter series(path, options);
+  write_frame(series, s, 0);
+  io::QuietErrors quiet;
+  const io::File reader = io::File::open(path, path.string());  // HDF5 locks it for reading
+  for (int n = 1; n < 5; ++n) write_frame(series, s, n);
+  REQUIRE(series.flushed_frames() == 5);
+  REQUIRE(reader.members("/frames").size() == 1);  // the file it opened, unchanged
+  series.close();
+  REQUIRE(published(path).frames == 5);
+  REQUIRE(published(path).status == "complete");
+}
