@@ -194,7 +194,8 @@ void check_symbols(const FieldSource& src, const std::vector<std::int32_t>& data
 void read_values(const FieldSource& src, Column& column, const Counts& counts, std::size_t symbols) {
   std::vector<hsize_t> dims;
   auto copy_in = [&](const auto& data) {
-    std::memcpy(column.bytes(), data.data(), data.size() * sizeof(data[0]));
+    // An empty column may have no buffer, and memcpy's pointers must not be null.
+    if (!data.empty()) std::memcpy(column.bytes(), data.data(), data.size() * sizeof(data[0]));
   };
   switch (src.type.kind()) {
     case FieldKind::float64: {
